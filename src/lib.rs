@@ -1,0 +1,17 @@
+//! cmech: a compiler and simulator for planar mechanisms with highly
+//! compliant links.
+//!
+//! Data flows one way:
+//! text → [`syntax`] (parse) → [`check`] (resolve, units, rules) →
+//! [`model::Mechanism`] → [`shooting`] (unknowns and residuals) →
+//! [`sim`] (Newmark/generalized-α stepping, Newton on the shooting problem)
+//! → [`sim::SimResult`] → `output` writers (in the binary's edge).
+//!
+//! Nothing in this library prints, reads files, the clock or the
+//! environment; `main.rs` and [`output`] own I/O.
+#![deny(missing_debug_implementations, nonstandard_style)]
+#![warn(rust_2018_idioms, unreachable_pub)]
+
+pub mod model;
+pub mod numerics;
+pub mod sim;

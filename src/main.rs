@@ -1,0 +1,2 @@
+//! The `cmech` command line.
+fn main() {}

@@ -1,0 +1,6 @@
+//! Numerical building blocks: no I/O, no spans, no user strings.
+//!
+//! Stage: numerics. Imports only `crate::model` (for plain parameter types),
+//! nalgebra and thiserror.
+
+pub mod scheme;

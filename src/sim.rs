@@ -1,0 +1,108 @@
+//! The time loop and what it returns.
+//!
+//! Stage: sim. Takes a checked [`Mechanism`], compiles it with
+//! [`crate::shooting`], finds the initial state (straight, or static with
+//! load continuation and target finding), then steps in time. Returns data
+//! only; writers live in `output`, progress in the binary.
+//!
+//! A run that fails part-way still returns every step computed so far, with
+//! [`SimResult::failure`] saying where and why.
+
+use crate::model::{Mechanism, Origin};
+use serde::Serialize;
+use std::ops::ControlFlow;
+
+/// One output column (besides time `t`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Column {
+    /// `<probe>.<component>` or `energy.<kind>`.
+    pub name: String,
+    /// SI unit symbol: `m`, `rad`, `N`, `N*m`, `J`.
+    pub unit: &'static str,
+}
+
+/// Centre lines of every link at one time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShapeFrame {
+    /// Time \[s\].
+    pub t: f64,
+    /// Per link (in [`Mechanism::links`] order), points `(x, y)` \[m\] from
+    /// start to end.
+    pub links: Vec<Vec<[f64; 2]>>,
+}
+
+/// Counters of the work done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct SimStats {
+    /// Time steps completed.
+    pub steps: usize,
+    /// Newton iterations, summed over all solves (static and dynamic).
+    pub newton_iterations: usize,
+    /// Largest Newton iteration count of one time step.
+    pub max_newton_per_step: usize,
+    /// Residual (shooting) evaluations.
+    pub residual_evaluations: usize,
+}
+
+/// Why and where a run stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimFailure {
+    /// Time the failing step was aiming at \[s\].
+    pub t: f64,
+    /// Index of the failing step (1-based; 0 = the initial state).
+    pub step: usize,
+    /// Plain-words reason, e.g. "Newton did not converge in 30 iterations".
+    pub reason: String,
+    /// Newton iterations spent on the failing solve.
+    pub iterations: usize,
+    /// Scaled residual ∞-norm when it stopped.
+    pub residual_norm: f64,
+    /// Name of the largest residual, e.g. `joint C: force balance x`.
+    pub worst_residual: Option<String>,
+    /// The declaration the largest residual belongs to.
+    #[serde(skip)]
+    pub origin: Option<Origin>,
+    /// What to try.
+    pub hint: String,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimResult {
+    /// Columns of [`SimResult::rows`] after `t`: probe components in probe
+    /// order, then `energy.kinetic`, `energy.strain`, `energy.work`,
+    /// `energy.dissipated`.
+    pub columns: Vec<Column>,
+    /// Recorded times \[s\] (t = 0 first).
+    pub times: Vec<f64>,
+    /// One row per time, values in [`SimResult::columns`] order (SI).
+    pub rows: Vec<Vec<f64>>,
+    /// Shapes at the requested times.
+    pub shapes: Vec<ShapeFrame>,
+    /// Value of the load component found by the initial target search.
+    pub found_load: Option<f64>,
+    /// Work counters.
+    pub stats: SimStats,
+    /// Set when the run stopped early; rows hold everything before it.
+    pub failure: Option<SimFailure>,
+    /// Set when an observer asked to stop (e.g. Ctrl-C).
+    pub interrupted: bool,
+}
+
+/// Run-time options that are not part of the model.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunOptions {
+    /// Record link shapes every this many steps (`None`: never; t = 0 and the
+    /// last step are always included when set).
+    pub shapes_every: Option<usize>,
+}
+
+/// Called after every completed step; return `Break` to stop the run.
+pub trait Observer {
+    /// `step` of `total` done, at time `t` \[s\].
+    fn on_step(&mut self, _step: usize, _total: usize, _t: f64) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+impl Observer for () {}
