@@ -2,16 +2,22 @@
 //! compliant links.
 //!
 //! Data flows one way:
-//! text → [`syntax`] (parse) → [`check`] (resolve, units, rules) →
-//! [`model::Mechanism`] → [`shooting`] (unknowns and residuals) →
+//! text → `syntax` (parse) → [`check`] (resolve, units, rules) →
+//! [`model::Mechanism`] → `shooting` (unknowns and residuals) →
 //! [`sim`] (Newmark/generalized-α stepping, Newton on the shooting problem)
-//! → [`sim::SimResult`] → `output` writers (in the binary's edge).
+//! → [`sim::SimResult`] → writers in the binary's `output` edge.
 //!
 //! Nothing in this library prints, reads files, the clock or the
-//! environment; `main.rs` and [`output`] own I/O.
+//! environment; `main.rs` and the binary's `cli`/`output` own I/O.
 #![deny(missing_debug_implementations, nonstandard_style)]
 #![warn(rust_2018_idioms, unreachable_pub)]
 
+pub mod check;
+pub mod diag;
 pub mod model;
 pub mod numerics;
 pub mod sim;
+pub mod source;
+
+pub use check::{check, Checked};
+pub use source::SourceFile;

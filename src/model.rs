@@ -579,14 +579,29 @@ mod tests {
         let t = || Box::new(Expr::T);
         let n = |x: f64| Box::new(Expr::Num(x));
         let p = Profile::Piecewise(vec![
-            Piece { from: 0.0, to: 0.5, value: e(Expr::Mul(n(0.02), t())) },
-            Piece { from: 0.5, to: 0.7, value: Expr::Num(0.01) },
+            Piece {
+                from: 0.0,
+                to: 0.5,
+                value: e(Expr::Mul(n(0.02), t())),
+            },
+            Piece {
+                from: 0.5,
+                to: 0.7,
+                value: Expr::Num(0.01),
+            },
             Piece {
                 from: 0.7,
                 to: 1.2,
-                value: Expr::Sub(n(0.01), Box::new(Expr::Mul(n(0.02), Box::new(Expr::Sub(t(), n(0.7)))))),
+                value: Expr::Sub(
+                    n(0.01),
+                    Box::new(Expr::Mul(n(0.02), Box::new(Expr::Sub(t(), n(0.7))))),
+                ),
             },
-            Piece { from: 1.2, to: f64::INFINITY, value: Expr::Num(0.0) },
+            Piece {
+                from: 1.2,
+                to: f64::INFINITY,
+                value: Expr::Num(0.0),
+            },
         ]);
         approx::assert_abs_diff_eq!(p.eval(0.25), 0.005, epsilon = 1e-15);
         approx::assert_abs_diff_eq!(p.eval(0.6), 0.01, epsilon = 1e-15);

@@ -8,7 +8,7 @@
 //! A run that fails part-way still returns every step computed so far, with
 //! [`SimResult::failure`] saying where and why.
 
-use crate::model::{Mechanism, Origin};
+use crate::model::Origin;
 use serde::Serialize;
 use std::ops::ControlFlow;
 
@@ -106,3 +106,33 @@ pub trait Observer {
 }
 
 impl Observer for () {}
+
+/// The mechanism cannot be turned into a solvable shooting problem (found
+/// before any solve).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct SetupError {
+    /// Plain-words description.
+    pub message: String,
+    /// Declarations involved.
+    pub origins: Vec<Origin>,
+    /// What to try.
+    pub hint: String,
+}
+
+/// Simulate `mech`: initial state, then every time step until the duration,
+/// a failure, or an observer's `Break`.
+///
+/// CONTRACT: always returns the rows computed so far; a solver failure is in
+/// [`SimResult::failure`], not in `Err`.
+pub fn run(
+    mech: &crate::model::Mechanism,
+    _opts: &RunOptions,
+    _observer: &mut dyn Observer,
+) -> Result<SimResult, SetupError> {
+    Err(SetupError {
+        message: format!("the solver is not built yet (mechanism `{}`)", mech.name),
+        origins: Vec::new(),
+        hint: String::new(),
+    })
+}

@@ -148,7 +148,8 @@ impl StepCoefficients {
         let a_hist = c0 * h.z + h.v / (beta * dt) + (0.5 / beta - 1.0) * h.a;
         let v_hist = h.v + dt * (1.0 - gamma) * h.a;
         // constant part (z-independent) of the mixed inertia, per ρ:
-        let k = -(1.0 - alpha_m) * a_hist + alpha_m * h.a
+        let k = -(1.0 - alpha_m) * a_hist
+            + alpha_m * h.a
             + sigma * ((1.0 - alpha_f) * (v_hist - gamma * dt * a_hist) + alpha_f * h.v);
         // X_{n+1} = [ρ(c' z + k) − ρ g − αf X_n] / (1−αf); return d with X = ρ(c z − d)
         -(k - g) / (1.0 - alpha_f)
@@ -206,7 +207,10 @@ mod tests {
     fn stability_ranges() {
         let st = |s: Scheme| SchemeParams::from_scheme(&s).unconditionally_stable();
         assert!(st(Scheme::Newmark { a1: 0.5, a2: 0.5 }));
-        assert!(st(Scheme::Newmark { a1: 0.6, a2: 2.0 * 0.3025 }));
+        assert!(st(Scheme::Newmark {
+            a1: 0.6,
+            a2: 2.0 * 0.3025
+        }));
         assert!(!st(Scheme::Newmark { a1: 0.5, a2: 0.0 }));
         assert!(!st(Scheme::Newmark { a1: 0.4, a2: 0.5 }));
         for r in [0.0, 0.3, 0.9, 1.0] {
@@ -225,7 +229,12 @@ mod tests {
         let omega = 2.0;
         let t_end = 3.0;
         let err = |n: usize| {
-            let (z, _, _) = oscillate(&Scheme::Newmark { a1: 0.5, a2: 0.5 }, omega, t_end / n as f64, n);
+            let (z, _, _) = oscillate(
+                &Scheme::Newmark { a1: 0.5, a2: 0.5 },
+                omega,
+                t_end / n as f64,
+                n,
+            );
             (z - (omega * t_end).cos()).abs()
         };
         let ratio = err(200) / err(400);
@@ -252,6 +261,9 @@ mod tests {
         };
         let ratio = (amp(400) / amp(200)).powf(1.0 / 200.0);
         let expected = 0.8 * 4f64.powf(1.0 / 200.0);
-        assert!((ratio / expected - 1.0).abs() < 1e-3, "ratio {ratio} vs {expected}");
+        assert!(
+            (ratio / expected - 1.0).abs() < 1e-3,
+            "ratio {ratio} vs {expected}"
+        );
     }
 }

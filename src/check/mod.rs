@@ -1,0 +1,77 @@
+//! Semantic checking: names, units, rules; produces the SI [`Mechanism`].
+//!
+//! Stage: check. Imports `syntax`, `model`, `source`, `diag`. No I/O: YAML
+//! material libraries named by a file are handed in by a [`LibraryLoader`].
+//!
+//! CONTRACT (used by the solver and the CLI; the front end fills it in):
+//! `check(&SourceFile, &dyn LibraryLoader) -> Result<Checked, Diagnostics>`.
+
+use crate::diag::Diagnostics;
+use crate::model::{Mechanism, Origin};
+use crate::source::{SourceFile, Span};
+
+/// Resolves a material library named in a `.mech` file to its YAML text.
+pub trait LibraryLoader {
+    /// Text of the library `name` as written in the source (a path relative
+    /// to the `.mech` file), or a plain-words error.
+    fn load(&self, name: &str) -> Result<String, String>;
+}
+
+/// A loader that knows no files (only the built-in library is available).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoLibraries;
+
+impl LibraryLoader for NoLibraries {
+    fn load(&self, name: &str) -> Result<String, String> {
+        Err(format!(
+            "no library files are available here (asked for `{name}`)"
+        ))
+    }
+}
+
+/// Source spans of every declaration, to point solver messages at the source.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SpanTable {
+    /// Per link, its declaration.
+    pub links: Vec<Span>,
+    /// Per joint, its declaration.
+    pub joints: Vec<Span>,
+    /// Per load, its declaration.
+    pub loads: Vec<Span>,
+    /// Per probe, its declaration.
+    pub probes: Vec<Span>,
+    /// The `initial` block.
+    pub initial: Option<Span>,
+    /// The `simulate` block.
+    pub simulate: Option<Span>,
+}
+
+impl SpanTable {
+    /// The span of the declaration an entry came from.
+    pub fn span(&self, origin: Origin) -> Option<Span> {
+        match origin {
+            Origin::Link(id) => self.links.get(id.index()).copied(),
+            Origin::Joint(id) => self.joints.get(id.index()).copied(),
+            Origin::Load(i) => self.loads.get(i).copied(),
+            Origin::Probe(i) => self.probes.get(i).copied(),
+            Origin::Initial => self.initial,
+            Origin::Simulate => self.simulate,
+        }
+    }
+}
+
+/// A model that passed every check, with its spans and warnings.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    /// The mechanism in SI.
+    pub model: Mechanism,
+    /// Where each declaration is.
+    pub spans: SpanTable,
+    /// Warnings (the model is usable).
+    pub warnings: Option<Diagnostics>,
+}
+
+/// Parse and check a `.mech` source.
+pub fn check(src: &SourceFile, _libs: &dyn LibraryLoader) -> Result<Checked, Diagnostics> {
+    Err(Diagnostics::new(src, Vec::new()))
+}
