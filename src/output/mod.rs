@@ -1,0 +1,392 @@
+//! Writers of run results: CSV tables ([`table`]), the run summary
+//! ([`summary`]), plots as SVG ([`plot`]) or PNG ([`raster`]).
+//!
+//! Stage: output. Reads a [`SimResult`]; every writer takes an
+//! `impl std::io::Write` and never opens files, reads the clock or prints
+//! (the CLI does).
+
+use crate::sim::SimResult;
+
+pub mod plot;
+pub mod raster;
+pub mod summary;
+pub mod table;
+
+use plot::{Chart, Panel, Series};
+
+/// Names of the energy columns, in the order K, V, W, D.
+pub const ENERGY_COLUMNS: [&str; 4] = [
+    "energy.kinetic",
+    "energy.strain",
+    "energy.work",
+    "energy.dissipated",
+];
+
+/// Index of the column called `name` in [`SimResult::columns`].
+pub fn column_index(res: &SimResult, name: &str) -> Option<usize> {
+    res.columns.iter().position(|c| c.name == name)
+}
+
+/// The values of column `k` over time (NaN where a row is short).
+pub fn column_values(res: &SimResult, k: usize) -> Vec<f64> {
+    res.times
+        .iter()
+        .enumerate()
+        .map(|(i, _)| {
+            res.rows
+                .get(i)
+                .and_then(|r| r.get(k))
+                .copied()
+                .unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
+/// The energy columns over time \[J\].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Energies {
+    /// Kinetic energy K.
+    pub kinetic: Vec<f64>,
+    /// Strain energy V.
+    pub strain: Vec<f64>,
+    /// Work W done by the loads since t = 0.
+    pub work: Vec<f64>,
+    /// Energy D dissipated by damping since t = 0.
+    pub dissipated: Vec<f64>,
+}
+
+impl Energies {
+    /// The four energy columns of `res`, if it has them all.
+    pub fn of(res: &SimResult) -> Option<Energies> {
+        let col = |n: &str| column_index(res, n).map(|k| column_values(res, k));
+        Some(Energies {
+            kinetic: col(ENERGY_COLUMNS[0])?,
+            strain: col(ENERGY_COLUMNS[1])?,
+            work: col(ENERGY_COLUMNS[2])?,
+            dissipated: col(ENERGY_COLUMNS[3])?,
+        })
+    }
+
+    /// The balance K + V − W + D at each time (constant for an exact
+    /// solution).
+    pub fn balance(&self) -> Vec<f64> {
+        (0..self.kinetic.len())
+            .map(|i| self.kinetic[i] + self.strain[i] - self.work[i] + self.dissipated[i])
+            .collect()
+    }
+
+    /// max over t of |K + V − K₀ − V₀ − (W − W₀) + (D − D₀)| divided by
+    /// max(K₀ + V₀, max |W − W₀|). W₀ = D₀ = 0 for the solver's columns;
+    /// subtracting them keeps the measure meaningful for any time origin.
+    /// `None` without rows, or when both scales are zero (or not finite).
+    pub fn balance_error(&self) -> Option<f64> {
+        let n = self.kinetic.len();
+        if n == 0 {
+            return None;
+        }
+        let (k0, v0, w0, d0) = (
+            self.kinetic[0],
+            self.strain[0],
+            self.work[0],
+            self.dissipated[0],
+        );
+        let mut num: f64 = 0.0;
+        let mut wmax: f64 = 0.0;
+        for i in 0..n {
+            let dw = self.work[i] - w0;
+            let e = self.kinetic[i] + self.strain[i] - k0 - v0 - dw + (self.dissipated[i] - d0);
+            if !e.is_finite() || !dw.is_finite() {
+                return None;
+            }
+            num = num.max(e.abs());
+            wmax = wmax.max(dw.abs());
+        }
+        let den = (k0 + v0).max(wmax);
+        (den.is_finite() && den > 0.0).then(|| num / den)
+    }
+}
+
+/// [`Energies::balance_error`] of `res`, if it has energy columns.
+pub fn energy_balance_error(res: &SimResult) -> Option<f64> {
+    Energies::of(res)?.balance_error()
+}
+
+/// What a unit measures, for axis labels.
+fn quantity(unit: &str) -> &'static str {
+    match unit {
+        "m" => "length",
+        "rad" => "angle",
+        "N" => "force",
+        "N*m" => "moment",
+        "J" => "energy",
+        _ => "value",
+    }
+}
+
+/// One chart per probe (columns grouped by the name before the first `.`,
+/// energy columns excluded), one panel per unit. Returns `(probe, chart)`.
+pub fn probe_charts(res: &SimResult) -> Vec<(String, Chart)> {
+    let mut groups: Vec<(String, Vec<usize>)> = Vec::new();
+    for (k, c) in res.columns.iter().enumerate() {
+        if ENERGY_COLUMNS.contains(&c.name.as_str()) {
+            continue;
+        }
+        let probe = c.name.split('.').next().unwrap_or(&c.name).to_string();
+        match groups.iter_mut().find(|g| g.0 == probe) {
+            Some(g) => g.1.push(k),
+            None => groups.push((probe, vec![k])),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(probe, cols)| {
+            let mut panels: Vec<(&str, Panel)> = Vec::new();
+            for k in cols {
+                let unit = res.columns[k].unit;
+                let series = Series {
+                    label: res.columns[k].name.clone(),
+                    x: res.times.clone(),
+                    y: column_values(res, k),
+                    dashed: false,
+                };
+                match panels.iter_mut().find(|p| p.0 == unit) {
+                    Some(p) => p.1.series.push(series),
+                    None => panels.push((
+                        unit,
+                        Panel {
+                            y_label: format!("{} [{unit}]", quantity(unit)),
+                            series: vec![series],
+                        },
+                    )),
+                }
+            }
+            let chart = Chart {
+                title: format!("probe {probe}"),
+                x_label: "t [s]".into(),
+                panels: panels.into_iter().map(|p| p.1).collect(),
+            };
+            (probe, chart)
+        })
+        .collect()
+}
+
+/// Energies over time: K, V, W (and D if any), and the balance K + V − W + D
+/// (dashed), as in the paper's Figs. 6 and 13.
+pub fn energy_chart(res: &SimResult, title: &str) -> Option<Chart> {
+    let e = Energies::of(res)?;
+    let s = |label: &str, y: Vec<f64>, dashed: bool| Series {
+        label: label.into(),
+        x: res.times.clone(),
+        y,
+        dashed,
+    };
+    let balance = e.balance();
+    let mut series = vec![
+        s("kinetic K", e.kinetic, false),
+        s("strain V", e.strain, false),
+        s("work W", e.work, false),
+    ];
+    if e.dissipated.iter().any(|d| *d != 0.0) {
+        series.push(s("dissipated D", e.dissipated, false));
+    }
+    series.push(s("K + V - W + D", balance, true));
+    Some(Chart {
+        title: format!("{title}: energies"),
+        x_label: "t [s]".into(),
+        panels: vec![Panel {
+            y_label: "energy [J]".into(),
+            series,
+        }],
+    })
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::model::*;
+    use crate::sim::{Column, ShapeFrame, SimStats};
+
+    /// A hand-made result: 5 times, a point probe, the energies.
+    pub(crate) fn synthetic() -> SimResult {
+        let times: Vec<f64> = (0..5).map(|i| i as f64 * 0.01).collect();
+        // K, V, W, D chosen so the balance error is known (see below).
+        let k = [0.0, 1.0, 2.0, 1.5, 0.5];
+        let v = [10.0, 8.5, 8.0, 8.6, 9.7];
+        let w = [0.0, 0.0, 1.0, 0.4, 0.3];
+        let d = [0.0, 0.2, 0.5, 0.6, 0.7];
+        let rows = (0..5)
+            .map(|i| {
+                vec![
+                    1.11 - 0.01 * i as f64,
+                    0.4061 * (1.0 - i as f64 / 4.0),
+                    k[i],
+                    v[i],
+                    w[i],
+                    d[i],
+                ]
+            })
+            .collect();
+        let mut columns = vec![
+            Column {
+                name: "tip.x".into(),
+                unit: "m",
+            },
+            Column {
+                name: "tip.y".into(),
+                unit: "m",
+            },
+        ];
+        columns.extend(ENERGY_COLUMNS.iter().map(|n| Column {
+            name: (*n).into(),
+            unit: "J",
+        }));
+        let shapes = [0usize, 2, 4]
+            .iter()
+            .map(|&i| ShapeFrame {
+                t: times[i],
+                links: vec![(0..5)
+                    .map(|j| [j as f64 * 0.25, j as f64 * 0.1 * (1.0 - i as f64 / 4.0)])
+                    .collect()],
+            })
+            .collect();
+        SimResult {
+            columns,
+            times,
+            rows,
+            shapes,
+            found_load: Some(-3.25),
+            stats: SimStats {
+                steps: 4,
+                newton_iterations: 12,
+                max_newton_per_step: 4,
+                residual_evaluations: 40,
+            },
+            failure: None,
+            interrupted: false,
+        }
+    }
+
+    pub(crate) fn mechanism() -> Mechanism {
+        Mechanism {
+            name: "rod".into(),
+            title: None,
+            links: vec![Link {
+                name: "rod".into(),
+                length: 1.0,
+                youngs_modulus: 2e11,
+                shear_modulus: 8e10,
+                density: 7850.0,
+                area: 1e-4,
+                second_moment: 1e-9,
+                shear_factor: 5.0 / 6.0,
+                fidelity: Fidelity {
+                    theory: Theory::Timoshenko,
+                    extensible: true,
+                    rotary_inertia: true,
+                },
+                damping: 0.0,
+                placement: Placement {
+                    start: [0.0, 0.0],
+                    angle: 0.0,
+                },
+                nodes: None,
+                segments: None,
+            }],
+            joints: vec![],
+            loads: vec![],
+            gravity: [0.0, 0.0],
+            initial: Initial::Straight,
+            sim: SimSettings {
+                duration: 0.04,
+                step: 0.01,
+                scheme: Scheme::Newmark { a1: 0.5, a2: 0.5 },
+                nodes: 40,
+                newton_tol: 1e-10,
+                max_iterations: 30,
+            },
+            probes: vec![],
+        }
+    }
+
+    #[test]
+    fn energy_balance_error_on_hand_made_numbers() {
+        // b = K + V − K₀ − V₀ − W + D:
+        //   t0: 0; t1: 1+8.5−10−0+0.2 = −0.3; t2: 2+8−10−1+0.5 = −0.5;
+        //   t3: 1.5+8.6−10−0.4+0.6 = 0.3; t4: 0.5+9.7−10−0.3+0.7 = 0.6.
+        // max |b| = 0.6; scale = max(K₀+V₀ = 10, max|W| = 1) = 10 → 0.06.
+        let e = energy_balance_error(&synthetic()).unwrap();
+        approx::assert_abs_diff_eq!(e, 0.06, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn energy_balance_error_scales_by_work_when_it_dominates() {
+        // Start at rest, unloaded: K₀ + V₀ = 0, so W sets the scale.
+        let mut res = synthetic();
+        let w = [0.0, 2.0, 4.0, 4.0, 4.0];
+        let k = [0.0, 1.0, 2.0, 2.0, 2.0];
+        let v = [0.0, 0.9, 1.9, 2.0, 2.0];
+        for i in 0..5 {
+            res.rows[i][2] = k[i];
+            res.rows[i][3] = v[i];
+            res.rows[i][4] = w[i];
+            res.rows[i][5] = 0.0;
+        }
+        // b = [0, −0.1, −0.1, 0, 0] → 0.1 / 4.
+        let e = energy_balance_error(&res).unwrap();
+        approx::assert_abs_diff_eq!(e, 0.025, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn energy_balance_error_undefined_cases() {
+        let mut res = synthetic();
+        for r in &mut res.rows {
+            r[2..].iter_mut().for_each(|x| *x = 0.0);
+        }
+        assert_eq!(energy_balance_error(&res), None);
+        res.columns.pop();
+        assert_eq!(energy_balance_error(&res), None);
+        let mut empty = synthetic();
+        empty.times.clear();
+        empty.rows.clear();
+        assert_eq!(energy_balance_error(&empty), None);
+    }
+
+    #[test]
+    fn charts_group_probes_and_units() {
+        let mut res = synthetic();
+        res.columns.insert(
+            2,
+            Column {
+                name: "tip.angle".into(),
+                unit: "rad",
+            },
+        );
+        for r in &mut res.rows {
+            r.insert(2, 0.1);
+        }
+        let charts = probe_charts(&res);
+        assert_eq!(charts.len(), 1);
+        assert_eq!(charts[0].0, "tip");
+        let panels = &charts[0].1.panels;
+        assert_eq!(panels.len(), 2);
+        assert_eq!(panels[0].series.len(), 2);
+        assert_eq!(panels[0].y_label, "length [m]");
+        assert_eq!(panels[1].y_label, "angle [rad]");
+        let energy = energy_chart(&res, "rod").unwrap();
+        let labels: Vec<&str> = energy.panels[0]
+            .series
+            .iter()
+            .map(|s| s.label.as_str())
+            .collect();
+        assert_eq!(
+            labels,
+            [
+                "kinetic K",
+                "strain V",
+                "work W",
+                "dissipated D",
+                "K + V - W + D"
+            ]
+        );
+    }
+}

@@ -1,0 +1,117 @@
+//! CSV tables: `timeseries.csv` (`t,<columns…>`) and `shapes.csv`
+//! (`t,link,i,x,y`). Numbers are SI, written in Rust's shortest round-trip
+//! form (`{:?}`: `0.1`, `1.0`, `1e-12`), so reading them back gives the same
+//! `f64`.
+
+use crate::sim::SimResult;
+use std::io::{self, Write};
+
+/// A CSV field, quoted when it holds `,`, `"` or a line break (RFC 4180).
+pub fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// A number in shortest round-trip form.
+pub fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// Write the time series: header `t,<column names>`, one row per recorded
+/// time. Missing values of a short row are left empty.
+pub fn write_timeseries(w: &mut impl Write, res: &SimResult) -> io::Result<()> {
+    write!(w, "t")?;
+    for c in &res.columns {
+        write!(w, ",{}", field(&c.name))?;
+    }
+    writeln!(w)?;
+    for (i, t) in res.times.iter().enumerate() {
+        write!(w, "{}", num(*t))?;
+        let row = res.rows.get(i).map(Vec::as_slice).unwrap_or(&[]);
+        for k in 0..res.columns.len() {
+            match row.get(k) {
+                Some(v) => write!(w, ",{}", num(*v))?,
+                None => write!(w, ",")?,
+            }
+        }
+        writeln!(w)?;
+    }
+    Ok(())
+}
+
+/// Write the recorded shapes: header `t,link,i,x,y`; `link` is the link's
+/// name (`link_names[k]` for the k-th link of a frame, else its index), `i`
+/// the point index from the link's start (0) to its end.
+pub fn write_shapes(w: &mut impl Write, res: &SimResult, link_names: &[String]) -> io::Result<()> {
+    writeln!(w, "t,link,i,x,y")?;
+    for frame in &res.shapes {
+        let t = num(frame.t);
+        for (k, pts) in frame.links.iter().enumerate() {
+            let name = link_names
+                .get(k)
+                .map_or_else(|| k.to_string(), |n| field(n));
+            for (i, p) in pts.iter().enumerate() {
+                writeln!(w, "{t},{name},{i},{},{}", num(p[0]), num(p[1]))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::tests::synthetic;
+
+    #[test]
+    fn timeseries_header_and_rows_round_trip() {
+        let res = synthetic();
+        let mut buf = Vec::new();
+        write_timeseries(&mut buf, &res).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(
+            lines.next().unwrap(),
+            "t,tip.x,tip.y,energy.kinetic,energy.strain,energy.work,energy.dissipated"
+        );
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(rows.len(), res.times.len());
+        for (i, r) in rows.iter().enumerate() {
+            // Exact: shortest round-trip formatting parses back bit for bit.
+            assert_eq!(r[0].to_bits(), res.times[i].to_bits());
+            for (a, b) in r[1..].iter().zip(&res.rows[i]) {
+                assert_eq!(a.to_bits(), b.to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn numbers_are_shortest_and_exponents_for_tiny_values() {
+        assert_eq!(num(0.1), "0.1");
+        assert_eq!(num(1e-12), "1e-12");
+        assert_eq!(num(2.0), "2.0");
+        assert_eq!(field("a,b"), "\"a,b\"");
+        assert_eq!(field("q\"x"), "\"q\"\"x\"");
+    }
+
+    #[test]
+    fn shapes_rows() {
+        let res = synthetic();
+        let mut buf = Vec::new();
+        write_shapes(&mut buf, &res, &["rod".to_string()]).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "t,link,i,x,y");
+        let points: usize = res.shapes.iter().map(|f| f.links[0].len()).sum();
+        assert_eq!(lines.len(), 1 + points);
+        assert_eq!(lines[1], "0.0,rod,0,0.0,0.0");
+        let cells: Vec<&str> = lines[2].split(',').collect();
+        assert_eq!(cells[1], "rod");
+        assert_eq!(cells[2], "1");
+    }
+}
