@@ -1,19 +1,628 @@
-//! `cmech run`.
+//! `cmech run`: check a `.mech` file, apply command-line overrides, simulate,
+//! and write the results into a folder.
+//!
+//! Files (names are a contract): `timeseries.csv`, `shapes.csv`,
+//! `summary.json` (or `summary.yaml`), `probe_<name>.svg` per probe,
+//! `energy.svg`, `snapshots.svg`, `motion.svg` (SMIL animation), and with
+//! `--png` also a `.png` of every static plot. Results computed before a
+//! solver failure or Ctrl-C are always written.
+//!
+//! This is the only module of `cmech run` that touches the file system.
 
-use clap::Args;
-use std::path::PathBuf;
+use crate::cli::FsLoader;
+use clap::{Args, ValueEnum};
+use cmech::model::{Mechanism, Origin, Scheme};
+use cmech::output::summary::{self, Overrides, Summary};
+use cmech::output::{energy_chart, plot, probe_charts, raster, table};
+use cmech::sim::{self, Observer, RunOptions, SimResult};
+use cmech::{Checked, SourceFile};
+use indicatif::{ProgressBar, ProgressStyle};
+use miette::{Diagnostic, LabeledSpan, NamedSource, SourceSpan};
+use std::fs::File;
+use std::io::{self, BufWriter, IsTerminal, Write};
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Format of the run summary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum SummaryFormat {
+    /// `summary.json`.
+    Json,
+    /// `summary.yaml`.
+    Yaml,
+}
 
 /// Arguments of `cmech run`.
 #[derive(Debug, Args)]
 pub(crate) struct RunArgs {
-    /// The `.mech` file(s).
-    #[arg(required = true)]
-    pub(crate) files: Vec<PathBuf>,
+    /// The `.mech` file.
+    pub(crate) file: PathBuf,
+    /// Output folder [default: out/<file stem>/].
+    #[arg(short = 'o', long = "out", value_name = "DIR")]
+    pub(crate) out: Option<PathBuf>,
+    /// Simulated duration, overriding the file's `duration`.
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+    pub(crate) duration: Option<f64>,
+    /// Time step, overriding the file's `step`.
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+    pub(crate) dt: Option<f64>,
+    /// Spatial intervals of every link (overrides the file's `nodes`,
+    /// including per-link settings).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) nodes: Option<u32>,
+    /// Time integration scheme: `newmark:A1,A2` (paper's a1 = γ, a2 = 2β;
+    /// `newmark` alone is 1/2,1/2) or `gen-alpha:RHO` (ρ∞ in [0, 1]).
+    #[arg(long, value_name = "SCHEME", value_parser = parse_scheme)]
+    pub(crate) scheme: Option<Scheme>,
+    /// Newton iteration limit per step, overriding the file's.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) max_iterations: Option<u32>,
+    /// Record link shapes every K steps [default: about 200 frames in all].
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
+    pub(crate) shapes_every: Option<u64>,
+    /// Also write every static plot as PNG.
+    #[arg(long)]
+    pub(crate) png: bool,
+    /// Format of the run summary.
+    #[arg(long, value_enum, default_value_t = SummaryFormat::Json)]
+    pub(crate) summary_format: SummaryFormat,
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .trim_end_matches('s')
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "`{s}` must be a positive, finite number of seconds"
+        ))
+    }
+}
+
+/// Parse `newmark[:A1,A2]` or `gen-alpha:RHO` (also `generalized-alpha`).
+pub(crate) fn parse_scheme(s: &str) -> Result<Scheme, String> {
+    let (name, params) = match s.split_once(':') {
+        Some((n, p)) => (n.trim(), Some(p)),
+        None => (s.trim(), None),
+    };
+    let nums = |p: &str| -> Result<Vec<f64>, String> {
+        p.split(',')
+            .map(|x| {
+                let x = x.trim();
+                let v = match x.split_once('/') {
+                    Some((a, b)) => a
+                        .trim()
+                        .parse::<f64>()
+                        .ok()
+                        .zip(b.trim().parse::<f64>().ok())
+                        .map(|(a, b)| a / b),
+                    None => x.parse().ok(),
+                };
+                v.filter(|v: &f64| v.is_finite())
+                    .ok_or_else(|| format!("`{x}` is not a number"))
+            })
+            .collect()
+    };
+    match (name.to_ascii_lowercase().as_str(), params) {
+        ("newmark", None) => Ok(Scheme::Newmark { a1: 0.5, a2: 0.5 }),
+        ("newmark", Some(p)) => match *nums(p)?.as_slice() {
+            [a1, a2] if a1 > 0.0 && a2 > 0.0 => Ok(Scheme::Newmark { a1, a2 }),
+            [_, _] => Err("Newmark's a1 and a2 must be positive".into()),
+            _ => Err("write `newmark:A1,A2`, e.g. `newmark:0.5,0.5`".into()),
+        },
+        ("gen-alpha" | "generalized-alpha" | "genalpha", Some(p)) => match *nums(p)?.as_slice() {
+            [rho] if (0.0..=1.0).contains(&rho) => Ok(Scheme::GeneralizedAlpha { rho_inf: rho }),
+            [_] => Err("ρ∞ of gen-alpha must lie in [0, 1]".into()),
+            _ => Err("write `gen-alpha:RHO`, e.g. `gen-alpha:0.8`".into()),
+        },
+        ("gen-alpha" | "generalized-alpha" | "genalpha", None) => {
+            Err("give ρ∞: `gen-alpha:RHO`, e.g. `gen-alpha:0.8`".into())
+        }
+        _ => Err(format!(
+            "unknown scheme `{name}`; use `newmark:A1,A2` or `gen-alpha:RHO`"
+        )),
+    }
+}
+
+/// Apply the command-line overrides to the checked model; returns what was
+/// overridden, for the summary.
+pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
+    if let Some(d) = a.duration {
+        m.sim.duration = d;
+    }
+    if let Some(dt) = a.dt {
+        m.sim.step = dt;
+    }
+    if let Some(n) = a.nodes {
+        m.sim.nodes = n;
+        for l in &mut m.links {
+            l.nodes = Some(n);
+        }
+    }
+    if let Some(s) = a.scheme {
+        m.sim.scheme = s;
+    }
+    if let Some(k) = a.max_iterations {
+        m.sim.max_iterations = k;
+    }
+    Overrides {
+        duration_s: a.duration,
+        step_s: a.dt,
+        nodes: a.nodes,
+        scheme: a.scheme.map(Into::into),
+        max_iterations: a.max_iterations,
+        shapes_every: a.shapes_every.map(|k| k as usize),
+    }
+}
+
+/// Steps between recorded shapes: about 200 frames over the run.
+fn auto_shapes_every(sim: &cmech::model::SimSettings) -> usize {
+    let steps = (sim.duration / sim.step).ceil();
+    if steps.is_finite() && steps > 0.0 {
+        ((steps / 200.0).ceil() as usize).max(1)
+    } else {
+        1
+    }
+}
+
+/// Progress on a terminal, and the Ctrl-C flag.
+struct Progress {
+    bar: Option<ProgressBar>,
+    stop: Arc<AtomicBool>,
+}
+
+impl Progress {
+    fn new(stop: Arc<AtomicBool>) -> Self {
+        let bar = io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new(0);
+            let style = ProgressStyle::with_template(
+                "{spinner} {msg} [{bar:30}] {pos}/{len} steps, {per_sec}, ETA {eta}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> ");
+            bar.set_style(style);
+            bar
+        });
+        Progress { bar, stop }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn on_step(&mut self, step: usize, total: usize, t: f64) -> ControlFlow<()> {
+        if let Some(bar) = &self.bar {
+            if bar.length() != Some(total as u64) {
+                bar.set_length(total as u64);
+            }
+            bar.set_position(step as u64);
+            bar.set_message(format!("t = {t:.4} s"));
+        }
+        if self.stop.load(Ordering::Relaxed) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+}
+
+/// The solver stopped at a step it could not solve.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+#[error("{message}")]
+#[diagnostic(code(cmech::run::solver_failed))]
+struct SolverFailed {
+    message: String,
+    #[source_code]
+    src: NamedSource<Arc<str>>,
+    #[label("{label}")]
+    at: Option<SourceSpan>,
+    label: String,
+    #[help]
+    help: Option<String>,
+}
+
+/// The mechanism could not be set up for solving.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+#[error("{message}")]
+#[diagnostic(code(cmech::run::setup))]
+struct SetupFailed {
+    message: String,
+    #[source_code]
+    src: NamedSource<Arc<str>>,
+    #[label(collection)]
+    spans: Vec<LabeledSpan>,
+    #[help]
+    help: Option<String>,
+}
+
+fn report(d: impl Diagnostic + Send + Sync + 'static) {
+    eprintln!("{:?}", miette::Report::new(d));
+}
+
+fn named(src: &SourceFile) -> NamedSource<Arc<str>> {
+    NamedSource::new(src.name.clone(), src.text.clone())
+}
+
+/// 1-based line and column of byte `offset` in `text`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+fn origin_words(m: &Mechanism, o: Origin) -> String {
+    match o {
+        Origin::Link(id) => m
+            .links
+            .get(id.index())
+            .map_or("a link".into(), |l| format!("link `{}`", l.name)),
+        Origin::Joint(id) => m
+            .joints
+            .get(id.index())
+            .map_or("a joint".into(), |j| format!("joint `{}`", j.name)),
+        Origin::Load(i) => format!("load #{}", i + 1),
+        Origin::Probe(i) => m
+            .probes
+            .get(i)
+            .map_or("a probe".into(), |p| format!("probe `{}`", p.name)),
+        Origin::Initial => "the `initial` block".into(),
+        Origin::Simulate => "the `simulate` block".into(),
+    }
+}
+
+/// An output file could not be written.
+struct WriteError {
+    path: PathBuf,
+    err: io::Error,
+}
+
+/// Writes the result files into one folder, remembering their names.
+struct OutDir {
+    dir: PathBuf,
+    files: Vec<String>,
+}
+
+impl OutDir {
+    fn write(
+        &mut self,
+        name: &str,
+        f: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
+    ) -> Result<(), WriteError> {
+        let path = self.dir.join(name);
+        let result = File::create(&path).and_then(|file| {
+            let mut w = BufWriter::new(file);
+            f(&mut w)?;
+            w.flush()
+        });
+        result.map_err(|err| WriteError { path, err })?;
+        self.files.push(name.to_string());
+        Ok(())
+    }
+}
+
+fn file_safe(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// PNG pixels per SVG pixel (the bitmap font reads best at 2).
+const PNG_SCALE: f32 = 2.0;
+/// Snapshots drawn in `snapshots.svg`.
+const SNAPSHOTS: usize = 8;
+/// Frames of `motion.svg`.
+const MOTION_FRAMES: usize = 240;
+
+fn write_all(
+    out: &mut OutDir,
+    res: &SimResult,
+    mech: &Mechanism,
+    png: bool,
+    format: SummaryFormat,
+    mut summary: Summary,
+) -> Result<(), WriteError> {
+    out.write("timeseries.csv", |w| table::write_timeseries(w, res))?;
+    let names: Vec<String> = mech.links.iter().map(|l| l.name.clone()).collect();
+    out.write("shapes.csv", |w| table::write_shapes(w, res, &names))?;
+    let title = mech.title.clone().unwrap_or_else(|| mech.name.clone());
+    let mut scenes = Vec::new();
+    for (probe, chart) in probe_charts(res) {
+        let mut chart = chart;
+        chart.title = format!("{title}: {}", chart.title);
+        scenes.push((
+            format!("probe_{}", file_safe(&probe)),
+            plot::line_chart(&chart),
+        ));
+    }
+    if let Some(chart) = energy_chart(res, &title) {
+        scenes.push(("energy".to_string(), plot::line_chart(&chart)));
+    }
+    if !res.shapes.is_empty() {
+        let scene = plot::snapshots(&res.shapes, SNAPSHOTS, &format!("{title}: snapshots"));
+        scenes.push(("snapshots".to_string(), scene));
+    }
+    for (stem, scene) in &scenes {
+        out.write(&format!("{stem}.svg"), |w| plot::write_svg(w, scene))?;
+        if png {
+            out.write(&format!("{stem}.png"), |w| {
+                raster::write_png(w, scene, PNG_SCALE)
+            })?;
+        }
+    }
+    if !res.shapes.is_empty() {
+        out.write("motion.svg", |w| {
+            plot::write_motion_svg(w, &res.shapes, &title, MOTION_FRAMES)
+        })?;
+    }
+    let name = match format {
+        SummaryFormat::Json => "summary.json",
+        SummaryFormat::Yaml => "summary.yaml",
+    };
+    summary.files = out.files.clone();
+    summary.files.push(name.to_string());
+    out.write(name, |w| match format {
+        SummaryFormat::Json => summary::write_json(w, &summary),
+        SummaryFormat::Yaml => summary::write_yaml(w, &summary),
+    })
 }
 
 /// Run the subcommand.
-pub(crate) fn execute(_args: &RunArgs) -> ExitCode {
-    eprintln!("cmech run: not implemented yet");
-    ExitCode::from(2)
+pub(crate) fn execute(args: &RunArgs) -> ExitCode {
+    let path = &args.file;
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read `{}`: {e}", path.display());
+            return ExitCode::from(2);
+        }
+    };
+    let src = SourceFile::new(path.display().to_string(), text);
+    let Checked {
+        model: mut mech,
+        spans,
+        warnings,
+    } = match cmech::check(&src, &FsLoader::for_file(path)) {
+        Ok(c) => c,
+        Err(diags) => {
+            if diags.items.is_empty() {
+                eprintln!("error: `{}` could not be checked", src.name);
+            } else {
+                report(diags);
+            }
+            return ExitCode::from(1);
+        }
+    };
+    if let Some(w) = warnings {
+        if !w.items.is_empty() {
+            report(w);
+        }
+    }
+    let overrides = apply_overrides(&mut mech, args);
+
+    let dir = match &args.out {
+        Some(d) => d.clone(),
+        None => {
+            let stem = path
+                .file_stem()
+                .map_or_else(|| "run".to_string(), |s| s.to_string_lossy().into_owned());
+            Path::new("out").join(stem)
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("error: cannot create `{}`: {e}", dir.display());
+        return ExitCode::from(2);
+    }
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C quits at once.
+        let installed = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+        if let Err(e) = installed {
+            eprintln!("warning: Ctrl-C will not save partial results ({e})");
+        }
+    }
+    let opts = RunOptions {
+        shapes_every: Some(
+            args.shapes_every
+                .map_or_else(|| auto_shapes_every(&mech.sim), |k| k as usize),
+        ),
+    };
+    let mut progress = Progress::new(stop.clone());
+    let started = Instant::now();
+    let outcome = sim::run(&mech, &opts, &mut progress);
+    let wall = started.elapsed().as_secs_f64();
+    progress.finish();
+
+    let res = match outcome {
+        Ok(res) => res,
+        Err(e) => {
+            let spans = e
+                .origins
+                .iter()
+                .filter_map(|&o| {
+                    spans
+                        .span(o)
+                        .map(|s| LabeledSpan::new_with_span(Some(origin_words(&mech, o)), s))
+                })
+                .collect();
+            report(SetupFailed {
+                message: format!("cannot set up `{}` for solving: {}", mech.name, e.message),
+                src: named(&src),
+                spans,
+                help: (!e.hint.is_empty()).then(|| e.hint.clone()),
+            });
+            return ExitCode::from(1);
+        }
+    };
+
+    let failure_span = res
+        .failure
+        .as_ref()
+        .and_then(|f| f.origin)
+        .and_then(|o| spans.span(o));
+    let location = failure_span.map(|s| {
+        let (l, c) = line_col(&src.text, s.offset());
+        format!("{}:{l}:{c}", src.name)
+    });
+    let summary = Summary::new(&res, &mech, &src.name, overrides, wall, location);
+    let balance = summary.energy_balance_error;
+    let mut out = OutDir {
+        dir: dir.clone(),
+        files: Vec::new(),
+    };
+    if let Err(WriteError { path, err }) = write_all(
+        &mut out,
+        &res,
+        &mech,
+        args.png,
+        args.summary_format,
+        summary,
+    ) {
+        eprintln!("error: cannot write `{}`: {err}", path.display());
+        return ExitCode::from(2);
+    }
+
+    let t_end = res.times.last().copied().unwrap_or(0.0);
+    let balance = balance.map_or("n/a".to_string(), |e| format!("{e:.2e}"));
+    eprintln!(
+        "wrote {} files to {} ({} steps to t = {t_end} s in {wall:.2} s; energy balance error {balance})",
+        out.files.len(),
+        dir.display(),
+        res.stats.steps,
+    );
+
+    if let Some(f) = &res.failure {
+        let worst = f.worst_residual.as_deref();
+        let mut message = format!(
+            "the solver failed at t = {} s (step {}): {}",
+            f.t, f.step, f.reason
+        );
+        if let Some(w) = worst {
+            message.push_str(&format!("; largest residual: {w}"));
+        }
+        let label = match (worst, f.origin) {
+            (Some(w), _) => format!(
+                "largest residual `{w}` (scaled |r| = {:.3e})",
+                f.residual_norm
+            ),
+            (None, Some(o)) => format!(
+                "{} (scaled |r| = {:.3e})",
+                origin_words(&mech, o),
+                f.residual_norm
+            ),
+            (None, None) => String::new(),
+        };
+        let mut help = f.hint.clone();
+        if help.is_empty() {
+            help = "try a smaller --dt, more --nodes, or a dissipative scheme (--scheme gen-alpha:0.8)".into();
+        }
+        help.push_str(&format!(
+            "\nresults up to t = {t_end} s were written to {}",
+            dir.display()
+        ));
+        report(SolverFailed {
+            message,
+            src: named(&src),
+            at: failure_span,
+            label,
+            help: Some(help),
+        });
+        return ExitCode::from(3);
+    }
+    if res.interrupted || stop.load(Ordering::Relaxed) {
+        eprintln!("interrupted at t = {t_end} s; partial results were written");
+        return ExitCode::from(130);
+    }
+    ExitCode::SUCCESS
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schemes_parse() {
+        assert_eq!(
+            parse_scheme("newmark:0.5,0.5"),
+            Ok(Scheme::Newmark { a1: 0.5, a2: 0.5 })
+        );
+        assert_eq!(
+            parse_scheme("newmark:1/2, 1/2"),
+            Ok(Scheme::Newmark { a1: 0.5, a2: 0.5 })
+        );
+        assert_eq!(
+            parse_scheme("newmark"),
+            Ok(Scheme::Newmark { a1: 0.5, a2: 0.5 })
+        );
+        assert_eq!(
+            parse_scheme("gen-alpha:0.8"),
+            Ok(Scheme::GeneralizedAlpha { rho_inf: 0.8 })
+        );
+        assert!(parse_scheme("gen-alpha:1.5").is_err());
+        assert!(parse_scheme("gen-alpha").is_err());
+        assert!(parse_scheme("newmark:0.5").is_err());
+        assert!(parse_scheme("euler").is_err());
+        assert!(parse_scheme("newmark:x,1").is_err());
+    }
+
+    #[test]
+    fn seconds_parse() {
+        assert_eq!(positive_seconds("0.01"), Ok(0.01));
+        assert_eq!(positive_seconds("2 s"), Ok(2.0));
+        assert!(positive_seconds("0").is_err());
+        assert!(positive_seconds("-1").is_err());
+        assert!(positive_seconds("inf").is_err());
+    }
+
+    #[test]
+    fn line_and_column() {
+        let t = "ab\ncd\nef";
+        assert_eq!(line_col(t, 0), (1, 1));
+        assert_eq!(line_col(t, 4), (2, 2));
+        assert_eq!(line_col(t, 100), (3, 3));
+    }
+
+    #[test]
+    fn about_200_frames() {
+        let mut s = cmech::model::SimSettings {
+            duration: 2.0,
+            step: 0.001,
+            scheme: Scheme::Newmark { a1: 0.5, a2: 0.5 },
+            nodes: 40,
+            newton_tol: 1e-10,
+            max_iterations: 30,
+        };
+        assert_eq!(auto_shapes_every(&s), 10);
+        s.step = 0.05;
+        assert_eq!(auto_shapes_every(&s), 1);
+    }
 }
