@@ -288,6 +288,54 @@ fn origin_words(m: &Mechanism, o: Origin) -> String {
     }
 }
 
+/// The miette report of a solver failure: time, step, reason, the largest
+/// residual labelled at its declaration, and what to try.
+fn failure_report(
+    f: &sim::SimFailure,
+    mech: &Mechanism,
+    src: &SourceFile,
+    span: Option<SourceSpan>,
+    t_end: f64,
+    dir: &Path,
+) -> SolverFailed {
+    let worst = f.worst_residual.as_deref();
+    let mut message = format!(
+        "the solver failed at t = {} s (step {}): {}",
+        f.t, f.step, f.reason
+    );
+    if let Some(w) = worst {
+        message.push_str(&format!("; largest residual: {w}"));
+    }
+    let label = match (worst, f.origin) {
+        (Some(w), _) => format!(
+            "largest residual `{w}` (scaled |r| = {:.3e})",
+            f.residual_norm
+        ),
+        (None, Some(o)) => format!(
+            "{} (scaled |r| = {:.3e})",
+            origin_words(mech, o),
+            f.residual_norm
+        ),
+        (None, None) => String::new(),
+    };
+    let mut help = f.hint.clone();
+    if help.is_empty() {
+        help = "try a smaller --dt, more --nodes, or a dissipative scheme (--scheme gen-alpha:0.8)"
+            .into();
+    }
+    help.push_str(&format!(
+        "\nresults up to t = {t_end} s were written to {}",
+        dir.display()
+    ));
+    SolverFailed {
+        message,
+        src: named(src),
+        at: span,
+        label,
+        help: Some(help),
+    }
+}
+
 /// An output file could not be written.
 struct WriteError {
     path: PathBuf,
@@ -521,41 +569,7 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     );
 
     if let Some(f) = &res.failure {
-        let worst = f.worst_residual.as_deref();
-        let mut message = format!(
-            "the solver failed at t = {} s (step {}): {}",
-            f.t, f.step, f.reason
-        );
-        if let Some(w) = worst {
-            message.push_str(&format!("; largest residual: {w}"));
-        }
-        let label = match (worst, f.origin) {
-            (Some(w), _) => format!(
-                "largest residual `{w}` (scaled |r| = {:.3e})",
-                f.residual_norm
-            ),
-            (None, Some(o)) => format!(
-                "{} (scaled |r| = {:.3e})",
-                origin_words(&mech, o),
-                f.residual_norm
-            ),
-            (None, None) => String::new(),
-        };
-        let mut help = f.hint.clone();
-        if help.is_empty() {
-            help = "try a smaller --dt, more --nodes, or a dissipative scheme (--scheme gen-alpha:0.8)".into();
-        }
-        help.push_str(&format!(
-            "\nresults up to t = {t_end} s were written to {}",
-            dir.display()
-        ));
-        report(SolverFailed {
-            message,
-            src: named(&src),
-            at: failure_span,
-            label,
-            help: Some(help),
-        });
+        report(failure_report(f, &mech, &src, failure_span, t_end, &dir));
         return ExitCode::from(3);
     }
     if res.interrupted || stop.load(Ordering::Relaxed) {
@@ -624,5 +638,164 @@ mod tests {
         assert_eq!(auto_shapes_every(&s), 10);
         s.step = 0.05;
         assert_eq!(auto_shapes_every(&s), 1);
+    }
+
+    fn mechanism() -> Mechanism {
+        let json = r#"{
+            "name": "rod", "title": "Test rod",
+            "links": [{
+                "name": "rod", "length": 1.0, "youngs_modulus": 2e11,
+                "shear_modulus": 8e10, "density": 7850.0, "area": 1e-4,
+                "second_moment": 1e-9, "shear_factor": 0.8333,
+                "fidelity": {"theory": "Timoshenko", "extensible": true, "rotary_inertia": true},
+                "damping": 0.0, "placement": {"start": [0.0, 0.0], "angle": 0.0},
+                "nodes": null, "segments": null
+            }],
+            "joints": [], "loads": [], "gravity": [0.0, 0.0],
+            "initial": "Straight",
+            "sim": {
+                "duration": 0.02, "step": 0.01, "scheme": {"Newmark": {"a1": 0.5, "a2": 0.5}},
+                "nodes": 4, "newton_tol": 1e-10, "max_iterations": 30
+            },
+            "probes": []
+        }"#;
+        serde_json::from_str(json).unwrap()
+    }
+
+    fn result() -> SimResult {
+        use cmech::sim::{Column, ShapeFrame, SimFailure, SimStats};
+        let cols = [
+            "tip.x",
+            "tip.y",
+            "energy.kinetic",
+            "energy.strain",
+            "energy.work",
+            "energy.dissipated",
+        ];
+        let frame = |t: f64, y: f64| ShapeFrame {
+            t,
+            links: vec![vec![[0.0, 0.0], [0.5, y / 2.0], [1.0, y]]],
+        };
+        SimResult {
+            columns: cols
+                .iter()
+                .map(|n| Column {
+                    name: (*n).into(),
+                    unit: if n.starts_with("energy") { "J" } else { "m" },
+                })
+                .collect(),
+            times: vec![0.0, 0.01],
+            rows: vec![
+                vec![1.0, 0.1, 0.0, 1.0, 0.0, 0.0],
+                vec![0.99, 0.05, 0.5, 0.5, 0.0, 0.0],
+            ],
+            shapes: vec![frame(0.0, 0.1), frame(0.01, 0.05)],
+            found_load: None,
+            stats: SimStats {
+                steps: 1,
+                newton_iterations: 3,
+                max_newton_per_step: 3,
+                residual_evaluations: 9,
+            },
+            failure: Some(SimFailure {
+                t: 0.02,
+                step: 2,
+                reason: "Newton did not converge within the iteration limit".into(),
+                iterations: 30,
+                residual_norm: 0.5,
+                worst_residual: Some("link rod: moment balance".into()),
+                origin: None,
+                hint: "try a smaller step".into(),
+            }),
+            interrupted: false,
+        }
+    }
+
+    #[test]
+    fn writes_every_file_of_a_partial_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let mech = mechanism();
+        let res = result();
+        let summary = Summary::new(&res, &mech, "rod.mech", Overrides::default(), 0.1, None);
+        let mut out = OutDir {
+            dir: dir.path().to_path_buf(),
+            files: Vec::new(),
+        };
+        assert!(write_all(&mut out, &res, &mech, true, SummaryFormat::Yaml, summary).is_ok());
+        let want = [
+            "timeseries.csv",
+            "shapes.csv",
+            "probe_tip.svg",
+            "probe_tip.png",
+            "energy.svg",
+            "energy.png",
+            "snapshots.svg",
+            "snapshots.png",
+            "motion.svg",
+            "summary.yaml",
+        ];
+        assert_eq!(out.files, want);
+        for f in want {
+            assert!(dir.path().join(f).is_file(), "{f}");
+        }
+        let csv = std::fs::read_to_string(dir.path().join("timeseries.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 3);
+        let yaml = std::fs::read_to_string(dir.path().join("summary.yaml")).unwrap();
+        let v: serde_json::Value = serde_saphyr::from_str(&yaml).unwrap();
+        assert_eq!(v["status"], "failed");
+        assert_eq!(v["failure"]["step"], 2);
+        assert_eq!(v["files"].as_array().unwrap().len(), want.len());
+    }
+
+    #[test]
+    fn overrides_reach_the_model() {
+        let mut m = mechanism();
+        let args = RunArgs {
+            file: "x.mech".into(),
+            out: None,
+            duration: Some(0.5),
+            dt: Some(1e-3),
+            nodes: Some(12),
+            scheme: Some(Scheme::GeneralizedAlpha { rho_inf: 0.8 }),
+            max_iterations: Some(5),
+            shapes_every: None,
+            png: false,
+            summary_format: SummaryFormat::Json,
+        };
+        let o = apply_overrides(&mut m, &args);
+        assert_eq!(m.sim.duration.to_bits(), 0.5f64.to_bits());
+        assert_eq!(m.sim.step.to_bits(), 1e-3f64.to_bits());
+        assert_eq!(m.sim.nodes, 12);
+        assert_eq!(m.links[0].nodes, Some(12));
+        assert_eq!(m.sim.scheme, Scheme::GeneralizedAlpha { rho_inf: 0.8 });
+        assert_eq!(m.sim.max_iterations, 5);
+        assert_eq!(o.nodes, Some(12));
+        assert_eq!(o.duration_s, Some(0.5));
+    }
+
+    #[test]
+    fn failure_report_names_time_step_residual_span_and_hint() {
+        let text = "mechanism rod\nlink rod { length = 1 m }\n";
+        let src = SourceFile::new("rod.mech", text);
+        let mech = mechanism();
+        let f = result().failure.unwrap();
+        let span: SourceSpan = (14..39).into();
+        let d = failure_report(&f, &mech, &src, Some(span), 0.01, Path::new("out/rod"));
+        let mut out = String::new();
+        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+            .with_width(200)
+            .render_report(&mut out, &d)
+            .unwrap();
+        for want in [
+            "t = 0.02 s",
+            "step 2",
+            "link rod: moment balance",
+            "link rod { length = 1 m }",
+            "rod.mech:2:1",
+            "try a smaller step",
+            "results up to t = 0.01 s were written to out/rod",
+        ] {
+            assert!(out.contains(want), "missing `{want}` in\n{out}");
+        }
     }
 }
