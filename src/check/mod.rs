@@ -6,6 +6,9 @@
 //! CONTRACT (used by the solver and the CLI; the front end fills it in):
 //! `check(&SourceFile, &dyn LibraryLoader) -> Result<Checked, Diagnostics>`.
 
+pub mod materials;
+pub mod units;
+
 use crate::diag::Diagnostics;
 use crate::model::{Mechanism, Origin};
 use crate::source::{SourceFile, Span};
