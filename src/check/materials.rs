@@ -217,38 +217,96 @@ pub fn parse_library(text: &str) -> Result<Vec<MaterialSpec>, LibraryError> {
     {
         return Ok(Vec::new());
     }
-    let raw: RawLibrary = serde_saphyr::from_str(text).map_err(yaml_error)?;
+    let raw: RawLibrary = serde_saphyr::from_str(text).map_err(|e| yaml_error(text, e))?;
     let mut out = Vec::with_capacity(raw.0.len());
     for (key, entry) in raw.0 {
-        out.push(convert(key, entry)?);
+        out.push(convert(text, key, entry)?);
     }
     Ok(out)
 }
 
-fn yaml_error(err: serde_saphyr::Error) -> LibraryError {
-    let loc = err.location();
-    let (offset, len) = loc
-        .and_then(|l| {
-            let s = l.span();
-            Some((usize::try_from(s.byte_offset()?).ok()?, s.byte_len()))
-        })
-        .map_or((None, 0), |(o, n)| {
-            (
-                Some(o),
-                n.and_then(|n| usize::try_from(n).ok()).unwrap_or(0),
-            )
-        });
-    let message = plain_message(&err);
+/// Byte offset and length of a saphyr span in `text`: its byte info when
+/// present, else its character offset converted to bytes.
+fn byte_range(text: &str, span: serde_saphyr::Span) -> Option<(usize, usize)> {
+    if let (Some(o), Some(n)) = (span.byte_offset(), span.byte_len()) {
+        let o = usize::try_from(o).ok()?;
+        let n = usize::try_from(n).ok()?;
+        if o.checked_add(n)? <= text.len() && text.is_char_boundary(o) {
+            return Some((o, n));
+        }
+    }
+    let chars = usize::try_from(span.offset()).ok()?;
+    let len = usize::try_from(span.len()).ok()?;
+    let mut it = text
+        .char_indices()
+        .map(|(i, _)| i)
+        .chain(std::iter::once(text.len()));
+    let start = it.nth(chars)?;
+    let end = if len == 0 {
+        start
+    } else {
+        it.nth(len - 1).unwrap_or(text.len())
+    };
+    Some((start, end - start))
+}
+
+const FIELDS: &[&str] = &["E", "G", "nu", "rho", "source", "note"];
+
+fn yaml_error(text: &str, err: serde_saphyr::Error) -> LibraryError {
+    let (offset, len) = err
+        .location()
+        .and_then(|l| byte_range(text, l.span()))
+        .map_or((None, 0), |(o, n)| (Some(o), n));
+    let raw = plain_message(&err);
+    let layout = "each material is `name:` followed by indented `E:`, `nu:` or `G:`, `rho:` \
+                  and `source:` lines";
+    let (message, help) = if let Some(key) = raw.strip_prefix("duplicate mapping key: ") {
+        let key = key.split(',').next().unwrap_or(key).trim();
+        (
+            format!("`{key}` is given twice"),
+            "keep only one of them".to_string(),
+        )
+    } else if let Some(rest) = raw.strip_prefix("unknown field `") {
+        let field = rest.split('`').next().unwrap_or("");
+        let close = FIELDS
+            .iter()
+            .filter(|f| levenshtein(&f.to_lowercase(), &field.to_lowercase()) <= 2)
+            .min_by_key(|f| levenshtein(&f.to_lowercase(), &field.to_lowercase()));
+        (
+            format!("unknown property `{field}`"),
+            match close {
+                Some(f) => format!("did you mean `{f}`?"),
+                None => format!("a material has the properties {}", FIELDS.join(", ")),
+            },
+        )
+    } else if raw.contains("expected mapping") {
+        ("expected a mapping here".to_string(), layout.to_string())
+    } else {
+        (
+            format!("invalid material library: {raw}"),
+            layout.to_string(),
+        )
+    };
     LibraryError {
-        message: format!("invalid material library: {message}"),
+        message,
         offset,
         len,
-        help: Some(
-            "each material is `name:` followed by indented `E:`, `nu:` or `G:`, `rho:` and \
-             `source:` lines"
-                .to_string(),
-        ),
+        help: Some(help),
     }
+}
+
+fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let cost = usize::from(ca != *cb);
+            cur[j + 1] = (prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
 }
 
 /// The first line of the error's text without saphyr's snippet or position.
@@ -310,18 +368,9 @@ impl<'de> Deserialize<'de> for RawLibrary {
     }
 }
 
-fn span_of<T>(s: &Spanned<T>) -> (Option<usize>, usize) {
-    let span = s.referenced.span();
-    let offset = span.byte_offset().and_then(|o| usize::try_from(o).ok());
-    let len = span
-        .byte_len()
-        .and_then(|n| usize::try_from(n).ok())
-        .unwrap_or(0);
-    (offset, len)
-}
-
-fn err_at<T>(at: &Spanned<T>, message: String, help: Option<String>) -> LibraryError {
-    let (offset, len) = span_of(at);
+fn err_at<T>(text: &str, at: &Spanned<T>, message: String, help: Option<String>) -> LibraryError {
+    let (offset, len) =
+        byte_range(text, at.referenced.span()).map_or((None, 0), |(o, n)| (Some(o), n));
     LibraryError {
         message,
         offset,
@@ -377,6 +426,7 @@ pub fn split_number(text: &str) -> Option<(f64, &str)> {
 
 /// Convert one property value to SI, checking its dimension.
 fn quantity(
+    text: &str,
     material: &str,
     key: &str,
     expected: Dim,
@@ -386,6 +436,7 @@ fn quantity(
         Scalar::Num(x) => (*x, ""),
         Scalar::Text(t) => split_number(t).ok_or_else(|| {
             err_at(
+                text,
                 value,
                 format!("`{key}` of `{material}` must be a number with a unit, found `{t}`"),
                 Some(example(key, expected)),
@@ -397,6 +448,7 @@ fn quantity(
             return Ok(number);
         }
         return Err(err_at(
+            text,
             value,
             format!(
                 "`{key}` of `{material}` has no unit; it must be {}",
@@ -407,6 +459,7 @@ fn quantity(
     }
     let unit = units::parse_unit(unit_text).map_err(|e| {
         err_at(
+            text,
             value,
             format!("in `{key}` of `{material}`: {}", e.message),
             e.help.clone(),
@@ -414,6 +467,7 @@ fn quantity(
     })?;
     units::expect_dim(&unit, unit_text, expected).map_err(|e| {
         err_at(
+            text,
             value,
             format!("`{key}` of `{material}`: {}", e.message),
             e.help.clone(),
@@ -435,10 +489,15 @@ fn example(key: &str, expected: Dim) -> String {
     }
 }
 
-fn convert(key: Spanned<String>, entry: Spanned<RawEntry>) -> Result<MaterialSpec, LibraryError> {
+fn convert(
+    text: &str,
+    key: Spanned<String>,
+    entry: Spanned<RawEntry>,
+) -> Result<MaterialSpec, LibraryError> {
     let name = key.value.clone();
     if !is_identifier(&name) {
         return Err(err_at(
+            text,
             &key,
             format!("material name `{name}` is not an identifier"),
             Some("use letters, digits and `_`, starting with a letter, e.g. `steel_s355`".into()),
@@ -446,8 +505,9 @@ fn convert(key: Spanned<String>, entry: Spanned<RawEntry>) -> Result<MaterialSpe
     }
     let raw = &entry.value;
     let required = |v: &Option<Spanned<Scalar>>, what: &str, k: &str, dim: Dim| match v {
-        Some(v) => quantity(&name, k, dim, v).map(Some),
+        Some(v) => quantity(text, &name, k, dim, v).map(Some),
         None => Err(err_at(
+            text,
             &key,
             format!("material `{name}` has no {what} `{k}`"),
             Some(example(k, dim)),
@@ -458,17 +518,18 @@ fn convert(key: Spanned<String>, entry: Spanned<RawEntry>) -> Result<MaterialSpe
     let g = raw
         .g
         .as_ref()
-        .map(|v| quantity(&name, "G", Dim::PRESSURE, v))
+        .map(|v| quantity(text, &name, "G", Dim::PRESSURE, v))
         .transpose()?;
     let nu = raw
         .nu
         .as_ref()
-        .map(|v| quantity(&name, "nu", Dim::DIMENSIONLESS, v))
+        .map(|v| quantity(text, &name, "nu", Dim::DIMENSIONLESS, v))
         .transpose()?;
     let source = match &raw.source {
         Some(s) if !s.trim().is_empty() => s.clone(),
         _ => {
             return Err(err_at(
+                text,
                 &key,
                 format!("material `{name}` has no `source`"),
                 Some("say where the values come from, e.g. `source: \"MatWeb typical\"`".into()),
@@ -496,9 +557,70 @@ fn convert(key: Spanned<String>, entry: Spanned<RawEntry>) -> Result<MaterialSpe
         };
         let message = format!("material `{name}`: {}", p.message);
         return Err(match at {
-            Some(v) => err_at(v, message, p.help.clone()),
-            None => err_at(&key, message, p.help.clone()),
+            Some(v) => err_at(text, v, message, p.help.clone()),
+            None => err_at(text, &key, message, p.help.clone()),
         });
     }
     Ok(spec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_number_separates_value_and_unit() {
+        assert_eq!(split_number("200 GPa"), Some((200.0, "GPa")));
+        assert_eq!(split_number("  2.1e5 N/mm^2 "), Some((2.1e5, "N/mm^2")));
+        assert_eq!(split_number("7850kg/m^3"), Some((7850.0, "kg/m^3")));
+        assert_eq!(split_number("-0.5"), Some((-0.5, "")));
+        assert_eq!(split_number(".5 mm"), Some((0.5, "mm")));
+        // `e` not followed by digits belongs to the unit, not the number.
+        assert_eq!(split_number("3 e"), Some((3.0, "e")));
+        assert_eq!(split_number("GPa"), None);
+        assert_eq!(split_number(""), None);
+        assert_eq!(split_number("-"), None);
+    }
+
+    #[test]
+    fn identifiers() {
+        assert!(is_identifier("steel_s355"));
+        assert!(is_identifier("_x1"));
+        assert!(!is_identifier("1steel"));
+        assert!(!is_identifier("my steel"));
+        assert!(!is_identifier(""));
+    }
+
+    fn spec(e: f64, g: Option<f64>, nu: Option<f64>, rho: f64) -> MaterialSpec {
+        MaterialSpec {
+            name: "m".into(),
+            youngs_modulus: e,
+            shear_modulus: g,
+            poisson_ratio: nu,
+            density: rho,
+            source: "test".into(),
+            note: None,
+        }
+    }
+
+    #[test]
+    fn validate_collects_every_problem() {
+        let bad = spec(-1.0, None, Some(0.7), 0.0);
+        let problems = bad.validate().unwrap_err();
+        let keys: Vec<&str> = problems.iter().map(|p| p.property).collect();
+        assert_eq!(keys, ["E", "rho", "nu"]);
+        assert!(spec(1e9, None, None, 1.0).validate().is_err());
+        assert!(spec(1e9, None, Some(-0.99), 1.0).validate().is_ok());
+        assert!(spec(1e9, None, Some(-1.0), 1.0).validate().is_err());
+        assert!(spec(1e9, Some(f64::NAN), None, 1.0).validate().is_err());
+    }
+
+    #[test]
+    fn shear_and_poisson_are_derived_from_each_other() {
+        // G = E / (2 (1 + nu)) exactly for E = 260, nu = 0.3: G = 100.
+        let m = spec(260.0, None, Some(0.3), 1.0);
+        assert!((m.shear() - 100.0).abs() < 1e-12);
+        let m = spec(260.0, Some(100.0), None, 1.0);
+        assert!((m.poisson() - 0.3).abs() < 1e-12);
+    }
 }
