@@ -277,6 +277,17 @@ fn dimension_mismatch_says_expected_and_found() {
         "expected a force, found a quantity in kg*m/s^3 (`kg*m/s^3`)"
     );
 
+    // A number without a unit: fine for a pure number, else "missing unit".
+    assert_eq!(quantity(0.3, "", Dim::DIMENSIONLESS), Ok(0.3));
+    let e = quantity(5.0, " ", Dim::LENGTH).unwrap_err();
+    assert_eq!(e.message, "missing unit: expected a length");
+    assert_eq!(
+        e.help.as_deref(),
+        Some("write the unit after the number, e.g. `5 mm`")
+    );
+    let e = quantity(30.0, "", Dim::ANGLE).unwrap_err();
+    assert!(e.help.unwrap_or_default().contains("`30 deg`"));
+
     let ok = quantity(200.0, "GPa", Dim::PRESSURE).unwrap();
     assert!(rel(ok, 200e9) <= f64::EPSILON);
 }
@@ -555,6 +566,28 @@ fn library_structure_errors_are_plain() {
 
     let y = "steel: 3\n";
     assert_eq!(lib_err(y).message, "expected a mapping here");
+
+    let y = "steel:\n";
+    let e = lib_err(y);
+    assert_eq!(e.message, "material `steel` has no properties");
+    assert_eq!(pointed(y, &e), "steel:");
+
+    for bad in ["[1, 2]", "true", "{a: 1}"] {
+        let y = format!("steel:\n  E: {bad}\n  nu: 0.3\n  rho: 1 kg/m^3\n  source: x\n");
+        let e = lib_err(&y);
+        assert_eq!(e.message, "expected a number with a unit here", "{bad}");
+        assert_eq!(pointed(&y, &e), bad);
+    }
+
+    let y = "steel:\n  E: 1 GPa\n  nu: 0.3\n  rho: 1 kg/m^3\n  source: [a]\n";
+    assert_eq!(lib_err(y).message, "expected text here");
+
+    // Duplicate material names.
+    let one = "a:\n  E: 1 GPa\n  nu: 0.3\n  rho: 1 kg/m^3\n  source: s\n";
+    let y = format!("{one}{one}");
+    let e = lib_err(&y);
+    assert_eq!(e.message, "`a` is given twice");
+    assert_eq!(e.offset, Some(one.len()));
 
     let y = "my steel:\n  E: 200 GPa\n  nu: 0.3\n  rho: 7850 kg/m^3\n  source: x\n";
     assert!(lib_err(y).message.contains("not an identifier"));

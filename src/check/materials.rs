@@ -279,6 +279,16 @@ fn yaml_error(text: &str, err: serde_saphyr::Error) -> LibraryError {
                 None => format!("a material has the properties {}", FIELDS.join(", ")),
             },
         )
+    } else if raw.contains("untagged enum Scalar") {
+        (
+            "expected a number with a unit here".to_string(),
+            "write e.g. `E: 200 GPa`, `nu: 0.3` or `rho: 7850 kg/m^3`".to_string(),
+        )
+    } else if raw.contains("expected string") {
+        (
+            "expected text here".to_string(),
+            "write e.g. `source: \"ASM Handbook Vol. 1\"`".to_string(),
+        )
     } else if raw.contains("expected mapping") {
         ("expected a mapping here".to_string(), layout.to_string())
     } else {
@@ -342,7 +352,7 @@ struct RawEntry {
 }
 
 /// Top-level mapping, in file order.
-struct RawLibrary(Vec<(Spanned<String>, Spanned<RawEntry>)>);
+struct RawLibrary(Vec<(Spanned<String>, Option<Spanned<RawEntry>>)>);
 
 impl<'de> Deserialize<'de> for RawLibrary {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -355,7 +365,7 @@ impl<'de> Deserialize<'de> for RawLibrary {
             fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawLibrary, A::Error> {
                 let mut out = Vec::new();
                 while let Some(key) = map.next_key::<Spanned<String>>()? {
-                    let value = map.next_value::<Spanned<RawEntry>>()?;
+                    let value = map.next_value::<Option<Spanned<RawEntry>>>()?;
                     out.push((key, value));
                 }
                 Ok(RawLibrary(out))
@@ -492,7 +502,7 @@ fn example(key: &str, expected: Dim) -> String {
 fn convert(
     text: &str,
     key: Spanned<String>,
-    entry: Spanned<RawEntry>,
+    entry: Option<Spanned<RawEntry>>,
 ) -> Result<MaterialSpec, LibraryError> {
     let name = key.value.clone();
     if !is_identifier(&name) {
@@ -503,6 +513,14 @@ fn convert(
             Some("use letters, digits and `_`, starting with a letter, e.g. `steel_s355`".into()),
         ));
     }
+    let Some(entry) = entry else {
+        return Err(err_at(
+            text,
+            &key,
+            format!("material `{name}` has no properties"),
+            Some("add indented `E:`, `nu:` or `G:`, `rho:` and `source:` lines".into()),
+        ));
+    };
     let raw = &entry.value;
     let required = |v: &Option<Spanned<Scalar>>, what: &str, k: &str, dim: Dim| match v {
         Some(v) => quantity(text, &name, k, dim, v).map(Some),

@@ -370,12 +370,108 @@ fn integer_reciprocal(scale: f64) -> Option<f64> {
 /// Parse `text` as a unit and check that it has dimension `expected`;
 /// returns `value` converted to SI.
 ///
+/// Empty (or blank) `text` means the number was written without a unit:
+/// fine for a dimensionless `expected`, otherwise a "missing unit" error.
 /// The error for a wrong dimension reads "expected a pressure, found a
 /// length (`mm`)" with a help naming a typical unit.
 pub fn quantity(value: f64, text: &str, expected: Dim) -> Result<f64, UnitError> {
+    if text.trim().is_empty() {
+        if expected.is_dimensionless() {
+            return Ok(value);
+        }
+        return Err(missing_unit(value, expected));
+    }
     let unit = parse_unit(text)?;
     expect_dim(&unit, text, expected)?;
     Ok(to_si(value, &unit))
+}
+
+/// The error for a number written without a unit where `expected` is
+/// needed: "missing unit: expected a length", help "write e.g. `5 mm`".
+pub fn missing_unit(value: f64, expected: Dim) -> UnitError {
+    let help = if expected == Dim::ANGLE {
+        format!("an angle needs a unit: write e.g. `{value} deg` or `{value} rad`")
+    } else {
+        match expected.example_unit() {
+            Some(u) => format!("write the unit after the number, e.g. `{value} {u}`"),
+            None => format!("write the unit after the number, in {}", expected.si_unit()),
+        }
+    };
+    UnitError::new(format!("missing unit: expected {}", expected.describe())).with_help(help)
+}
+
+/// `value_si` (in SI units of `dim`) written for people with a fitting
+/// unit and four significant digits: `0.0032` m → "3.2 mm", `2e11` Pa →
+/// "200 GPa", `0.5236` rad → "30 deg". Falls back to SI base units.
+pub fn pretty(value_si: f64, dim: Dim) -> String {
+    // Candidate units per dimension, largest first: (text, scale).
+    let candidates: &[(&str, f64)] = match dim {
+        d if d == Dim::LENGTH => &[
+            ("km", 1e3),
+            ("m", 1.0),
+            ("mm", 1e-3),
+            ("um", 1e-6),
+            ("nm", 1e-9),
+        ],
+        d if d == Dim::PRESSURE => &[("GPa", 1e9), ("MPa", 1e6), ("kPa", 1e3), ("Pa", 1.0)],
+        d if d == Dim::FORCE => &[("kN", 1e3), ("N", 1.0), ("mN", 1e-3), ("uN", 1e-6)],
+        d if d == Dim::MOMENT => &[("kN*m", 1e3), ("N*m", 1.0), ("N*mm", 1e-3), ("uN*m", 1e-6)],
+        d if d == Dim::TIME => &[("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)],
+        d if d == Dim::MASS => &[("kg", 1.0), ("g", 1e-3), ("mg", 1e-6)],
+        d if d == Dim::ANGLE => &[("deg", PI / 180.0)],
+        d if d == Dim::ANGULAR_VELOCITY => &[("rad/s", 1.0)],
+        d if d == Dim::AREA => &[("m^2", 1.0), ("mm^2", 1e-6)],
+        d if d == Dim::SECOND_MOMENT => &[("m^4", 1.0), ("mm^4", 1e-12)],
+        d if d == Dim::DENSITY => &[("kg/m^3", 1.0)],
+        d if d == Dim::FREQUENCY => &[("1/s", 1.0)],
+        _ => &[],
+    };
+    if !value_si.is_finite() {
+        let unit = candidates
+            .first()
+            .map_or_else(|| dim.si_unit(), |(u, _)| (*u).to_string());
+        return format!("{value_si} {unit}");
+    }
+    let (unit, scale) = candidates
+        .iter()
+        .find(|(_, s)| {
+            if value_si == 0.0 {
+                (*s - 1.0).abs() < f64::EPSILON || candidates.len() == 1
+            } else {
+                value_si.abs() >= 0.9999 * s
+            }
+        })
+        .or(candidates.last())
+        .map_or_else(|| (dim.si_unit(), 1.0), |(u, s)| ((*u).to_string(), *s));
+    let v = if value_si == 0.0 {
+        0.0
+    } else {
+        value_si / scale
+    };
+    let number = sig4(v);
+    if dim.is_dimensionless() {
+        number
+    } else {
+        format!("{number} {unit}")
+    }
+}
+
+/// `v` with at most four significant digits, no trailing zeros.
+fn sig4(v: f64) -> String {
+    if v == 0.0 {
+        return "0".to_string();
+    }
+    let mag = v.abs().log10().floor() as i32;
+    if !(-4..=6).contains(&mag) {
+        return format!("{v:.3e}");
+    }
+    let decimals = usize::try_from((3 - mag).max(0)).unwrap_or(0);
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// Check that `unit` (written as `text`) has dimension `expected`.
@@ -1116,6 +1212,23 @@ mod tests {
         assert_eq!(levenshtein("Gpa", "GPa"), 1);
         assert_eq!(levenshtein("", "abc"), 3);
         assert_eq!(levenshtein("kitten", "sitting"), 3);
+    }
+
+    #[test]
+    fn pretty_picks_a_readable_unit() {
+        assert_eq!(pretty(0.0032, Dim::LENGTH), "3.2 mm");
+        assert_eq!(pretty(0.3, Dim::LENGTH), "300 mm");
+        assert_eq!(pretty(1.25, Dim::LENGTH), "1.25 m");
+        assert_eq!(pretty(-0.0032, Dim::LENGTH), "-3.2 mm");
+        assert_eq!(pretty(200e9, Dim::PRESSURE), "200 GPa");
+        assert_eq!(pretty(PI / 6.0, Dim::ANGLE), "30 deg");
+        assert_eq!(pretty(1e-3, Dim::TIME), "1 ms");
+        assert_eq!(pretty(7850.0, Dim::DENSITY), "7850 kg/m^3");
+        assert_eq!(pretty(0.0, Dim::FORCE), "0 N");
+        assert_eq!(pretty(0.3, Dim::DIMENSIONLESS), "0.3");
+        assert_eq!(pretty(2.0, dim(1, 1, -3, 0)), "2 kg*m/s^3");
+        assert_eq!(pretty(1.0 / 3.0, Dim::LENGTH), "333.3 mm");
+        assert_eq!(sig4(123456789.0), "1.235e8");
     }
 
     proptest! {
