@@ -45,10 +45,10 @@ stainless_304:
   note: "heavy cold work lowers E by a few percent"
 
 stainless_17_7ph:
-  E: 204 GPa
+  E: 203 GPa
   nu: 0.30
-  rho: 7800 kg/m^3
-  source: "17-7 PH (condition CH900) spring stainless; AK Steel 17-7 PH product data typical"
+  rho: 7810 kg/m^3
+  source: "17-7 PH (condition CH900) spring stainless; AK Steel 17-7 PH product data typical (29.5e6 psi, 0.282 lb/in^3)"
 
 # -------------------------------------------------- aluminium, titanium ----
 
@@ -88,8 +88,8 @@ phosphor_bronze_c51000:
 beryllium_copper_c17200:
   E: 128 GPa
   nu: 0.30
-  rho: 8260 kg/m^3
-  source: "C17200 age hardened; Materion Alloy 25 datasheet typical (E = 18.5 Msi)"
+  rho: 8250 kg/m^3
+  source: "C17200 age hardened; Materion Alloy 25 datasheet typical (E = 18.5e6 psi, 0.298 lb/in^3)"
 
 copper_c11000:
   E: 115 GPa
@@ -126,7 +126,7 @@ petg:
   E: 2.0 GPa
   nu: 0.38
   rho: 1270 kg/m^3
-  source: "Eastman Eastar 6763 copolyester datasheet typical (about 2.0 GPa, 1.27 g/cm^3)"
+  source: "Eastman Eastar 6763 copolyester datasheet typical (flexural modulus about 2.0 GPa, 1.27 g/cm^3)"
   note: "nu is a typical value for amorphous polyesters; printed parts are typically 1.6-2.1 GPa"
 
 nylon_pa12:
@@ -137,11 +137,11 @@ nylon_pa12:
   note: "absorbs water: E drops 10-20 % when conditioned; SLS parts are porous (about 930 kg/m^3)"
 
 nylon_pa6:
-  E: 2.8 GPa
+  E: 3.0 GPa
   nu: 0.39
   rho: 1140 kg/m^3
-  source: "PA6 dry as moulded; MatWeb typical, BASF Ultramid B3S datasheet"
-  note: "conditioned at 50 % RH, E falls to about 1 GPa"
+  source: "PA6 dry as moulded; MatWeb typical (2.6-3.4 GPa, 1.13-1.15 g/cm^3)"
+  note: "absorbs water: conditioned at 50 % RH, E falls to about 1.0-1.2 GPa"
 
 tpu_95a:
   E: 26 MPa
@@ -151,16 +151,16 @@ tpu_95a:
   note: "hyperelastic and nearly incompressible: a small-strain modulus only"
 
 polycarbonate:
-  E: 2.35 GPa
+  E: 2.4 GPa
   nu: 0.37
   rho: 1200 kg/m^3
   source: "Covestro Makrolon 2407 datasheet typical (2.4 GPa, 1.20 g/cm^3)"
 
 acetal_pom:
-  E: 3.1 GPa
+  E: 3.0 GPa
   nu: 0.35
   rho: 1420 kg/m^3
-  source: "acetal homopolymer; DuPont Delrin 100 datasheet typical (copolymer POM is about 2.8 GPa, 1410 kg/m^3)"
+  source: "acetal homopolymer; DuPont Delrin 100 datasheet typical (2.9-3.1 GPa; copolymer POM is about 2.8 GPa, 1410 kg/m^3)"
 
 polypropylene:
   E: 1.5 GPa
@@ -170,10 +170,10 @@ polypropylene:
   note: "the usual living-hinge material; copolymers are softer (about 1.0 GPa)"
 
 peek:
-  E: 3.6 GPa
+  E: 3.7 GPa
   nu: 0.40
   rho: 1300 kg/m^3
-  source: "Victrex PEEK 450G datasheet typical"
+  source: "unfilled PEEK; Victrex PEEK 450G datasheet typical (3.7 GPa, 1.30 g/cm^3)"
 
 # -------------------------------------------------------- composites -------
 

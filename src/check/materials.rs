@@ -523,7 +523,7 @@ fn convert(
     };
     let raw = &entry.value;
     let required = |v: &Option<Spanned<Scalar>>, what: &str, k: &str, dim: Dim| match v {
-        Some(v) => quantity(text, &name, k, dim, v).map(Some),
+        Some(v) => quantity(text, &name, k, dim, v),
         None => Err(err_at(
             text,
             &key,
@@ -531,8 +531,8 @@ fn convert(
             Some(example(k, dim)),
         )),
     };
-    let e = required(&raw.e, "Young's modulus", "E", Dim::PRESSURE)?.unwrap_or(0.0);
-    let rho = required(&raw.rho, "density", "rho", Dim::DENSITY)?.unwrap_or(0.0);
+    let e = required(&raw.e, "Young's modulus", "E", Dim::PRESSURE)?;
+    let rho = required(&raw.rho, "density", "rho", Dim::DENSITY)?;
     let g = raw
         .g
         .as_ref()
