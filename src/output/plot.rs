@@ -182,8 +182,9 @@ pub fn nice_ticks(min: f64, max: f64, target: usize) -> Ticks {
     }
     let target = target.max(2) as f64;
     let step = nice_number(nice_number(hi - lo, false) / (target - 1.0), true);
-    let first = (lo / step).floor();
-    let last = (hi / step).ceil();
+    // A data end within round-off of a tick stays on that tick.
+    let first = (lo / step + 1e-9).floor();
+    let last = (hi / step - 1e-9).ceil();
     let n = (last - first) as i64;
     let values = (0..=n.clamp(1, 1000))
         .map(|k| snap((first + k as f64) * step, step))
@@ -198,8 +199,8 @@ fn inner_ticks(lo: f64, hi: f64, target: usize) -> Ticks {
 
 /// Multiples of `step` inside `[lo, hi]`.
 fn inner_ticks_step(lo: f64, hi: f64, step: f64) -> Ticks {
-    let first = (lo / step).ceil();
-    let last = (hi / step).floor();
+    let first = (lo / step - 1e-9).ceil();
+    let last = (hi / step + 1e-9).floor();
     let n = ((last - first) as i64).clamp(0, 1000);
     let values = (0..=n)
         .map(|k| snap((first + k as f64) * step, step))
@@ -946,6 +947,9 @@ mod tests {
         assert!(approx(t.step, 0.2), "{t:?}");
         assert!(approx(t.lo(), 0.0) && approx(t.hi(), 2.0));
         assert_eq!(t.values.len(), 11);
+        // Accumulated time steps end a hair above 0.5: no extra tick.
+        let t = nice_ticks(0.0, 0.1 * 5.000000000000001, 8);
+        assert!(approx(t.hi(), 0.5), "{t:?}");
         let t = nice_ticks(-0.013, 0.407, 6);
         assert!(approx(t.step, 0.1), "{t:?}");
         assert!(t.lo() <= -0.013 && t.hi() >= 0.407);
