@@ -18,6 +18,7 @@ pub mod model;
 pub mod numerics;
 pub mod sim;
 pub mod source;
+pub mod syntax;
 
 pub use check::{check, Checked};
 pub use source::SourceFile;
