@@ -6,7 +6,12 @@
 //! CONTRACT (used by the solver and the CLI; the front end fills it in):
 //! `check(&SourceFile, &dyn LibraryLoader) -> Result<Checked, Diagnostics>`.
 
+mod lower;
 pub mod materials;
+mod place;
+mod profile;
+mod suggest;
+mod values;
 pub mod units;
 
 use crate::diag::Diagnostics;
@@ -74,7 +79,21 @@ pub struct Checked {
     pub warnings: Option<Diagnostics>,
 }
 
-/// Parse and check a `.mech` source.
-pub fn check(src: &SourceFile, _libs: &dyn LibraryLoader) -> Result<Checked, Diagnostics> {
-    Err(Diagnostics::new(src, Vec::new()))
+/// Parse and check a `.mech` source: every semantic problem is reported
+/// (a syntax error stops at the first); warnings ride along on success.
+pub fn check(src: &SourceFile, libs: &dyn LibraryLoader) -> Result<Checked, Diagnostics> {
+    let file = crate::syntax::parse(&src.text).map_err(|e| Diagnostics::new(src, vec![e]))?;
+    let (model, sink) = lower::lower(&file, libs);
+    match model {
+        Some((model, spans)) if sink.errs.is_empty() => Ok(Checked {
+            model,
+            spans,
+            warnings: (!sink.warns.is_empty()).then(|| Diagnostics::new(src, sink.warns)),
+        }),
+        _ => {
+            let mut items = sink.errs;
+            items.extend(sink.warns);
+            Err(Diagnostics::new(src, items))
+        }
+    }
 }

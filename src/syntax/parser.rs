@@ -111,7 +111,7 @@ fn describe(rule: Rule) -> Option<&'static str> {
         pi => "`pi`",
         func | func_call => "a function",
         profile_head => "`(`",
-        file | WHITESPACE | COMMENT => return None,
+        _ => return None,
     })
 }
 
