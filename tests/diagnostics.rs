@@ -191,28 +191,27 @@ fn units_through_the_pipeline() {
     assert!((fx.eval(0.5) - 1.0).abs() < 1e-12);
 }
 
+/// `<code>[__case].mech` must produce a diagnostic whose code ends in
+/// `::<code>` (`syntax` stands for `cmech::syntax::error`).
 #[test]
 fn diagnostics_snapshots() {
     insta::glob!("fixtures/err/*.mech", |path| {
         let text = std::fs::read_to_string(path).unwrap();
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let code = name.trim_end_matches(".mech");
-        let out = match check_text(&name, &text) {
-            Err(d) => {
-                assert!(
-                    d.items.iter().any(|e| {
-                        miette::Diagnostic::code(e).is_some_and(|c| c.to_string().ends_with(code))
-                    }),
-                    "{name} does not produce a `{code}` diagnostic:\n{}",
-                    render(&d)
-                );
-                render(&d)
-            }
-            Ok(c) => match &c.warnings {
-                Some(w) => render(w),
-                None => panic!("{name} should produce a diagnostic"),
-            },
+        let stem = name.trim_end_matches(".mech");
+        let code = stem.split("__").next().unwrap();
+        let code = if code == "syntax" { "syntax::error" } else { code };
+        let d = match check_text(&name, &text) {
+            Err(d) => d,
+            Ok(c) => c.warnings.unwrap_or_else(|| panic!("{name} should produce a diagnostic")),
         };
+        let out = render(&d);
+        assert!(
+            d.items.iter().any(|e| {
+                miette::Diagnostic::code(e).is_some_and(|c| c.to_string().ends_with(&format!("::{code}")))
+            }),
+            "{name} does not produce a `{code}` diagnostic:\n{out}"
+        );
         insta::assert_snapshot!(out);
     });
 }

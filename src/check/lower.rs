@@ -241,6 +241,9 @@ impl Ck<'_> {
             });
         }
         for (i, l) in self.links.iter().enumerate() {
+            if self.link_ids.get(&l.name) != Some(&i) {
+                continue; // a duplicate, already reported
+            }
             if !self.end_owner.contains_key(&(i, false)) && !self.end_owner.contains_key(&(i, true)) {
                 self.s.err(MechError::UnconnectedLink {
                     link: l.name.clone(),
@@ -489,7 +492,11 @@ impl Ck<'_> {
                     None => {
                         let cands: Vec<&str> = specs.iter().map(|m| m.name.as_str()).collect();
                         self.s.err(MechError::UnknownName {
-                            kind: format!("material in `{}`", lib.name),
+                            kind: if lib.name == "library" {
+                                "library material".to_string()
+                            } else {
+                                format!("material of library `{}`", lib.name)
+                            },
                             name: mat.name.clone(),
                             at: mat.span,
                             help: suggest::help(&mat.name, &cands, "material"),
@@ -1322,7 +1329,7 @@ impl Ck<'_> {
             let Some(pos) = unknowns.iter().position(|u| u.0 == f.unknown.name) else {
                 let cands: Vec<&str> = unknowns.iter().map(|u| u.0.as_str()).collect();
                 self.s.err(MechError::UnknownName {
-                    kind: "unknown".into(),
+                    kind: "value to find".into(),
                     name: f.unknown.name.clone(),
                     at: f.unknown.span,
                     help: suggest::help(&f.unknown.name, &cands, "unknown")

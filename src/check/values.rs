@@ -175,7 +175,7 @@ impl Sink {
             self.out_of_range(
                 v.span,
                 format!("{what} must be positive"),
-                &format!("{what} ≤ 0"),
+                "must be positive",
                 None,
             );
             return None;
@@ -230,7 +230,20 @@ impl Sink {
                         map.insert(k, &p.value);
                     }
                 }
-                None => self.unknown_key(&p.key, keys, owner),
+                None => {
+                    self.unknown_key(&p.key, keys, owner);
+                    // Read a misspelt key as the key it resembles, so its
+                    // value is still checked and no "missing" follows.
+                    let cands = keys.iter().map(|k| k.0);
+                    if let Some(k) = suggest::closest(&p.key.name, cands) {
+                        if let Some(k) = keys.iter().map(|k| k.0).find(|c| *c == k) {
+                            if !seen.contains_key(k) {
+                                seen.insert(k, p.key.span);
+                                map.insert(k, &p.value);
+                            }
+                        }
+                    }
+                }
             }
         }
         map

@@ -16,7 +16,7 @@ struct MechParser;
 pub(crate) fn parse_file(text: &str) -> Result<File, MechError> {
     // Deeply nested input must fail cleanly, not overflow the stack.
     pest::set_call_limit(std::num::NonZeroUsize::new(5_000_000));
-    let mut pairs = MechParser::parse(Rule::file, text).map_err(syntax_error)?;
+    let mut pairs = MechParser::parse(Rule::file, text).map_err(|e| refine(text, syntax_error(e)))?;
     let file = pairs.next().ok_or_else(|| internal("empty parse"))?;
     build_file(file)
 }
@@ -27,9 +27,29 @@ fn internal(what: &str) -> MechError {
     }
 }
 
+/// The span of a pair without the whitespace and comments pest skipped
+/// after its last token.
 fn span_of(p: &Pair<'_, Rule>) -> Span {
-    let s = p.as_span();
-    (s.start(), s.end() - s.start()).into()
+    let start = p.as_span().start();
+    (start, end_of(p) - start).into()
+}
+
+fn end_of(p: &Pair<'_, Rule>) -> usize {
+    let full = p.as_span();
+    let Some(last) = p.clone().into_inner().last() else {
+        return full.end();
+    };
+    // After the last inner pair only literal tokens (e.g. a closing quote)
+    // and skipped whitespace or comments can follow.
+    let mut end = end_of(&last);
+    let tail = &p.get_input()[end..full.end()];
+    for (i, c) in tail.char_indices() {
+        if c.is_whitespace() || tail[i..].starts_with("//") || tail[i..].starts_with("/*") {
+            break;
+        }
+        end += c.len_utf8();
+    }
+    end
 }
 
 // ------------------------------------------------------------------ errors
@@ -113,6 +133,29 @@ fn describe(rule: Rule) -> Option<&'static str> {
         profile_head => "`(`",
         _ => return None,
     })
+}
+
+/// Plain-words special cases pest's furthest-failure report gets wrong.
+fn refine(text: &str, e: MechError) -> MechError {
+    let MechError::Syntax { at, .. } = &e else {
+        return e;
+    };
+    let pos = at.offset();
+    // `key =` followed by the next `key2 = ...`: the value is missing.
+    if text[pos.min(text.len())..].starts_with('=') {
+        let before = text[..pos].trim_end();
+        let word_start = before
+            .rfind(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .map_or(0, |i| i + 1);
+        let prev = text[..word_start].trim_end();
+        if word_start < before.len() && prev.ends_with('=') {
+            return MechError::Syntax {
+                message: "expected a value after `=`".to_string(),
+                at: (prev.len() - 1, 1).into(),
+            };
+        }
+    }
+    e
 }
 
 fn join_words(words: &[&str]) -> String {
