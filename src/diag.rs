@@ -197,7 +197,9 @@ pub enum MechError {
     #[error("`{end}` is held by two joints")]
     #[diagnostic(
         code(cmech::check::end_in_two_joints),
-        help("a link end belongs to at most one joint; list every link of a junction in one joint")
+        help(
+            "a link end belongs to at most one joint; list every link of a junction in one joint"
+        )
     )]
     EndInTwoJoints {
         /// `link.end`.
@@ -226,7 +228,9 @@ pub enum MechError {
     #[error("mechanism `{name}` has no joint to ground")]
     #[diagnostic(
         code(cmech::check::no_ground),
-        help("add a `ground` joint, e.g. `ground base = revolute at (0 m, 0 m) holds crank.start`")
+        help(
+            "add a `ground` joint, e.g. `ground base = revolute at (0 m, 0 m) holds crank.start`"
+        )
     )]
     NoGround {
         /// The mechanism name.
@@ -429,9 +433,7 @@ impl MechError {
             MechError::DurationShorterThanStep { step_at, .. } => v.push(*step_at),
             MechError::TorqueOnClamp { joint_at, .. } => v.push(*joint_at),
             MechError::PiecewiseOverlap { other, .. } => v.push(*other),
-            MechError::ChainNotClosed { joints, .. } => {
-                v.extend(joints.iter().map(|l| *l.inner()))
-            }
+            MechError::ChainNotClosed { joints, .. } => v.extend(joints.iter().map(|l| *l.inner())),
             _ => {}
         }
         v

@@ -1,6 +1,7 @@
 //! Front end through the public API: every shipped mechanism checks clean
 //! with the expected SI numbers; every diagnostic kind has a fixture in
 //! `tests/fixtures/err/<code>.mech` whose rendering is snapshotted.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers
 
 use cmech::check::{check, Checked, LibraryLoader, NoLibraries};
 use cmech::model::*;
@@ -8,12 +9,14 @@ use cmech::SourceFile;
 use miette::{GraphicalReportHandler, GraphicalTheme};
 use std::path::Path;
 
-/// Loads libraries from `tests/fixtures/`.
+/// Loads libraries from `tests/fixtures/ok/`.
 struct FixtureLibs;
 
 impl LibraryLoader for FixtureLibs {
     fn load(&self, name: &str) -> Result<String, String> {
-        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(name);
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/ok")
+            .join(name);
         std::fs::read_to_string(&p).map_err(|e| e.to_string())
     }
 }
@@ -31,7 +34,9 @@ fn check_file(path: &Path) -> Checked {
 }
 
 fn mechanism(name: &str) -> Mechanism {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mechanisms")
+        .join(name);
     check_file(&p).model
 }
 
@@ -79,18 +84,34 @@ fn steel_rod_numbers() {
     assert!(rel(rod.shear_factor, 5.0 / 6.0) < 1e-15);
     assert_eq!(
         rod.fidelity,
-        Fidelity { theory: Theory::Timoshenko, extensible: false, rotary_inertia: true }
+        Fidelity {
+            theory: Theory::Timoshenko,
+            extensible: false,
+            rotary_inertia: true
+        }
     );
-    assert_eq!(rod.placement, Placement { start: [0.0, 0.0], angle: 0.0 });
+    assert_eq!(
+        rod.placement,
+        Placement {
+            start: [0.0, 0.0],
+            angle: 0.0
+        }
+    );
     assert!(matches!(
         m.joints[0].kind,
         JointKind::GroundClamp { at: [0.0, 0.0], rotation: Profile::Constant(r) } if r == 0.0
     ));
-    let Initial::Static { loads, find: Some(find) } = &m.initial else {
+    let Initial::Static {
+        loads,
+        find: Some(find),
+    } = &m.initial
+    else {
         panic!("not static: {:?}", m.initial)
     };
     assert_eq!(loads.len(), 1);
-    assert!(matches!(&loads[0], Load::Force { fy: Profile::Constant(g), .. } if (*g - 10.0).abs() < 1e-12));
+    assert!(
+        matches!(&loads[0], Load::Force { fy: Profile::Constant(g), .. } if (*g - 10.0).abs() < 1e-12)
+    );
     assert_eq!(find.component, LoadComponent::Fy);
     assert_eq!(find.coord, Coord::Y);
     assert!((find.u - 1.0).abs() < 1e-15 && (find.value - 0.4061).abs() < 1e-15);
@@ -98,7 +119,13 @@ fn steel_rod_numbers() {
     assert!(rel(m.sim.step, 0.01) < 1e-15 && rel(m.sim.duration, 2.0) < 1e-15);
     assert_eq!(m.sim.nodes, 40);
     assert_eq!(m.probes[0].name, "tip");
-    assert_eq!(m.probes[0].kind, ProbeKind::Point { link: LinkId(0), u: 1.0 });
+    assert_eq!(
+        m.probes[0].kind,
+        ProbeKind::Point {
+            link: LinkId(0),
+            u: 1.0
+        }
+    );
 }
 
 #[test]
@@ -119,14 +146,30 @@ fn slider_crank_numbers() {
         m.joints[2].kind,
         JointKind::GroundSlider { direction, angle: SliderAngle::Revolute, .. } if direction == 0.0
     ));
-    let Load::Torque { value, reaction, on, .. } = &m.loads[0] else {
+    let Load::Torque {
+        value,
+        reaction,
+        on,
+        ..
+    } = &m.loads[0]
+    else {
         panic!()
     };
     assert_eq!(*reaction, None);
-    assert_eq!(*on, LinkEnd { link: LinkId(0), end: End::Start });
+    assert_eq!(
+        *on,
+        LinkEnd {
+            link: LinkId(0),
+            end: End::Start
+        }
+    );
     // The paper's M(t) at a point of each piece.
     for (t, v) in [(0.25, 0.005), (0.6, 0.01), (0.95, 0.005), (1.5, 0.0)] {
-        assert!((value.eval(t) - v).abs() < 1e-15, "M({t}) = {}", value.eval(t));
+        assert!(
+            (value.eval(t) - v).abs() < 1e-15,
+            "M({t}) = {}",
+            value.eval(t)
+        );
     }
     let names: Vec<&str> = m.probes.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(names, ["slider", "mid", "crank", "energy"]);
@@ -151,9 +194,19 @@ fn four_bar_numbers() {
         panic!()
     };
     for (t, v) in [(0.1, 50.0), (0.3, 100.0), (0.5, 50.0), (0.7, 0.0)] {
-        assert!((value.eval(t) - v).abs() < 1e-12, "M({t}) = {}", value.eval(t));
+        assert!(
+            (value.eval(t) - v).abs() < 1e-12,
+            "M({t}) = {}",
+            value.eval(t)
+        );
     }
-    assert_eq!(m.probes[0].kind, ProbeKind::Angle { link: LinkId(0), u: 0.0 });
+    assert_eq!(
+        m.probes[0].kind,
+        ProbeKind::Angle {
+            link: LinkId(0),
+            u: 0.0
+        }
+    );
 }
 
 #[test]
@@ -166,7 +219,9 @@ fn units_through_the_pipeline() {
              simulate {{ duration = 1 min; step = {step} }}\n"
         )
     };
-    let m = check_text("u.mech", &base("250 mm", "3.5 GPa", "2 ms")).unwrap().model;
+    let m = check_text("u.mech", &base("250 mm", "3.5 GPa", "2 ms"))
+        .unwrap()
+        .model;
     let a = &m.links[0];
     assert!(rel(a.length, 0.25) < 1e-15);
     assert!(rel(a.youngs_modulus, 3.5e9) < 1e-15);
@@ -177,7 +232,9 @@ fn units_through_the_pipeline() {
     assert!(rel(m.sim.duration, 60.0) < 1e-15 && rel(m.sim.step, 2e-3) < 1e-15);
     // Scheme default.
     assert_eq!(m.sim.scheme, Scheme::GeneralizedAlpha { rho_inf: 0.8 });
-    let m2 = check_text("u.mech", &base("25 cm", "3500 MPa", "2000 us")).unwrap().model;
+    let m2 = check_text("u.mech", &base("25 cm", "3500 MPa", "2000 us"))
+        .unwrap()
+        .model;
     assert!(rel(m2.links[0].length, 0.25) < 1e-15);
     assert!(rel(m2.sim.step, 2e-3) < 1e-15);
     // Profile units: t in ms and value in mN*m are converted to SI.
@@ -200,15 +257,22 @@ fn diagnostics_snapshots() {
         let name = path.file_name().unwrap().to_string_lossy().to_string();
         let stem = name.trim_end_matches(".mech");
         let code = stem.split("__").next().unwrap();
-        let code = if code == "syntax" { "syntax::error" } else { code };
+        let code = if code == "syntax" {
+            "syntax::error"
+        } else {
+            code
+        };
         let d = match check_text(&name, &text) {
             Err(d) => d,
-            Ok(c) => c.warnings.unwrap_or_else(|| panic!("{name} should produce a diagnostic")),
+            Ok(c) => c
+                .warnings
+                .unwrap_or_else(|| panic!("{name} should produce a diagnostic")),
         };
         let out = render(&d);
         assert!(
             d.items.iter().any(|e| {
-                miette::Diagnostic::code(e).is_some_and(|c| c.to_string().ends_with(&format!("::{code}")))
+                miette::Diagnostic::code(e)
+                    .is_some_and(|c| c.to_string().ends_with(&format!("::{code}")))
             }),
             "{name} does not produce a `{code}` diagnostic:\n{out}"
         );
@@ -220,5 +284,129 @@ fn diagnostics_snapshots() {
 fn no_libraries_loader_reports_a_library_error() {
     let text = "mechanism m\nlibrary shop = \"shop.yaml\"\n";
     let e = check(&SourceFile::new("m.mech", text), &NoLibraries).unwrap_err();
-    assert!(e.items.iter().any(|i| matches!(i, cmech::diag::MechError::Library { .. })));
+    assert!(e
+        .items
+        .iter()
+        .any(|i| matches!(i, cmech::diag::MechError::Library { .. })));
+}
+
+#[test]
+fn features_fixture_numbers() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ok/features.mech");
+    let m = check_file(&p).model;
+    let [a, b, c, d] = &m.links[..] else {
+        panic!("four links expected")
+    };
+    // User YAML library: PETG E = 2.1 GPa, ν = 0.38 → G = E / 2.76.
+    assert!(rel(a.youngs_modulus, 2.1e9) < 1e-15);
+    assert!(rel(a.shear_modulus, 2.1e9 / 2.76) < 1e-14);
+    // Override of a built-in material: ρ = 1.01 g/cm³ = 1010 kg/m³.
+    assert!(rel(b.density, 1010.0) < 1e-12);
+    // Tube 12/10 mm: A = π(D² − d²)/4, I = π(D⁴ − d⁴)/64.
+    let pi = std::f64::consts::PI;
+    assert!(rel(a.area, pi * (0.012f64.powi(2) - 0.010f64.powi(2)) / 4.0) < 1e-14);
+    assert!(
+        rel(
+            a.second_moment,
+            pi * (0.012f64.powi(4) - 0.010f64.powi(4)) / 64.0
+        ) < 1e-12
+    );
+    assert!(a.shear_factor > 0.5 && a.shear_factor < 0.9);
+    assert_eq!(
+        a.fidelity,
+        Fidelity {
+            theory: Theory::Timoshenko,
+            extensible: true,
+            rotary_inertia: false
+        }
+    );
+    assert_eq!((a.nodes, a.segments), (Some(20), Some(2)));
+    assert!(rel(b.area, 20e-6) < 1e-15 && rel(b.shear_factor, 0.8) < 1e-15);
+    assert!(rel(c.placement.angle, -pi / 2.0) < 1e-15);
+    assert_eq!(d.fidelity.theory, Theory::EulerBernoulli);
+    // d starts where b ends: (0.2, 0.2) m.
+    assert!(
+        (d.placement.start[0] - 0.2).abs() < 1e-12 && (d.placement.start[1] - 0.2).abs() < 1e-12
+    );
+    assert_eq!(m.joints[1].ends.len(), 3);
+    assert!(matches!(
+        m.joints[2].kind,
+        JointKind::GroundSlider {
+            angle: SliderAngle::Clamped,
+            ..
+        }
+    ));
+    let Load::Torque {
+        value,
+        reaction,
+        on,
+        ..
+    } = &m.loads[0]
+    else {
+        panic!()
+    };
+    assert_eq!(
+        *on,
+        LinkEnd {
+            link: LinkId(1),
+            end: End::Start
+        }
+    );
+    assert_eq!(
+        *reaction,
+        Some(LinkEnd {
+            link: LinkId(0),
+            end: End::End
+        })
+    );
+    // 5 mN·m · sin(2π · 2 Hz · t + 90°) at t = 0 is 5 mN·m.
+    assert!((value.eval(0.0) - 5e-3).abs() < 1e-15);
+    let Load::Force { fx, fy, .. } = &m.loads[1] else {
+        panic!()
+    };
+    assert!((fx.eval(0.05) - 0.5).abs() < 1e-12 && (fx.eval(0.2) - 0.5).abs() < 1e-12);
+    // −0.5 √(t in ms) mN at t = 4 ms: −1 mN.
+    assert!((fy.eval(0.004) + 1e-3).abs() < 1e-15);
+    let Initial::Static {
+        loads,
+        find: Some(f),
+    } = &m.initial
+    else {
+        panic!()
+    };
+    assert_eq!(loads.len(), 2);
+    assert_eq!(
+        (f.load, f.component, f.coord),
+        (1, LoadComponent::Fy, Coord::X)
+    );
+    assert!((f.u - 0.5).abs() < 1e-15 && (f.value - 0.201).abs() < 1e-15);
+    assert_eq!(m.sim.scheme, Scheme::Newmark { a1: 0.6, a2: 0.605 });
+    assert_eq!(m.sim.max_iterations, 20);
+    assert!(rel(m.sim.newton_tol, 1e-9) < 1e-15);
+    assert_eq!(m.probes[3].kind, ProbeKind::JointReaction(JointId(2)));
+}
+
+#[test]
+fn all_semantic_errors_in_one_run() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/err/unknown_property__several_problems.mech");
+    let d = check_text("several.mech", &std::fs::read_to_string(p).unwrap()).unwrap_err();
+    let codes: Vec<String> = d
+        .items
+        .iter()
+        .filter_map(|e| miette::Diagnostic::code(e).map(|c| c.to_string()))
+        .collect();
+    for want in [
+        "wrong_dimension",
+        "unknown_property",
+        "unknown_name",
+        "missing_unit",
+        "out_of_range",
+        "unknown_probe_target",
+    ] {
+        assert!(
+            codes.iter().any(|c| c.ends_with(want)),
+            "missing {want} in {codes:?}"
+        );
+    }
 }

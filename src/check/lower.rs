@@ -120,7 +120,10 @@ pub(crate) struct Ck<'a> {
 }
 
 /// Check a parsed file.
-pub(crate) fn lower(file: &ast::File, libs: &dyn LibraryLoader) -> (Option<(Mechanism, SpanTable)>, Sink) {
+pub(crate) fn lower(
+    file: &ast::File,
+    libs: &dyn LibraryLoader,
+) -> (Option<(Mechanism, SpanTable)>, Sink) {
     let mut ck = Ck {
         s: Sink::default(),
         libs,
@@ -159,12 +162,25 @@ impl Ck<'_> {
         // Pass 1: libraries, materials, sections (in source order).
         for item in &file.items {
             match item {
-                Item::Library { name, path, path_span, .. } => self.library(name, path, *path_span),
-                Item::Material { name, base, props, span } => self.material(name, base.as_ref(), props, *span),
+                Item::Library {
+                    name,
+                    path,
+                    path_span,
+                    ..
+                } => self.library(name, path, *path_span),
+                Item::Material {
+                    name,
+                    base,
+                    props,
+                    span,
+                } => self.material(name, base.as_ref(), props, *span),
                 Item::Section { name, shape, .. } => {
                     let sec = self.section(shape);
-                    let spans: HashMap<String, Span> =
-                        self.sections.iter().map(|(k, v)| (k.clone(), v.1)).collect();
+                    let spans: HashMap<String, Span> = self
+                        .sections
+                        .iter()
+                        .map(|(k, v)| (k.clone(), v.1))
+                        .collect();
                     if !dup(&mut self.s, &spans, "section", name) {
                         self.sections.insert(name.name.clone(), (sec, name.span));
                     }
@@ -176,8 +192,11 @@ impl Ck<'_> {
         for item in &file.items {
             match item {
                 Item::Link { name, span, .. } => {
-                    let spans: HashMap<String, Span> =
-                        self.links.iter().map(|l| (l.name.clone(), l.name_span)).collect();
+                    let spans: HashMap<String, Span> = self
+                        .links
+                        .iter()
+                        .map(|l| (l.name.clone(), l.name_span))
+                        .collect();
                     if !dup(&mut self.s, &spans, "link", name) {
                         self.link_ids.insert(name.name.clone(), self.links.len());
                     }
@@ -223,7 +242,9 @@ impl Ck<'_> {
                     self.joint_body(ji, kind, at.as_ref());
                     ji += 1;
                 }
-                Item::Ground { kind, opts, span, .. } => {
+                Item::Ground {
+                    kind, opts, span, ..
+                } => {
                     self.ground_body(ji, kind, opts, *span);
                     ji += 1;
                 }
@@ -232,7 +253,10 @@ impl Ck<'_> {
         }
         let topology_errors = self.s.errs.len();
         // Topology.
-        if !self.joints.iter().any(|j| j.kind.as_ref().is_some_and(JointKind::is_ground))
+        if !self
+            .joints
+            .iter()
+            .any(|j| j.kind.as_ref().is_some_and(JointKind::is_ground))
             && !file.items.iter().any(|i| matches!(i, Item::Ground { .. }))
         {
             self.s.err(MechError::NoGround {
@@ -244,7 +268,8 @@ impl Ck<'_> {
             if self.link_ids.get(&l.name) != Some(&i) {
                 continue; // a duplicate, already reported
             }
-            if !self.end_owner.contains_key(&(i, false)) && !self.end_owner.contains_key(&(i, true)) {
+            if !self.end_owner.contains_key(&(i, false)) && !self.end_owner.contains_key(&(i, true))
+            {
                 self.s.err(MechError::UnconnectedLink {
                     link: l.name.clone(),
                     at: l.name_span,
@@ -282,7 +307,11 @@ impl Ck<'_> {
                     let v = self.initial(init).unwrap_or(Initial::Straight);
                     initial = Some((v, init.span()));
                 }
-                Item::Simulate { props, keyword, span } => {
+                Item::Simulate {
+                    props,
+                    keyword,
+                    span,
+                } => {
                     if let Some(first) = sim_seen {
                         self.s.err(MechError::DuplicateName {
                             kind: "block".into(),
@@ -398,7 +427,11 @@ impl Ck<'_> {
             );
             return;
         }
-        let spans: HashMap<String, Span> = self.libraries.iter().map(|(k, v)| (k.clone(), v.1)).collect();
+        let spans: HashMap<String, Span> = self
+            .libraries
+            .iter()
+            .map(|(k, v)| (k.clone(), v.1))
+            .collect();
         if dup(&mut self.s, &spans, "library", name) {
             return;
         }
@@ -414,9 +447,15 @@ impl Ck<'_> {
             Ok(text) => match materials::parse_library(&text) {
                 Ok(specs) => Some(specs),
                 Err(e) => {
-                    let where_ = e.offset.map(|o| format!(" (at byte {o})")).unwrap_or_default();
+                    let where_ = e
+                        .offset
+                        .map(|o| format!(" (at byte {o})"))
+                        .unwrap_or_default();
                     self.s.err(MechError::Library {
-                        message: format!("material library `{path}` is not valid: {}{where_}", e.message),
+                        message: format!(
+                            "material library `{path}` is not valid: {}{where_}",
+                            e.message
+                        ),
                         at,
                         help: e.help,
                     });
@@ -475,7 +514,8 @@ impl Ck<'_> {
                     match self.libraries.get(&lib.name) {
                         Some((specs, _)) => specs.clone(),
                         None => {
-                            let mut cands: Vec<&str> = self.libraries.keys().map(String::as_str).collect();
+                            let mut cands: Vec<&str> =
+                                self.libraries.keys().map(String::as_str).collect();
                             cands.push("library");
                             self.s.err(MechError::UnknownName {
                                 kind: "library".into(),
@@ -518,7 +558,13 @@ impl Ck<'_> {
     }
 
     /// A material from a base (optional) and properties (overrides).
-    fn make_material(&mut self, base: Option<&ast::Path>, props: &[ast::Property], at: Span, owner: &str) -> Option<Mat> {
+    fn make_material(
+        &mut self,
+        base: Option<&ast::Path>,
+        props: &[ast::Property],
+        at: Span,
+        owner: &str,
+    ) -> Option<Mat> {
         let base_vals = match base {
             Some(p) => Some(self.lookup_material(p)?),
             None => None,
@@ -529,7 +575,11 @@ impl Ck<'_> {
         let nu = m.get("nu").map(|v| self.s.val_qty(v, Dim::DIMENSIONLESS));
         let rho = m.get("rho").map(|v| self.s.val_qty(v, Dim::DENSITY));
         let mut ok = true;
-        for (key, val, what) in [("E", &e, "Young's modulus"), ("G", &g, "the shear modulus"), ("rho", &rho, "the density")] {
+        for (key, val, what) in [
+            ("E", &e, "Young's modulus"),
+            ("G", &g, "the shear modulus"),
+            ("rho", &rho, "the density"),
+        ] {
             if let (Some(Some(x)), Some(v)) = (val, m.get(key)) {
                 if *x <= 0.0 {
                     let help = match key {
@@ -537,7 +587,12 @@ impl Ck<'_> {
                         "rho" => "typical values: steel 7850 kg/m^3, PLA 1240 kg/m^3",
                         _ => "G = E / (2(1 + ν)); steel: 80 GPa",
                     };
-                    self.s.out_of_range(v.span, format!("{what} must be positive"), &format!("{key} ≤ 0"), Some(help));
+                    self.s.out_of_range(
+                        v.span,
+                        format!("{what} must be positive"),
+                        &format!("{key} ≤ 0"),
+                        Some(help),
+                    );
                     ok = false;
                 }
             }
@@ -567,15 +622,30 @@ impl Ck<'_> {
         let nu_final = nu.or(bnu);
         let mut missing = false;
         if e_final.is_none() {
-            self.s.missing(owner, "E", at, Some("add Young's modulus, e.g. `E = 200 GPa`".into()));
+            self.s.missing(
+                owner,
+                "E",
+                at,
+                Some("add Young's modulus, e.g. `E = 200 GPa`".into()),
+            );
             missing = true;
         }
         if rho_final.is_none() {
-            self.s.missing(owner, "rho", at, Some("add the density, e.g. `rho = 7850 kg/m^3`".into()));
+            self.s.missing(
+                owner,
+                "rho",
+                at,
+                Some("add the density, e.g. `rho = 7850 kg/m^3`".into()),
+            );
             missing = true;
         }
         if g.is_none() && nu_final.is_none() {
-            self.s.missing(owner, "G", at, Some("give the shear modulus `G = 80 GPa` or Poisson's ratio `nu = 0.3`".into()));
+            self.s.missing(
+                owner,
+                "G",
+                at,
+                Some("give the shear modulus `G = 80 GPa` or Poisson's ratio `nu = 0.3`".into()),
+            );
             missing = true;
         }
         if missing {
@@ -614,10 +684,20 @@ impl Ck<'_> {
         })
     }
 
-    fn material(&mut self, name: &ast::Ident, base: Option<&ast::Path>, props: &[ast::Property], _span: Span) {
+    fn material(
+        &mut self,
+        name: &ast::Ident,
+        base: Option<&ast::Path>,
+        props: &[ast::Property],
+        _span: Span,
+    ) {
         let owner = format!("material `{}`", name.name);
         let m = self.make_material(base, props, name.span, &owner);
-        let spans: HashMap<String, Span> = self.materials.iter().map(|(k, v)| (k.clone(), v.1)).collect();
+        let spans: HashMap<String, Span> = self
+            .materials
+            .iter()
+            .map(|(k, v)| (k.clone(), v.1))
+            .collect();
         if !dup(&mut self.s, &spans, "material", name) {
             self.materials.insert(name.name.clone(), (m, name.span));
         }
@@ -632,7 +712,12 @@ impl Ck<'_> {
                     let (e, g, _nu, rho) = self.lookup_material(p)?;
                     return Some(Mat { e, g, rho });
                 }
-                self.make_material(Some(p), props, v.span, &format!("the material of link `{link}`"))
+                self.make_material(
+                    Some(p),
+                    props,
+                    v.span,
+                    &format!("the material of link `{link}`"),
+                )
             }
             _ => {
                 self.s.wrong_value(
@@ -651,10 +736,22 @@ impl Ck<'_> {
         const SHAPES: &[&str] = &["rect", "circle", "tube", "explicit"];
         let name = c.name.name.as_str();
         let keys: &super::values::Keys = match name {
-            "rect" => &[("width", &["w", "b"]), ("thickness", &["t", "h"]), ("kappa", &["shear_factor"])],
+            "rect" => &[
+                ("width", &["w", "b"]),
+                ("thickness", &["t", "h"]),
+                ("kappa", &["shear_factor"]),
+            ],
             "circle" => &[("d", &["diameter"]), ("kappa", &["shear_factor"])],
-            "tube" => &[("outer", &["D"]), ("inner", &["d"]), ("kappa", &["shear_factor"])],
-            "explicit" => &[("A", &["area"]), ("I", &["second_moment"]), ("kappa", &["shear_factor"])],
+            "tube" => &[
+                ("outer", &["D"]),
+                ("inner", &["d"]),
+                ("kappa", &["shear_factor"]),
+            ],
+            "explicit" => &[
+                ("A", &["area"]),
+                ("I", &["second_moment"]),
+                ("kappa", &["shear_factor"]),
+            ],
             _ => {
                 self.s.err(MechError::UnknownName {
                     kind: "section shape".into(),
@@ -691,7 +788,11 @@ impl Ck<'_> {
                 let w = get(self, "width", Dim::LENGTH, "the width");
                 let t = get(self, "thickness", Dim::LENGTH, "the thickness");
                 let (w, t) = (w?, t?);
-                Sec { a: w * t, i: w * t.powi(3) / 12.0, kappa: KAPPA_RECT }
+                Sec {
+                    a: w * t,
+                    i: w * t.powi(3) / 12.0,
+                    kappa: KAPPA_RECT,
+                }
             }
             "circle" => {
                 let d = get(self, "d", Dim::LENGTH, "the diameter")?;
@@ -725,10 +826,14 @@ impl Ck<'_> {
             _ => {
                 let ar = get(self, "A", Dim::AREA, "the area");
                 let i = get(self, "I", Dim::SECOND_MOMENT, "the second moment");
-                if a.get("kappa").is_none() {
+                if !a.contains_key("kappa") {
                     get(self, "kappa", Dim::DIMENSIONLESS, "the shear factor");
                 }
-                Sec { a: ar?, i: i?, kappa: 1.0 }
+                Sec {
+                    a: ar?,
+                    i: i?,
+                    kappa: 1.0,
+                }
             }
         };
         match kappa {
@@ -747,14 +852,24 @@ impl Ck<'_> {
         let length = match m.get("length") {
             Some(v) => self.s.positive(v, Dim::LENGTH, "the length"),
             None => {
-                self.s.missing(&owner, "length", name.span, Some("add e.g. `length = 1 m`".into()));
+                self.s.missing(
+                    &owner,
+                    "length",
+                    name.span,
+                    Some("add e.g. `length = 1 m`".into()),
+                );
                 None
             }
         };
         let mat = match m.get("material") {
             Some(v) => self.material_value(v, &name.name),
             None => {
-                self.s.missing(&owner, "material", name.span, Some("add e.g. `material = library.structural_steel`".into()));
+                self.s.missing(
+                    &owner,
+                    "material",
+                    name.span,
+                    Some("add e.g. `material = library.structural_steel`".into()),
+                );
                 None
             }
         };
@@ -765,7 +880,8 @@ impl Ck<'_> {
                     Some(id) => match self.sections.get(&id.name) {
                         Some((s, _)) => *s,
                         None => {
-                            let mut cands: Vec<&str> = self.sections.keys().map(String::as_str).collect();
+                            let mut cands: Vec<&str> =
+                                self.sections.keys().map(String::as_str).collect();
                             cands.sort_unstable();
                             self.s.err(MechError::UnknownName {
                                 kind: "section".into(),
@@ -783,7 +899,12 @@ impl Ck<'_> {
                 },
             },
             None => {
-                self.s.missing(&owner, "section", name.span, Some("add e.g. `section = rect(width = 10 mm, thickness = 1 mm)`".into()));
+                self.s.missing(
+                    &owner,
+                    "section",
+                    name.span,
+                    Some("add e.g. `section = rect(width = 10 mm, thickness = 1 mm)`".into()),
+                );
                 None
             }
         };
@@ -799,31 +920,45 @@ impl Ck<'_> {
                         kind: "model".into(),
                         name: other.to_string(),
                         at: id,
-                        help: suggest::help(other, &["rigid", "euler_bernoulli", "timoshenko"], "model"),
+                        help: suggest::help(
+                            other,
+                            &["rigid", "euler_bernoulli", "timoshenko"],
+                            "model",
+                        ),
                     });
                     None
                 }
                 None => {
-                    self.s.wrong_value(v, "`rigid`, `euler_bernoulli` or `timoshenko`", None);
+                    self.s
+                        .wrong_value(v, "`rigid`, `euler_bernoulli` or `timoshenko`", None);
                     None
                 }
             },
         };
         let extensible = m.get("extensible").map_or(Some(false), |v| self.s.flag(v));
-        let rotary = m.get("rotary_inertia").map_or(Some(true), |v| self.s.flag(v));
+        let rotary = m
+            .get("rotary_inertia")
+            .map_or(Some(true), |v| self.s.flag(v));
         let damping = match m.get("damping") {
             None => Some(0.0),
             Some(v) => {
                 let d = self.s.val_qty(v, Dim::FREQUENCY);
                 if let Some(x) = d {
                     if x < 0.0 {
-                        self.s.out_of_range(v.span, "damping must not be negative".into(), "σ < 0", Some("σ is in 1/s, e.g. `damping = 0.5 1/s`"));
+                        self.s.out_of_range(
+                            v.span,
+                            "damping must not be negative".into(),
+                            "σ < 0",
+                            Some("σ is in 1/s, e.g. `damping = 0.5 1/s`"),
+                        );
                     }
                 }
                 d.filter(|x| *x >= 0.0)
             }
         };
-        let angle = m.get("angle").and_then(|v| self.s.val_qty(v, Dim::ANGLE).map(|a| (a, v.span)));
+        let angle = m
+            .get("angle")
+            .and_then(|v| self.s.val_qty(v, Dim::ANGLE).map(|a| (a, v.span)));
         let nodes = match m.get("nodes") {
             None => Some(None),
             Some(v) => self.s.int(v, 2, "`nodes`").map(Some),
@@ -833,8 +968,19 @@ impl Ck<'_> {
             Some(v) => self.s.int(v, 1, "`segments`").map(Some),
         };
         self.links[idx].angle = angle;
-        let (Some(length), Some(mat), Some(sec), Some(theory), Some(extensible), Some(rotary), Some(damping), Some(nodes), Some(segments)) =
-            (length, mat, sec, theory, extensible, rotary, damping, nodes, segments)
+        let (
+            Some(length),
+            Some(mat),
+            Some(sec),
+            Some(theory),
+            Some(extensible),
+            Some(rotary),
+            Some(damping),
+            Some(nodes),
+            Some(segments),
+        ) = (
+            length, mat, sec, theory, extensible, rotary, damping, nodes, segments,
+        )
         else {
             return;
         };
@@ -854,7 +1000,10 @@ impl Ck<'_> {
                 rotary_inertia: rotary,
             },
             damping,
-            placement: Placement { start: [0.0, 0.0], angle: 0.0 },
+            placement: Placement {
+                start: [0.0, 0.0],
+                angle: 0.0,
+            },
             nodes,
             segments,
         });
@@ -927,14 +1076,18 @@ impl Ck<'_> {
                     kind: "link end".into(),
                     name: e.name.clone(),
                     at: e.span,
-                    help: suggest::help(&e.name, &["start", "end"], "end").or(Some("a link end is `.start` or `.end`".into())),
+                    help: suggest::help(&e.name, &["start", "end"], "end")
+                        .or(Some("a link end is `.start` or `.end`".into())),
                 });
                 None
             }
             _ => {
                 self.s.wrong_value_at(
                     p.span,
-                    format!("expected a link end such as `{0}.start` or `{0}.end`", head.name),
+                    format!(
+                        "expected a link end such as `{0}.start` or `{0}.end`",
+                        head.name
+                    ),
                     "which end?",
                 );
                 None
@@ -947,7 +1100,11 @@ impl Ck<'_> {
         if let Some((l, is_end)) = self.link_end(p, false) {
             if let Some(first) = self.end_owner.get(&(l, is_end)) {
                 self.s.err(MechError::EndInTwoJoints {
-                    end: format!("{}.{}", self.links[l].name, if is_end { "end" } else { "start" }),
+                    end: format!(
+                        "{}.{}",
+                        self.links[l].name,
+                        if is_end { "end" } else { "start" }
+                    ),
                     at: p.span,
                     first: *first,
                 });
@@ -976,7 +1133,9 @@ impl Ck<'_> {
             "clamp" => Some(JointKind::Clamp),
             other => {
                 let help = if matches!(other, "revolute" | "slider" | "prismatic") {
-                    Some(format!("joints to ground are written `ground NAME = {other} ... holds LINK.END`"))
+                    Some(format!(
+                        "joints to ground are written `ground NAME = {other} ... holds LINK.END`"
+                    ))
                 } else {
                     suggest::help(other, &["pin", "clamp"], "joint type")
                 };
@@ -991,12 +1150,19 @@ impl Ck<'_> {
         };
         for a in &kind.args {
             if a.key.is_some() {
-                self.s.invalid(a.span, "joint ends are written without names".into(), "write just `link.end`", None);
+                self.s.invalid(
+                    a.span,
+                    "joint ends are written without names".into(),
+                    "write just `link.end`",
+                    None,
+                );
                 continue;
             }
             match &a.value.kind {
                 ValueKind::Path(p, None) => self.hold(ji, p),
-                _ => self.s.wrong_value(&a.value, "a link end such as `crank.end`", None),
+                _ => self
+                    .s
+                    .wrong_value(&a.value, "a link end such as `crank.end`", None),
             }
         }
         if kind.args.len() < 2 && k.is_some() {
@@ -1086,7 +1252,9 @@ impl Ck<'_> {
                                     kind: "direction".into(),
                                     name: other.to_string(),
                                     at: i.span,
-                                    help: Some("write `along x`, `along y` or `along 30 deg`".into()),
+                                    help: Some(
+                                        "write `along x`, `along y` or `along 30 deg`".into(),
+                                    ),
                                 });
                                 None
                             }
@@ -1100,18 +1268,31 @@ impl Ck<'_> {
         }
         let owner = format!("ground `{}`", self.joints[ji].name);
         if !holds {
-            self.s.missing(&owner, "holds", span, Some("say which link ends it holds, e.g. `holds crank.start`".into()));
+            self.s.missing(
+                &owner,
+                "holds",
+                span,
+                Some("say which link ends it holds, e.g. `holds crank.start`".into()),
+            );
         }
         let ok = |x: &Option<Option<[f64; 2]>>| x.as_ref().is_none_or(Option::is_some);
         let k = match kname {
             "revolute" | "clamp" => {
                 if at.is_none() {
-                    self.s.missing(&owner, "at", span, Some("give its position, e.g. `at (0 m, 0 m)`".into()));
+                    self.s.missing(
+                        &owner,
+                        "at",
+                        span,
+                        Some("give its position, e.g. `at (0 m, 0 m)`".into()),
+                    );
                 }
                 match (kname, at.flatten()) {
                     ("revolute", Some(p)) => Some(JointKind::GroundRevolute { at: p }),
                     ("clamp", Some(p)) => match rotation {
-                        None => Some(JointKind::GroundClamp { at: p, rotation: Profile::Constant(0.0) }),
+                        None => Some(JointKind::GroundClamp {
+                            at: p,
+                            rotation: Profile::Constant(0.0),
+                        }),
                         Some(Some(r)) => Some(JointKind::GroundClamp { at: p, rotation: r }),
                         Some(None) => None,
                     },
@@ -1120,17 +1301,31 @@ impl Ck<'_> {
             }
             "slider" => {
                 if along.is_none() {
-                    self.s.missing(&owner, "along", span, Some("give its direction, e.g. `along x`".into()));
+                    self.s.missing(
+                        &owner,
+                        "along",
+                        span,
+                        Some("give its direction, e.g. `along x`".into()),
+                    );
                 }
                 if through.is_none() && at.is_none() {
-                    self.s.missing(&owner, "through", span, Some("give a point of its line, e.g. `through (0 m, 0 m)`".into()));
+                    self.s.missing(
+                        &owner,
+                        "through",
+                        span,
+                        Some("give a point of its line, e.g. `through (0 m, 0 m)`".into()),
+                    );
                 }
-                let point = through.clone().flatten().or(at.flatten());
+                let point = through.flatten().or(at.flatten());
                 match (along.flatten(), point, ok(&through) && ok(&at)) {
                     (Some(d), Some(p), true) => Some(JointKind::GroundSlider {
                         through: p,
                         direction: d,
-                        angle: if clamped { SliderAngle::Clamped } else { SliderAngle::Revolute },
+                        angle: if clamped {
+                            SliderAngle::Clamped
+                        } else {
+                            SliderAngle::Revolute
+                        },
                     }),
                     _ => None,
                 }
@@ -1146,20 +1341,35 @@ impl Ck<'_> {
 
     /// A load; `unknowns` collects `(name, span, load index, component)` of
     /// components written as a name (static preloads only).
-    fn load(&mut self, l: &ast::LoadDecl, preload: bool, unknowns: &mut Vec<(String, Span, LoadComponent)>) -> Option<Load> {
+    fn load(
+        &mut self,
+        l: &ast::LoadDecl,
+        preload: bool,
+        unknowns: &mut Vec<(String, Span, LoadComponent)>,
+    ) -> Option<Load> {
         let names = self.load_names.clone();
         if dup(&mut self.s, &names, "load", &l.name) {
             return None;
         }
         self.load_names.insert(l.name.name.clone(), l.name.span);
         match &l.spec {
-            ast::LoadSpec::Torque { on, at, against, value } => {
+            ast::LoadSpec::Torque {
+                on,
+                at,
+                against,
+                value,
+            } => {
                 let link = self.link_id(on, false);
                 let joint = self.joint_id(at, false);
-                let v = self.component(value, Dim::MOMENT, preload, LoadComponent::Torque, unknowns);
+                let v =
+                    self.component(value, Dim::MOMENT, preload, LoadComponent::Torque, unknowns);
                 let (link, joint) = (link?, joint?);
                 let j = &self.joints[joint];
-                let on_end = j.ends.iter().find(|e| e.0.link.index() == link).map(|e| e.0);
+                let on_end = j
+                    .ends
+                    .iter()
+                    .find(|e| e.0.link.index() == link)
+                    .map(|e| e.0);
                 let Some(on_end) = on_end else {
                     if j.kind.is_some() {
                         self.s.invalid(
@@ -1175,7 +1385,10 @@ impl Ck<'_> {
                 let cannot_turn = match &kind {
                     JointKind::Clamp => Some("clamp"),
                     JointKind::GroundClamp { .. } => Some("ground clamp"),
-                    JointKind::GroundSlider { angle: SliderAngle::Clamped, .. } => Some("clamped slider"),
+                    JointKind::GroundSlider {
+                        angle: SliderAngle::Clamped,
+                        ..
+                    } => Some("clamped slider"),
                     _ => None,
                 };
                 if let Some(k) = cannot_turn {
@@ -1190,7 +1403,12 @@ impl Ck<'_> {
                 }
                 let reaction = if kind.is_ground() {
                     if let Some(a) = against {
-                        self.s.invalid(a.span, "the ground takes the reaction of a torque at a ground joint".into(), "not needed", None);
+                        self.s.invalid(
+                            a.span,
+                            "the ground takes the reaction of a torque at a ground joint".into(),
+                            "not needed",
+                            None,
+                        );
                         return None;
                     }
                     None
@@ -1207,7 +1425,15 @@ impl Ck<'_> {
                             match others.iter().find(|e| e.link.index() == al) {
                                 Some(e) => Some(*e),
                                 None => {
-                                    self.s.invalid(a.span, format!("link `{}` has no end at joint `{}`", a.name, at.name), "not held by this joint", None);
+                                    self.s.invalid(
+                                        a.span,
+                                        format!(
+                                            "link `{}` has no end at joint `{}`",
+                                            a.name, at.name
+                                        ),
+                                        "not held by this joint",
+                                        None,
+                                    );
                                     return None;
                                 }
                             }
@@ -1290,8 +1516,16 @@ impl Ck<'_> {
             _ => {
                 self.s.wrong_value(
                     v,
-                    &format!("a constant {}", dim.describe().trim_start_matches("a ").trim_start_matches("an ")),
-                    Some("a static preload is constant; write e.g. `2 N`, or a name found by `find`".into()),
+                    &format!(
+                        "a constant {}",
+                        dim.describe()
+                            .trim_start_matches("a ")
+                            .trim_start_matches("an ")
+                    ),
+                    Some(
+                        "a static preload is constant; write e.g. `2 N`, or a name found by `find`"
+                            .into(),
+                    ),
                 );
                 None
             }
@@ -1322,7 +1556,12 @@ impl Ck<'_> {
         let mut find = None;
         for (k, f) in finds.iter().enumerate() {
             if k > 0 {
-                self.s.invalid(f.span, "only one `find` per `initial static` block".into(), "second `find`", None);
+                self.s.invalid(
+                    f.span,
+                    "only one `find` per `initial static` block".into(),
+                    "second `find`",
+                    None,
+                );
                 ok = false;
                 continue;
             }
@@ -1332,21 +1571,30 @@ impl Ck<'_> {
                     kind: "value to find".into(),
                     name: f.unknown.name.clone(),
                     at: f.unknown.span,
-                    help: suggest::help(&f.unknown.name, &cands, "unknown")
-                        .map(|h| format!("{h} (an unknown is a name written in place of a load value)")),
+                    help: suggest::help(&f.unknown.name, &cands, "unknown").map(|h| {
+                        format!("{h} (an unknown is a name written in place of a load value)")
+                    }),
                 });
                 ok = false;
                 continue;
             };
             let (_, _, load_idx, comp) = unknowns[pos].clone();
-            let dim = if comp == LoadComponent::Torque { Dim::MOMENT } else { Dim::FORCE };
+            let dim = if comp == LoadComponent::Torque {
+                Dim::MOMENT
+            } else {
+                Dim::FORCE
+            };
             let guess = f.guess.as_ref().map(|q| self.s.qty(q, dim));
             let target = self.find_target(&f.target);
             let (Some((link, u, coord)), g) = (target, guess) else {
                 ok = false;
                 continue;
             };
-            let target_dim = if coord == Coord::Angle { Dim::ANGLE } else { Dim::LENGTH };
+            let target_dim = if coord == Coord::Angle {
+                Dim::ANGLE
+            } else {
+                Dim::LENGTH
+            };
             let Some(value) = self.s.qty(&f.value, target_dim) else {
                 ok = false;
                 continue;
@@ -1369,14 +1617,21 @@ impl Ck<'_> {
             let found = finds.first().is_some_and(|f| f.unknown.name == *n);
             let repeated = unknowns[..k].iter().any(|u| u.0 == *n);
             if repeated {
-                self.s.invalid(*s, format!("unknown `{n}` is used twice"), "used again", Some("a `find` solves for one value".into()));
+                self.s.invalid(
+                    *s,
+                    format!("unknown `{n}` is used twice"),
+                    "used again",
+                    Some("a `find` solves for one value".into()),
+                );
                 ok = false;
             } else if !found {
                 self.s.invalid(
                     *s,
                     format!("`{n}` is not a value"),
                     "a name in place of a number",
-                    Some(format!("write a number with a unit, or add `find {n} such that LINK.end.y = ...`")),
+                    Some(format!(
+                        "write a number with a unit, or add `find {n} such that LINK.end.y = ...`"
+                    )),
                 );
                 ok = false;
             }
@@ -1387,7 +1642,9 @@ impl Ck<'_> {
     /// `link.end.y`, `link[u = 0.5].x`, `link.start.angle` → (link, u, coord).
     fn find_target(&mut self, p: &ast::Path) -> Option<(usize, f64, Coord)> {
         let (rest_point, coord) = match p.parts.split_last() {
-            Some((PathPart::Name(c), rest)) if rest.len() >= 2 || matches!(rest.last(), Some(PathPart::AtU(..))) => {
+            Some((PathPart::Name(c), rest))
+                if rest.len() >= 2 || matches!(rest.last(), Some(PathPart::AtU(..))) =>
+            {
                 let coord = match c.name.as_str() {
                     "x" => Coord::X,
                     "y" => Coord::Y,
@@ -1405,7 +1662,11 @@ impl Ck<'_> {
                 (rest, coord)
             }
             _ => {
-                self.s.wrong_value_at(p.span, "expected a point coordinate such as `rod.end.y`".into(), "which coordinate?");
+                self.s.wrong_value_at(
+                    p.span,
+                    "expected a point coordinate such as `rod.end.y`".into(),
+                    "which coordinate?",
+                );
                 return None;
             }
         };
@@ -1414,7 +1675,12 @@ impl Ck<'_> {
     }
 
     /// `link.start|end|mid` or `link[u = q]` → (link, u).
-    fn point_on_link(&mut self, parts: &[PathPart], span: Span, probe: bool) -> Option<(usize, f64)> {
+    fn point_on_link(
+        &mut self,
+        parts: &[PathPart],
+        span: Span,
+        probe: bool,
+    ) -> Option<(usize, f64)> {
         let (head, rest) = match parts.split_first() {
             Some((PathPart::Name(h), rest)) => (h, rest),
             _ => return None,
@@ -1426,26 +1692,48 @@ impl Ck<'_> {
                 "end" => 1.0,
                 "mid" => 0.5,
                 other => {
-                    self.s.err(MechError::UnknownName {
-                        kind: "point".into(),
-                        name: other.to_string(),
-                        at: e.span,
-                        help: suggest::help(other, &["start", "end", "mid"], "point")
-                            .map(|h| format!("{h} (or `{}[u = 0.25]`)", head.name)),
-                    });
+                    let help = suggest::help(other, &["start", "end", "mid"], "point")
+                        .map(|h| format!("{h} (or `{}[u = 0.25]`)", head.name));
+                    if probe {
+                        self.s.err(MechError::UnknownProbeTarget {
+                            target: format!("{}.{other}", head.name),
+                            at: e.span,
+                            kind: "point".into(),
+                            help,
+                        });
+                    } else {
+                        self.s.err(MechError::UnknownName {
+                            kind: "point".into(),
+                            name: other.to_string(),
+                            at: e.span,
+                            help,
+                        });
+                    }
                     return None;
                 }
             },
             [PathPart::AtU(q, s)] => {
                 let u = self.s.qty(q, Dim::DIMENSIONLESS)?;
                 if !(0.0..=1.0).contains(&u) {
-                    self.s.out_of_range(*s, format!("u = {} lies outside the link", num(u)), "u must be in [0, 1]", Some("u is the fraction of the length from the start"));
+                    self.s.out_of_range(
+                        *s,
+                        format!("u = {} lies outside the link", num(u)),
+                        "u must be in [0, 1]",
+                        Some("u is the fraction of the length from the start"),
+                    );
                     return None;
                 }
                 u
             }
             _ => {
-                self.s.wrong_value_at(span, format!("expected a point such as `{0}.end` or `{0}[u = 0.5]`", head.name), "which point?");
+                self.s.wrong_value_at(
+                    span,
+                    format!(
+                        "expected a point such as `{0}.end` or `{0}[u = 0.5]`",
+                        head.name
+                    ),
+                    "which point?",
+                );
                 return None;
             }
         };
@@ -1459,18 +1747,30 @@ impl Ck<'_> {
         let duration = match m.get("duration") {
             Some(v) => self.s.positive(v, Dim::TIME, "the duration"),
             None => {
-                self.s.missing("`simulate`", "duration", keyword, Some("add e.g. `duration = 2 s`".into()));
+                self.s.missing(
+                    "`simulate`",
+                    "duration",
+                    keyword,
+                    Some("add e.g. `duration = 2 s`".into()),
+                );
                 None
             }
         };
         let step = match m.get("step") {
             Some(v) => self.s.positive(v, Dim::TIME, "the time step"),
             None => {
-                self.s.missing("`simulate`", "step", keyword, Some("add e.g. `step = 5 ms`".into()));
+                self.s.missing(
+                    "`simulate`",
+                    "step",
+                    keyword,
+                    Some("add e.g. `step = 5 ms`".into()),
+                );
                 None
             }
         };
-        if let (Some(d), Some(s), Some(dv), Some(sv)) = (duration, step, m.get("duration"), m.get("step")) {
+        if let (Some(d), Some(s), Some(dv), Some(sv)) =
+            (duration, step, m.get("duration"), m.get("step"))
+        {
             if d < s {
                 self.s.err(MechError::DurationShorterThanStep {
                     duration: format!("{} s", num(d)),
@@ -1484,12 +1784,16 @@ impl Ck<'_> {
             None => Some(Scheme::GeneralizedAlpha { rho_inf: 0.8 }),
             Some(v) => self.scheme(v),
         };
-        let nodes = m.get("nodes").map_or(Some(40), |v| self.s.int(v, 2, "`nodes`"));
+        let nodes = m
+            .get("nodes")
+            .map_or(Some(40), |v| self.s.int(v, 2, "`nodes`"));
         let tol = match m.get("tolerance") {
             None => Some(1e-10),
             Some(v) => self.s.positive(v, Dim::DIMENSIONLESS, "the tolerance"),
         };
-        let max_it = m.get("max_iterations").map_or(Some(30), |v| self.s.int(v, 1, "`max_iterations`"));
+        let max_it = m
+            .get("max_iterations")
+            .map_or(Some(30), |v| self.s.int(v, 1, "`max_iterations`"));
         Some(SimSettings {
             duration: duration?,
             step: step?,
@@ -1508,18 +1812,36 @@ impl Ck<'_> {
                     return None;
                 }
             }
-            self.s.wrong_value(v, "a scheme", Some("write `newmark(a1 = 1/2, a2 = 1/2)` or `generalized_alpha(rho_inf = 0.8)`".into()));
+            self.s.wrong_value(
+                v,
+                "a scheme",
+                Some(
+                    "write `newmark(a1 = 1/2, a2 = 1/2)` or `generalized_alpha(rho_inf = 0.8)`"
+                        .into(),
+                ),
+            );
             return None;
         };
         match c.name.name.as_str() {
             "newmark" => {
-                let a = self.s.args(c, &[("a1", &["gamma"]), ("a2", &[])], "`newmark`");
-                let a1 = a.get("a1").map_or(Some(0.5), |x| self.s.val_qty(x, Dim::DIMENSIONLESS));
-                let a2 = a.get("a2").map_or(Some(0.5), |x| self.s.val_qty(x, Dim::DIMENSIONLESS));
+                let a = self
+                    .s
+                    .args(c, &[("a1", &["gamma"]), ("a2", &[])], "`newmark`");
+                let a1 = a
+                    .get("a1")
+                    .map_or(Some(0.5), |x| self.s.val_qty(x, Dim::DIMENSIONLESS));
+                let a2 = a
+                    .get("a2")
+                    .map_or(Some(0.5), |x| self.s.val_qty(x, Dim::DIMENSIONLESS));
                 let (a1, a2) = (a1?, a2?);
                 if a2 <= 0.0 {
                     if let Some(x) = a.get("a2") {
-                        self.s.out_of_range(x.span, "a2 = 2β must be positive".into(), "a2 ≤ 0", None);
+                        self.s.out_of_range(
+                            x.span,
+                            "a2 = 2β must be positive".into(),
+                            "a2 ≤ 0",
+                            None,
+                        );
                     }
                     return None;
                 }
@@ -1534,11 +1856,22 @@ impl Ck<'_> {
                 Some(s)
             }
             "generalized_alpha" => {
-                let a = self.s.args(c, &[("rho_inf", &["rho", "ρ∞"])], "`generalized_alpha`");
-                let r = a.get("rho_inf").map_or(Some(0.8), |x| self.s.val_qty(x, Dim::DIMENSIONLESS))?;
+                let a = self
+                    .s
+                    .args(c, &[("rho_inf", &["rho", "ρ∞"])], "`generalized_alpha`");
+                let r = a
+                    .get("rho_inf")
+                    .map_or(Some(0.8), |x| self.s.val_qty(x, Dim::DIMENSIONLESS))?;
                 if !(0.0..=1.0).contains(&r) {
                     if let Some(x) = a.get("rho_inf") {
-                        self.s.out_of_range(x.span, format!("ρ∞ must lie in [0, 1], found {}", num(r)), "outside [0, 1]", Some("1 keeps every frequency (no dissipation); 0.8 is a common choice"));
+                        self.s.out_of_range(
+                            x.span,
+                            format!("ρ∞ must lie in [0, 1], found {}", num(r)),
+                            "outside [0, 1]",
+                            Some(
+                                "1 keeps every frequency (no dissipation); 0.8 is a common choice",
+                            ),
+                        );
                     }
                     return None;
                 }
@@ -1559,7 +1892,15 @@ impl Ck<'_> {
     // ------------------------------------------------------------ probes
 
     fn probe(&mut self, what: &ast::Call) -> Option<ProbeKind> {
-        const KINDS: &[&str] = &["point", "angle", "end_force", "end_moment", "reaction", "deflection", "energy"];
+        const KINDS: &[&str] = &[
+            "point",
+            "angle",
+            "end_force",
+            "end_moment",
+            "reaction",
+            "deflection",
+            "energy",
+        ];
         let kind = what.name.name.as_str();
         if !KINDS.contains(&kind) {
             self.s.err(MechError::UnknownName {
@@ -1572,29 +1913,51 @@ impl Ck<'_> {
         }
         if kind == "energy" {
             if !what.args.is_empty() {
-                self.s.invalid(what.span, "`energy` takes no target".into(), "write just `energy`", None);
+                self.s.invalid(
+                    what.span,
+                    "`energy` takes no target".into(),
+                    "write just `energy`",
+                    None,
+                );
                 return None;
             }
             return Some(ProbeKind::Energy);
         }
         let [arg] = what.args.as_slice() else {
-            self.s.invalid(what.span, format!("`{kind}` takes one target"), "expected one target", Some(probe_example(kind)));
+            self.s.invalid(
+                what.span,
+                format!("`{kind}` takes one target"),
+                "expected one target",
+                Some(probe_example(kind)),
+            );
             return None;
         };
         let ValueKind::Path(p, None) = &arg.value.kind else {
-            self.s.wrong_value(&arg.value, "a probe target", Some(probe_example(kind)));
+            self.s
+                .wrong_value(&arg.value, "a probe target", Some(probe_example(kind)));
             return None;
         };
         match kind {
             "point" | "angle" => {
                 let (link, u) = self.point_on_link(&p.parts, p.span, true)?;
                 let link = LinkId(link as u32);
-                Some(if kind == "point" { ProbeKind::Point { link, u } } else { ProbeKind::Angle { link, u } })
+                Some(if kind == "point" {
+                    ProbeKind::Point { link, u }
+                } else {
+                    ProbeKind::Angle { link, u }
+                })
             }
             "end_force" | "end_moment" => {
                 let (l, is_end) = self.link_end(p, true)?;
-                let e = LinkEnd { link: LinkId(l as u32), end: if is_end { End::End } else { End::Start } };
-                Some(if kind == "end_force" { ProbeKind::EndForce(e) } else { ProbeKind::EndMoment(e) })
+                let e = LinkEnd {
+                    link: LinkId(l as u32),
+                    end: if is_end { End::End } else { End::Start },
+                };
+                Some(if kind == "end_force" {
+                    ProbeKind::EndForce(e)
+                } else {
+                    ProbeKind::EndMoment(e)
+                })
             }
             "reaction" => {
                 let id = single(p)?;
@@ -1603,7 +1966,8 @@ impl Ck<'_> {
             }
             _ => {
                 let Some(id) = single(p) else {
-                    self.s.wrong_value(&arg.value, "a link name", Some(probe_example(kind)));
+                    self.s
+                        .wrong_value(&arg.value, "a link name", Some(probe_example(kind)));
                     return None;
                 };
                 let l = self.link_id(id, true)?;

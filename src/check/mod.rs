@@ -11,8 +11,8 @@ pub mod materials;
 mod place;
 mod profile;
 mod suggest;
-mod values;
 pub mod units;
+mod values;
 
 use crate::diag::Diagnostics;
 use crate::model::{Mechanism, Origin};

@@ -58,7 +58,9 @@ pub(crate) fn place(ck: &mut Ck<'_>) {
     let mut pos: Vec<Option<P>> = vec![None; next];
     for (ji, j) in ck.joints.iter().enumerate() {
         pos[ji] = match &j.kind {
-            Some(JointKind::GroundRevolute { at }) | Some(JointKind::GroundClamp { at, .. }) => Some(*at),
+            Some(JointKind::GroundRevolute { at }) | Some(JointKind::GroundClamp { at, .. }) => {
+                Some(*at)
+            }
             _ => j.at,
         };
     }
@@ -78,7 +80,10 @@ pub(crate) fn place(ck: &mut Ck<'_>) {
                             ),
                             at: s,
                             label: "this angle".into(),
-                            joints: vec![LabeledSpan::new_with_span(Some("and this one".into()), other)],
+                            joints: vec![LabeledSpan::new_with_span(
+                                Some("and this one".into()),
+                                other,
+                            )],
                             help: Some("give the angle once".into()),
                         });
                         return;
@@ -88,7 +93,12 @@ pub(crate) fn place(ck: &mut Ck<'_>) {
             }
         }
     }
-    let total: f64 = ck.links.iter().filter_map(|l| l.link.as_ref()).map(|l| l.length).sum();
+    let total: f64 = ck
+        .links
+        .iter()
+        .filter_map(|l| l.link.as_ref())
+        .map(|l| l.length)
+        .sum();
     let tol = 1e-6 * total.max(1e-9);
     let mut checked = vec![false; n_links];
     let joint_label = |ck: &Ck<'_>, n: usize, what: &str| -> Option<LabeledSpan> {
@@ -174,19 +184,29 @@ pub(crate) fn place(ck: &mut Ck<'_>) {
         }
     }
     // Slider lines.
-    for ji in 0..n_joints {
-        if let Some(JointKind::GroundSlider { through, direction, .. }) = ck.joints[ji].kind.clone() {
-            if let Some(p) = pos[ji] {
+    for (ji, p) in pos.iter().enumerate().take(n_joints) {
+        if let Some(JointKind::GroundSlider {
+            through, direction, ..
+        }) = ck.joints[ji].kind.clone()
+        {
+            if let Some(p) = *p {
                 let d = [direction.cos(), direction.sin()];
                 let off = ((p[0] - through[0]) * d[1] - (p[1] - through[1]) * d[0]).abs();
                 if off > tol {
                     let j = &ck.joints[ji];
                     ck.s.err(MechError::ChainNotClosed {
-                        message: format!("the chain does not close: `{}` is {} off its slider line", j.name, gap(off)),
+                        message: format!(
+                            "the chain does not close: `{}` is {} off its slider line",
+                            j.name,
+                            gap(off)
+                        ),
                         at: j.span,
                         label: format!("the held end is at {}", fmt_p(p)),
                         joints: Vec::new(),
-                        help: Some("move the slider line (`through`) or the links so the end lies on it".into()),
+                        help: Some(
+                            "move the slider line (`through`) or the links so the end lies on it"
+                                .into(),
+                        ),
                     });
                 }
             }

@@ -28,7 +28,12 @@ impl Sink {
                 "ramp" => {
                     let a = self.args(
                         c,
-                        &[("from", &[]), ("to", &[]), ("start", &["t0"]), ("end", &["t1"])],
+                        &[
+                            ("from", &[]),
+                            ("to", &[]),
+                            ("start", &["t0"]),
+                            ("end", &["t1"]),
+                        ],
                         "`ramp`",
                     );
                     let v0 = a.get("from").and_then(|x| self.val_qty(x, dim));
@@ -41,7 +46,10 @@ impl Sink {
                                 "`ramp`",
                                 k,
                                 c.span,
-                                Some("write `ramp(from = 0 N, to = 5 N, start = 0 s, end = 1 s)`".into()),
+                                Some(
+                                    "write `ramp(from = 0 N, to = 5 N, start = 0 s, end = 1 s)`"
+                                        .into(),
+                                ),
                             );
                         }
                     }
@@ -49,7 +57,11 @@ impl Sink {
                     if t1 <= t0 {
                         self.out_of_range(
                             c.span,
-                            format!("the ramp ends ({} s) before it starts ({} s)", num(t1), num(t0)),
+                            format!(
+                                "the ramp ends ({} s) before it starts ({} s)",
+                                num(t1),
+                                num(t0)
+                            ),
                             "end ≤ start",
                             Some("`end` must be later than `start`"),
                         );
@@ -69,7 +81,9 @@ impl Sink {
                         "`sine`",
                     );
                     let amplitude = a.get("amplitude").and_then(|x| self.val_qty(x, dim));
-                    let frequency = a.get("frequency").and_then(|x| self.val_qty(x, Dim::FREQUENCY));
+                    let frequency = a
+                        .get("frequency")
+                        .and_then(|x| self.val_qty(x, Dim::FREQUENCY));
                     let phase = match a.get("phase") {
                         Some(x) => self.val_qty(x, Dim::ANGLE),
                         None => Some(0.0),
@@ -113,7 +127,11 @@ impl Sink {
                 let expected = format!("{} or a profile", dim.describe());
                 if let Some(i) = as_ident(v) {
                     if PROFILE_KINDS.contains(&i.name.as_str()) {
-                        self.wrong_value(v, &expected, Some(format!("`{}` needs its arguments", i.name)));
+                        self.wrong_value(
+                            v,
+                            &expected,
+                            Some(format!("`{}` needs its arguments", i.name)),
+                        );
                         return None;
                     }
                 }
@@ -176,7 +194,11 @@ impl Sink {
                 }
                 Some(to) if to > b.from => {
                     self.err(MechError::PiecewiseOverlap {
-                        message: format!("pieces overlap on {} ≤ t < {}", num(b.from), num(to.min(b.to.unwrap_or(f64::INFINITY)))),
+                        message: format!(
+                            "pieces overlap on {} ≤ t < {}",
+                            num(b.from),
+                            num(to.min(b.to.unwrap_or(f64::INFINITY)))
+                        ),
                         at: b.bounds_span,
                         other: a.bounds_span,
                     });
@@ -207,7 +229,12 @@ impl Sink {
         Some(Profile::Piecewise(out))
     }
 
-    fn table(&mut self, points: &[(ast::Quantity, ast::Quantity)], v: &Value, dim: Dim) -> Option<Profile> {
+    fn table(
+        &mut self,
+        points: &[(ast::Quantity, ast::Quantity)],
+        v: &Value,
+        dim: Dim,
+    ) -> Option<Profile> {
         let mut out = Vec::new();
         let mut ok = true;
         for (t, x) in points {
@@ -232,7 +259,12 @@ impl Sink {
             }
         }
         if points.is_empty() {
-            self.invalid(v.span, "a table needs at least one point".to_string(), "empty", Some("write `table { 0 s: 0 N, 1 s: 5 N }`".into()));
+            self.invalid(
+                v.span,
+                "a table needs at least one point".to_string(),
+                "empty",
+                Some("write `table { 0 s: 0 N, 1 s: 5 N }`".into()),
+            );
             return None;
         }
         ok.then_some(Profile::Table(out))
@@ -242,8 +274,11 @@ impl Sink {
 /// The expression with `t` in the written time unit and the value in the
 /// written unit, converted to SI: `vs · e(t / ts)`.
 fn scaled(e: Expr, ts: f64, vs: f64) -> Expr {
+    #[allow(clippy::float_cmp)] // exact: only skip the no-op scaling
     let e = if ts == 1.0 { e } else { subst_t(e, ts) };
-    if vs == 1.0 {
+    #[allow(clippy::float_cmp)]
+    let unit_scale = vs == 1.0;
+    if unit_scale {
         e
     } else {
         Expr::Mul(Box::new(Expr::Num(vs)), Box::new(e))

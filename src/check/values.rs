@@ -78,7 +78,13 @@ impl Sink {
         });
     }
 
-    pub(crate) fn out_of_range(&mut self, at: Span, message: String, label: &str, help: Option<&str>) {
+    pub(crate) fn out_of_range(
+        &mut self,
+        at: Span,
+        message: String,
+        label: &str,
+        help: Option<&str>,
+    ) {
         self.err(MechError::OutOfRange {
             message,
             at,
@@ -130,7 +136,11 @@ impl Sink {
                 let help = if dim == Dim::ANGLE {
                     format!("write `{} deg` or `{} rad`", num(q.value), num(q.value))
                 } else {
-                    format!("write it with a unit of {}, e.g. `{} {example}`", dim.describe(), num(q.value))
+                    format!(
+                        "write it with a unit of {}, e.g. `{} {example}`",
+                        dim.describe(),
+                        num(q.value)
+                    )
                 };
                 self.err(MechError::MissingUnit {
                     expected: dim.describe(),
@@ -145,7 +155,12 @@ impl Sink {
             }
         }?;
         if !si.is_finite() {
-            self.out_of_range(q.span, "this number is too large".to_string(), "not a finite number", None);
+            self.out_of_range(
+                q.span,
+                "this number is too large".to_string(),
+                "not a finite number",
+                None,
+            );
             return None;
         }
         Some(si)
@@ -212,7 +227,12 @@ impl Sink {
 
     /// Check a property block against the allowed keys: unknown keys (with
     /// "did you mean"), duplicates. Returns values by canonical key.
-    pub(crate) fn props<'p>(&mut self, props: &'p [Property], keys: &Keys, owner: &str) -> PropMap<'p> {
+    pub(crate) fn props<'p>(
+        &mut self,
+        props: &'p [Property],
+        keys: &Keys,
+        owner: &str,
+    ) -> PropMap<'p> {
         let mut map: PropMap<'p> = HashMap::new();
         let mut seen: HashMap<&'static str, Span> = HashMap::new();
         for p in props {
@@ -273,7 +293,10 @@ impl Sink {
                         "name this argument",
                         Some(format!(
                             "arguments of {owner}: {}",
-                            keys.iter().map(|k| format!("`{}`", k.0)).collect::<Vec<_>>().join(", ")
+                            keys.iter()
+                                .map(|k| format!("`{}`", k.0))
+                                .collect::<Vec<_>>()
+                                .join(", ")
                         )),
                     );
                     None
@@ -318,7 +341,10 @@ impl Sink {
             Some(c) => Some(format!("did you mean `{c}`?")),
             None => Some(format!(
                 "{owner} takes: {}",
-                all.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")
+                all.iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )),
         };
         self.err(MechError::UnknownProperty {

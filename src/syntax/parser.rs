@@ -16,7 +16,8 @@ struct MechParser;
 pub(crate) fn parse_file(text: &str) -> Result<File, MechError> {
     // Deeply nested input must fail cleanly, not overflow the stack.
     pest::set_call_limit(std::num::NonZeroUsize::new(5_000_000));
-    let mut pairs = MechParser::parse(Rule::file, text).map_err(|e| refine(text, syntax_error(e)))?;
+    let mut pairs =
+        MechParser::parse(Rule::file, text).map_err(|e| refine(text, syntax_error(e)))?;
     let file = pairs.next().ok_or_else(|| internal("empty parse"))?;
     build_file(file)
 }
@@ -251,7 +252,10 @@ fn kids<'a>(p: Pair<'a, Rule>) -> impl Iterator<Item = Pair<'a, Rule>> {
     })
 }
 
-fn next<'a>(it: &mut impl Iterator<Item = Pair<'a, Rule>>, what: &str) -> Result<Pair<'a, Rule>, MechError> {
+fn next<'a>(
+    it: &mut impl Iterator<Item = Pair<'a, Rule>>,
+    what: &str,
+) -> Result<Pair<'a, Rule>, MechError> {
     it.next().ok_or_else(|| internal(what))
 }
 
@@ -383,11 +387,7 @@ fn build_item(p: Pair<'_, Rule>) -> Result<Item, MechError> {
             }
         }
         Rule::simulate_decl => {
-            let keyword = p
-                .clone()
-                .into_inner()
-                .next()
-                .map_or(span, |k| span_of(&k));
+            let keyword = p.clone().into_inner().next().map_or(span, |k| span_of(&k));
             Item::Simulate {
                 props: build_block(next(&mut it, "simulate block")?)?,
                 keyword,
@@ -535,7 +535,10 @@ fn build_call(p: Pair<'_, Rule>) -> Result<Call, MechError> {
         let mut ai = kids(a);
         let first = next(&mut ai, "arg")?;
         let (key, value) = if first.as_rule() == Rule::ident {
-            (Some(ident(first)), build_value(next(&mut ai, "arg value")?)?)
+            (
+                Some(ident(first)),
+                build_value(next(&mut ai, "arg value")?)?,
+            )
         } else {
             (None, build_value(first)?)
         };
@@ -825,7 +828,10 @@ mod tests {
         };
         assert_eq!(pieces.len(), 4);
         assert_eq!(pieces[3].to, None);
-        assert!(matches!(pieces[2].value.kind, ExprKind::Bin(BinOp::Sub, _, _)));
+        assert!(matches!(
+            pieces[2].value.kind,
+            ExprKind::Bin(BinOp::Sub, _, _)
+        ));
     }
 
     #[test]
