@@ -132,7 +132,7 @@ fn apply(text: &str, edits: &[Edit]) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
     #[test]
     fn arbitrary_text_never_panics(text in "\\PC{0,300}") {
@@ -155,10 +155,19 @@ proptest! {
 
 #[test]
 fn deep_nesting_fails_cleanly() {
-    let text = format!(
-        "mechanism m\ninput M = torque on a at b = formula(t [s]) [N*m] {{ {}t{} }}",
-        "(".repeat(5000),
-        ")".repeat(5000)
-    );
-    assert_spans_inside(&text).unwrap();
+    let head = "mechanism m\ninput M = torque on a at b = formula(t [s]) [N*m] {";
+    for body in [
+        format!("{}t{}", "(".repeat(5000), ")".repeat(5000)),
+        vec!["t"; 20_000].join("^"),
+        vec!["t"; 200_000].join("+"),
+        format!("{}t", "-".repeat(100_000)),
+    ] {
+        let text = format!("{head} {body} }}");
+        assert_spans_inside(&text).unwrap();
+        let e = check(&SourceFile::new("deep.mech", text), &NoLibraries).unwrap_err();
+        assert!(
+            matches!(e.items[0], cmech::diag::MechError::Syntax { .. }),
+            "{e:?}"
+        );
+    }
 }

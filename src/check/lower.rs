@@ -117,6 +117,7 @@ pub(crate) struct Ck<'a> {
     end_owner: HashMap<(usize, bool), Span>,
     load_names: HashMap<String, Span>,
     probe_names: HashMap<String, Span>,
+    used: std::collections::HashSet<String>,
 }
 
 /// Check a parsed file.
@@ -138,6 +139,7 @@ pub(crate) fn lower(
         end_owner: HashMap::new(),
         load_names: HashMap::new(),
         probe_names: HashMap::new(),
+        used: std::collections::HashSet::new(),
     };
     let model = ck.run(file);
     (model, ck.s)
@@ -373,6 +375,7 @@ impl Ck<'_> {
         if !self.s.errs.is_empty() {
             return None;
         }
+        self.unused_warnings();
         let links: Option<Vec<Link>> = self.links.iter().map(|l| l.link.clone()).collect();
         let joints: Option<Vec<Joint>> = self
             .joints
@@ -416,6 +419,52 @@ impl Ck<'_> {
     }
 
     // ------------------------------------------------------------ materials
+
+    fn used_material(&mut self, name: &str) -> Option<&(Option<Mat>, Span)> {
+        self.used.insert(format!("material {name}"));
+        self.materials.get(name)
+    }
+
+    fn used_section(&mut self, name: &str) -> Option<&(Option<Sec>, Span)> {
+        self.used.insert(format!("section {name}"));
+        self.sections.get(name)
+    }
+
+    /// Warn about materials and sections that nothing uses.
+    fn unused_warnings(&mut self) {
+        let mut unused: Vec<(Span, String)> = Vec::new();
+        for (kind, names) in [
+            (
+                "material",
+                self.materials
+                    .iter()
+                    .map(|(k, v)| (k.clone(), v.1))
+                    .collect::<Vec<_>>(),
+            ),
+            (
+                "section",
+                self.sections
+                    .iter()
+                    .map(|(k, v)| (k.clone(), v.1))
+                    .collect(),
+            ),
+        ] {
+            for (name, span) in names {
+                if !self.used.contains(&format!("{kind} {name}")) {
+                    unused.push((span, format!("{kind} `{name}` is never used")));
+                }
+            }
+        }
+        unused.sort_by_key(|u| u.0.offset());
+        for (at, message) in unused {
+            self.s.warns.push(MechError::Suspicious {
+                message,
+                at,
+                label: "declared here".into(),
+                help: Some("use it in a link, or remove it".into()),
+            });
+        }
+    }
 
     fn library(&mut self, name: &ast::Ident, path: &str, at: Span) {
         if name.name == "library" {
@@ -477,7 +526,7 @@ impl Ck<'_> {
             })
             .collect();
         match names.as_slice() {
-            [one] => match self.materials.get(&one.name) {
+            [one] => match self.used_material(&one.name) {
                 Some((Some(m), _)) => Some((m.e, m.g, m.e / (2.0 * m.g) - 1.0, m.rho)),
                 Some((None, _)) => None,
                 None => {
@@ -877,7 +926,7 @@ impl Ck<'_> {
             Some(v) => match &v.kind {
                 ValueKind::Call(c) => self.section(c),
                 _ => match as_ident(v) {
-                    Some(id) => match self.sections.get(&id.name) {
+                    Some(id) => match self.used_section(&id.name) {
                         Some((s, _)) => *s,
                         None => {
                             let mut cands: Vec<&str> =

@@ -16,10 +16,64 @@ struct MechParser;
 pub(crate) fn parse_file(text: &str) -> Result<File, MechError> {
     // Deeply nested input must fail cleanly, not overflow the stack.
     pest::set_call_limit(std::num::NonZeroUsize::new(5_000_000));
+    prescan(text)?;
     let mut pairs =
         MechParser::parse(Rule::file, text).map_err(|e| refine(text, syntax_error(e)))?;
     let file = pairs.next().ok_or_else(|| internal("empty parse"))?;
     build_file(file)
+}
+
+/// Deepest bracket nesting accepted (parser and tree builder recurse).
+const MAX_DEPTH: usize = 32;
+/// Most `^` accepted in a file (`^` nests to the right).
+const MAX_POWERS: usize = 256;
+/// Most operands in one sum or product (its tree is that deep).
+const MAX_OPERANDS: usize = 256;
+
+/// Reject input whose nesting could exhaust the stack, before parsing.
+fn prescan(text: &str) -> Result<(), MechError> {
+    let mut depth = 0usize;
+    let mut powers = 0usize;
+    let mut in_comment = false;
+    let mut prev = ' ';
+    for (i, c) in text.char_indices() {
+        if in_comment {
+            in_comment = c != '\n';
+            continue;
+        }
+        match c {
+            '/' if prev == '/' => in_comment = true,
+            '(' | '[' | '{' => {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Err(MechError::Syntax {
+                        message: format!("brackets nested more than {MAX_DEPTH} deep"),
+                        at: (i, c.len_utf8()).into(),
+                    });
+                }
+            }
+            ')' | ']' | '}' => depth = depth.saturating_sub(1),
+            '^' => {
+                powers += 1;
+                if powers > MAX_POWERS {
+                    return Err(MechError::Syntax {
+                        message: format!("more than {MAX_POWERS} powers `^` in one file"),
+                        at: (i, 1).into(),
+                    });
+                }
+            }
+            _ => {}
+        }
+        prev = c;
+    }
+    Ok(())
+}
+
+fn too_long(span: Span) -> MechError {
+    MechError::Syntax {
+        message: format!("expression with more than {MAX_OPERANDS} terms"),
+        at: span,
+    }
 }
 
 fn internal(what: &str) -> MechError {
@@ -182,6 +236,26 @@ fn syntax_error(e: pest::error::Error<Rule>) -> MechError {
                         words.push(w);
                     }
                 }
+            }
+            // The top-level keywords all fit wherever a declaration may
+            // start: say so once instead of listing a dozen of them.
+            const DECLS: &[&str] = &[
+                "`library`",
+                "`material`",
+                "`section`",
+                "`link`",
+                "`joint`",
+                "`ground`",
+                "`input`",
+                "`gravity`",
+                "`initial`",
+                "`simulate`",
+                "`probe`",
+                "a declaration",
+            ];
+            if words.iter().filter(|w| DECLS.contains(w)).count() >= 4 {
+                words.retain(|w| !DECLS.contains(w) && *w != "end of file");
+                words.push("a new declaration (`link`, `joint`, `ground`, `probe`, …)");
             }
             if words.is_empty() {
                 "unexpected text".to_string()
@@ -712,7 +786,12 @@ fn build_expr(p: Pair<'_, Rule>) -> Result<Expr, MechError> {
         Rule::expr => {
             let mut it = kids(p);
             let mut acc = build_expr(next(&mut it, "expr term")?)?;
+            let mut n = 1;
             while let Some(op) = it.next() {
+                n += 1;
+                if n > MAX_OPERANDS {
+                    return Err(too_long(span));
+                }
                 let rhs = build_expr(next(&mut it, "expr rhs")?)?;
                 let op = if op.as_rule() == Rule::plus {
                     BinOp::Add
@@ -726,7 +805,12 @@ fn build_expr(p: Pair<'_, Rule>) -> Result<Expr, MechError> {
         Rule::term => {
             let mut it = kids(p);
             let mut acc = build_expr(next(&mut it, "term factor")?)?;
+            let mut n = 1;
             while let Some(c) = it.next() {
+                n += 1;
+                if n > MAX_OPERANDS {
+                    return Err(too_long(span));
+                }
                 match c.as_rule() {
                     Rule::times | Rule::divide => {
                         let rhs = build_expr(next(&mut it, "term rhs")?)?;
@@ -749,6 +833,9 @@ fn build_expr(p: Pair<'_, Rule>) -> Result<Expr, MechError> {
         Rule::unary => {
             let parts: Vec<_> = kids(p).collect();
             let n_neg = parts.iter().filter(|c| c.as_rule() == Rule::minus).count();
+            if n_neg > MAX_OPERANDS {
+                return Err(too_long(span));
+            }
             let base = parts
                 .into_iter()
                 .find(|c| c.as_rule() == Rule::power)
