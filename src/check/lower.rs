@@ -619,10 +619,18 @@ impl Ck<'_> {
             None => None,
         };
         let m = self.s.props(props, MATERIAL_KEYS, "a material");
-        let e = m.get("E").map(|v| self.s.val_qty(v, Dim::PRESSURE));
-        let g = m.get("G").map(|v| self.s.val_qty(v, Dim::PRESSURE));
-        let nu = m.get("nu").map(|v| self.s.val_qty(v, Dim::DIMENSIONLESS));
-        let rho = m.get("rho").map(|v| self.s.val_qty(v, Dim::DENSITY));
+        let e = m
+            .get("E")
+            .map(|v| self.s.named_qty(v, Dim::PRESSURE, "Young's modulus"));
+        let g = m
+            .get("G")
+            .map(|v| self.s.named_qty(v, Dim::PRESSURE, "the shear modulus"));
+        let nu = m
+            .get("nu")
+            .map(|v| self.s.named_qty(v, Dim::DIMENSIONLESS, "Poisson's ratio"));
+        let rho = m
+            .get("rho")
+            .map(|v| self.s.named_qty(v, Dim::DENSITY, "the density"));
         let mut ok = true;
         for (key, val, what) in [
             ("E", &e, "Young's modulus"),
@@ -991,7 +999,9 @@ impl Ck<'_> {
         let damping = match m.get("damping") {
             None => Some(0.0),
             Some(v) => {
-                let d = self.s.val_qty(v, Dim::FREQUENCY);
+                let d = self
+                    .s
+                    .named_qty(v, Dim::FREQUENCY, "mass-proportional damping");
                 if let Some(x) = d {
                     if x < 0.0 {
                         self.s.out_of_range(

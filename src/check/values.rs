@@ -15,6 +15,8 @@ pub(crate) struct Sink {
     pub(crate) errs: Vec<MechError>,
     /// Warnings.
     pub(crate) warns: Vec<MechError>,
+    /// The property being read, for help lines ("Young's modulus").
+    ctx: Option<&'static str>,
 }
 
 /// Allowed keys: canonical name and aliases.
@@ -114,7 +116,12 @@ impl Sink {
                 None
             }
             Ok(u) if u.dim != dim => {
-                let help = units::expect_dim(&u, text, dim).err().and_then(|e| e.help);
+                let help = match (self.ctx, dim.example_unit()) {
+                    (Some(what), Some(ex)) => {
+                        Some(format!("{what} takes {}, e.g. `1 {ex}`", dim.describe()))
+                    }
+                    _ => units::expect_dim(&u, text, dim).err().and_then(|e| e.help),
+                };
                 self.err(MechError::WrongDimension {
                     message: format!("expected {}, found {}", dim.describe(), u.dim.describe()),
                     found: u.dim.describe(),
@@ -135,6 +142,12 @@ impl Sink {
                 let example = dim.example_unit().unwrap_or("…");
                 let help = if dim == Dim::ANGLE {
                     format!("write `{} deg` or `{} rad`", num(q.value), num(q.value))
+                } else if let Some(what) = self.ctx {
+                    format!(
+                        "{what} takes {}: write e.g. `{} {example}`",
+                        dim.describe(),
+                        num(q.value)
+                    )
                 } else {
                     format!(
                         "write it with a unit of {}, e.g. `{} {example}`",
@@ -181,6 +194,14 @@ impl Sink {
                 None
             }
         }
+    }
+
+    /// A quantity of `dim` for the property `what` (named in help lines).
+    pub(crate) fn named_qty(&mut self, v: &Value, dim: Dim, what: &'static str) -> Option<f64> {
+        self.ctx = Some(what);
+        let x = self.val_qty(v, dim);
+        self.ctx = None;
+        x
     }
 
     /// A positive quantity of `dim`.
