@@ -42,7 +42,7 @@ pub enum MechError {
     },
     /// A name declared twice.
     #[error("{kind} `{name}` is declared twice")]
-    #[diagnostic(code(cmech::check::duplicate_name), help("rename one of them"))]
+    #[diagnostic(code(cmech::check::duplicate_name))]
     DuplicateName {
         /// What kind of thing.
         kind: String,
@@ -54,6 +54,9 @@ pub enum MechError {
         /// The first declaration.
         #[label("first declared here")]
         first: Span,
+        /// "rename one of them" or "remove one of them".
+        #[help]
+        help: Option<String>,
     },
     /// A quantity of the wrong dimension.
     #[error("{message}")]

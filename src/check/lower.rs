@@ -152,6 +152,7 @@ fn dup(s: &mut Sink, map: &HashMap<String, Span>, kind: &str, name: &ast::Ident)
             name: name.name.clone(),
             at: name.span,
             first: *first,
+            help: Some("rename one of them".into()),
         });
         true
     } else {
@@ -303,6 +304,7 @@ impl Ck<'_> {
                             name: "initial".into(),
                             at: init.span(),
                             first,
+                            help: Some("remove one of them".into()),
                         });
                         continue;
                     }
@@ -320,6 +322,7 @@ impl Ck<'_> {
                             name: "simulate".into(),
                             at: *keyword,
                             first,
+                            help: Some("remove one of them".into()),
                         });
                         continue;
                     }
@@ -349,6 +352,7 @@ impl Ck<'_> {
                             name: "gravity".into(),
                             at: *span,
                             first,
+                            help: Some("remove one of them".into()),
                         });
                         continue;
                     }
@@ -1278,6 +1282,7 @@ impl Ck<'_> {
                     name: key.into(),
                     at: o.span(),
                     first: *first,
+                    help: Some("remove one of them".into()),
                 });
                 continue;
             }

@@ -24,7 +24,9 @@ fn dist(a: P, b: P) -> f64 {
 }
 
 fn fmt_p(p: P) -> String {
-    format!("({}, {}) m", num(p[0]), num(p[1]))
+    // Round-off below a picometre prints as 0.
+    let c = |x: f64| if x.abs() < 1e-12 { 0.0 } else { x };
+    format!("({}, {}) m", num(c(p[0])), num(c(p[1])))
 }
 
 fn gap(x: f64) -> String {

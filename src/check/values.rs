@@ -265,6 +265,7 @@ impl Sink {
                             name: p.key.name.clone(),
                             at: p.key.span,
                             first: *first,
+                            help: Some("remove one of them".into()),
                         });
                     } else {
                         seen.insert(k, p.key.span);
@@ -342,6 +343,7 @@ impl Sink {
                         name: k.to_string(),
                         at: span,
                         first: *first,
+                        help: Some("remove one of them".into()),
                     });
                 } else {
                     seen.insert(k, span);
