@@ -410,3 +410,101 @@ fn all_semantic_errors_in_one_run() {
         );
     }
 }
+
+#[test]
+fn span_table_points_at_declarations() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/slider_crank.mech");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let c = check_file(&p);
+    let at = |s: miette::SourceSpan| &text[s.offset()..s.offset() + s.len()];
+    assert!(at(c.spans.links[1]).starts_with("link conrod"));
+    assert!(at(c.spans.joints[1]).starts_with("joint  C = pin"));
+    assert!(at(c.spans.loads[0]).starts_with("input M = torque"));
+    assert!(at(c.spans.loads[0]).ends_with('}'));
+    assert!(at(c.spans.probes[0]).starts_with("probe slider"));
+    assert_eq!(at(c.spans.initial.unwrap()), "initial straight");
+    assert!(at(c.spans.simulate.unwrap()).starts_with("simulate {"));
+    assert_eq!(
+        c.spans.span(Origin::Joint(JointId(2))),
+        Some(c.spans.joints[2])
+    );
+}
+
+#[test]
+fn cli_check_exit_codes() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let run = |args: &[&Path]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_cmech"))
+            .arg("check")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let ok = run(&[
+        &root.join("mechanisms/steel_rod.mech"),
+        &root.join("mechanisms/four_bar.mech"),
+    ]);
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let warn = run(&[&root.join("tests/fixtures/err/newmark_unstable.mech")]);
+    assert_eq!(warn.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&warn.stderr).contains("newmark_unstable"));
+    let bad = run(&[&root.join("tests/fixtures/err/no_ground.mech")]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no joint to ground"));
+    let missing = run(&[
+        &root.join("tests/fixtures/err/no_ground.mech"),
+        &root.join("no/such.mech"),
+    ]);
+    assert_eq!(missing.status.code(), Some(2));
+    // A user library next to the file is found by the CLI's loader.
+    let lib = run(&[&root.join("tests/fixtures/ok/features.mech")]);
+    assert_eq!(
+        lib.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&lib.stderr)
+    );
+}
+
+#[test]
+fn extra_mechanisms_numbers() {
+    let m = mechanism("base_rotation.mech");
+    let JointKind::GroundClamp { rotation, .. } = &m.joints[0].kind else {
+        panic!("hub is not a clamp")
+    };
+    let quarter = std::f64::consts::FRAC_PI_4;
+    assert!(rotation.eval(0.0).abs() < 1e-15);
+    // φ(0.5) = 45° · (0.5 − sin(π)/(2π)) = 22.5°.
+    assert!((rotation.eval(0.5) - quarter / 2.0).abs() < 1e-12);
+    assert!((rotation.eval(2.0) - quarter).abs() < 1e-15);
+    assert!(m.gravity[0].abs() < 1e-15 && (m.gravity[1] + 9.81).abs() < 1e-15);
+    assert_eq!(
+        m.initial,
+        Initial::Static {
+            loads: vec![],
+            find: None
+        }
+    );
+
+    let m = mechanism("parallel_flexure.mech");
+    let stage = &m.links[2];
+    assert_eq!(stage.fidelity.theory, Theory::Rigid);
+    assert!(
+        (stage.placement.start[0]).abs() < 1e-15 && (stage.placement.start[1] - 0.1).abs() < 1e-15
+    );
+    assert!(stage.placement.angle.abs() < 1e-12);
+    assert!(rel(m.links[0].damping, 2.0) < 1e-15);
+    assert!(rel(m.links[0].placement.angle, std::f64::consts::FRAC_PI_2) < 1e-15);
+    // Built-in spring steel (EN 13906-1): E = 206 GPa, G = 81.5 GPa.
+    assert!(rel(m.links[0].youngs_modulus, 206e9) < 1e-12);
+    assert!(rel(m.links[0].shear_modulus, 81.5e9) < 1e-12);
+    let Load::Force { fx, .. } = &m.loads[0] else {
+        panic!()
+    };
+    assert!((fx.eval(0.25) - 1.0).abs() < 1e-15 && (fx.eval(1.0) - 2.0).abs() < 1e-15);
+}
