@@ -519,6 +519,53 @@ impl Ck<'_> {
         self.libraries.insert(name.name.clone(), (specs, name.span));
     }
 
+    /// A built-in material whose name resembles or contains `name`.
+    fn builtin_like(&mut self, name: &str) -> Option<String> {
+        let specs = self.builtin_specs()?;
+        let names: Vec<&str> = specs.iter().map(|m| m.name.as_str()).collect();
+        if let Some(c) = suggest::closest(name, names.iter().copied()) {
+            return Some(format!("library.{c}"));
+        }
+        let lower = name.to_lowercase();
+        if lower.len() < 3 {
+            return None;
+        }
+        let mut hits: Vec<&str> = names
+            .iter()
+            .copied()
+            .filter(|n| {
+                n.contains(lower.as_str())
+                    || n.split('_')
+                        .any(|seg| suggest::closest(&lower, [seg]).is_some())
+            })
+            .collect();
+        hits.sort_by_key(|n| n.len());
+        hits.truncate(3);
+        (!hits.is_empty()).then(|| {
+            hits.iter()
+                .map(|h| format!("library.{h}"))
+                .collect::<Vec<_>>()
+                .join("`, `")
+        })
+    }
+
+    /// The built-in library, loaded once.
+    fn builtin_specs(&mut self) -> Option<Vec<MaterialSpec>> {
+        if self.builtin.is_none() {
+            let b = match materials::builtin() {
+                Ok(v) => Some(v),
+                Err(e) => {
+                    self.s.err(MechError::Internal {
+                        message: format!("built-in material library: {}", e.message),
+                    });
+                    None
+                }
+            };
+            self.builtin = Some(b);
+        }
+        self.builtin.clone().flatten()
+    }
+
     /// Look a material up by path: `name` (declared) or `lib.name`.
     fn lookup_material(&mut self, path: &ast::Path) -> Option<(f64, f64, f64, f64)> {
         let names: Vec<&ast::Ident> = path
@@ -530,39 +577,34 @@ impl Ck<'_> {
             })
             .collect();
         match names.as_slice() {
-            [one] => match self.used_material(&one.name) {
-                Some((Some(m), _)) => Some((m.e, m.g, m.e / (2.0 * m.g) - 1.0, m.rho)),
-                Some((None, _)) => None,
-                None => {
-                    let mut cands: Vec<&str> = self.materials.keys().map(String::as_str).collect();
-                    cands.sort_unstable();
-                    let help = suggest::help(&one.name, &cands, "material").map(|h| {
-                        format!("{h} (library materials are written `library.structural_steel`)")
-                    });
-                    self.s.err(MechError::UnknownName {
-                        kind: "material".into(),
-                        name: one.name.clone(),
-                        at: one.span,
-                        help,
-                    });
-                    None
+            [one] => {
+                match self.used_material(&one.name) {
+                    Some((Some(m), _)) => Some((m.e, m.g, m.e / (2.0 * m.g) - 1.0, m.rho)),
+                    Some((None, _)) => None,
+                    None => {
+                        let lib_match = self.builtin_like(&one.name);
+                        let mut cands: Vec<&str> =
+                            self.materials.keys().map(String::as_str).collect();
+                        cands.sort_unstable();
+                        let help = match (suggest::closest(&one.name, cands.iter().copied()), lib_match) {
+                        (None, Some(l)) => Some(format!("did you mean `{l}` from the built-in library?")),
+                        _ => suggest::help(&one.name, &cands, "material").map(|h| {
+                            format!("{h} (library materials are written `library.structural_steel`)")
+                        }),
+                    };
+                        self.s.err(MechError::UnknownName {
+                            kind: "material".into(),
+                            name: one.name.clone(),
+                            at: one.span,
+                            help,
+                        });
+                        None
+                    }
                 }
-            },
+            }
             [lib, mat] => {
                 let specs = if lib.name == "library" {
-                    if self.builtin.is_none() {
-                        let b = match materials::builtin() {
-                            Ok(v) => Some(v),
-                            Err(e) => {
-                                self.s.err(MechError::Internal {
-                                    message: format!("built-in material library: {}", e.message),
-                                });
-                                None
-                            }
-                        };
-                        self.builtin = Some(b);
-                    }
-                    self.builtin.clone().flatten()
+                    self.builtin_specs()
                 } else {
                     match self.libraries.get(&lib.name) {
                         Some((specs, _)) => specs.clone(),

@@ -196,6 +196,12 @@ fn refine(text: &str, e: MechError) -> MechError {
         return e;
     };
     let pos = at.offset();
+    if text[pos.min(text.len())..].starts_with('"') {
+        return MechError::Syntax {
+            message: "unterminated string: close it with `\"` on the same line".to_string(),
+            at: (pos, 1).into(),
+        };
+    }
     // `key =` followed by the next `key2 = ...`: the value is missing.
     if text[pos.min(text.len())..].starts_with('=') {
         let before = text[..pos].trim_end();
