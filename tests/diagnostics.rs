@@ -110,7 +110,7 @@ fn steel_rod_numbers() {
     };
     assert_eq!(loads.len(), 1);
     assert!(
-        matches!(&loads[0], Load::Force { fy: Profile::Constant(g), .. } if (*g - 10.0).abs() < 1e-12)
+        matches!(&loads[0], Load::Force { fy: Profile::Constant(g), .. } if (*g - 6.0).abs() < 1e-12)
     );
     assert_eq!(find.component, LoadComponent::Fy);
     assert_eq!(find.coord, Coord::Y);

@@ -206,8 +206,10 @@ fn refine(text: &str, e: MechError) -> MechError {
     if text[pos.min(text.len())..].starts_with('=') {
         let before = text[..pos].trim_end();
         let word_start = before
-            .rfind(|c: char| !(c.is_alphanumeric() || c == '_'))
-            .map_or(0, |i| i + 1);
+            .char_indices()
+            .rev()
+            .find(|(_, c)| !(c.is_alphanumeric() || *c == '_'))
+            .map_or(0, |(i, c)| i + c.len_utf8());
         let prev = text[..word_start].trim_end();
         if word_start < before.len() && prev.ends_with('=') {
             return MechError::Syntax {
