@@ -4,3 +4,4 @@
 //! nalgebra and thiserror.
 
 pub mod scheme;
+pub mod sparse;
