@@ -133,8 +133,9 @@ pub struct SparseLu {
     ldab: usize,
     /// Storage slot of each pattern entry (in pattern order).
     slot: Vec<usize>,
-    /// Distinct storage slots, ascending.
-    uniq: Vec<usize>,
+    /// Distinct storage slots, ascending, with their (row, column)
+    /// positions.
+    uniq: Vec<(usize, usize, usize)>,
     /// Original row at each diagonal position (its matched column is `col_at`).
     row_at: Vec<usize>,
     /// Original column at each position.
@@ -217,6 +218,13 @@ impl SparseLu {
         let mut uniq = slot.clone();
         uniq.sort_unstable();
         uniq.dedup();
+        let uniq = uniq
+            .into_iter()
+            .map(|s| {
+                let j = s / ldab;
+                (s, s % ldab + j - kv, j)
+            })
+            .collect();
 
         Ok(SparseLu {
             n,
@@ -267,22 +275,17 @@ impl SparseLu {
         for (&s, &v) in self.slot.iter().zip(values) {
             ab[s] += v;
         }
-        let ij = |s: usize| {
-            let j = s / ldab;
-            (s % ldab + j - kv, j)
-        };
 
         // All-zero rows and columns, non-finite sums.
         let (rmax, cmax) = (&mut self.work_r, &mut self.work_c);
         rmax.fill(0.0);
         cmax.fill(0.0);
-        for &s in &self.uniq {
+        for &(s, i, j) in &self.uniq {
             let a = ab[s];
             if !a.is_finite() {
                 let index = self.slot.iter().position(|&t| t == s).unwrap_or(0);
                 return Err(LinearError::NonFinite { index });
             }
-            let (i, j) = ij(s);
             rmax[i] = rmax[i].max(a.abs());
             cmax[j] = cmax[j].max(a.abs());
         }
@@ -315,8 +318,7 @@ impl SparseLu {
             if sweep > 0 {
                 rmax.fill(0.0);
                 cmax.fill(0.0);
-                for &s in &self.uniq {
-                    let (i, j) = ij(s);
+                for &(s, i, j) in &self.uniq {
                     let a = ab[s].abs() * rs[i] * cs[j];
                     rmax[i] = rmax[i].max(a);
                     cmax[j] = cmax[j].max(a);
@@ -337,8 +339,7 @@ impl SparseLu {
                 break;
             }
         }
-        for &s in &self.uniq {
-            let (i, j) = ij(s);
+        for &(s, i, j) in &self.uniq {
             ab[s] *= rs[i] * cs[j];
         }
 
