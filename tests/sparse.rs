@@ -603,3 +603,86 @@ proptest! {
         }
     }
 }
+
+/// Mechanism-like block graph: block `b` gets one 6-row block
+/// `x_b − Σ_p (0.5/k) Q_pb x_p` over its `k` parents `p` (a joint mixing
+/// the ends of several links). The block-row sum of off-diagonal norms is
+/// 0.5, so `A = I − T` with `‖T‖ ≤ 0.5` in the block ∞-norm: `‖A⁻¹‖ ≤ 2`,
+/// `‖A‖ ≤ 1.5`, cond ≤ 3 whatever the topology (trees, rings, many loops).
+fn graph_system(parents: &[Vec<usize>], seed: u64) -> Sys {
+    let mut rng = Rng(seed);
+    let m = parents.len();
+    let mut sys = Sys::new(6 * m);
+    for (b, ps) in parents.iter().enumerate() {
+        let w = 0.5 / ps.len().max(1) as f64;
+        for &p in ps {
+            let q = rng.orthogonal() * w;
+            for i in 0..6 {
+                for k in 0..6 {
+                    sys.push(6 * b + i, 6 * p + k, q[(i, k)]);
+                }
+            }
+        }
+        for i in 0..6 {
+            sys.push(6 * b + i, 6 * b + i, -1.0);
+        }
+    }
+    sys.shuffled(&mut rng)
+}
+
+/// Ring of `m` blocks plus a chord from block 0 into block m/2: two
+/// independent loops (a theta graph, like a six-bar linkage).
+fn theta(m: usize) -> Vec<Vec<usize>> {
+    (0..m)
+        .map(|b| match b {
+            0 => vec![m - 1],
+            b if b == m / 2 => vec![b - 1, 0],
+            b => vec![b - 1],
+        })
+        .collect()
+}
+
+#[test]
+fn two_loops_bandwidth_bounded() {
+    // Every BFS level of a theta graph meets each of its three paths in at
+    // most one block: levels hold ≤ 3 blocks, the band ≤ 2 levels = 36.
+    for m in [30, 300] {
+        let sys = graph_system(&theta(m), m as u64);
+        let lu = SparseLu::analyse(sys.n, &sys.pattern).unwrap();
+        let (kl, ku) = lu.bandwidth();
+        assert!(kl.max(ku) <= 36, "m = {m}: ({kl}, {ku})");
+        if m == 30 {
+            check_against_dense(&sys, 3);
+        } else {
+            let b = rhs(sys.n, 3);
+            let (_, res) = sparse_solve(&sys, &b);
+            assert!(res < 1e-12, "{res:e}");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn random_topologies_match_dense(
+        raw in prop::collection::vec(prop::collection::vec(0usize..1000, 1..4), 1..25),
+        seed in 0u64..1000,
+    ) {
+        // Random parents (self-loops and repeats allowed): arbitrary trees,
+        // cycles and long-range couplings; cond ≤ 3 (see graph_system).
+        let m = raw.len();
+        let parents: Vec<Vec<usize>> = raw.iter().map(|ps| {
+            let mut ps: Vec<usize> = ps.iter().map(|p| p % m).collect();
+            ps.sort_unstable();
+            ps.dedup();
+            ps
+        }).collect();
+        let sys = graph_system(&parents, seed);
+        let b = rhs(sys.n, seed);
+        let (x, res) = sparse_solve(&sys, &b);
+        prop_assert!(res < 1e-12, "residual {:e}", res);
+        let xd = sys.dense().lu().solve(&DVector::from_column_slice(&b)).unwrap();
+        let diff: Vec<f64> = x.iter().zip(xd.iter()).map(|(a, b)| a - b).collect();
+        prop_assert!(norm(&diff) / xd.norm() < 1e-10);
+    }
+}
