@@ -686,3 +686,20 @@ proptest! {
         prop_assert!(norm(&diff) / xd.norm() < 1e-10);
     }
 }
+
+#[test]
+fn diagonal_ratio_bounds_condition() {
+    // 1/ratio ≤ cond₂ of the equilibrated matrix. Graph systems have
+    // every row and column maximum equal to 1 (the −I entries; the others
+    // are ≤ 0.5), so equilibration leaves them alone and cond ≤ 3 gives a
+    // ratio ≥ 1/3. The near-singular loop (σ_min ≈ 1e-6) must show a ratio
+    // below 1e-4.
+    let sys = graph_system(&theta(40), 5);
+    let mut lu = SparseLu::analyse(sys.n, &sys.pattern).unwrap();
+    lu.factor(&sys.values).unwrap();
+    assert!(lu.diagonal_ratio() >= 1.0 / 3.0, "{}", lu.diagonal_ratio());
+    let sys = closed_ring(12, 1e-6);
+    let mut lu = SparseLu::analyse(sys.n, &sys.pattern).unwrap();
+    lu.factor(&sys.values).unwrap();
+    assert!(lu.diagonal_ratio() < 1e-4, "{}", lu.diagonal_ratio());
+}

@@ -119,6 +119,20 @@ pub enum LinearError {
 /// numeric factorisation ([`SparseLu::factor`]) and [`SparseLu::solve`]
 /// as often as the values change. See the module documentation for the
 /// method.
+///
+/// # Example
+/// ```
+/// use cmech::numerics::sparse::SparseLu;
+/// // [[0, 2], [4, 1]] x = (2, 6): x = (1.25, 1). The diagonal entry (0, 0)
+/// // is structurally zero; the matching pairs row 0 with column 1.
+/// let pattern = [(0, 1), (1, 0), (1, 1)];
+/// let mut lu = SparseLu::analyse(2, &pattern)?;
+/// lu.factor(&[2.0, 4.0, 1.0])?; // every Newton iteration
+/// let mut b = [2.0, 6.0];
+/// lu.solve(&mut b)?;
+/// assert!((b[0] - 1.25).abs() < 1e-15 && (b[1] - 1.0).abs() < 1e-15);
+/// # Ok::<(), cmech::numerics::sparse::LinearError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct SparseLu {
     /// Matrix dimension.
@@ -160,6 +174,8 @@ pub struct SparseLu {
     pivot_tolerance: f64,
     /// Whether `ab`/`tau` hold a valid factorisation.
     factored: bool,
+    /// `min |R_jj| / max |R_jj|` of the last factorisation.
+    diag_ratio: f64,
 }
 
 impl SparseLu {
@@ -246,6 +262,7 @@ impl SparseLu {
             work_c: vec![0.0; n],
             pivot_tolerance: DEFAULT_PIVOT_TOLERANCE,
             factored: false,
+            diag_ratio: 0.0,
         })
     }
 
@@ -347,6 +364,7 @@ impl SparseLu {
         // reflector of column j acts on rows j..=j+km and on the columns
         // j+1..=j+kv that those rows can reach.
         let tol = self.pivot_tolerance;
+        let (mut dmin, mut dmax) = (f64::INFINITY, 0.0f64);
         for j in 0..n {
             let km = kl.min(n - 1 - j);
             let base = j * ldab + kv;
@@ -361,6 +379,8 @@ impl SparseLu {
                     col: self.col_at[j],
                 });
             }
+            dmin = dmin.min(norm);
+            dmax = dmax.max(norm);
             if sigma == 0.0 {
                 self.tau[j] = 0.0;
                 continue;
@@ -386,6 +406,7 @@ impl SparseLu {
                 }
             }
         }
+        self.diag_ratio = if n == 0 { 1.0 } else { dmin / dmax };
         self.factored = true;
         Ok(())
     }
@@ -473,6 +494,15 @@ impl SparseLu {
     /// for reports.
     pub fn factor_flops(&self) -> usize {
         4 * self.n * (self.kl + 1) * (self.kv + 1)
+    }
+
+    /// `min_j |R_jj| / max_j |R_jj|` of the last successful factorisation
+    /// of the equilibrated matrix (1 for n = 0) \[-\]. Since the singular
+    /// values of `R` bracket its diagonal, `1/ratio` is a **lower bound** on
+    /// the 2-norm condition number of the equilibrated matrix: a cheap
+    /// warning sign for nearly singular Jacobians.
+    pub fn diagonal_ratio(&self) -> f64 {
+        self.diag_ratio
     }
 
     /// Relative pivot threshold in use (default [`DEFAULT_PIVOT_TOLERANCE`]).
