@@ -703,3 +703,24 @@ fn diagonal_ratio_bounds_condition() {
     lu.factor(&sys.values).unwrap();
     assert!(lu.diagonal_ratio() < 1e-4, "{}", lu.diagonal_ratio());
 }
+
+#[test]
+fn huge_band_is_refused() {
+    // A star (row 0 couples every column, every row couples column 0)
+    // has kl + ku ≥ n − 1 under any symmetric ordering (the centre's row
+    // and column reach both ends), so the storage is ≥ n² = 4e8 entries
+    // > 2^27: refused before allocating. A 20000-cycle closed by one long
+    // edge has bandwidth 2 under RCM and is fine.
+    let n = 20_000;
+    let mut star: Vec<(usize, usize)> = (0..n).map(|c| (0, c)).collect();
+    star.extend((1..n).map(|r| (r, 0)));
+    star.extend((1..n).map(|r| (r, r)));
+    assert!(matches!(
+        SparseLu::analyse(n, &star),
+        Err(LinearError::Dimension(_))
+    ));
+    let cycle: Vec<(usize, usize)> = (0..n).flat_map(|i| [(i, i), (i, (i + 1) % n)]).collect();
+    let lu = SparseLu::analyse(n, &cycle).unwrap();
+    let (kl, ku) = lu.bandwidth();
+    assert!(kl.max(ku) <= 2, "({kl}, {ku})");
+}

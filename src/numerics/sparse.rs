@@ -65,6 +65,11 @@ pub const DEFAULT_PIVOT_TOLERANCE: f64 = 1e-13;
 /// row and column maxima; 30 sweeps cover any finite scaling).
 const MAX_EQUILIBRATION_SWEEPS: usize = 30;
 
+/// Largest band storage [`SparseLu::analyse`] accepts (`f64` entries,
+/// 1 GiB): beyond it the pattern is far from chain-like and the
+/// factorisation would not fit anyway.
+pub const MAX_BAND_ENTRIES: usize = 1 << 27;
+
 /// Marker for "no partner" in matchings.
 const NONE: usize = usize::MAX;
 
@@ -181,9 +186,9 @@ pub struct SparseLu {
 impl SparseLu {
     /// Analyse a pattern of (row, col) entries of an n×n matrix (duplicates allowed, summed in factor).
     ///
-    /// Errors: [`LinearError::Dimension`] for an index `≥ n`,
-    /// [`LinearError::StructurallySingular`] when no perfect row/column
-    /// matching exists.
+    /// Errors: [`LinearError::Dimension`] for an index `≥ n` or a band
+    /// storage above [`MAX_BAND_ENTRIES`], [`LinearError::StructurallySingular`]
+    /// when no perfect row/column matching exists.
     pub fn analyse(n: usize, pattern: &[(usize, usize)]) -> Result<SparseLu, LinearError> {
         if let Some((k, &(r, c))) = pattern
             .iter()
@@ -224,6 +229,12 @@ impl SparseLu {
 
         let kv = (kl + ku).min(n.saturating_sub(1));
         let ldab = kl + kv + 1;
+        if ldab.checked_mul(n).is_none_or(|e| e > MAX_BAND_ENTRIES) {
+            return Err(LinearError::Dimension(format!(
+                "band storage of {ldab}×{n} entries exceeds the limit of {MAX_BAND_ENTRIES} \
+                 (bandwidth ({kl}, {ku}) after ordering: the pattern is not chain-like)"
+            )));
+        }
         let slot: Vec<usize> = pattern
             .iter()
             .map(|&(r, c)| {
