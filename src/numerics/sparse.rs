@@ -22,8 +22,8 @@
 //!    George–Liu), applied symmetrically. A chain of blocks gets a bandwidth
 //!    of about one block pair, a ring of blocks about two, independent of
 //!    the number of blocks. Of the ordering and its reverse, the one with
-//!    the smaller lower bandwidth `kl` is kept (elimination cost grows like
-//!    `kl·(kl+ku)`).
+//!    the smaller lower bandwidth `kl` is kept (factor cost grows like
+//!    `(kl+1)·(kl+ku+1)`).
 //! 3. The band storage of the factor (LAPACK `dgbtrf` layout, upper
 //!    bandwidth `kl+ku` for the fill) and the map from each pattern entry
 //!    to its storage slot.
@@ -38,6 +38,9 @@
 //! partial pivoting can show exponential element growth on exactly this
 //! class of matrices (block-bidiagonal multiple-shooting matrices: Wright
 //! 1993). Cost is linear in `n` for a fixed band, with no allocation.
+//! QR needs no pivoting, so a matched diagonal entry that is numerically
+//! zero is harmless: the matching only places rows near their columns
+//! (bandwidth) and diagnoses structural singularity.
 //! [`SparseLu::solve`] applies `Qᵀ` and back-substitutes, O(n·(2kl+ku)),
 //! and permutes in place along precomputed cycles, so it allocates nothing
 //! either.
@@ -55,7 +58,7 @@
 
 /// Default relative pivot threshold of [`SparseLu::factor`] \[-\]. After
 /// rows and columns are scaled so that every row's and column's largest
-/// entry has magnitude in \[½, 2), the factorisation reports
+/// entry has magnitude in (½, 2), the factorisation reports
 /// [`LinearError::Singular`] when a diagonal entry of `R` is below this
 /// value, i.e. when a column lies this close to the span of the columns
 /// ordered before it.
@@ -917,6 +920,22 @@ mod tests {
         for (x, w) in b.iter().zip(want) {
             assert!((x - w).abs() < 1e-15, "{x} vs {w}");
         }
+    }
+
+    #[test]
+    fn numerically_zero_matched_diagonal() {
+        // Full 2×2 pattern, A = [[0, 1], [1, 0]]: the greedy matching pairs
+        // row i with column i, whose values are 0. QR does not pivot on the
+        // diagonal, so this is fine: x = (b1, b0).
+        let pattern = [(0, 0), (0, 1), (1, 0), (1, 1)];
+        let mut lu = SparseLu::analyse(2, &pattern).unwrap();
+        lu.factor(&[0.0, 1.0, 1.0, 0.0]).unwrap();
+        let mut b = [3.0, -5.0];
+        lu.solve(&mut b).unwrap();
+        assert!(
+            (b[0] + 5.0).abs() < 1e-15 && (b[1] - 3.0).abs() < 1e-15,
+            "{b:?}"
+        );
     }
 
     #[test]
