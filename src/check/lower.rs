@@ -1399,7 +1399,28 @@ impl Ck<'_> {
                             at: p,
                             rotation: Profile::Constant(0.0),
                         }),
-                        Some(Some(r)) => Some(JointKind::GroundClamp { at: p, rotation: r }),
+                        Some(Some(r)) => {
+                            let phi0 = r.eval(0.0);
+                            if phi0.abs() > 1e-12 {
+                                if let Some(s) =
+                                    opts.iter().find(|o| matches!(o, GroundOpt::Rotation(..)))
+                                {
+                                    self.s.warns.push(MechError::Suspicious {
+                                        message: format!(
+                                            "the prescribed rotation starts at φ(0) = {} deg, not 0",
+                                            num(phi0.to_degrees())
+                                        ),
+                                        at: s.span(),
+                                        label: "the clamp jumps at t = 0".into(),
+                                        help: Some(
+                                            "φ(t) is added to the assembled angle; start it at 0 and put the initial angle in `angle`"
+                                                .into(),
+                                        ),
+                                    });
+                                }
+                            }
+                            Some(JointKind::GroundClamp { at: p, rotation: r })
+                        }
                         Some(None) => None,
                     },
                     _ => None,
