@@ -4,13 +4,16 @@
 //! 2 usage, I/O or internal error; 3 the solver failed; 130 interrupted.
 
 use clap::{Parser, Subcommand};
-use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 pub(crate) mod check;
 pub(crate) mod compile;
 pub(crate) mod run;
 pub(crate) mod study;
+
+/// Loads material libraries relative to the `.mech` file (shared by the
+/// subcommands).
+pub(crate) use check::FsLoader;
 
 /// Compiler and simulator for planar mechanisms with highly compliant links.
 #[derive(Debug, Parser)]
@@ -47,31 +50,5 @@ pub(crate) fn main() -> ExitCode {
         Command::Compile(a) => compile::execute(&a),
         Command::Run(a) => run::execute(&a),
         Command::Study(a) => study::execute(&a),
-    }
-}
-
-/// Loads material libraries named in a `.mech` file from the file system,
-/// relative to the folder of that file.
-#[derive(Debug, Clone)]
-pub(crate) struct FsLoader {
-    /// Folder of the `.mech` file.
-    pub(crate) base: PathBuf,
-}
-
-impl FsLoader {
-    /// A loader for libraries named in the `.mech` file at `mech_file`.
-    pub(crate) fn for_file(mech_file: &Path) -> Self {
-        let base = mech_file
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_default();
-        FsLoader { base }
-    }
-}
-
-impl cmech::check::LibraryLoader for FsLoader {
-    fn load(&self, name: &str) -> Result<String, String> {
-        let path = self.base.join(name);
-        std::fs::read_to_string(&path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))
     }
 }

@@ -459,14 +459,14 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
             if diags.items.is_empty() {
                 eprintln!("error: `{}` could not be checked", src.name);
             } else {
-                report(diags);
+                crate::cli::check::render(diags);
             }
             return ExitCode::from(1);
         }
     };
     if let Some(w) = warnings {
         if !w.items.is_empty() {
-            report(w);
+            crate::cli::check::render(w);
         }
     }
     let overrides = apply_overrides(&mut mech, args);
@@ -510,7 +510,7 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
 
-    let res = match outcome {
+    let mut res = match outcome {
         Ok(res) => res,
         Err(e) => {
             let spans = e
@@ -532,6 +532,8 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         }
     };
 
+    // Column names must be unique in the CSV header.
+    cmech::output::drop_duplicate_columns(&mut res);
     let failure_span = res
         .failure
         .as_ref()

@@ -27,6 +27,32 @@ pub fn column_index(res: &SimResult, name: &str) -> Option<usize> {
     res.columns.iter().position(|c| c.name == name)
 }
 
+/// Drop every column whose name repeats an earlier one (e.g. an `energy`
+/// probe next to the always-present `energy.*` columns), so that CSV headers
+/// are unique. Returns the names dropped.
+pub fn drop_duplicate_columns(res: &mut SimResult) -> Vec<String> {
+    let mut keep = Vec::with_capacity(res.columns.len());
+    let mut dropped = Vec::new();
+    for (k, c) in res.columns.iter().enumerate() {
+        if res.columns[..k].iter().any(|d| d.name == c.name) {
+            dropped.push(c.name.clone());
+        } else {
+            keep.push(k);
+        }
+    }
+    if dropped.is_empty() {
+        return dropped;
+    }
+    res.columns = keep.iter().map(|&k| res.columns[k].clone()).collect();
+    for row in &mut res.rows {
+        *row = keep
+            .iter()
+            .map(|&k| row.get(k).copied().unwrap_or(f64::NAN))
+            .collect();
+    }
+    dropped
+}
+
 /// The values of column `k` over time (NaN where a row is short).
 pub fn column_values(res: &SimResult, k: usize) -> Vec<f64> {
     res.times
@@ -349,6 +375,34 @@ pub(crate) mod tests {
         empty.times.clear();
         empty.rows.clear();
         assert_eq!(energy_balance_error(&empty), None);
+    }
+
+    #[test]
+    fn duplicate_columns_are_dropped() {
+        let mut res = synthetic();
+        // An `energy` probe before the built-in energy columns.
+        for (i, n) in ENERGY_COLUMNS.iter().enumerate() {
+            res.columns.insert(
+                2 + i,
+                Column {
+                    name: (*n).into(),
+                    unit: "J",
+                },
+            );
+        }
+        for r in &mut res.rows {
+            let e: Vec<f64> = r[2..6].to_vec();
+            for (i, v) in e.into_iter().enumerate() {
+                r.insert(2 + i, v + 100.0);
+            }
+        }
+        let dropped = drop_duplicate_columns(&mut res);
+        assert_eq!(dropped, ENERGY_COLUMNS);
+        assert_eq!(res.columns.len(), 6);
+        assert_eq!(res.rows[0].len(), 6);
+        // The first occurrence (the probe's) is kept.
+        approx::assert_abs_diff_eq!(res.rows[0][3], 110.0, epsilon = 1e-12);
+        assert!(drop_duplicate_columns(&mut res).is_empty());
     }
 
     #[test]
