@@ -44,10 +44,11 @@ pub(crate) struct RunArgs {
     /// Output folder [default: out/<file stem>/].
     #[arg(short = 'o', long = "out", value_name = "DIR")]
     pub(crate) out: Option<PathBuf>,
-    /// Simulated duration, overriding the file's `duration`.
+    /// Simulated duration, overriding the file's `duration` (`2`, `2s`,
+    /// `500ms`).
     #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
     pub(crate) duration: Option<f64>,
-    /// Time step, overriding the file's `step`.
+    /// Time step, overriding the file's `step` (`0.005`, `5ms`).
     #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
     pub(crate) dt: Option<f64>,
     /// Spatial intervals of every link (overrides the file's `nodes`,
@@ -72,19 +73,22 @@ pub(crate) struct RunArgs {
     pub(crate) summary_format: SummaryFormat,
 }
 
+/// A positive, finite time: a number of seconds, optionally with a unit
+/// `s`, `ms` or `us`/`µs` (`0.005`, `5ms`, `5 ms`).
 fn positive_seconds(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .trim()
-        .trim_end_matches('s')
-        .trim()
+    let t = s.trim();
+    let (num, scale) = [("ms", 1e-3), ("us", 1e-6), ("µs", 1e-6), ("s", 1.0)]
+        .iter()
+        .find_map(|(u, k)| t.strip_suffix(u).map(|n| (n.trim(), *k)))
+        .unwrap_or((t, 1.0));
+    let v: f64 = num
         .parse()
-        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+        .map_err(|_| format!("`{s}` is not a time (write e.g. `0.01`, `10ms` or `2 s`)"))?;
+    let v = v * scale;
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(format!(
-            "`{s}` must be a positive, finite number of seconds"
-        ))
+        Err(format!("`{s}` must be a positive, finite time"))
     }
 }
 
@@ -614,6 +618,9 @@ mod tests {
     fn seconds_parse() {
         assert_eq!(positive_seconds("0.01"), Ok(0.01));
         assert_eq!(positive_seconds("2 s"), Ok(2.0));
+        assert_eq!(positive_seconds("5ms"), Ok(5e-3));
+        assert_eq!(positive_seconds("250 us"), Ok(2.5e-4));
+        assert!(positive_seconds("5 kg").is_err());
         assert!(positive_seconds("0").is_err());
         assert!(positive_seconds("-1").is_err());
         assert!(positive_seconds("inf").is_err());
