@@ -189,9 +189,15 @@ impl Progress {
         let bar = io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::new(0);
             let style = ProgressStyle::with_template(
-                "{spinner} {msg} [{bar:30}] {pos}/{len} steps, {per_sec}, ETA {eta}",
+                "{spinner} {msg} [{bar:30}] {pos}/{len} steps, {rate} steps/s, ETA {eta}",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .with_key(
+                "rate",
+                |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:.0}", s.per_sec());
+                },
+            )
             .progress_chars("=> ");
             bar.set_style(style);
             bar
@@ -260,6 +266,16 @@ fn named(src: &SourceFile) -> NamedSource<Arc<str>> {
     NamedSource::new(src.name.clone(), src.text.clone())
 }
 
+/// A time for messages: rounded to 1 ns, shortest form (`2`, `0.91`).
+fn secs(t: f64) -> String {
+    let r = (t * 1e9).round() / 1e9;
+    if r.is_finite() {
+        format!("{r}")
+    } else {
+        format!("{t}")
+    }
+}
+
 /// 1-based line and column of byte `offset` in `text`.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let mut end = offset.min(text.len());
@@ -305,7 +321,9 @@ fn failure_report(
     let worst = f.worst_residual.as_deref();
     let mut message = format!(
         "the solver failed at t = {} s (step {}): {}",
-        f.t, f.step, f.reason
+        secs(f.t),
+        f.step,
+        f.reason
     );
     if let Some(w) = worst {
         message.push_str(&format!("; largest residual: {w}"));
@@ -328,7 +346,8 @@ fn failure_report(
             .into();
     }
     help.push_str(&format!(
-        "\nresults up to t = {t_end} s were written to {}",
+        "\nresults up to t = {} s were written to {}",
+        secs(t_end),
         dir.display()
     ));
     SolverFailed {
@@ -444,6 +463,20 @@ fn write_all(
 
 /// Run the subcommand.
 pub(crate) fn execute(args: &RunArgs) -> ExitCode {
+    // Installed first, so that Ctrl-C at any point is ours to handle.
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C quits at once.
+        let installed = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+        if let Err(e) = installed {
+            eprintln!("warning: Ctrl-C will not save partial results ({e})");
+        }
+    }
     let path = &args.file;
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
@@ -489,18 +522,9 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         return ExitCode::from(2);
     }
 
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second Ctrl-C quits at once.
-        let installed = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
-        if let Err(e) = installed {
-            eprintln!("warning: Ctrl-C will not save partial results ({e})");
-        }
+    if stop.load(Ordering::Relaxed) {
+        eprintln!("interrupted before the run started; nothing was written");
+        return ExitCode::from(130);
     }
     let opts = RunOptions {
         shapes_every: Some(
@@ -568,10 +592,11 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     let t_end = res.times.last().copied().unwrap_or(0.0);
     let balance = balance.map_or("n/a".to_string(), |e| format!("{e:.2e}"));
     eprintln!(
-        "wrote {} files to {} ({} steps to t = {t_end} s in {wall:.2} s; energy balance error {balance})",
+        "wrote {} files to {} ({} steps to t = {} s in {wall:.2} s; energy balance error {balance})",
         out.files.len(),
         dir.display(),
         res.stats.steps,
+        secs(t_end),
     );
 
     if let Some(f) = &res.failure {
@@ -579,7 +604,11 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         return ExitCode::from(3);
     }
     if res.interrupted || stop.load(Ordering::Relaxed) {
-        eprintln!("interrupted at t = {t_end} s; partial results were written");
+        eprintln!(
+            "interrupted at t = {} s; partial results were written to {}",
+            secs(t_end),
+            dir.display()
+        );
         return ExitCode::from(130);
     }
     ExitCode::SUCCESS
