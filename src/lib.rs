@@ -16,6 +16,7 @@ pub mod check;
 pub mod diag;
 pub mod model;
 pub mod numerics;
+pub mod shooting;
 pub mod sim;
 pub mod source;
 

@@ -3,4 +3,6 @@
 //! Stage: numerics. Imports only `crate::model` (for plain parameter types),
 //! nalgebra and thiserror.
 
+pub mod beam;
+pub mod newton;
 pub mod scheme;

@@ -9,8 +9,12 @@
 //! [`SimResult::failure`] saying where and why.
 
 use crate::model::Origin;
+use crate::numerics::newton;
 use serde::Serialize;
 use std::ops::ControlFlow;
+
+pub mod engine;
+pub mod testing;
 
 /// One output column (besides time `t`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -127,12 +131,100 @@ pub struct SetupError {
 /// [`SimResult::failure`], not in `Err`.
 pub fn run(
     mech: &crate::model::Mechanism,
-    _opts: &RunOptions,
-    _observer: &mut dyn Observer,
+    opts: &RunOptions,
+    observer: &mut dyn Observer,
 ) -> Result<SimResult, SetupError> {
-    Err(SetupError {
-        message: format!("the solver is not built yet (mechanism `{}`)", mech.name),
-        origins: Vec::new(),
-        hint: String::new(),
-    })
+    let mut eng = engine::Engine::new(mech)?;
+    let mut res = SimResult {
+        columns: engine::columns(mech),
+        times: Vec::new(),
+        rows: Vec::new(),
+        shapes: Vec::new(),
+        found_load: None,
+        stats: SimStats::default(),
+        failure: None,
+        interrupted: false,
+    };
+    if let Err((f, worst)) = eng.initialize() {
+        res.stats = eng.stats;
+        let (worst_residual, origin) = worst.map_or((None, None), |(n, o)| (Some(n), Some(o)));
+        res.failure = Some(SimFailure {
+            t: 0.0,
+            step: 0,
+            reason: format!(
+                "the initial state was not found: {}{}",
+                describe(&f.report.termination),
+                f.lambda
+                    .map_or(String::new(), |l| format!(" (load factor reached {l:.4})"))
+            ),
+            iterations: f.report.iterations,
+            residual_norm: f.report.residual_norm,
+            worst_residual,
+            origin,
+            hint: "check the preload and the target; try more nodes".into(),
+        });
+        return Ok(res);
+    }
+    res.found_load = eng.found_load;
+    res.times.push(0.0);
+    res.rows.push(eng.row());
+    if opts.shapes_every.is_some() {
+        res.shapes.push(eng.shape());
+    }
+    let total = (mech.sim.duration / mech.sim.step - 1e-9).ceil().max(0.0) as usize;
+    for step in 1..=total {
+        match eng.step() {
+            Ok(_) => {
+                res.times.push(eng.t);
+                res.rows.push(eng.row());
+                if let Some(k) = opts.shapes_every {
+                    if k > 0 && (step % k == 0 || step == total) {
+                        res.shapes.push(eng.shape());
+                    }
+                }
+                if observer.on_step(step, total, eng.t).is_break() {
+                    res.interrupted = true;
+                    break;
+                }
+            }
+            Err(rep) => {
+                let (worst_residual, origin) = match rep.termination {
+                    newton::Termination::Singular { col, .. } => eng
+                        .lay
+                        .unknowns
+                        .get(col)
+                        .map_or((None, None), |e| (Some(format!("unknown {}", e.name)), Some(e.origin))),
+                    _ => eng
+                        .residual_entry(rep.worst)
+                        .map_or((None, None), |(n, o)| (Some(n), Some(o))),
+                };
+                res.failure = Some(SimFailure {
+                    t: eng.t + mech.sim.step,
+                    step,
+                    reason: describe(&rep.termination),
+                    iterations: rep.iterations,
+                    residual_norm: rep.residual_norm,
+                    worst_residual,
+                    origin,
+                    hint: eng.hint(),
+                });
+                break;
+            }
+        }
+    }
+    res.stats = eng.stats;
+    Ok(res)
+}
+
+fn describe(t: &newton::Termination) -> String {
+    use newton::Termination::*;
+    match t {
+        Converged => "converged".into(),
+        MaxIterations => "Newton did not converge within the iteration limit".into(),
+        LineSearchFailed => "Newton's line search found no decrease of the residual".into(),
+        Singular { row, col } => {
+            format!("the Jacobian is singular (unknown {col}, residual {row})")
+        }
+        EvalFailed(e) => format!("the link equations could not be evaluated: {e}"),
+    }
 }

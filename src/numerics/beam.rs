@@ -1,0 +1,547 @@
+//! One planar, geometrically exact link: constitutive relations, the
+//! spatial ODE in `u = s/L`, RK4 on a fixed grid with the exact derivative
+//! of the discrete map (sensitivities), and cubic Hermite recovery.
+//!
+//! Stage: numerics. Imports nothing from the rest of the crate.
+//!
+//! State `q = (ψ, M, h, v, x, y)` (see `docs/physics.md`):
+//!
+//! | symbol | meaning | unit |
+//! |---|---|---|
+//! | `ψ` | section angle | rad |
+//! | `M = EI ψ_s` | internal bending moment | N·m |
+//! | `h, v` | internal force `F` (part beyond `s` on `[0, s]`) | N |
+//! | `x, y` | centre line | m |
+//! | `γ` | shear angle, `θ = ψ + γ` the tangent angle | rad |
+//! | `ε` | axial strain | - |
+//!
+//! ODE (`()' = d/du`): `ψ' = L M/EI`, `x' = L(1+ε)cos θ`, `y' = L(1+ε)sin θ`,
+//! `h' = L (k x − b_x)`, `v' = L (k y − b_y)`,
+//! `M' = L(−(1+ε)Q + k_ψ ψ − b_ψ)` with `Q = v cos θ − h sin θ`. The affine
+//! inertia terms `k z − b` are the force densities `X` the time scheme
+//! produces ([`crate::numerics::scheme`]); in statics `k = 0` and `b` is the
+//! weight.
+
+/// Number of state components.
+pub const NQ: usize = 6;
+/// Index of `ψ` in a [`State`].
+pub const PSI: usize = 0;
+/// Index of `M`.
+pub const MOM: usize = 1;
+/// Index of `h`.
+pub const H: usize = 2;
+/// Index of `v`.
+pub const V: usize = 3;
+/// Index of `x`.
+pub const X: usize = 4;
+/// Index of `y`.
+pub const Y: usize = 5;
+
+/// `(ψ, M, h, v, x, y)` in SI.
+pub type State = [f64; NQ];
+/// Sensitivity matrix stored by columns: `phi[c][i] = ∂q_i/∂p_c`.
+pub type Sens = [[f64; NQ]; NQ];
+
+/// Identity sensitivity.
+pub const IDENTITY: Sens = {
+    let mut m = [[0.0; NQ]; NQ];
+    let mut i = 0;
+    while i < NQ {
+        m[i][i] = 1.0;
+        i += 1;
+    }
+    m
+};
+
+/// Stiffness data of one link, as the ODE needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Section {
+    /// Undeformed length `L` \[m\].
+    pub length: f64,
+    /// Bending stiffness `EI` \[N·m²\].
+    pub ei: f64,
+    /// Axial stiffness `EA` \[N\]; `None` for an inextensible link.
+    pub ea: Option<f64>,
+    /// Shear stiffness `κGA` \[N\]; `None` for a shear-rigid link.
+    pub kga: Option<f64>,
+    /// Rigid link: `ψ' = 0`, `ε = γ = 0`.
+    pub rigid: bool,
+}
+
+/// Why a point of the ODE could not be evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum BeamError {
+    /// `|F|` is no longer small against `κGA` (or `EA`): the shear/axial
+    /// relation may lose its unique root.
+    #[error("internal force {force:.3e} N too large against the shear/axial stiffness {stiffness:.3e} N")]
+    Overload {
+        /// `|F|` \[N\].
+        force: f64,
+        /// `κGA` or `EA` \[N\].
+        stiffness: f64,
+    },
+    /// A NaN or infinity appeared.
+    #[error("non-finite value in the link state")]
+    NonFinite,
+}
+
+/// Strains at a point and their derivatives with respect to `(ψ, h, v)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strain {
+    /// Shear angle `γ` \[rad\].
+    pub gamma: f64,
+    /// Axial strain `ε` \[-\].
+    pub eps: f64,
+    /// `∂γ/∂(ψ, h, v)`.
+    pub dgamma: [f64; 3],
+    /// `∂ε/∂(ψ, h, v)` (total, through `γ` too).
+    pub deps: [f64; 3],
+}
+
+/// Largest `|F|/κGA` (and `|F|/EA`) accepted before the shear relation is
+/// declared overloaded.
+const OVERLOAD: f64 = 0.5;
+
+impl Section {
+    /// Shear angle and axial strain from `(ψ, h, v)`, with their derivatives
+    /// (implicit function theorem on `κGA γ = (1+ε(θ)) Q(θ)`).
+    pub fn strain(&self, psi: f64, h: f64, v: f64) -> Result<Strain, BeamError> {
+        if self.rigid {
+            return Ok(Strain {
+                gamma: 0.0,
+                eps: 0.0,
+                dgamma: [0.0; 3],
+                deps: [0.0; 3],
+            });
+        }
+        let f = h.hypot(v);
+        if !f.is_finite() || !psi.is_finite() {
+            return Err(BeamError::NonFinite);
+        }
+        let inv_ea = match self.ea {
+            Some(ea) => {
+                if f > OVERLOAD * ea {
+                    return Err(BeamError::Overload {
+                        force: f,
+                        stiffness: ea,
+                    });
+                }
+                1.0 / ea
+            }
+            None => 0.0,
+        };
+        match self.kga {
+            None => {
+                let (s, c) = psi.sin_cos();
+                let n = h * c + v * s;
+                let q = v * c - h * s;
+                Ok(Strain {
+                    gamma: 0.0,
+                    eps: n * inv_ea,
+                    dgamma: [0.0; 3],
+                    deps: [q * inv_ea, c * inv_ea, s * inv_ea],
+                })
+            }
+            Some(kga) => {
+                if f > OVERLOAD * kga {
+                    return Err(BeamError::Overload {
+                        force: f,
+                        stiffness: kga,
+                    });
+                }
+                let gamma = solve_shear(psi, h, v, kga, inv_ea, f);
+                let (s, c) = (psi + gamma).sin_cos();
+                let n = h * c + v * s;
+                let q = v * c - h * s;
+                let e = 1.0 + n * inv_ea;
+                // g = κGA γ − e Q
+                let g_gamma = kga - q * q * inv_ea + e * n;
+                let g_psi = g_gamma - kga;
+                let g_h = -c * inv_ea * q + e * s;
+                let g_v = -s * inv_ea * q - e * c;
+                let dgamma = [-g_psi / g_gamma, -g_h / g_gamma, -g_v / g_gamma];
+                let deps = [
+                    q * inv_ea * (1.0 + dgamma[0]),
+                    (c + q * dgamma[1]) * inv_ea,
+                    (s + q * dgamma[2]) * inv_ea,
+                ];
+                Ok(Strain {
+                    gamma,
+                    eps: n * inv_ea,
+                    dgamma,
+                    deps,
+                })
+            }
+        }
+    }
+
+    /// Right-hand side `f(q)` of the ODE in `u`, with inertia `k = (k_xy,
+    /// k_ψ)` and history `b = (b_x, b_y, b_ψ)` at this point.
+    pub fn rhs(&self, q: &State, k: [f64; 2], b: [f64; 3]) -> Result<State, BeamError> {
+        let st = self.strain(q[PSI], q[H], q[V])?;
+        Ok(self.rhs_with(q, k, b, &st))
+    }
+
+    fn rhs_with(&self, q: &State, k: [f64; 2], b: [f64; 3], st: &Strain) -> State {
+        let l = self.length;
+        let th = q[PSI] + st.gamma;
+        let (s, c) = th.sin_cos();
+        let e1 = 1.0 + st.eps;
+        let qq = q[V] * c - q[H] * s;
+        [
+            if self.rigid { 0.0 } else { l * q[MOM] / self.ei },
+            l * (-e1 * qq + k[1] * q[PSI] - b[2]),
+            l * (k[0] * q[X] - b[0]),
+            l * (k[0] * q[Y] - b[1]),
+            l * e1 * c,
+            l * e1 * s,
+        ]
+    }
+
+    /// `f(q)` and `J(q)·dq` for every column of `dq`.
+    pub fn rhs_tangent(
+        &self,
+        q: &State,
+        k: [f64; 2],
+        b: [f64; 3],
+        dq: &Sens,
+        df: &mut Sens,
+    ) -> Result<State, BeamError> {
+        let st = self.strain(q[PSI], q[H], q[V])?;
+        let f = self.rhs_with(q, k, b, &st);
+        let l = self.length;
+        let th = q[PSI] + st.gamma;
+        let (s, c) = th.sin_cos();
+        let e1 = 1.0 + st.eps;
+        let n = q[H] * c + q[V] * s;
+        let qq = q[V] * c - q[H] * s;
+        // θ and ε as functions of (ψ, h, v)
+        let th_d = [1.0 + st.dgamma[0], st.dgamma[1], st.dgamma[2]];
+        let ei_inv = if self.rigid { 0.0 } else { l / self.ei };
+        for (col, out) in dq.iter().zip(df.iter_mut()) {
+            let dth = th_d[0] * col[PSI] + th_d[1] * col[H] + th_d[2] * col[V];
+            let de = st.deps[0] * col[PSI] + st.deps[1] * col[H] + st.deps[2] * col[V];
+            let dqq = -n * dth - s * col[H] + c * col[V];
+            out[PSI] = ei_inv * col[MOM];
+            out[MOM] = l * (-(de * qq + e1 * dqq) + k[1] * col[PSI]);
+            out[H] = l * k[0] * col[X];
+            out[V] = l * k[0] * col[Y];
+            out[X] = l * (c * de - e1 * s * dth);
+            out[Y] = l * (s * de + e1 * c * dth);
+        }
+        Ok(f)
+    }
+}
+
+/// Root of `κGA γ − (1 + N(θ)/EA) Q(θ) = 0`, `θ = ψ + γ`, by Newton
+/// safeguarded with bisection inside the bracket `|γ| ≤ (1+|F|/EA)|F|/κGA`.
+fn solve_shear(psi: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
+    let bound = (1.0 + f * inv_ea) * f / kga;
+    if bound == 0.0 {
+        return 0.0;
+    }
+    let g = |gamma: f64| {
+        let (s, c) = (psi + gamma).sin_cos();
+        let n = h * c + v * s;
+        let q = v * c - h * s;
+        let e = 1.0 + n * inv_ea;
+        (kga * gamma - e * q, kga - q * q * inv_ea + e * n)
+    };
+    let (mut lo, mut hi) = (-bound, bound);
+    let (g0, _) = g(0.0);
+    let mut x = (-g0 / kga).clamp(lo, hi);
+    for _ in 0..100 {
+        let (gx, dg) = g(x);
+        if gx == 0.0 {
+            return x;
+        }
+        if gx > 0.0 {
+            hi = x;
+        } else {
+            lo = x;
+        }
+        let mut next = x - gx / dg;
+        if !(dg > 0.0) || !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        let step = (next - x).abs();
+        x = next;
+        if step <= 1e-16 * (bound + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * bound {
+            break;
+        }
+    }
+    x
+}
+
+/// Per-link inertia coefficients `(k_xy, k_ψ)` and the history values
+/// `b = (b_x, b_y, b_ψ)` at every grid point (nodes and midpoints).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Forcing {
+    /// `(ρA c, ρI c)` \[kg/(m·s²)\], `[N·s²/m²]`-like: force density per
+    /// unit displacement.
+    pub k: [f64; 2],
+    /// `b` at grid points `0, ½, 1, …` (length `2n+1` for `n` intervals).
+    pub b: Vec<[f64; 3]>,
+}
+
+/// Values computed at one node by an integration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Node {
+    /// State.
+    pub q: State,
+    /// `q'` (the ODE right-hand side).
+    pub f: State,
+    /// `∂q/∂q_start` of the segment the node belongs to.
+    pub phi: Sens,
+    /// `∂q'/∂q_start`.
+    pub dphi: Sens,
+}
+
+impl Default for Node {
+    fn default() -> Self {
+        Node {
+            q: [0.0; NQ],
+            f: [0.0; NQ],
+            phi: [[0.0; NQ]; NQ],
+            dphi: [[0.0; NQ]; NQ],
+        }
+    }
+}
+
+fn axpy(q: &State, a: f64, k: &State) -> State {
+    let mut r = *q;
+    for i in 0..NQ {
+        r[i] += a * k[i];
+    }
+    r
+}
+
+fn axpy_s(q: &Sens, a: f64, k: &Sens) -> Sens {
+    let mut r = *q;
+    for c in 0..NQ {
+        for i in 0..NQ {
+            r[c][i] += a * k[c][i];
+        }
+    }
+    r
+}
+
+/// Integrate one segment by classical RK4 with `n` intervals of size `du`
+/// from `q0`, writing node data into `nodes[0..=n]` (node 0 is the start),
+/// the history `b` for the segment's points `0..=2n`. With `sens`, the
+/// sensitivities `∂q/∂q0` are the exact derivative of the discrete map.
+pub fn integrate(
+    sec: &Section,
+    q0: &State,
+    du: f64,
+    k: [f64; 2],
+    b: &[[f64; 3]],
+    sens: bool,
+    nodes: &mut [Node],
+) -> Result<(), BeamError> {
+    let n = nodes.len() - 1;
+    let mut q = *q0;
+    let mut phi = IDENTITY;
+    let mut d1 = [[0.0; NQ]; NQ];
+    let mut d2 = d1;
+    let mut d3 = d1;
+    let mut d4 = d1;
+    for j in 0..n {
+        let (b0, bm, b1) = (b[2 * j], b[2 * j + 1], b[2 * j + 2]);
+        if sens {
+            let k1 = sec.rhs_tangent(&q, k, b0, &phi, &mut d1)?;
+            nodes[j] = Node {
+                q,
+                f: k1,
+                phi,
+                dphi: d1,
+            };
+            let q2 = axpy(&q, 0.5 * du, &k1);
+            let p2 = axpy_s(&phi, 0.5 * du, &d1);
+            let k2 = sec.rhs_tangent(&q2, k, bm, &p2, &mut d2)?;
+            let q3 = axpy(&q, 0.5 * du, &k2);
+            let p3 = axpy_s(&phi, 0.5 * du, &d2);
+            let k3 = sec.rhs_tangent(&q3, k, bm, &p3, &mut d3)?;
+            let q4 = axpy(&q, du, &k3);
+            let p4 = axpy_s(&phi, du, &d3);
+            let k4 = sec.rhs_tangent(&q4, k, b1, &p4, &mut d4)?;
+            for i in 0..NQ {
+                q[i] += du / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            }
+            for c in 0..NQ {
+                for i in 0..NQ {
+                    phi[c][i] += du / 6.0 * (d1[c][i] + 2.0 * (d2[c][i] + d3[c][i]) + d4[c][i]);
+                }
+            }
+        } else {
+            let k1 = sec.rhs(&q, k, b0)?;
+            nodes[j].q = q;
+            nodes[j].f = k1;
+            let k2 = sec.rhs(&axpy(&q, 0.5 * du, &k1), k, bm)?;
+            let k3 = sec.rhs(&axpy(&q, 0.5 * du, &k2), k, bm)?;
+            let k4 = sec.rhs(&axpy(&q, du, &k3), k, b1)?;
+            for i in 0..NQ {
+                q[i] += du / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+            }
+        }
+        if !q.iter().all(|x| x.is_finite()) {
+            return Err(BeamError::NonFinite);
+        }
+    }
+    let bl = b[2 * n];
+    if sens {
+        let f = sec.rhs_tangent(&q, k, bl, &phi, &mut d1)?;
+        nodes[n] = Node {
+            q,
+            f,
+            phi,
+            dphi: d1,
+        };
+    } else {
+        nodes[n].q = q;
+        nodes[n].f = sec.rhs(&q, k, bl)?;
+    }
+    Ok(())
+}
+
+/// Cubic Hermite weights on an interval of length `du` at fraction `t ∈ [0,
+/// 1]`: value = `w0 q0 + w1 q1 + du (d0 f0 + d1 f1)`.
+pub fn hermite_weights(t: f64) -> [f64; 4] {
+    let t2 = t * t;
+    let t3 = t2 * t;
+    [
+        2.0 * t3 - 3.0 * t2 + 1.0,
+        -2.0 * t3 + 3.0 * t2,
+        t3 - 2.0 * t2 + t,
+        t3 - t2,
+    ]
+}
+
+/// Hermite interpolation of a state between two nodes.
+pub fn hermite(a: &Node, b: &Node, du: f64, t: f64) -> State {
+    let w = hermite_weights(t);
+    let mut r = [0.0; NQ];
+    for i in 0..NQ {
+        r[i] = w[0] * a.q[i] + w[1] * b.q[i] + du * (w[2] * a.f[i] + w[3] * b.f[i]);
+    }
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn timo() -> Section {
+        Section {
+            length: 1.3,
+            ei: 2.0,
+            ea: Some(500.0),
+            kga: Some(80.0),
+            rigid: false,
+        }
+    }
+
+    #[test]
+    fn shear_root_satisfies_equation_and_derivatives_match_fd() {
+        let sec = timo();
+        let (psi, h, v) = (0.7, -6.0, 9.0);
+        let st = sec.strain(psi, h, v).unwrap();
+        let th = psi + st.gamma;
+        let n = h * th.cos() + v * th.sin();
+        let q = v * th.cos() - h * th.sin();
+        let eps = n / 500.0;
+        assert!((80.0 * st.gamma - (1.0 + eps) * q).abs() < 1e-12);
+        assert!((st.eps - eps).abs() < 1e-15);
+        let d = 1e-6;
+        let p = [psi, h, v];
+        for j in 0..3 {
+            let mut a = p;
+            let mut b = p;
+            a[j] += d;
+            b[j] -= d;
+            let sa = sec.strain(a[0], a[1], a[2]).unwrap();
+            let sb = sec.strain(b[0], b[1], b[2]).unwrap();
+            let fd_g = (sa.gamma - sb.gamma) / (2.0 * d);
+            let fd_e = (sa.eps - sb.eps) / (2.0 * d);
+            assert!((fd_g - st.dgamma[j]).abs() < 1e-8, "dγ {j}");
+            assert!((fd_e - st.deps[j]).abs() < 1e-8, "dε {j}");
+        }
+    }
+
+    #[test]
+    fn overload_is_reported() {
+        let sec = timo();
+        assert!(matches!(
+            sec.strain(0.0, 0.0, 60.0),
+            Err(BeamError::Overload { .. })
+        ));
+    }
+
+    /// The sensitivities are the exact derivative of the discrete RK4 map:
+    /// they agree with central differences of the same map to FD accuracy.
+    #[test]
+    fn rk4_sensitivities_match_central_differences() {
+        for sec in [
+            timo(),
+            Section {
+                ea: None,
+                ..timo()
+            },
+            Section {
+                kga: None,
+                ea: None,
+                ..timo()
+            },
+            Section {
+                rigid: true,
+                ..timo()
+            },
+        ] {
+            let n = 8;
+            let b: Vec<[f64; 3]> = (0..=2 * n)
+                .map(|i| {
+                    let u = i as f64 / (2 * n) as f64;
+                    [3.0 * u, -2.0 + u * u, 0.5 * u]
+                })
+                .collect();
+            let k = [4.0, 0.3];
+            let q0 = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
+            let du = 1.0 / n as f64;
+            let mut nodes = vec![Node::default(); n + 1];
+            integrate(&sec, &q0, du, k, &b, true, &mut nodes).unwrap();
+            let phi = nodes[n].phi;
+            let dphi = nodes[n].dphi;
+            let d = 1e-6;
+            for c in 0..NQ {
+                let mut a = q0;
+                let mut m = q0;
+                a[c] += d;
+                m[c] -= d;
+                let mut na = vec![Node::default(); n + 1];
+                let mut nm = vec![Node::default(); n + 1];
+                integrate(&sec, &a, du, k, &b, false, &mut na).unwrap();
+                integrate(&sec, &m, du, k, &b, false, &mut nm).unwrap();
+                for i in 0..NQ {
+                    let fd = (na[n].q[i] - nm[n].q[i]) / (2.0 * d);
+                    assert!(
+                        (fd - phi[c][i]).abs() < 1e-7 * (1.0 + fd.abs()),
+                        "∂q{i}/∂q0_{c}: fd {fd} vs {}",
+                        phi[c][i]
+                    );
+                    let fdf = (na[n].f[i] - nm[n].f[i]) / (2.0 * d);
+                    assert!((fdf - dphi[c][i]).abs() < 1e-7 * (1.0 + fdf.abs()));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hermite_reproduces_cubics() {
+        let p = |u: f64| 1.0 + 2.0 * u - u * u + 0.5 * u * u * u;
+        let dp = |u: f64| 2.0 - 2.0 * u + 1.5 * u * u;
+        let w = hermite_weights(0.3);
+        let (u0, du) = (0.2, 0.5);
+        let val = w[0] * p(u0) + w[1] * p(u0 + du) + du * (w[2] * dp(u0) + w[3] * dp(u0 + du));
+        assert!((val - p(u0 + 0.3 * du)).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,745 @@
+//! The stepper: history on the grid, statics with load continuation and
+//! target finding, Newmark/generalized-α steps, energies and probes.
+//!
+//! Stage: sim. Fixed pipeline per step: forcing from history → predictor →
+//! Newton on the shooting problem → field recovery on the grid → history
+//! update → energies → probes.
+//!
+//! Initial accelerations (physics.md trap 1): the history at `t = 0` pairs
+//! each field with the internal force density `X₀` of the `t = 0` fields and
+//! the acceleration `z̈₀ = X₀/ρ + g`. For a shape in static equilibrium
+//! `X₀ = −ρg`, so `z̈₀ = 0` in the interior (and `ψ̈₀ = 0`: the paper's
+//! eq. 14 keeps `EI ψ''/ρI` but drops the balancing shear term). For an
+//! inextensible or rigid link the axial force is a multiplier: its jump at
+//! the release is not represented in `z̈₀`; the scheme absorbs it in the
+//! first step (the pair `(X₀, z̈₀)` stays consistent, so no spurious
+//! constant acceleration error is carried on).
+
+use super::{Column, SetupError, ShapeFrame, SimStats};
+use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind};
+use crate::numerics::beam::{self, State, H, MOM, PSI, V, X, Y};
+use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termination};
+use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
+use crate::shooting::{Context, Layout, Problem, Workspace};
+
+/// History of `(x, y, ψ)` at every grid point of one link.
+type LinkHist = Vec<[PointHistory; 3]>;
+
+/// Energies at one time \[J\].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Energies {
+    /// Kinetic (translational + rotational).
+    pub kinetic: f64,
+    /// Strain (bending + shear + axial).
+    pub strain: f64,
+    /// Work of the applied loads and gravity since t = 0.
+    pub work: f64,
+    /// Loss to mass-proportional damping since t = 0.
+    pub dissipated: f64,
+}
+
+/// The stepper state.
+#[derive(Debug)]
+pub struct Engine<'m> {
+    m: &'m Mechanism,
+    /// The dynamic layout.
+    pub lay: Layout,
+    ws: Workspace,
+    pattern: Vec<(usize, usize)>,
+    lin: Linear,
+    params: SchemeParams,
+    dt: f64,
+    hist: Vec<LinkHist>,
+    /// Unknowns of the last converged step and the one before.
+    z: Vec<f64>,
+    z_prev: Option<Vec<f64>>,
+    /// Time of the last converged state.
+    pub t: f64,
+    /// Energies now.
+    pub energy: Energies,
+    /// Counters.
+    pub stats: SimStats,
+    /// Found load of the initial target search.
+    pub found_load: Option<f64>,
+    /// Load-end positions/angles at the last step (for work).
+    load_pos: Vec<[f64; 3]>,
+    /// Ground-clamp end moments and angles at the last step.
+    clamp_state: Vec<(usize, LinkEnd, f64, f64)>,
+    dissipation_rate: f64,
+}
+
+/// A failed solve (static or dynamic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveFailure {
+    /// Newton's report.
+    pub report: NewtonReport,
+    /// Load factor reached (statics).
+    pub lambda: Option<f64>,
+}
+
+impl<'m> Engine<'m> {
+    /// Compile `m` and set up the grid.
+    pub fn new(m: &'m Mechanism) -> Result<Self, SetupError> {
+        let s = &m.sim;
+        if !(s.step.is_finite() && s.step > 0.0) || !(s.duration.is_finite() && s.duration >= 0.0)
+        {
+            return Err(SetupError {
+                message: "the time step and duration must be positive and finite".into(),
+                origins: vec![Origin::Simulate],
+                hint: "set `step` and `duration` in the `simulate` block".into(),
+            });
+        }
+        let params = SchemeParams::from_scheme(&s.scheme);
+        let c = params.step(s.step, 0.0).c();
+        let lay = Layout::new(m, c, false).map_err(|e| SetupError {
+            message: e.message,
+            origins: e.origins,
+            hint: "check that every link end is held or free as intended".into(),
+        })?;
+        let ws = Workspace::new(&lay);
+        let pattern = lay.pattern();
+        let lin = Linear::new(lay.dim(), &pattern);
+        let hist = lay
+            .links
+            .iter()
+            .map(|p| vec![[PointHistory::default(); 3]; 2 * p.intervals() + 1])
+            .collect();
+        let z = lay.straight(m);
+        Ok(Engine {
+            m,
+            lay,
+            ws,
+            pattern,
+            lin,
+            params,
+            dt: s.step,
+            hist,
+            z,
+            z_prev: None,
+            t: 0.0,
+            energy: Energies::default(),
+            stats: SimStats::default(),
+            found_load: None,
+            load_pos: Vec::new(),
+            clamp_state: Vec::new(),
+            dissipation_rate: 0.0,
+        })
+    }
+
+    fn settings(&self) -> NewtonSettings {
+        NewtonSettings {
+            tol: self.m.sim.newton_tol,
+            max_iterations: self.m.sim.max_iterations as usize,
+        }
+    }
+
+    fn count(&mut self, rep: &NewtonReport) {
+        self.stats.newton_iterations += rep.iterations;
+        self.stats.residual_evaluations += rep.evaluations;
+    }
+
+    /// Name and origin of residual `i` of the dynamic layout.
+    pub fn residual_entry(&self, i: usize) -> Option<(String, Origin)> {
+        self.lay
+            .residuals
+            .get(i)
+            .map(|e| (e.name.clone(), e.origin))
+    }
+
+    /// Solve the initial state (straight, or static equilibrium), set the
+    /// history and the energies.
+    pub fn initialize(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
+        if let Initial::Static { .. } = self.m.initial {
+            self.statics()?;
+        } else {
+            // the assembled configuration; check it satisfies the joints
+            let ctx = Context {
+                t: 0.0,
+                lambda: Some(0.0),
+            };
+            let (lay, mut ws) = (self.lay.clone(), Workspace::new(&self.lay));
+            self.set_static_forcing(&lay, &mut ws, 0.0);
+            let mut prob = Problem {
+                lay: &lay,
+                ws: &mut ws,
+                ctx,
+                evaluations: 0,
+            };
+            let mut z = self.z.clone();
+            let settings = self.settings();
+            let rep = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
+            self.count(&rep);
+            if rep.termination != Termination::Converged {
+                let e = lay.residuals.get(rep.worst).map(|e| (e.name.clone(), e.origin));
+                return Err((SolveFailure { report: rep, lambda: None }, e));
+            }
+            self.z = z;
+            self.ws = ws;
+        }
+        self.init_history();
+        Ok(())
+    }
+
+    fn set_static_forcing(&self, lay: &Layout, ws: &mut Workspace, lambda: f64) {
+        static_forcing(self.m, lay, ws, lambda);
+    }
+}
+
+fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) {
+    {
+        let g = m.gravity;
+        for (lp, p) in lay.links.iter().enumerate() {
+            let l = &m.links[p.link.index()];
+            let f = &mut ws.forcing[lp];
+            f.k = [0.0, 0.0];
+            for b in f.b.iter_mut() {
+                *b = [l.rho_a() * g[0] * lambda, l.rho_a() * g[1] * lambda, 0.0];
+            }
+        }
+    }
+}
+
+impl<'m> Engine<'m> {
+
+    fn statics(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
+        let c = self.params.step(self.dt, 0.0).c();
+        let slay = match Layout::new(self.m, c, true) {
+            Ok(l) => l,
+            Err(e) => {
+                return Err((
+                    SolveFailure {
+                        report: NewtonReport {
+                            iterations: 0,
+                            residual_norm: f64::NAN,
+                            worst: 0,
+                            evaluations: 0,
+                            termination: Termination::EvalFailed(e.message),
+                        },
+                        lambda: Some(0.0),
+                    },
+                    None,
+                ))
+            }
+        };
+        let mut ws = Workspace::new(&slay);
+        let pattern = slay.pattern();
+        let mut lin = Linear::new(slay.dim(), &pattern);
+        let mut z0 = slay.straight(self.m);
+        let mut found_first = None;
+        if slay.has_found {
+            if let Initial::Static {
+                loads,
+                find: Some(f),
+            } = &self.m.initial
+            {
+                let v = match (loads.get(f.load), f.component) {
+                    (Some(Load::Force { fx, .. }), crate::model::LoadComponent::Fx) => fx.eval(0.0),
+                    (Some(Load::Force { fy, .. }), crate::model::LoadComponent::Fy) => fy.eval(0.0),
+                    (Some(Load::Torque { value, .. }), _) => value.eval(0.0),
+                    _ => 0.0,
+                };
+                let n = slay.dim();
+                found_first = Some(v / slay.unknowns[n - 1].scale);
+                z0[n - 1] = 0.0;
+            }
+        }
+        let settings = self.settings();
+        // λ = 0 must hold for the assembled shape
+        let mut lam = 0.0;
+        let mut z = z0.clone();
+        let mut hist: Vec<(f64, Vec<f64>)> = Vec::new();
+        let mut dl: f64 = 1.0;
+        let mut first = true;
+        loop {
+            let target = if first { 0.0 } else { (lam + dl).min(1.0) };
+            let mut guess = z.clone();
+            if hist.len() >= 2 {
+                let (l1, z1) = &hist[hist.len() - 1];
+                let (l0, z0) = &hist[hist.len() - 2];
+                let w = (target - l1) / (l1 - l0);
+                for i in 0..guess.len() {
+                    guess[i] = z1[i] + w * (z1[i] - z0[i]);
+                }
+            } else if !first {
+                if let (Some(v), true) = (found_first, hist.len() == 1) {
+                    let n = guess.len();
+                    guess[n - 1] = v * target;
+                }
+            }
+            self.set_static_forcing(&slay, &mut ws, target);
+            let mut prob = Problem {
+                lay: &slay,
+                ws: &mut ws,
+                ctx: Context {
+                    t: 0.0,
+                    lambda: Some(target),
+                },
+                evaluations: 0,
+            };
+            let rep = newton::solve(&mut prob, &mut lin, &pattern, &mut guess, &settings);
+            self.count(&rep);
+            if rep.termination == Termination::Converged {
+                lam = target;
+                z = guess;
+                hist.push((lam, z.clone()));
+                if first {
+                    first = false;
+                    continue;
+                }
+                if lam >= 1.0 {
+                    break;
+                }
+                dl = (dl * 2.0).min(1.0);
+            } else {
+                if first || dl < 1e-4 || matches!(rep.termination, Termination::Singular { .. }) && dl < 1e-2 {
+                    let e = slay.residuals.get(rep.worst).map(|e| (e.name.clone(), e.origin));
+                    return Err((
+                        SolveFailure {
+                            report: rep,
+                            lambda: Some(lam),
+                        },
+                        e,
+                    ));
+                }
+                dl *= 0.25;
+            }
+        }
+        // integrate once more at λ = 1 to fill the dynamic workspace
+        if slay.has_found {
+            let n = slay.dim();
+            self.found_load = Some(z[n - 1] * slay.unknowns[n - 1].scale);
+        }
+        let nd = self.lay.dim();
+        self.z = z[..nd].to_vec();
+        static_forcing(self.m, &self.lay, &mut self.ws, 1.0);
+        let mut prob = Problem {
+            lay: &self.lay,
+            ws: &mut self.ws,
+            ctx: Context {
+                t: 0.0,
+                lambda: Some(1.0),
+            },
+            evaluations: 0,
+        };
+        prob.integrate(&self.z, false).map_err(|e| {
+            (
+                SolveFailure {
+                    report: NewtonReport {
+                        iterations: 0,
+                        residual_norm: f64::NAN,
+                        worst: 0,
+                        evaluations: 0,
+                        termination: Termination::EvalFailed(e.error.to_string()),
+                    },
+                    lambda: Some(1.0),
+                },
+                None,
+            )
+        })?;
+        Ok(())
+    }
+
+    /// State at grid point `p` (`0..=2n`) of link plan `lp` from the
+    /// current integration.
+    fn grid_state(&self, lp: usize, p: usize) -> State {
+        let plan = &self.lay.links[lp];
+        if p % 2 == 0 {
+            self.ws.node(&self.lay, lp, p / 2).q
+        } else {
+            let a = self.ws.node(&self.lay, lp, p / 2);
+            let b = self.ws.node(&self.lay, lp, p / 2 + 1);
+            beam::hermite(a, b, plan.du(), 0.5)
+        }
+    }
+
+    fn init_history(&mut self) {
+        let g = self.m.gravity;
+        let released = matches!(self.m.initial, Initial::Static { .. });
+        for lp in 0..self.lay.links.len() {
+            let l = &self.m.links[self.lay.links[lp].link.index()];
+            for p in 0..self.hist[lp].len() {
+                let q = self.grid_state(lp, p);
+                let mut h = [PointHistory::default(); 3];
+                for (k, (comp, gk)) in [(X, g[0]), (Y, g[1]), (PSI, 0.0)].into_iter().enumerate() {
+                    let rho = if k < 2 { l.rho_a() } else { l.rho_i() };
+                    // X₀ of the t = 0 fields: −ρg in equilibrium, 0 straight
+                    let x0 = if released && k < 2 { -rho * gk } else { 0.0 };
+                    let a0 = if k < 2 { x0 / rho + gk } else { 0.0 };
+                    h[k] = PointHistory {
+                        z: q[comp],
+                        v: 0.0,
+                        a: a0,
+                        x: x0,
+                    };
+                }
+                self.hist[lp][p] = h;
+            }
+        }
+        self.energy = Energies {
+            kinetic: 0.0,
+            strain: self.strain_energy(),
+            work: 0.0,
+            dissipated: 0.0,
+        };
+        self.load_pos = self.load_positions();
+        self.clamp_state = self.clamp_states();
+        self.dissipation_rate = 0.0;
+    }
+
+    fn coeffs(&self, lp: usize) -> StepCoefficients {
+        let l = &self.m.links[self.lay.links[lp].link.index()];
+        self.params.step(self.dt, l.damping)
+    }
+
+    fn set_dynamic_forcing(&mut self) {
+        let g = self.m.gravity;
+        for lp in 0..self.lay.links.len() {
+            let l = &self.m.links[self.lay.links[lp].link.index()];
+            let sc = self.coeffs(lp);
+            let c = sc.c();
+            let (ra, ri) = (l.rho_a(), if l.fidelity.rotary_inertia { l.rho_i() } else { 0.0 });
+            let f = &mut self.ws.forcing[lp];
+            f.k = [ra * c, ri * c];
+            for (b, h) in f.b.iter_mut().zip(&self.hist[lp]) {
+                *b = [
+                    ra * sc.history(&h[0], g[0]) + sc.x_term(&h[0]),
+                    ra * sc.history(&h[1], g[1]) + sc.x_term(&h[1]),
+                    ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
+                ];
+            }
+        }
+    }
+
+    /// Advance one step to `t + Δt`.
+    pub fn step(&mut self) -> Result<NewtonReport, NewtonReport> {
+        let t1 = self.t + self.dt;
+        self.set_dynamic_forcing();
+        let mut z = self.z.clone();
+        if let Some(zp) = &self.z_prev {
+            for i in 0..z.len() {
+                z[i] = 2.0 * self.z[i] - zp[i];
+            }
+        }
+        let settings = self.settings();
+        let mut prob = Problem {
+            lay: &self.lay,
+            ws: &mut self.ws,
+            ctx: Context {
+                t: t1,
+                lambda: None,
+            },
+            evaluations: 0,
+        };
+        let mut rep = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
+        if rep.termination != Termination::Converged && self.z_prev.is_some() {
+            // retry from the last state (the extrapolation may have overshot)
+            let mut z2 = self.z.clone();
+            let rep2 = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z2, &settings);
+            self.stats.newton_iterations += rep.iterations;
+            self.stats.residual_evaluations += rep.evaluations;
+            rep = rep2;
+            z = z2;
+        }
+        self.count(&rep);
+        self.stats.max_newton_per_step = self.stats.max_newton_per_step.max(rep.iterations);
+        if rep.termination != Termination::Converged {
+            return Err(rep);
+        }
+        // fields are in ws (the accepted point was the last evaluation)
+        self.z_prev = Some(std::mem::replace(&mut self.z, z));
+        self.update_history();
+        self.t = t1;
+        self.stats.steps += 1;
+        Ok(rep)
+    }
+
+    fn update_history(&mut self) {
+        let old_load_pos = std::mem::take(&mut self.load_pos);
+        let old_clamp = std::mem::take(&mut self.clamp_state);
+        let g = self.m.gravity;
+        let mut grav_work = 0.0;
+        let mut rate = 0.0;
+        let mut kin = 0.0;
+        for lp in 0..self.lay.links.len() {
+            let sc = self.coeffs(lp);
+            let plan = &self.lay.links[lp];
+            let l = &self.m.links[plan.link.index()];
+            let k = self.ws.forcing[lp].k;
+            let w = simpson(2 * plan.intervals(), l.length);
+            let rot = l.fidelity.rotary_inertia;
+            for p in 0..self.hist[lp].len() {
+                let q = self.grid_state(lp, p);
+                let b = self.ws.forcing[lp].b[p];
+                let h = self.hist[lp][p];
+                let mut nh = h;
+                for (kk, comp) in [X, Y, PSI].into_iter().enumerate() {
+                    let z = q[comp];
+                    let (v, a) = sc.update(&h[kk], z);
+                    let kz = if kk < 2 { k[0] } else { k[1] };
+                    nh[kk] = PointHistory {
+                        z,
+                        v,
+                        a,
+                        x: kz * z - b[kk],
+                    };
+                }
+                grav_work += w[p]
+                    * l.rho_a()
+                    * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
+                let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
+                let ke = l.rho_a() * vv + l.rho_i() * rv;
+                kin += w[p] * 0.5 * ke;
+                rate += w[p] * l.damping * ke;
+                self.hist[lp][p] = nh;
+            }
+        }
+        // work of loads (trapezoidal in time of load · displacement)
+        let t0 = self.t;
+        let t1 = self.t + self.dt;
+        let new_pos = self.load_positions();
+        let mut work = 0.0;
+        for (i, load) in self.m.loads.iter().enumerate() {
+            let (a, b) = (old_load_pos[i], new_pos[i]);
+            match load {
+                Load::Force { fx, fy, .. } => {
+                    work += 0.5 * (fx.eval(t0) + fx.eval(t1)) * (b[0] - a[0])
+                        + 0.5 * (fy.eval(t0) + fy.eval(t1)) * (b[1] - a[1]);
+                }
+                Load::Torque { value, .. } => {
+                    work += 0.5 * (value.eval(t0) + value.eval(t1)) * (b[2] - a[2]);
+                }
+            }
+        }
+        let new_clamp = self.clamp_states();
+        for (a, b) in old_clamp.iter().zip(&new_clamp) {
+            work += 0.5 * (a.2 + b.2) * (b.3 - a.3);
+        }
+        self.load_pos = new_pos;
+        self.clamp_state = new_clamp;
+        self.energy.work += work + grav_work;
+        self.energy.dissipated += 0.5 * self.dt * (self.dissipation_rate + rate);
+        self.dissipation_rate = rate;
+        self.energy.kinetic = kin;
+        self.energy.strain = self.strain_energy();
+    }
+
+    fn strain_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for lp in 0..self.lay.links.len() {
+            let plan = &self.lay.links[lp];
+            if plan.section.rigid {
+                continue;
+            }
+            let w = simpson(2 * plan.intervals(), plan.section.length);
+            for (p, wp) in w.iter().enumerate() {
+                let q = self.grid_state(lp, p);
+                let mut d = q[MOM] * q[MOM] / plan.section.ei;
+                if let Ok(st) = plan.section.strain(q[PSI], q[H], q[V]) {
+                    if let Some(kga) = plan.section.kga {
+                        d += kga * st.gamma * st.gamma;
+                    }
+                    if let Some(ea) = plan.section.ea {
+                        d += ea * st.eps * st.eps;
+                    }
+                }
+                e += wp * 0.5 * d;
+            }
+        }
+        e
+    }
+
+    /// End state of a link end (current integration).
+    pub fn end_state(&self, e: LinkEnd) -> State {
+        let lp = e.link.index();
+        let n = self.lay.links[lp].intervals();
+        let i = if e.end == End::Start { 0 } else { n };
+        self.ws.node(&self.lay, lp, i).q
+    }
+
+    /// `(x, y, angle difference)` per dynamic load, for the work.
+    fn load_positions(&self) -> Vec<[f64; 3]> {
+        self.m
+            .loads
+            .iter()
+            .map(|l| match l {
+                Load::Force { on, .. } => {
+                    let q = self.end_state(*on);
+                    [q[X], q[Y], 0.0]
+                }
+                Load::Torque { on, reaction, .. } => {
+                    let a = self.end_state(*on)[PSI];
+                    let b = reaction.map_or(0.0, |r| self.end_state(r)[PSI]);
+                    [0.0, 0.0, a - b]
+                }
+            })
+            .collect()
+    }
+
+    /// Ends of rotating ground clamps: (joint, end, moment on end, angle).
+    fn clamp_states(&self) -> Vec<(usize, LinkEnd, f64, f64)> {
+        let mut v = Vec::new();
+        for (ji, j) in self.m.joints.iter().enumerate() {
+            if let JointKind::GroundClamp { rotation, .. } = &j.kind {
+                if matches!(rotation, crate::model::Profile::Constant(_)) {
+                    continue;
+                }
+                for e in &j.ends {
+                    let (f, m) = self.end_action(*e);
+                    let _ = f;
+                    v.push((ji, *e, m, self.end_state(*e)[PSI]));
+                }
+            }
+        }
+        v
+    }
+
+    /// Force and moment the outside exerts on a link end.
+    pub fn end_action(&self, e: LinkEnd) -> ([f64; 2], f64) {
+        let q = self.end_state(e);
+        let s = if e.end == End::End { 1.0 } else { -1.0 };
+        ([s * q[H], s * q[V]], s * q[MOM])
+    }
+
+    /// Probe values, in component order.
+    pub fn probe(&self, k: &ProbeKind, out: &mut Vec<f64>) {
+        match k {
+            ProbeKind::Point { link, u } => {
+                let q = self.ws.state_at(&self.lay, link.index(), *u);
+                out.push(q[X]);
+                out.push(q[Y]);
+            }
+            ProbeKind::Angle { link, u } => {
+                out.push(self.ws.state_at(&self.lay, link.index(), *u)[PSI]);
+            }
+            ProbeKind::EndForce(e) => {
+                let (f, _) = self.end_action(*e);
+                out.extend(f);
+            }
+            ProbeKind::EndMoment(e) => out.push(self.end_action(*e).1),
+            ProbeKind::JointReaction(j) => {
+                let (mut fx, mut fy, mut mm) = (0.0, 0.0, 0.0);
+                if let Some(j) = self.m.joints.get(j.index()) {
+                    for e in &j.ends {
+                        let (f, m) = self.end_action(*e);
+                        fx += f[0];
+                        fy += f[1];
+                        mm += m;
+                    }
+                }
+                out.extend([fx, fy, mm]);
+            }
+            ProbeKind::MidDeflection(l) => {
+                let lp = l.index();
+                let a = self.ws.state_at(&self.lay, lp, 0.0);
+                let b = self.ws.state_at(&self.lay, lp, 1.0);
+                let c = self.ws.state_at(&self.lay, lp, 0.5);
+                let (dx, dy) = (b[X] - a[X], b[Y] - a[Y]);
+                let len = dx.hypot(dy);
+                let d = if len > 0.0 {
+                    (dx * (c[Y] - a[Y]) - dy * (c[X] - a[X])) / len
+                } else {
+                    0.0
+                };
+                out.push(d);
+            }
+            ProbeKind::Energy => out.extend([
+                self.energy.kinetic,
+                self.energy.strain,
+                self.energy.work,
+                self.energy.dissipated,
+            ]),
+        }
+    }
+
+    /// One output row: probes then energies.
+    pub fn row(&self) -> Vec<f64> {
+        let mut r = Vec::new();
+        for p in &self.m.probes {
+            self.probe(&p.kind, &mut r);
+        }
+        r.extend([
+            self.energy.kinetic,
+            self.energy.strain,
+            self.energy.work,
+            self.energy.dissipated,
+        ]);
+        r
+    }
+
+    /// Centre lines at the nodes.
+    pub fn shape(&self) -> ShapeFrame {
+        ShapeFrame {
+            t: self.t,
+            links: (0..self.lay.links.len())
+                .map(|lp| {
+                    (0..=self.lay.links[lp].intervals())
+                        .map(|i| {
+                            let q = self.ws.node(&self.lay, lp, i).q;
+                            [q[X], q[Y]]
+                        })
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
+    /// Current unknowns (SI start states) — for tests.
+    pub fn start_states(&self) -> Vec<State> {
+        (0..self.lay.segments())
+            .map(|g| self.lay.start_state(&self.z, g))
+            .collect()
+    }
+
+    /// Hint for a failure.
+    pub fn hint(&self) -> String {
+        "try a smaller step, more nodes or segments, or a dissipative scheme (generalized_alpha with rho_inf = 0.8)".into()
+    }
+}
+
+/// Columns of a mechanism's output.
+pub fn columns(m: &Mechanism) -> Vec<Column> {
+    let mut c = Vec::new();
+    for p in &m.probes {
+        let units: &[&'static str] = match p.kind {
+            ProbeKind::Point { .. } => &["m", "m"],
+            ProbeKind::Angle { .. } => &["rad"],
+            ProbeKind::EndForce(_) => &["N", "N"],
+            ProbeKind::EndMoment(_) => &["N*m"],
+            ProbeKind::JointReaction(_) => &["N", "N", "N*m"],
+            ProbeKind::MidDeflection(_) => &["m"],
+            ProbeKind::Energy => &["J", "J", "J", "J"],
+        };
+        for (comp, unit) in p.kind.components().iter().zip(units) {
+            c.push(Column {
+                name: format!("{}.{comp}", p.name),
+                unit,
+            });
+        }
+    }
+    for k in ["kinetic", "strain", "work", "dissipated"] {
+        c.push(Column {
+            name: format!("energy.{k}"),
+            unit: "J",
+        });
+    }
+    c
+}
+
+/// Simpson weights for `n` (even) half-intervals over a length `len`.
+fn simpson(n: usize, len: f64) -> Vec<f64> {
+    let h = len / n as f64;
+    (0..=n)
+        .map(|i| {
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
+            w * h / 3.0
+        })
+        .collect()
+}
+

@@ -1,0 +1,342 @@
+//! Test support: small builders of [`Mechanism`] values, so the solver can
+//! be tested (and benchmarked) without the front end. Not part of the stable
+//! API; the paper's three reference problems are built here in code.
+
+use crate::model::{
+    End, Fidelity, Find, Initial, Joint, JointId, JointKind, Link, LinkEnd, LinkId, Load,
+    LoadComponent, Mechanism, Piece, Placement, Probe, ProbeKind, Profile, Scheme, SimSettings,
+    SliderAngle, Theory, Expr, Coord,
+};
+
+/// A link with a rectangular `width × thickness` section of an isotropic
+/// material (`κ = 5/6`), placed from `start` at `angle`.
+#[allow(clippy::too_many_arguments)]
+pub fn rect_link(
+    name: &str,
+    length: f64,
+    e: f64,
+    g: f64,
+    rho: f64,
+    width: f64,
+    thickness: f64,
+    fidelity: Fidelity,
+    start: [f64; 2],
+    angle: f64,
+) -> Link {
+    Link {
+        name: name.into(),
+        length,
+        youngs_modulus: e,
+        shear_modulus: g,
+        density: rho,
+        area: width * thickness,
+        second_moment: width * thickness.powi(3) / 12.0,
+        shear_factor: 5.0 / 6.0,
+        fidelity,
+        damping: 0.0,
+        placement: Placement { start, angle },
+        nodes: None,
+        segments: None,
+    }
+}
+
+/// A link with a given area and second moment (paper tables).
+#[allow(clippy::too_many_arguments)]
+pub fn table_link(
+    name: &str,
+    length: f64,
+    e: f64,
+    rho: f64,
+    area: f64,
+    second_moment: f64,
+    fidelity: Fidelity,
+    start: [f64; 2],
+    angle: f64,
+) -> Link {
+    Link {
+        name: name.into(),
+        length,
+        youngs_modulus: e,
+        shear_modulus: e / 2.6,
+        density: rho,
+        area,
+        second_moment,
+        shear_factor: 0.9,
+        fidelity,
+        damping: 0.0,
+        placement: Placement { start, angle },
+        nodes: None,
+        segments: None,
+    }
+}
+
+/// Fidelity shorthand.
+pub fn fidelity(theory: Theory, extensible: bool, rotary_inertia: bool) -> Fidelity {
+    Fidelity {
+        theory,
+        extensible,
+        rotary_inertia,
+    }
+}
+
+/// Settings: `duration`, `step`, `scheme`, `nodes`, tolerance `1e-10`.
+pub fn settings(duration: f64, step: f64, scheme: Scheme, nodes: u32) -> SimSettings {
+    SimSettings {
+        duration,
+        step,
+        scheme,
+        nodes,
+        newton_tol: 1e-10,
+        max_iterations: 30,
+    }
+}
+
+/// A mechanism with no probes, no gravity, straight start.
+pub fn mechanism(name: &str, links: Vec<Link>, joints: Vec<Joint>, loads: Vec<Load>) -> Mechanism {
+    Mechanism {
+        name: name.into(),
+        title: None,
+        links,
+        joints,
+        loads,
+        gravity: [0.0, 0.0],
+        initial: Initial::Straight,
+        sim: settings(0.0, 1e-3, Scheme::GeneralizedAlpha { rho_inf: 0.9 }, 40),
+        probes: Vec::new(),
+    }
+}
+
+/// End shorthand.
+pub fn end(link: u32, end: End) -> LinkEnd {
+    LinkEnd {
+        link: LinkId(link),
+        end,
+    }
+}
+
+/// A joint.
+pub fn joint(name: &str, kind: JointKind, ends: Vec<LinkEnd>) -> Joint {
+    Joint {
+        name: name.into(),
+        kind,
+        ends,
+    }
+}
+
+/// A fixed ground clamp at the start of link 0.
+pub fn clamp_at(at: [f64; 2]) -> JointKind {
+    JointKind::GroundClamp {
+        at,
+        rotation: Profile::Constant(0.0),
+    }
+}
+
+/// A constant force on an end.
+pub fn force(name: &str, on: LinkEnd, fx: f64, fy: f64) -> Load {
+    Load::Force {
+        name: name.into(),
+        on,
+        fx: Profile::Constant(fx),
+        fy: Profile::Constant(fy),
+    }
+}
+
+/// A cantilever along +x clamped at the origin, its end free, with a `tip`
+/// point probe; `link` must start at the origin with angle 0.
+pub fn cantilever(link: Link) -> Mechanism {
+    let mut m = mechanism(
+        "cantilever",
+        vec![link],
+        vec![joint("base", clamp_at([0.0, 0.0]), vec![end(0, End::Start)])],
+        Vec::new(),
+    );
+    m.probes.push(Probe {
+        name: "tip".into(),
+        kind: ProbeKind::Point {
+            link: LinkId(0),
+            u: 1.0,
+        },
+    });
+    m
+}
+
+/// The paper's steel rod (Table 1), Timoshenko, inextensible, released from
+/// the shape where a vertical tip force puts the tip at `y = 0.4061 m`.
+pub fn steel_rod(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mechanism {
+    let rod = rect_link(
+        "rod",
+        1.11,
+        200e9,
+        80e9,
+        7850.0,
+        0.0127,
+        0.0032,
+        fidelity(Theory::Timoshenko, false, true),
+        [0.0, 0.0],
+        0.0,
+    );
+    let mut m = cantilever(rod);
+    m.name = "steel_rod".into();
+    m.initial = Initial::Static {
+        loads: vec![force("F", end(0, End::End), 0.0, 1.0)],
+        find: Some(Find {
+            load: 0,
+            component: LoadComponent::Fy,
+            link: LinkId(0),
+            u: 1.0,
+            coord: Coord::Y,
+            value: 0.4061,
+        }),
+    };
+    m.sim = settings(duration, step, scheme, nodes);
+    m
+}
+
+fn pw(pieces: Vec<(f64, f64, Expr)>) -> Profile {
+    Profile::Piecewise(
+        pieces
+            .into_iter()
+            .map(|(from, to, value)| Piece { from, to, value })
+            .collect(),
+    )
+}
+
+fn lin(a: f64, b: f64, t0: f64) -> Expr {
+    // a + b (t − t0)
+    Expr::Add(
+        Box::new(Expr::Num(a)),
+        Box::new(Expr::Mul(
+            Box::new(Expr::Num(b)),
+            Box::new(Expr::Sub(Box::new(Expr::T), Box::new(Expr::Num(t0)))),
+        )),
+    )
+}
+
+/// The paper's slider-crank (Table 4), dead-centre straight start, with
+/// probes `slider` (point), `mid` (deflection), `crank` (angle).
+pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mechanism {
+    let a = 7.854e-5;
+    let i = 4.909e-10;
+    let f = fidelity(Theory::Timoshenko, true, true);
+    let crank = table_link("crank", 0.152, 1e9, 2770.0, a, i, f, [0.0, 0.0], 0.0);
+    let conrod = table_link("conrod", 0.304, 5e7, 2770.0, a, i, f, [0.152, 0.0], 0.0);
+    let torque = pw(vec![
+        (0.0, 0.5, lin(0.0, 0.02, 0.0)),
+        (0.5, 0.7, Expr::Num(0.01)),
+        (0.7, 1.2, lin(0.01, -0.02, 0.7)),
+        (1.2, f64::INFINITY, Expr::Num(0.0)),
+    ]);
+    let mut m = mechanism(
+        "slider_crank",
+        vec![crank, conrod],
+        vec![
+            joint(
+                "O",
+                JointKind::GroundRevolute { at: [0.0, 0.0] },
+                vec![end(0, End::Start)],
+            ),
+            joint("C", JointKind::Pin, vec![end(0, End::End), end(1, End::Start)]),
+            joint(
+                "S",
+                JointKind::GroundSlider {
+                    through: [0.0, 0.0],
+                    direction: 0.0,
+                    angle: SliderAngle::Revolute,
+                },
+                vec![end(1, End::End)],
+            ),
+        ],
+        vec![Load::Torque {
+            name: "M".into(),
+            joint: JointId(0),
+            on: end(0, End::Start),
+            reaction: None,
+            value: torque,
+        }],
+    );
+    m.probes = vec![
+        Probe {
+            name: "slider".into(),
+            kind: ProbeKind::Point {
+                link: LinkId(1),
+                u: 1.0,
+            },
+        },
+        Probe {
+            name: "mid".into(),
+            kind: ProbeKind::MidDeflection(LinkId(1)),
+        },
+        Probe {
+            name: "crank".into(),
+            kind: ProbeKind::Angle {
+                link: LinkId(0),
+                u: 0.0,
+            },
+        },
+    ];
+    m.sim = settings(duration, step, scheme, nodes);
+    m
+}
+
+/// The paper's four-bar (Table 5) in the configuration of `docs/physics.md`;
+/// `stiff` chooses the theory of the crank and rocker (the paper's steel
+/// links), the coupler is Euler–Bernoulli... Timoshenko, inextensible.
+pub fn four_bar(step: f64, duration: f64, scheme: Scheme, nodes: u32, stiff: Theory) -> Mechanism {
+    let a = 1.257e-3;
+    let i = 1.257e-7;
+    let rho = 7847.0;
+    let py = (1.0f64 - 0.25 * 0.25).sqrt();
+    let coupler_angle = py.atan2(0.25);
+    let rocker_angle = (-py).atan2(0.25);
+    let fs = fidelity(stiff, false, true);
+    let fc = fidelity(Theory::Timoshenko, false, true);
+    let crank = table_link("crank", 0.5, 2.1e11, rho, a, i, fs, [0.0, 0.0], 0.0);
+    let coupler = table_link("coupler", 1.0, 2.1e8, rho, a, i, fc, [0.5, 0.0], coupler_angle);
+    let rocker = table_link("rocker", 1.0, 2.1e11, rho, a, i, fs, [0.75, py], rocker_angle);
+    let torque = pw(vec![
+        (0.0, 0.2, lin(0.0, 500.0, 0.0)),
+        (0.2, 0.4, Expr::Num(100.0)),
+        (0.4, 0.6, lin(100.0, -500.0, 0.4)),
+        (0.6, f64::INFINITY, Expr::Num(0.0)),
+    ]);
+    let mut m = mechanism(
+        "four_bar",
+        vec![crank, coupler, rocker],
+        vec![
+            joint(
+                "A",
+                JointKind::GroundRevolute { at: [0.0, 0.0] },
+                vec![end(0, End::Start)],
+            ),
+            joint("B", JointKind::Pin, vec![end(0, End::End), end(1, End::Start)]),
+            joint("P", JointKind::Pin, vec![end(1, End::End), end(2, End::Start)]),
+            joint(
+                "D",
+                JointKind::GroundRevolute { at: [1.0, 0.0] },
+                vec![end(2, End::End)],
+            ),
+        ],
+        vec![Load::Torque {
+            name: "M".into(),
+            joint: JointId(0),
+            on: end(0, End::Start),
+            reaction: None,
+            value: torque,
+        }],
+    );
+    m.probes = vec![
+        Probe {
+            name: "crank".into(),
+            kind: ProbeKind::Angle {
+                link: LinkId(0),
+                u: 0.0,
+            },
+        },
+        Probe {
+            name: "mid".into(),
+            kind: ProbeKind::MidDeflection(LinkId(1)),
+        },
+    ];
+    m.sim = settings(duration, step, scheme, nodes);
+    m
+}
