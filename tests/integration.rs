@@ -1,1 +1,3 @@
 //! One integration-test binary; each area is a module.
+mod mechanisms;
+mod physics;

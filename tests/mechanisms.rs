@@ -1,0 +1,1 @@
+//! Mechanisms: joints, closed chains, the paper's examples.
