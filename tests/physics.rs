@@ -199,3 +199,106 @@ fn axial_bar_stretches_pl_over_ea() {
         assert!(y.abs() < 1e-12);
     }
 }
+
+/// Upward crossings of `y − mean(y)`, linearly interpolated.
+fn crossings(t: &[f64], y: &[f64]) -> Vec<f64> {
+    let mean = y.iter().sum::<f64>() / y.len() as f64;
+    let mut c = Vec::new();
+    for i in 1..y.len() {
+        if y[i - 1] < mean && y[i] >= mean {
+            let f = (mean - y[i - 1]) / (y[i] - y[i - 1]);
+            c.push(t[i - 1] + f * (t[i] - t[i - 1]));
+        }
+    }
+    c
+}
+
+/// Least-squares slope of crossing time against crossing index.
+fn period(c: &[f64]) -> f64 {
+    let n = c.len() as f64;
+    let mi = (n - 1.0) / 2.0;
+    let mt = c.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (i, t) in c.iter().enumerate() {
+        sxy += (i as f64 - mi) * (t - mt);
+        sxx += (i as f64 - mi).powi(2);
+    }
+    sxy / sxx
+}
+
+fn series(r: &SimResult, name: &str) -> Vec<f64> {
+    let c = col(r, name);
+    r.rows.iter().map(|row| row[c]).collect()
+}
+
+/// The paper's rod as a straight cantilever set vibrating by switching on a
+/// small gravity at t = 0 (a smooth, consistent start: ẍ₀ = g everywhere).
+fn gravity_rod(
+    theory: Theory,
+    rotary: bool,
+    nodes: u32,
+    step: f64,
+    duration: f64,
+    scheme: Scheme,
+) -> Mechanism {
+    let g = -0.01;
+    let mut m = steel_rod(step, duration, scheme, nodes);
+    m.initial = Initial::Straight;
+    m.links[0].fidelity.theory = theory;
+    m.links[0].fidelity.rotary_inertia = rotary;
+    m.gravity = [0.0, g];
+    m
+}
+
+fn eb_period(m: &Mechanism) -> f64 {
+    let l = &m.links[0];
+    let b1 = 1.875_104_068_711_961f64;
+    std::f64::consts::TAU / (b1 * b1 * (l.ei() / (l.rho_a() * l.length.powi(4))).sqrt())
+}
+
+#[test]
+fn first_period_matches_euler_bernoulli() {
+    // Shear and rotary inertia off, small amplitude (tip ≈ 1e-4 L): the
+    // period is 2π/(β₁² √(EI/ρAL⁴)), β₁L = 1.875104. Trapezoidal rule at
+    // Δt = T/240: period elongation (ωΔt)²/12 ≈ 6e-5.
+    let m0 = gravity_rod(Theory::EulerBernoulli, false, 40, 0.002, 3.0, TRAP);
+    let r = solve(&m0);
+    let p = period(&crossings(&r.times, &series(&r, "tip.y")));
+    let exact = eb_period(&m0);
+    assert!((p / exact - 1.0).abs() < 1e-3, "period {p} vs {exact}");
+}
+
+#[test]
+fn trapezoidal_conserves_energy_small_amplitude() {
+    // K + V − W (work of gravity) over 10 periods with the trapezoidal rule.
+    // What remains is the RK4 spatial error of the energy, measured 1.6e-5
+    // at 40 intervals and 1.0e-6 at 80 (h⁴): 100 intervals.
+    let m = gravity_rod(Theory::Timoshenko, true, 100, 0.005, 4.8, TRAP);
+    let r = solve(&m);
+    let (k, v, w) = (series(&r, "energy.kinetic"), series(&r, "energy.strain"), series(&r, "energy.work"));
+    let scale = w.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let drift = (0..k.len()).fold(0.0f64, |a, i| a.max((k[i] + v[i] - w[i]).abs()));
+    assert!(scale > 0.0);
+    assert!(drift / scale < 1e-6, "relative drift {}", drift / scale);
+}
+
+#[test]
+fn generalized_alpha_loss_is_reported_and_bounded() {
+    // The paper's rod released from its tip-loaded shape at Δt = 10 ms with
+    // ρ∞ = 0.8: the numerical loss E₀ + W − D − (K + V) is positive, grows,
+    // and stays below 3 % of E₀ over 2 s (measured ≈ 1.5 %).
+    let m = steel_rod(0.01, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.8 }, 40);
+    let r = solve(&m);
+    let (k, v, w, d) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+        series(&r, "energy.dissipated"),
+    );
+    let e0 = v[0];
+    let n = k.len() - 1;
+    let loss = e0 + w[n] - d[n] - (k[n] + v[n]);
+    assert!(loss > 0.0 && loss / e0 < 0.03, "loss {}", loss / e0);
+    let half = e0 + w[n / 2] - d[n / 2] - (k[n / 2] + v[n / 2]);
+    assert!(half > 0.0 && half < loss, "{half} {loss}");
+}

@@ -75,6 +75,9 @@ pub struct NewtonSettings {
     pub tol: f64,
     /// Iteration limit.
     pub max_iterations: usize,
+    /// Roundoff floor of the residual: a point with `‖r‖∞ ≤ floor` where the
+    /// line search can make no progress counts as converged.
+    pub floor: f64,
 }
 
 /// Dense LU with partial pivoting, column-major `n × n`.
@@ -261,6 +264,13 @@ pub fn solve(
         if let Err(LinearError::Singular { row, col }) = lin.solve(n, pattern, &jac, &mut dz) {
             return report(it, &r, evaluations, Termination::Singular { row, col });
         }
+        // A full step below roundoff of the scaled unknowns: the residual is
+        // at its floor (e.g. large inertia terms cancelling at tiny Δt).
+        let step = dz.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let zmax = z.iter().fold(1.0f64, |m, d| m.max(d.abs()));
+        if step <= 1e-13 * zmax && norm <= 1e3 * settings.tol {
+            return report(it, &r, evaluations, Termination::Converged);
+        }
         let f0 = half_sq(&r);
         let mut alpha = 1.0;
         let mut accepted = false;
@@ -277,6 +287,10 @@ pub fn solve(
                         accepted = true;
                         break;
                     }
+                    if norm <= settings.floor {
+                        // at the roundoff floor: no progress is possible
+                        return report(it, &r, evaluations, Termination::Converged);
+                    }
                     // quadratic model of φ(α) = ½‖r‖² with φ'(0) = −2 f0
                     let a_q = if ft.is_finite() {
                         f0 * alpha * alpha / (ft - f0 + 2.0 * f0 * alpha)
@@ -290,6 +304,9 @@ pub fn solve(
                     alpha *= 0.25;
                 }
             }
+        }
+        if !accepted && norm <= settings.floor {
+            return report(it, &r, evaluations, Termination::Converged);
         }
         if !accepted {
             let term = match last_err {
@@ -343,6 +360,7 @@ mod tests {
             &NewtonSettings {
                 tol: 1e-12,
                 max_iterations: 30,
+                floor: 0.0,
             },
         );
         assert_eq!(rep.termination, Termination::Converged);

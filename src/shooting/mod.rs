@@ -156,6 +156,10 @@ fn end_name(m: &Mechanism, e: LinkEnd) -> String {
 /// λ·Δu ≈ 6 single shooting still gives ~1e-12 relative residual accuracy.
 pub const LAMBDA_MAX: f64 = 6.0;
 
+/// RK4 intervals per unit of `λ` when the node count is chosen
+/// automatically (`λ·Δu ≤ ½`).
+pub const NODES_PER_LAMBDA: f64 = 2.0;
+
 /// Growth rate `λ` of the spatial ODE over one link for inertia coefficient
 /// `c` \[1/s²\] (`docs/physics.md`, trap 3): the largest of the bending,
 /// shear and axial estimates.
@@ -381,10 +385,12 @@ impl Builder<'_> {
                 Some(s) if s > 0 => s as usize,
                 _ => ((lam / LAMBDA_MAX).ceil() as usize).max(1),
             };
+            // RK4 resolves the boundary layers of width L/λ only with
+            // λ·Δu ≲ 1/2: the global node count is a minimum.
             let nodes = match l.nodes {
                 Some(n) if n > 0 => n as usize,
                 _ if rigid => 1,
-                _ => (self.m.sim.nodes.max(1)) as usize,
+                _ => (self.m.sim.nodes.max(1) as usize).max((NODES_PER_LAMBDA * lam).ceil() as usize),
             };
             let per_seg = nodes.div_ceil(segments).max(1);
             let ei = l.ei();

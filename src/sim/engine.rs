@@ -66,6 +66,8 @@ pub struct Engine<'m> {
     /// Ground-clamp end moments and angles at the last step.
     clamp_state: Vec<(usize, LinkEnd, f64, f64)>,
     dissipation_rate: f64,
+    /// Released preload: per load, (force or torque values, positions at 0).
+    released: Vec<(Load, [f64; 3], [f64; 3])>,
 }
 
 /// A failed solve (static or dynamic).
@@ -123,13 +125,24 @@ impl<'m> Engine<'m> {
             load_pos: Vec::new(),
             clamp_state: Vec::new(),
             dissipation_rate: 0.0,
+            released: Vec::new(),
         })
     }
 
     fn settings(&self) -> NewtonSettings {
+        // Positions carry ~eps·L absolute error, which the inertia terms
+        // k·x (k = ρA c) turn into a scaled residual floor ≈ λ⁴·eps.
+        let c = self.params.step(self.dt, 0.0).c();
+        let lam = self
+            .m
+            .links
+            .iter()
+            .map(|l| crate::shooting::growth(l, c))
+            .fold(1.0f64, f64::max);
         NewtonSettings {
             tol: self.m.sim.newton_tol,
             max_iterations: self.m.sim.max_iterations as usize,
+            floor: (64.0 * f64::EPSILON * lam.powi(4)).max(self.m.sim.newton_tol),
         }
     }
 
@@ -384,6 +397,26 @@ impl<'m> Engine<'m> {
         self.load_pos = self.load_positions();
         self.clamp_state = self.clamp_states();
         self.dissipation_rate = 0.0;
+        self.released.clear();
+        if let Initial::Static { loads, find } = &self.m.initial {
+            for (i, l) in loads.iter().enumerate() {
+                let mut v = match l {
+                    Load::Force { fx, fy, .. } => [fx.eval(0.0), fy.eval(0.0), 0.0],
+                    Load::Torque { value, .. } => [0.0, 0.0, value.eval(0.0)],
+                };
+                if let (Some(f), Some(found)) = (find, self.found_load) {
+                    if f.load == i {
+                        match f.component {
+                            crate::model::LoadComponent::Fx => v[0] = found,
+                            crate::model::LoadComponent::Fy => v[1] = found,
+                            crate::model::LoadComponent::Torque => v[2] = found,
+                        }
+                    }
+                }
+                let pos = self.load_position(l);
+                self.released.push((l.clone(), v, pos));
+            }
+        }
     }
 
     fn coeffs(&self, lp: usize) -> StepCoefficients {
@@ -511,6 +544,14 @@ impl<'m> Engine<'m> {
                 }
             }
         }
+        // A released preload goes from its static value at t = 0 to zero at
+        // t = Δt: its work over the first step is ½ P₀ · Δr (the discrete
+        // counterpart of the release; without it the trapezoidal rule shows
+        // an O((ωΔt)²) energy jump at the release).
+        for (l, v, a) in std::mem::take(&mut self.released) {
+            let b = self.load_position(&l);
+            work += 0.5 * (v[0] * (b[0] - a[0]) + v[1] * (b[1] - a[1]) + v[2] * (b[2] - a[2]));
+        }
         let new_clamp = self.clamp_states();
         for (a, b) in old_clamp.iter().zip(&new_clamp) {
             work += 0.5 * (a.2 + b.2) * (b.3 - a.3);
@@ -559,21 +600,21 @@ impl<'m> Engine<'m> {
 
     /// `(x, y, angle difference)` per dynamic load, for the work.
     fn load_positions(&self) -> Vec<[f64; 3]> {
-        self.m
-            .loads
-            .iter()
-            .map(|l| match l {
-                Load::Force { on, .. } => {
-                    let q = self.end_state(*on);
-                    [q[X], q[Y], 0.0]
-                }
-                Load::Torque { on, reaction, .. } => {
-                    let a = self.end_state(*on)[PSI];
-                    let b = reaction.map_or(0.0, |r| self.end_state(r)[PSI]);
-                    [0.0, 0.0, a - b]
-                }
-            })
-            .collect()
+        self.m.loads.iter().map(|l| self.load_position(l)).collect()
+    }
+
+    fn load_position(&self, l: &Load) -> [f64; 3] {
+        match l {
+            Load::Force { on, .. } => {
+                let q = self.end_state(*on);
+                [q[X], q[Y], 0.0]
+            }
+            Load::Torque { on, reaction, .. } => {
+                let a = self.end_state(*on)[PSI];
+                let b = reaction.map_or(0.0, |r| self.end_state(r)[PSI]);
+                [0.0, 0.0, a - b]
+            }
+        }
     }
 
     /// Ends of rotating ground clamps: (joint, end, moment on end, angle).
