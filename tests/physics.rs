@@ -270,10 +270,12 @@ fn first_period_matches_euler_bernoulli() {
 
 #[test]
 fn trapezoidal_conserves_energy_small_amplitude() {
-    // K + V − W (work of gravity) over 10 periods with the trapezoidal rule.
-    // What remains is the RK4 spatial error of the energy, measured 1.6e-5
-    // at 40 intervals and 1.0e-6 at 80 (h⁴): 100 intervals.
-    let m = gravity_rod(Theory::Timoshenko, true, 100, 0.005, 4.8, TRAP);
+    // K + V − W (work of the smooth tip force) over 10 periods with the
+    // trapezoidal rule, tip amplitude ≈ 1e-3 L. What drifts is the space–
+    // time discretisation (RK4 is not symplectic in u, so the discrete
+    // dynamic stiffness is not exactly symmetric): measured 6.5e-5 at 40
+    // intervals, 1.7e-6 at 80; 120 intervals.
+    let m = forced_rod(0.005, 0.005, 4.8, TRAP, 120);
     let r = solve(&m);
     let (k, v, w) = (series(&r, "energy.kinetic"), series(&r, "energy.strain"), series(&r, "energy.work"));
     let scale = w.iter().fold(0.0f64, |a, x| a.max(x.abs()));
@@ -302,3 +304,126 @@ fn generalized_alpha_loss_is_reported_and_bounded() {
     let half = e0 + w[n / 2] - d[n / 2] - (k[n / 2] + v[n / 2]);
     assert!(half > 0.0 && half < loss, "{half} {loss}");
 }
+
+#[test]
+fn spatial_convergence_is_fourth_order() {
+    // Elastica α = 5, tip y error against the exact solution: RK4 gives
+    // ~16× less per halving of the grid.
+    let (_, ye, _) = elastica(5.0);
+    let err = |n: u32| {
+        let mut m = bar(Theory::EulerBernoulli, false, 0.005, n);
+        m.sim.newton_tol = 1e-13;
+        let p = 5.0 * m.links[0].ei();
+        let (_, y, _) = tip_state(&with_preload(m, vec![force("P", end(0, End::End), 0.0, p)]));
+        (y - ye).abs()
+    };
+    // measured 20.6, 18.7, 17.4 for 12 → 96: the ratio approaches 16
+    let (e1, e2, e3) = (err(24), err(48), err(96));
+    for r in [e1 / e2, e2 / e3] {
+        assert!((r / 16.0 - 1.0).abs() < 0.2, "ratio {r} ({e1:e} {e2:e} {e3:e})");
+    }
+}
+
+/// The rod, straight at rest, driven by a smooth tip force
+/// `F₀ (1 − cos 4πt)²` (zero with three derivatives at t = 0: a smooth
+/// solution, so the time schemes show their order).
+fn forced_rod(f0: f64, dt: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mechanism {
+    use cmech::model::{Expr, Func};
+    let b = |e: Expr| Box::new(e);
+    let w = 4.0 * std::f64::consts::PI;
+    let shape = Expr::Pow(
+        b(Expr::Sub(
+            b(Expr::Num(1.0)),
+            b(Expr::Call(Func::Cos, b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))))),
+        )),
+        b(Expr::Num(2.0)),
+    );
+    let mut m = steel_rod(dt, duration, scheme, nodes);
+    m.initial = Initial::Straight;
+    m.links[0].nodes = Some(nodes);
+    m.loads.push(Load::Force {
+        name: "F".into(),
+        on: end(0, End::End),
+        fx: Profile::Constant(0.0),
+        fy: Profile::Expr(Expr::Mul(b(Expr::Num(f0)), b(shape))),
+    });
+    m
+}
+
+#[test]
+fn temporal_convergence_is_second_order() {
+    // Tip y at t = 0.3 s (tip ≈ 0.15 L), fixed spatial grid (160 RK4
+    // intervals): differences of successive halvings of Δt shrink ~4×
+    // (measured 3.96/3.97 for generalized-α).
+    let y = |dt: f64, s: Scheme| {
+        let mut m = forced_rod(0.5, dt, 0.3, s, 160);
+        m.links[0].segments = Some(4);
+        let r = solve(&m);
+        *series(&r, "tip.y").last().unwrap()
+    };
+    for s in [TRAP, Scheme::GeneralizedAlpha { rho_inf: 0.8 }] {
+        let (a, b, c) = (y(0.005, s), y(0.0025, s), y(0.00125, s));
+        let r = (a - b) / (b - c);
+        assert!((r / 4.0 - 1.0).abs() < 0.1, "{s:?}: ratio {r}");
+    }
+}
+
+#[test]
+fn multiple_shooting_at_small_steps() {
+    // Δt = 1e-4 s: λ ≈ 75, single shooting is hopeless (e^75); the solver
+    // picks ⌈λ/6⌉ segments. Tip y at 0.02 s agrees with the 1e-3 s run to
+    // the temporal error Richardson estimates from 1e-3 and 5e-4 s
+    // (second order: e(1e-3) ≈ 4/3 (y(1e-3) − y(5e-4))).
+    let y = |dt: f64, segments: Option<u32>| {
+        let mut m = forced_rod(2.0, dt, 0.02, TRAP, 320);
+        m.links[0].segments = segments;
+        let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
+        (r.failure.is_none(), r.rows.last().map(|row| row[1]).unwrap_or(f64::NAN))
+    };
+    let (ok, _) = y(1e-4, Some(1));
+    assert!(!ok, "single shooting should fail at Δt = 1e-4 s");
+    let (_, a) = y(1e-3, None);
+    let (_, b) = y(5e-4, None);
+    let (ok, c) = y(1e-4, None);
+    assert!(ok);
+    let est = (a - b) * 4.0 / 3.0 * (1.0 - 0.01);
+    assert!(((a - c) / est - 1.0).abs() < 0.1, "{a} {b} {c}: {} vs {est}", a - c);
+}
+
+#[test]
+fn paper_rod_found_shape_and_period() {
+    // Table 1 rod, Timoshenko, inextensible; vertical tip force found so the
+    // tip is at y = 0.4061 m. Its x comes out 1.0164 m (paper: 1.0177 m,
+    // which a purely vertical load cannot reproduce exactly). Released at
+    // rest with generalized-α (ρ∞ = 0.8), Δt = 10 ms: period within 1 % of
+    // the small-amplitude Euler–Bernoulli value 0.4722 s (paper: 0.49 s
+    // simulated, 0.485 s measured).
+    let m = steel_rod(0.01, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.8 }, 40);
+    let r = solve(&m);
+    let p = r.found_load.unwrap();
+    assert!((p - 7.187).abs() < 2e-3, "found load {p}");
+    let x0 = series(&r, "tip.x")[0];
+    let y0 = series(&r, "tip.y")[0];
+    assert!((y0 - 0.4061).abs() < 1e-9 && (x0 - 1.0177).abs() < 2e-3, "{x0} {y0}");
+    let per = period(&crossings(&r.times, &series(&r, "tip.y")));
+    let eb = eb_period(&m);
+    assert!((per / eb - 1.0).abs() < 0.01, "period {per} vs {eb}");
+}
+
+#[test]
+fn trapezoidal_runs_the_papers_cycle_at_10ms() {
+    // physics.md trap 2: with (½, ½) at Δt = 10 ms the rod's first cycle
+    // (what the paper's Fig. 3 shows) runs, energy within 2 % (measured
+    // 1.1 %); later the
+    // rule's non-conservation for the geometrically nonlinear, stiff
+    // (inextensible) link lets a step-to-step oscillation grow (measured:
+    // Newton fails near t ≈ 0.9 s) while generalized-α runs the full 2 s.
+    let m = steel_rod(0.01, 0.5, TRAP, 40);
+    let r = solve(&m);
+    let (k, v, w) = (series(&r, "energy.kinetic"), series(&r, "energy.strain"), series(&r, "energy.work"));
+    let e0 = v[0];
+    for i in 0..k.len() {
+        assert!((k[i] + v[i] - w[i] - e0).abs() < 0.02 * e0, "step {i}: {} {} {} {e0}", k[i], v[i], w[i]);
+    }
+}
+

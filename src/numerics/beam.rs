@@ -16,11 +16,18 @@
 //! | `ε` | axial strain | - |
 //!
 //! ODE (`()' = d/du`): `ψ' = L M/EI`, `x' = L(1+ε)cos θ`, `y' = L(1+ε)sin θ`,
-//! `h' = L (k x − b_x)`, `v' = L (k y − b_y)`,
+//! `h' = L (k (x − r_x) − b_x)`, `v' = L (k (y − r_y) − b_y)`,
 //! `M' = L(−(1+ε)Q + k_ψ ψ − b_ψ)` with `Q = v cos θ − h sin θ`. The affine
-//! inertia terms `k z − b` are the force densities `X` the time scheme
-//! produces ([`crate::numerics::scheme`]); in statics `k = 0` and `b` is the
-//! weight.
+//! inertia terms are the force densities `X` the time scheme produces
+//! ([`crate::numerics::scheme`]), written about a reference field `r(u)`
+//! (the scheme's predicted position `d/c`); in statics `k = 0`, `r = 0` and
+//! `b` is the weight.
+//!
+//! The integration runs in the displacement from the reference, `ξ = x − r`
+//! (`ξ' = x' − r'`): the inertia coefficient `k = ρA c` grows like `1/Δt²`,
+//! and `k·x` with `x = O(L)` as the RK4 source would cost both roundoff
+//! (`k L ε_mach`) and accuracy (the stiff source makes RK4's error scale with
+//! `(λ Δu)⁴` instead of `Δu⁴`). Nodes still report absolute `x, y`.
 
 /// Number of state components.
 pub const NQ: usize = 6;
@@ -177,12 +184,12 @@ impl Section {
 
     /// Right-hand side `f(q)` of the ODE in `u`, with inertia `k = (k_xy,
     /// k_ψ)` and history `b = (b_x, b_y, b_ψ)` at this point.
-    pub fn rhs(&self, q: &State, k: [f64; 2], b: [f64; 3]) -> Result<State, BeamError> {
+    pub fn rhs(&self, q: &State, k: [f64; 2], b: Pt) -> Result<State, BeamError> {
         let st = self.strain(q[PSI], q[H], q[V])?;
         Ok(self.rhs_with(q, k, b, &st))
     }
 
-    fn rhs_with(&self, q: &State, k: [f64; 2], b: [f64; 3], st: &Strain) -> State {
+    fn rhs_with(&self, q: &State, k: [f64; 2], b: Pt, st: &Strain) -> State {
         let l = self.length;
         let th = q[PSI] + st.gamma;
         let (s, c) = th.sin_cos();
@@ -193,9 +200,17 @@ impl Section {
             l * (-e1 * qq + k[1] * q[PSI] - b[2]),
             l * (k[0] * q[X] - b[0]),
             l * (k[0] * q[Y] - b[1]),
-            l * e1 * c,
-            l * e1 * s,
+            l * e1 * c - b[3],
+            l * e1 * s - b[4],
         ]
+    }
+
+    /// Tangent `(x', y') = L(1+ε)(cos θ, sin θ)` of the centre line in `u`.
+    pub fn slope(&self, q: &State) -> Result<[f64; 2], BeamError> {
+        let st = self.strain(q[PSI], q[H], q[V])?;
+        let (s, c) = (q[PSI] + st.gamma).sin_cos();
+        let l = self.length * (1.0 + st.eps);
+        Ok([l * c, l * s])
     }
 
     /// `f(q)` and `J(q)·dq` for every column of `dq`.
@@ -203,7 +218,7 @@ impl Section {
         &self,
         q: &State,
         k: [f64; 2],
-        b: [f64; 3],
+        b: Pt,
         dq: &Sens,
         df: &mut Sens,
     ) -> Result<State, BeamError> {
@@ -273,15 +288,21 @@ fn solve_shear(psi: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
     x
 }
 
-/// Per-link inertia coefficients `(k_xy, k_ψ)` and the history values
-/// `b = (b_x, b_y, b_ψ)` at every grid point (nodes and midpoints).
+/// Source terms at one RK4 evaluation point: `(b_x, b_y, b_ψ, r'_x, r'_y)`
+/// (force densities \[N/m\], moment density \[N\], reference slopes \[m\]).
+pub type Pt = [f64; 5];
+
+/// Per-link inertia coefficients `(k_xy, k_ψ)`, the history sources and the
+/// reference field at every grid point (nodes and midpoints).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Forcing {
-    /// `(ρA c, ρI c)` \[kg/(m·s²)\], `[N·s²/m²]`-like: force density per
-    /// unit displacement.
+    /// `(ρA c, ρI c)`: force (moment) density per unit displacement
+    /// (rotation) \[N/m², N\].
     pub k: [f64; 2],
-    /// `b` at grid points `0, ½, 1, …` (length `2n+1` for `n` intervals).
-    pub b: Vec<[f64; 3]>,
+    /// Sources at grid points `0, ½, 1, …` (length `2n+1` for `n` intervals).
+    pub b: Vec<Pt>,
+    /// Reference position `r = (r_x, r_y)` \[m\] at the grid points.
+    pub r: Vec<[f64; 2]>,
 }
 
 /// Values computed at one node by an integration.
@@ -327,20 +348,35 @@ fn axpy_s(q: &Sens, a: f64, k: &Sens) -> Sens {
 }
 
 /// Integrate one segment by classical RK4 with `n` intervals of size `du`
-/// from `q0`, writing node data into `nodes[0..=n]` (node 0 is the start),
-/// the history `b` for the segment's points `0..=2n`. With `sens`, the
-/// sensitivities `∂q/∂q0` are the exact derivative of the discrete map.
+/// from `q0` (absolute), writing node data into `nodes[0..=n]` (node 0 is
+/// the start), with sources `b` and reference `r` for the segment's points
+/// `0..=2n`. With `sens`, the sensitivities `∂q/∂q0` are the exact
+/// derivative of the discrete map.
+#[allow(clippy::too_many_arguments)]
 pub fn integrate(
     sec: &Section,
     q0: &State,
     du: f64,
     k: [f64; 2],
-    b: &[[f64; 3]],
+    b: &[Pt],
+    r: &[[f64; 2]],
     sens: bool,
     nodes: &mut [Node],
 ) -> Result<(), BeamError> {
     let n = nodes.len() - 1;
     let mut q = *q0;
+    q[X] -= r[0][0];
+    q[Y] -= r[0][1];
+    // absolute node data from the displacement form
+    let abs = |q: &State, f: &State, p: usize| {
+        let mut qa = *q;
+        qa[X] += r[p][0];
+        qa[Y] += r[p][1];
+        let mut fa = *f;
+        fa[X] += b[p][3];
+        fa[Y] += b[p][4];
+        (qa, fa)
+    };
     let mut phi = IDENTITY;
     let mut d1 = [[0.0; NQ]; NQ];
     let mut d2 = d1;
@@ -350,9 +386,10 @@ pub fn integrate(
         let (b0, bm, b1) = (b[2 * j], b[2 * j + 1], b[2 * j + 2]);
         if sens {
             let k1 = sec.rhs_tangent(&q, k, b0, &phi, &mut d1)?;
+            let (qa, fa) = abs(&q, &k1, 2 * j);
             nodes[j] = Node {
-                q,
-                f: k1,
+                q: qa,
+                f: fa,
                 phi,
                 dphi: d1,
             };
@@ -375,8 +412,9 @@ pub fn integrate(
             }
         } else {
             let k1 = sec.rhs(&q, k, b0)?;
-            nodes[j].q = q;
-            nodes[j].f = k1;
+            let (qa, fa) = abs(&q, &k1, 2 * j);
+            nodes[j].q = qa;
+            nodes[j].f = fa;
             let k2 = sec.rhs(&axpy(&q, 0.5 * du, &k1), k, bm)?;
             let k3 = sec.rhs(&axpy(&q, 0.5 * du, &k2), k, bm)?;
             let k4 = sec.rhs(&axpy(&q, du, &k3), k, b1)?;
@@ -391,15 +429,18 @@ pub fn integrate(
     let bl = b[2 * n];
     if sens {
         let f = sec.rhs_tangent(&q, k, bl, &phi, &mut d1)?;
+        let (qa, fa) = abs(&q, &f, 2 * n);
         nodes[n] = Node {
-            q,
-            f,
+            q: qa,
+            f: fa,
             phi,
             dphi: d1,
         };
     } else {
-        nodes[n].q = q;
-        nodes[n].f = sec.rhs(&q, k, bl)?;
+        let f = sec.rhs(&q, k, bl)?;
+        let (qa, fa) = abs(&q, &f, 2 * n);
+        nodes[n].q = qa;
+        nodes[n].f = fa;
     }
     Ok(())
 }
@@ -498,17 +539,23 @@ mod tests {
             },
         ] {
             let n = 8;
-            let b: Vec<[f64; 3]> = (0..=2 * n)
+            let b: Vec<Pt> = (0..=2 * n)
                 .map(|i| {
                     let u = i as f64 / (2 * n) as f64;
-                    [3.0 * u, -2.0 + u * u, 0.5 * u]
+                    [3.0 * u, -2.0 + u * u, 0.5 * u, 0.9, 0.1 * u]
+                })
+                .collect();
+            let r: Vec<[f64; 2]> = (0..=2 * n)
+                .map(|i| {
+                    let u = i as f64 / (2 * n) as f64;
+                    [0.9 * u, 0.05 * u * u]
                 })
                 .collect();
             let k = [4.0, 0.3];
             let q0 = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
             let du = 1.0 / n as f64;
             let mut nodes = vec![Node::default(); n + 1];
-            integrate(&sec, &q0, du, k, &b, true, &mut nodes).unwrap();
+            integrate(&sec, &q0, du, k, &b, &r, true, &mut nodes).unwrap();
             let phi = nodes[n].phi;
             let dphi = nodes[n].dphi;
             let d = 1e-6;
@@ -519,8 +566,8 @@ mod tests {
                 m[c] -= d;
                 let mut na = vec![Node::default(); n + 1];
                 let mut nm = vec![Node::default(); n + 1];
-                integrate(&sec, &a, du, k, &b, false, &mut na).unwrap();
-                integrate(&sec, &m, du, k, &b, false, &mut nm).unwrap();
+                integrate(&sec, &a, du, k, &b, &r, false, &mut na).unwrap();
+                integrate(&sec, &m, du, k, &b, &r, false, &mut nm).unwrap();
                 for i in 0..NQ {
                     let fd = (na[n].q[i] - nm[n].q[i]) / (2.0 * d);
                     assert!(

@@ -157,8 +157,9 @@ fn end_name(m: &Mechanism, e: LinkEnd) -> String {
 pub const LAMBDA_MAX: f64 = 6.0;
 
 /// RK4 intervals per unit of `λ` when the node count is chosen
-/// automatically (`λ·Δu ≤ ½`).
-pub const NODES_PER_LAMBDA: f64 = 2.0;
+/// automatically (`λ·Δu ≤ ¼`; measured: the spatial error grows like
+/// `(λ Δu)⁴` through the inertia of the interpolated midpoint history).
+pub const NODES_PER_LAMBDA: f64 = 4.0;
 
 /// Growth rate `λ` of the spatial ODE over one link for inertia coefficient
 /// `c` \[1/s²\] (`docs/physics.md`, trap 3): the largest of the bending,
@@ -944,7 +945,8 @@ impl Workspace {
             .iter()
             .map(|p| Forcing {
                 k: [0.0; 2],
-                b: vec![[0.0; 3]; 2 * p.intervals() + 1],
+                b: vec![[0.0; 5]; 2 * p.intervals() + 1],
+                r: vec![[0.0; 2]; 2 * p.intervals() + 1],
             })
             .collect();
         Workspace { seg_nodes, forcing }
@@ -995,8 +997,9 @@ impl Problem<'_> {
             let (p, s) = self.lay.seg(g);
             let q0 = self.lay.start_state(z, g);
             let f = &self.ws.forcing[lp];
-            let b = &f.b[2 * s * p.per_seg..=2 * (s + 1) * p.per_seg];
-            beam::integrate(&p.section, &q0, p.du(), f.k, b, sens, &mut self.ws.seg_nodes[g])
+            let range = 2 * s * p.per_seg..=2 * (s + 1) * p.per_seg;
+            let (b, r) = (&f.b[range.clone()], &f.r[range]);
+            beam::integrate(&p.section, &q0, p.du(), f.k, b, r, sens, &mut self.ws.seg_nodes[g])
                 .map_err(|error| IntegrationError { link: lp, error })?;
         }
         Ok(())

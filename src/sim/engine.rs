@@ -50,6 +50,8 @@ pub struct Engine<'m> {
     params: SchemeParams,
     dt: f64,
     hist: Vec<LinkHist>,
+    /// History of the slopes `(x', y')` at the grid points.
+    dhist: Vec<Vec<[PointHistory; 2]>>,
     /// Unknowns of the last converged step and the one before.
     z: Vec<f64>,
     z_prev: Option<Vec<f64>>,
@@ -107,7 +109,13 @@ impl<'m> Engine<'m> {
             .map(|p| vec![[PointHistory::default(); 3]; 2 * p.intervals() + 1])
             .collect();
         let z = lay.straight(m);
+        let dhist = lay
+            .links
+            .iter()
+            .map(|p| vec![[PointHistory::default(); 2]; 2 * p.intervals() + 1])
+            .collect();
         Ok(Engine {
+            dhist,
             m,
             lay,
             ws,
@@ -206,7 +214,10 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
             let f = &mut ws.forcing[lp];
             f.k = [0.0, 0.0];
             for b in f.b.iter_mut() {
-                *b = [l.rho_a() * g[0] * lambda, l.rho_a() * g[1] * lambda, 0.0];
+                *b = [l.rho_a() * g[0] * lambda, l.rho_a() * g[1] * lambda, 0.0, 0.0, 0.0];
+            }
+            for r in f.r.iter_mut() {
+                *r = [0.0, 0.0];
             }
         }
     }
@@ -365,7 +376,34 @@ impl<'m> Engine<'m> {
         }
     }
 
+    /// `(x', y')` at grid point `p`: node slopes, or the slope of the
+    /// Hermite midpoint state.
+    fn grid_slope(&self, lp: usize, p: usize) -> [f64; 2] {
+        if p % 2 == 0 {
+            let f = self.ws.node(&self.lay, lp, p / 2).f;
+            [f[X], f[Y]]
+        } else {
+            let q = self.grid_state(lp, p);
+            self.lay.links[lp].section.slope(&q).unwrap_or([0.0, 0.0])
+        }
+    }
+
     fn init_history(&mut self) {
+        for lp in 0..self.lay.links.len() {
+            for p in 0..self.dhist[lp].len() {
+                let s = self.grid_slope(lp, p);
+                self.dhist[lp][p] = [
+                    PointHistory {
+                        z: s[0],
+                        ..PointHistory::default()
+                    },
+                    PointHistory {
+                        z: s[1],
+                        ..PointHistory::default()
+                    },
+                ];
+            }
+        }
         let g = self.m.gravity;
         let released = matches!(self.m.initial, Initial::Static { .. });
         for lp in 0..self.lay.links.len() {
@@ -433,11 +471,17 @@ impl<'m> Engine<'m> {
             let (ra, ri) = (l.rho_a(), if l.fidelity.rotary_inertia { l.rho_i() } else { 0.0 });
             let f = &mut self.ws.forcing[lp];
             f.k = [ra * c, ri * c];
-            for (b, h) in f.b.iter_mut().zip(&self.hist[lp]) {
-                *b = [
-                    ra * sc.history(&h[0], g[0]) + sc.x_term(&h[0]),
-                    ra * sc.history(&h[1], g[1]) + sc.x_term(&h[1]),
+            // X = ρA(c z − d) − x_term = k (z − d/c) − x_term: reference
+            // r = d/c and its slope r' from the slope history (linear).
+            for (p, h) in self.hist[lp].iter().enumerate() {
+                let dh = &self.dhist[lp][p];
+                f.r[p] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+                f.b[p] = [
+                    sc.x_term(&h[0]),
+                    sc.x_term(&h[1]),
                     ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
+                    sc.history(&dh[0], 0.0) / c,
+                    sc.history(&dh[1], 0.0) / c,
                 ];
             }
         }
@@ -503,17 +547,28 @@ impl<'m> Engine<'m> {
             for p in 0..self.hist[lp].len() {
                 let q = self.grid_state(lp, p);
                 let b = self.ws.forcing[lp].b[p];
+                let r = self.ws.forcing[lp].r[p];
                 let h = self.hist[lp][p];
                 let mut nh = h;
                 for (kk, comp) in [X, Y, PSI].into_iter().enumerate() {
                     let z = q[comp];
                     let (v, a) = sc.update(&h[kk], z);
-                    let kz = if kk < 2 { k[0] } else { k[1] };
-                    nh[kk] = PointHistory {
-                        z,
+                    let x = if kk < 2 {
+                        k[0] * (z - r[kk]) - b[kk]
+                    } else {
+                        k[1] * z - b[kk]
+                    };
+                    nh[kk] = PointHistory { z, v, a, x };
+                }
+                let slope = self.grid_slope(lp, p);
+                let dh = self.dhist[lp][p];
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&dh[kk], slope[kk]);
+                    self.dhist[lp][p][kk] = PointHistory {
+                        z: slope[kk],
                         v,
                         a,
-                        x: kz * z - b[kk],
+                        x: 0.0,
                     };
                 }
                 grav_work += w[p]
