@@ -289,7 +289,7 @@ pub fn four_bar(step: f64, duration: f64, scheme: Scheme, nodes: u32, stiff: The
     let coupler_angle = py.atan2(0.25);
     let rocker_angle = (-py).atan2(0.25);
     let fs = fidelity(stiff, false, true);
-    let fc = fidelity(Theory::Timoshenko, false, true);
+    let fc = fidelity(Theory::Timoshenko, true, true);
     let crank = table_link("crank", 0.5, 2.1e11, rho, a, i, fs, [0.0, 0.0], 0.0);
     let coupler = table_link("coupler", 1.0, 2.1e8, rho, a, i, fc, [0.5, 0.0], coupler_angle);
     let rocker = table_link("rocker", 1.0, 2.1e11, rho, a, i, fs, [0.75, py], rocker_angle);
