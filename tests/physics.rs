@@ -6,6 +6,7 @@ use cmech::sim::testing::*;
 use cmech::sim::{run, RunOptions, SimResult};
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
+const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
 
 fn solve(m: &Mechanism) -> SimResult {
     let r = run(m, &RunOptions::default(), &mut ()).expect("setup");
@@ -259,9 +260,9 @@ fn eb_period(m: &Mechanism) -> f64 {
 #[test]
 fn first_period_matches_euler_bernoulli() {
     // Shear and rotary inertia off, small amplitude (tip ≈ 1e-4 L): the
-    // period is 2π/(β₁² √(EI/ρAL⁴)), β₁L = 1.875104. Trapezoidal rule at
-    // Δt = T/240: period elongation (ωΔt)²/12 ≈ 6e-5.
-    let m0 = gravity_rod(Theory::EulerBernoulli, false, 40, 0.002, 3.0, TRAP);
+    // period is 2π/(β₁² √(EI/ρAL⁴)), β₁L = 1.875104. Generalized-α
+    // (ρ∞ = 0.9) at Δt = T/236: period error O((ωΔt)²) ≈ 1e-4.
+    let m0 = gravity_rod(Theory::EulerBernoulli, false, 40, 0.002, 3.0, GA);
     let r = solve(&m0);
     let p = period(&crossings(&r.times, &series(&r, "tip.y")));
     let exact = eb_period(&m0);

@@ -107,7 +107,7 @@ pub struct Strain {
 
 /// Largest `|F|/κGA` (and `|F|/EA`) accepted before the shear relation is
 /// declared overloaded.
-const OVERLOAD: f64 = 0.5;
+const OVERLOAD: f64 = 0.8;
 
 impl Section {
     /// Shear angle and axial strain from `(ψ, h, v)`, with their derivatives
@@ -288,34 +288,44 @@ fn solve_shear(psi: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
     x
 }
 
-/// Source terms at one RK4 evaluation point: `(b_x, b_y, b_ψ, r'_x, r'_y)`
-/// (force densities \[N/m\], moment density \[N\], reference slopes \[m\]).
+/// Source terms at one RK4 stage: `(b_x, b_y, b_ψ, r'_x, r'_y)` (force
+/// densities \[N/m\], moment density \[N\], reference slopes \[m\]).
 pub type Pt = [f64; 5];
 
-/// Per-link inertia coefficients `(k_xy, k_ψ)`, the history sources and the
-/// reference field at every grid point (nodes and midpoints).
+/// RK4 stages per interval; every stage is an evaluation point with its own
+/// time history (stages 2 and 3 share `u` but not their state).
+pub const STAGES: usize = 4;
+
+/// Per-link inertia coefficients `(k_xy, k_ψ)`, the stage sources and the
+/// reference position at the nodes.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Forcing {
     /// `(ρA c, ρI c)`: force (moment) density per unit displacement
     /// (rotation) \[N/m², N\].
     pub k: [f64; 2],
-    /// Sources at grid points `0, ½, 1, …` (length `2n+1` for `n` intervals).
+    /// Sources per stage: `STAGES · n` entries for `n` intervals.
     pub b: Vec<Pt>,
-    /// Reference position `r = (r_x, r_y)` \[m\] at the grid points.
+    /// Reference position `r = (r_x, r_y)` \[m\] at the `n + 1` nodes.
     pub r: Vec<[f64; 2]>,
 }
 
-/// Values computed at one node by an integration.
+/// Values computed at one node by an integration, and the stages of the
+/// interval that starts there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Node {
-    /// State.
+    /// State (absolute `x, y`).
     pub q: State,
-    /// `q'` (the ODE right-hand side).
+    /// `q'` (the ODE right-hand side, absolute slopes).
     pub f: State,
     /// `∂q/∂q_start` of the segment the node belongs to.
     pub phi: Sens,
     /// `∂q'/∂q_start`.
     pub dphi: Sens,
+    /// Stage states of the following interval, in displacement form
+    /// (`x, y` are `ξ = x − r`).
+    pub sq: [State; STAGES],
+    /// Absolute slopes `(x', y')` at the stages.
+    pub ss: [[f64; 2]; STAGES],
 }
 
 impl Default for Node {
@@ -325,6 +335,8 @@ impl Default for Node {
             f: [0.0; NQ],
             phi: [[0.0; NQ]; NQ],
             dphi: [[0.0; NQ]; NQ],
+            sq: [[0.0; NQ]; STAGES],
+            ss: [[0.0; 2]; STAGES],
         }
     }
 }
@@ -349,8 +361,8 @@ fn axpy_s(q: &Sens, a: f64, k: &Sens) -> Sens {
 
 /// Integrate one segment by classical RK4 with `n` intervals of size `du`
 /// from `q0` (absolute), writing node data into `nodes[0..=n]` (node 0 is
-/// the start), with sources `b` and reference `r` for the segment's points
-/// `0..=2n`. With `sens`, the sensitivities `∂q/∂q0` are the exact
+/// the start), with stage sources `b` (`STAGES · n`) and node references `r`
+/// (`n + 1`). With `sens`, the sensitivities `∂q/∂q0` are the exact
 /// derivative of the discrete map.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate(
@@ -367,80 +379,84 @@ pub fn integrate(
     let mut q = *q0;
     q[X] -= r[0][0];
     q[Y] -= r[0][1];
-    // absolute node data from the displacement form
-    let abs = |q: &State, f: &State, p: usize| {
+    let abs = |q: &State, f: &State, node: usize, pt: &Pt| {
         let mut qa = *q;
-        qa[X] += r[p][0];
-        qa[Y] += r[p][1];
+        qa[X] += r[node][0];
+        qa[Y] += r[node][1];
         let mut fa = *f;
-        fa[X] += b[p][3];
-        fa[Y] += b[p][4];
+        fa[X] += pt[3];
+        fa[Y] += pt[4];
         (qa, fa)
     };
+    let slope = |f: &State, pt: &Pt| [f[X] + pt[3], f[Y] + pt[4]];
     let mut phi = IDENTITY;
     let mut d1 = [[0.0; NQ]; NQ];
     let mut d2 = d1;
     let mut d3 = d1;
     let mut d4 = d1;
     for j in 0..n {
-        let (b0, bm, b1) = (b[2 * j], b[2 * j + 1], b[2 * j + 2]);
+        let st = &b[STAGES * j..STAGES * (j + 1)];
+        let (k1, k2, k3, k4, q2, q3, q4);
         if sens {
-            let k1 = sec.rhs_tangent(&q, k, b0, &phi, &mut d1)?;
-            let (qa, fa) = abs(&q, &k1, 2 * j);
-            nodes[j] = Node {
-                q: qa,
-                f: fa,
-                phi,
-                dphi: d1,
-            };
-            let q2 = axpy(&q, 0.5 * du, &k1);
+            k1 = sec.rhs_tangent(&q, k, st[0], &phi, &mut d1)?;
+            q2 = axpy(&q, 0.5 * du, &k1);
             let p2 = axpy_s(&phi, 0.5 * du, &d1);
-            let k2 = sec.rhs_tangent(&q2, k, bm, &p2, &mut d2)?;
-            let q3 = axpy(&q, 0.5 * du, &k2);
+            k2 = sec.rhs_tangent(&q2, k, st[1], &p2, &mut d2)?;
+            q3 = axpy(&q, 0.5 * du, &k2);
             let p3 = axpy_s(&phi, 0.5 * du, &d2);
-            let k3 = sec.rhs_tangent(&q3, k, bm, &p3, &mut d3)?;
-            let q4 = axpy(&q, du, &k3);
+            k3 = sec.rhs_tangent(&q3, k, st[2], &p3, &mut d3)?;
+            q4 = axpy(&q, du, &k3);
             let p4 = axpy_s(&phi, du, &d3);
-            let k4 = sec.rhs_tangent(&q4, k, b1, &p4, &mut d4)?;
-            for i in 0..NQ {
-                q[i] += du / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-            }
+            k4 = sec.rhs_tangent(&q4, k, st[3], &p4, &mut d4)?;
+        } else {
+            k1 = sec.rhs(&q, k, st[0])?;
+            q2 = axpy(&q, 0.5 * du, &k1);
+            k2 = sec.rhs(&q2, k, st[1])?;
+            q3 = axpy(&q, 0.5 * du, &k2);
+            k3 = sec.rhs(&q3, k, st[2])?;
+            q4 = axpy(&q, du, &k3);
+            k4 = sec.rhs(&q4, k, st[3])?;
+        }
+        let (qa, fa) = abs(&q, &k1, j, &st[0]);
+        let node = &mut nodes[j];
+        node.q = qa;
+        node.f = fa;
+        node.sq = [q, q2, q3, q4];
+        node.ss = [
+            slope(&k1, &st[0]),
+            slope(&k2, &st[1]),
+            slope(&k3, &st[2]),
+            slope(&k4, &st[3]),
+        ];
+        if sens {
+            node.phi = phi;
+            node.dphi = d1;
             for c in 0..NQ {
                 for i in 0..NQ {
                     phi[c][i] += du / 6.0 * (d1[c][i] + 2.0 * (d2[c][i] + d3[c][i]) + d4[c][i]);
                 }
             }
-        } else {
-            let k1 = sec.rhs(&q, k, b0)?;
-            let (qa, fa) = abs(&q, &k1, 2 * j);
-            nodes[j].q = qa;
-            nodes[j].f = fa;
-            let k2 = sec.rhs(&axpy(&q, 0.5 * du, &k1), k, bm)?;
-            let k3 = sec.rhs(&axpy(&q, 0.5 * du, &k2), k, bm)?;
-            let k4 = sec.rhs(&axpy(&q, du, &k3), k, b1)?;
-            for i in 0..NQ {
-                q[i] += du / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-            }
+        }
+        for i in 0..NQ {
+            q[i] += du / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
         if !q.iter().all(|x| x.is_finite()) {
             return Err(BeamError::NonFinite);
         }
     }
-    let bl = b[2 * n];
-    if sens {
-        let f = sec.rhs_tangent(&q, k, bl, &phi, &mut d1)?;
-        let (qa, fa) = abs(&q, &f, 2 * n);
-        nodes[n] = Node {
-            q: qa,
-            f: fa,
-            phi,
-            dphi: d1,
-        };
+    // the last node: slopes referred to the last interval's stage 4
+    let bl = b[STAGES * n - 1];
+    let f = if sens {
+        sec.rhs_tangent(&q, k, bl, &phi, &mut d1)?
     } else {
-        let f = sec.rhs(&q, k, bl)?;
-        let (qa, fa) = abs(&q, &f, 2 * n);
-        nodes[n].q = qa;
-        nodes[n].f = fa;
+        sec.rhs(&q, k, bl)?
+    };
+    let (qa, fa) = abs(&q, &f, n, &bl);
+    nodes[n].q = qa;
+    nodes[n].f = fa;
+    if sens {
+        nodes[n].phi = phi;
+        nodes[n].dphi = d1;
     }
     Ok(())
 }
@@ -539,15 +555,15 @@ mod tests {
             },
         ] {
             let n = 8;
-            let b: Vec<Pt> = (0..=2 * n)
+            let b: Vec<Pt> = (0..STAGES * n)
                 .map(|i| {
-                    let u = i as f64 / (2 * n) as f64;
+                    let u = i as f64 / (STAGES * n) as f64;
                     [3.0 * u, -2.0 + u * u, 0.5 * u, 0.9, 0.1 * u]
                 })
                 .collect();
-            let r: Vec<[f64; 2]> = (0..=2 * n)
+            let r: Vec<[f64; 2]> = (0..=n)
                 .map(|i| {
-                    let u = i as f64 / (2 * n) as f64;
+                    let u = i as f64 / n as f64;
                     [0.9 * u, 0.05 * u * u]
                 })
                 .collect();

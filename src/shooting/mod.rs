@@ -945,8 +945,8 @@ impl Workspace {
             .iter()
             .map(|p| Forcing {
                 k: [0.0; 2],
-                b: vec![[0.0; 5]; 2 * p.intervals() + 1],
-                r: vec![[0.0; 2]; 2 * p.intervals() + 1],
+                b: vec![[0.0; 5]; beam::STAGES * p.intervals()],
+                r: vec![[0.0; 2]; p.intervals() + 1],
             })
             .collect();
         Workspace { seg_nodes, forcing }
@@ -997,8 +997,9 @@ impl Problem<'_> {
             let (p, s) = self.lay.seg(g);
             let q0 = self.lay.start_state(z, g);
             let f = &self.ws.forcing[lp];
-            let range = 2 * s * p.per_seg..=2 * (s + 1) * p.per_seg;
-            let (b, r) = (&f.b[range.clone()], &f.r[range]);
+            let ns = p.per_seg;
+            let b = &f.b[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns];
+            let r = &f.r[s * ns..=(s + 1) * ns];
             beam::integrate(&p.section, &q0, p.du(), f.k, b, r, sens, &mut self.ws.seg_nodes[g])
                 .map_err(|error| IntegrationError { link: lp, error })?;
         }
@@ -1131,7 +1132,14 @@ mod tests {
     /// and load term) against central differences of the residuals.
     #[test]
     fn jacobian_matches_central_differences() {
-        let mut m = testing::four_bar(1e-3, 0.0, Scheme::GeneralizedAlpha { rho_inf: 0.8 }, 8, Theory::Timoshenko);
+        let mut m = testing::four_bar(
+            1e-3,
+            0.0,
+            Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+            8,
+            Theory::Timoshenko,
+            Theory::Timoshenko,
+        );
         m.links[1].fidelity.extensible = true;
         m.links[1].segments = Some(2);
         let lay = Layout::new(&m, 1e4, false).unwrap();

@@ -22,8 +22,11 @@ use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termin
 use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
 use crate::shooting::{Context, Layout, Problem, Workspace};
 
-/// History of `(x, y, ψ)` at every grid point of one link.
-type LinkHist = Vec<[PointHistory; 3]>;
+/// Largest number of step halvings tried after a failed Newton solve.
+pub const MAX_HALVINGS: u32 = 3;
+
+/// History at one RK4 stage of one link: `x, y, ψ, x', y'`.
+type StageHist = [PointHistory; 5];
 
 /// Energies at one time \[J\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -49,9 +52,12 @@ pub struct Engine<'m> {
     lin: Linear,
     params: SchemeParams,
     dt: f64,
-    hist: Vec<LinkHist>,
-    /// History of the slopes `(x', y')` at the grid points.
-    dhist: Vec<Vec<[PointHistory; 2]>>,
+    /// Size of the last accepted (sub)step \[s\].
+    last_dt: f64,
+    /// Per link, the history of every RK4 stage (`STAGES` per interval).
+    hist: Vec<Vec<StageHist>>,
+    /// Per link, the history of `x, y` at the nodes (reference positions).
+    nhist: Vec<Vec<[PointHistory; 2]>>,
     /// Unknowns of the last converged step and the one before.
     z: Vec<f64>,
     z_prev: Option<Vec<f64>>,
@@ -106,16 +112,16 @@ impl<'m> Engine<'m> {
         let hist = lay
             .links
             .iter()
-            .map(|p| vec![[PointHistory::default(); 3]; 2 * p.intervals() + 1])
+            .map(|p| vec![[PointHistory::default(); 5]; beam::STAGES * p.intervals()])
             .collect();
         let z = lay.straight(m);
-        let dhist = lay
+        let nhist = lay
             .links
             .iter()
-            .map(|p| vec![[PointHistory::default(); 2]; 2 * p.intervals() + 1])
+            .map(|p| vec![[PointHistory::default(); 2]; p.intervals() + 1])
             .collect();
         Ok(Engine {
-            dhist,
+            nhist,
             m,
             lay,
             ws,
@@ -123,6 +129,7 @@ impl<'m> Engine<'m> {
             lin,
             params,
             dt: s.step,
+            last_dt: s.step,
             hist,
             z,
             z_prev: None,
@@ -363,67 +370,75 @@ impl<'m> Engine<'m> {
         Ok(())
     }
 
-    /// State at grid point `p` (`0..=2n`) of link plan `lp` from the
-    /// current integration.
-    fn grid_state(&self, lp: usize, p: usize) -> State {
-        let plan = &self.lay.links[lp];
-        if p % 2 == 0 {
-            self.ws.node(&self.lay, lp, p / 2).q
-        } else {
-            let a = self.ws.node(&self.lay, lp, p / 2);
-            let b = self.ws.node(&self.lay, lp, p / 2 + 1);
-            beam::hermite(a, b, plan.du(), 0.5)
-        }
+    /// Stage `(state in displacement form, absolute slope)` at slot `p`
+    /// (`STAGES·j + s`) of link plan `lp`.
+    fn stage(&self, lp: usize, p: usize) -> (State, [f64; 2]) {
+        let nd = self.ws.node(&self.lay, lp, p / beam::STAGES);
+        (nd.sq[p % beam::STAGES], nd.ss[p % beam::STAGES])
     }
 
-    /// `(x', y')` at grid point `p`: node slopes, or the slope of the
-    /// Hermite midpoint state.
-    fn grid_slope(&self, lp: usize, p: usize) -> [f64; 2] {
-        if p % 2 == 0 {
-            let f = self.ws.node(&self.lay, lp, p / 2).f;
-            [f[X], f[Y]]
-        } else {
-            let q = self.grid_state(lp, p);
-            self.lay.links[lp].section.slope(&q).unwrap_or([0.0, 0.0])
-        }
+    /// RK4 quadrature weights of the stage slots over a link of length
+    /// `len`: `Δs (1, 2, 2, 1)/6` per interval.
+    fn stage_weights(&self, lp: usize) -> Vec<f64> {
+        let p = &self.lay.links[lp];
+        let ds = p.section.length * p.du();
+        (0..beam::STAGES * p.intervals())
+            .map(|i| ds * [1.0, 2.0, 2.0, 1.0][i % beam::STAGES] / 6.0)
+            .collect()
     }
 
     fn init_history(&mut self) {
-        for lp in 0..self.lay.links.len() {
-            for p in 0..self.dhist[lp].len() {
-                let s = self.grid_slope(lp, p);
-                self.dhist[lp][p] = [
-                    PointHistory {
-                        z: s[0],
-                        ..PointHistory::default()
-                    },
-                    PointHistory {
-                        z: s[1],
-                        ..PointHistory::default()
-                    },
-                ];
-            }
-        }
         let g = self.m.gravity;
         let released = matches!(self.m.initial, Initial::Static { .. });
         for lp in 0..self.lay.links.len() {
             let l = &self.m.links[self.lay.links[lp].link.index()];
+            // X₀ of the t = 0 fields: −ρg in equilibrium, 0 straight;
+            // z̈₀ = X₀/ρ + g.
+            let xa = |k: usize| if released { -l.rho_a() * g[k] } else { 0.0 };
+            let at = |z: f64, a: f64, x: f64| PointHistory { z, v: 0.0, a, x };
             for p in 0..self.hist[lp].len() {
-                let q = self.grid_state(lp, p);
-                let mut h = [PointHistory::default(); 3];
-                for (k, (comp, gk)) in [(X, g[0]), (Y, g[1]), (PSI, 0.0)].into_iter().enumerate() {
-                    let rho = if k < 2 { l.rho_a() } else { l.rho_i() };
-                    // X₀ of the t = 0 fields: −ρg in equilibrium, 0 straight
-                    let x0 = if released && k < 2 { -rho * gk } else { 0.0 };
-                    let a0 = if k < 2 { x0 / rho + gk } else { 0.0 };
-                    h[k] = PointHistory {
-                        z: q[comp],
-                        v: 0.0,
-                        a: a0,
-                        x: x0,
-                    };
+                // the initial integration had r = 0: stage states are absolute
+                let (q, sl) = self.stage(lp, p);
+                let aa = |k: usize| xa(k) / l.rho_a() + g[k];
+                self.hist[lp][p] = [
+                    at(q[X], aa(0), xa(0)),
+                    at(q[Y], aa(1), xa(1)),
+                    at(q[PSI], 0.0, 0.0),
+                    at(sl[0], 0.0, 0.0),
+                    at(sl[1], 0.0, 0.0),
+                ];
+            }
+            for i in 0..self.nhist[lp].len() {
+                let q = self.ws.node(&self.lay, lp, i).q;
+                let aa = |k: usize| xa(k) / l.rho_a() + g[k];
+                self.nhist[lp][i] = [at(q[X], aa(0), xa(0)), at(q[Y], aa(1), xa(1))];
+            }
+        }
+        // Ends held at a fixed ground point cannot accelerate: z̈₀ = 0 there
+        // (X₀ = −ρg), else a start under gravity carries an inconsistent
+        // boundary acceleration that the trapezoidal rule never damps.
+        for j in &self.m.joints {
+            if !matches!(
+                j.kind,
+                JointKind::GroundRevolute { .. } | JointKind::GroundClamp { .. }
+            ) {
+                continue;
+            }
+            for e in &j.ends {
+                let lp = e.link.index();
+                let l = &self.m.links[lp];
+                let (node, slot) = if e.end == End::Start {
+                    (0, 0)
+                } else {
+                    (self.nhist[lp].len() - 1, self.hist[lp].len() - 1)
+                };
+                for k in 0..2 {
+                    let x0 = -l.rho_a() * g[k];
+                    self.nhist[lp][node][k].a = 0.0;
+                    self.nhist[lp][node][k].x = x0;
+                    self.hist[lp][slot][k].a = 0.0;
+                    self.hist[lp][slot][k].x = x0;
                 }
-                self.hist[lp][p] = h;
             }
         }
         self.energy = Energies {
@@ -471,30 +486,60 @@ impl<'m> Engine<'m> {
             let (ra, ri) = (l.rho_a(), if l.fidelity.rotary_inertia { l.rho_i() } else { 0.0 });
             let f = &mut self.ws.forcing[lp];
             f.k = [ra * c, ri * c];
-            // X = ρA(c z − d) − x_term = k (z − d/c) − x_term: reference
-            // r = d/c and its slope r' from the slope history (linear).
+            // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
+            // reference r = d/c; the stages integrate ξ = x − r with the
+            // reference slope r' from the slope history (linear in u).
             for (p, h) in self.hist[lp].iter().enumerate() {
-                let dh = &self.dhist[lp][p];
-                f.r[p] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
                 f.b[p] = [
                     sc.x_term(&h[0]),
                     sc.x_term(&h[1]),
                     ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
-                    sc.history(&dh[0], 0.0) / c,
-                    sc.history(&dh[1], 0.0) / c,
+                    sc.history(&h[3], 0.0) / c,
+                    sc.history(&h[4], 0.0) / c,
                 ];
+            }
+            for (i, h) in self.nhist[lp].iter().enumerate() {
+                f.r[i] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
             }
         }
     }
 
-    /// Advance one step to `t + Δt`.
+    /// Advance one output step to `t + Δt`. A step whose Newton solve fails
+    /// is retried as two half steps, recursively up to [`MAX_HALVINGS`]
+    /// times (the Newmark history allows any step sequence), so output stays
+    /// on the requested grid.
     pub fn step(&mut self) -> Result<NewtonReport, NewtonReport> {
-        let t1 = self.t + self.dt;
+        let t_end = self.t + self.dt;
+        let dt = self.dt;
+        let r = self.advance(dt, 0);
+        self.dt = dt;
+        if r.is_ok() {
+            self.t = t_end;
+            self.stats.steps += 1;
+        }
+        r
+    }
+
+    fn advance(&mut self, dt: f64, depth: u32) -> Result<NewtonReport, NewtonReport> {
+        match self.solve_step(dt) {
+            Ok(r) => Ok(r),
+            Err(e) if depth >= MAX_HALVINGS => Err(e),
+            Err(_) => {
+                self.advance(0.5 * dt, depth + 1)?;
+                self.advance(0.5 * dt, depth + 1)
+            }
+        }
+    }
+
+    fn solve_step(&mut self, dt: f64) -> Result<NewtonReport, NewtonReport> {
+        self.dt = dt;
+        let t1 = self.t + dt;
         self.set_dynamic_forcing();
         let mut z = self.z.clone();
         if let Some(zp) = &self.z_prev {
+            let w = dt / self.last_dt;
             for i in 0..z.len() {
-                z[i] = 2.0 * self.z[i] - zp[i];
+                z[i] = self.z[i] + w * (self.z[i] - zp[i]);
             }
         }
         let settings = self.settings();
@@ -524,9 +569,9 @@ impl<'m> Engine<'m> {
         }
         // fields are in ws (the accepted point was the last evaluation)
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
+        self.last_dt = dt;
         self.update_history();
         self.t = t1;
-        self.stats.steps += 1;
         Ok(rep)
     }
 
@@ -542,30 +587,37 @@ impl<'m> Engine<'m> {
             let plan = &self.lay.links[lp];
             let l = &self.m.links[plan.link.index()];
             let k = self.ws.forcing[lp].k;
-            let w = simpson(2 * plan.intervals(), l.length);
+            let w = self.stage_weights(lp);
             let rot = l.fidelity.rotary_inertia;
+            let c = sc.c();
             for p in 0..self.hist[lp].len() {
-                let q = self.grid_state(lp, p);
+                let (q, sl) = self.stage(lp, p);
                 let b = self.ws.forcing[lp].b[p];
-                let r = self.ws.forcing[lp].r[p];
                 let h = self.hist[lp][p];
                 let mut nh = h;
-                for (kk, comp) in [X, Y, PSI].into_iter().enumerate() {
-                    let z = q[comp];
-                    let (v, a) = sc.update(&h[kk], z);
-                    let x = if kk < 2 {
-                        k[0] * (z - r[kk]) - b[kk]
-                    } else {
-                        k[1] * z - b[kk]
-                    };
-                    nh[kk] = PointHistory { z, v, a, x };
-                }
-                let slope = self.grid_slope(lp, p);
-                let dh = self.dhist[lp][p];
                 for kk in 0..2 {
-                    let (v, a) = sc.update(&dh[kk], slope[kk]);
-                    self.dhist[lp][p][kk] = PointHistory {
-                        z: slope[kk],
+                    // absolute stage position: reference + displacement
+                    let r = sc.history(&h[kk], g[kk]) / c;
+                    let xi = q[X + kk];
+                    let (v, a) = sc.update(&h[kk], r + xi);
+                    nh[kk] = PointHistory {
+                        z: r + xi,
+                        v,
+                        a,
+                        x: k[0] * xi - b[kk],
+                    };
+                }
+                let (v, a) = sc.update(&h[2], q[PSI]);
+                nh[2] = PointHistory {
+                    z: q[PSI],
+                    v,
+                    a,
+                    x: k[1] * q[PSI] - b[2],
+                };
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&h[3 + kk], sl[kk]);
+                    nh[3 + kk] = PointHistory {
+                        z: sl[kk],
                         v,
                         a,
                         x: 0.0,
@@ -580,6 +632,19 @@ impl<'m> Engine<'m> {
                 kin += w[p] * 0.5 * ke;
                 rate += w[p] * l.damping * ke;
                 self.hist[lp][p] = nh;
+            }
+            for i in 0..self.nhist[lp].len() {
+                let q = self.ws.node(&self.lay, lp, i).q;
+                let h = self.nhist[lp][i];
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&h[kk], q[X + kk]);
+                    self.nhist[lp][i][kk] = PointHistory {
+                        z: q[X + kk],
+                        v,
+                        a,
+                        x: 0.0,
+                    };
+                }
             }
         }
         // work of loads (trapezoidal in time of load · displacement)
@@ -627,9 +692,9 @@ impl<'m> Engine<'m> {
             if plan.section.rigid {
                 continue;
             }
-            let w = simpson(2 * plan.intervals(), plan.section.length);
+            let w = self.stage_weights(lp);
             for (p, wp) in w.iter().enumerate() {
-                let q = self.grid_state(lp, p);
+                let (q, _) = self.stage(lp, p);
                 let mut d = q[MOM] * q[MOM] / plan.section.ei;
                 if let Ok(st) = plan.section.strain(q[PSI], q[H], q[V]) {
                     if let Some(kga) = plan.section.kga {
@@ -821,21 +886,3 @@ pub fn columns(m: &Mechanism) -> Vec<Column> {
     }
     c
 }
-
-/// Simpson weights for `n` (even) half-intervals over a length `len`.
-fn simpson(n: usize, len: f64) -> Vec<f64> {
-    let h = len / n as f64;
-    (0..=n)
-        .map(|i| {
-            let w = if i == 0 || i == n {
-                1.0
-            } else if i % 2 == 1 {
-                4.0
-            } else {
-                2.0
-            };
-            w * h / 3.0
-        })
-        .collect()
-}
-

@@ -279,9 +279,18 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
 }
 
 /// The paper's four-bar (Table 5) in the configuration of `docs/physics.md`;
-/// `stiff` chooses the theory of the crank and rocker (the paper's steel
-/// links), the coupler is Euler–Bernoulli... Timoshenko, inextensible.
-pub fn four_bar(step: f64, duration: f64, scheme: Scheme, nodes: u32, stiff: Theory) -> Mechanism {
+/// `stiff` is the theory of the steel crank and rocker, `coupler` that of
+/// the soft, extensible coupler. (With `Timoshenko` the coupler's shear
+/// stiffness κGA ≈ 9e4 N is overloaded, |F| > 0.8 κGA, near t ≈ 1.08 s:
+/// use `EulerBernoulli` for the full 1.5 s.)
+pub fn four_bar(
+    step: f64,
+    duration: f64,
+    scheme: Scheme,
+    nodes: u32,
+    stiff: Theory,
+    coupler: Theory,
+) -> Mechanism {
     let a = 1.257e-3;
     let i = 1.257e-7;
     let rho = 7847.0;
@@ -289,7 +298,7 @@ pub fn four_bar(step: f64, duration: f64, scheme: Scheme, nodes: u32, stiff: The
     let coupler_angle = py.atan2(0.25);
     let rocker_angle = (-py).atan2(0.25);
     let fs = fidelity(stiff, false, true);
-    let fc = fidelity(Theory::Timoshenko, true, true);
+    let fc = fidelity(coupler, true, true);
     let crank = table_link("crank", 0.5, 2.1e11, rho, a, i, fs, [0.0, 0.0], 0.0);
     let coupler = table_link("coupler", 1.0, 2.1e8, rho, a, i, fc, [0.5, 0.0], coupler_angle);
     let rocker = table_link("rocker", 1.0, 2.1e11, rho, a, i, fs, [0.75, py], rocker_angle);
@@ -340,3 +349,4 @@ pub fn four_bar(step: f64, duration: f64, scheme: Scheme, nodes: u32, stiff: The
     m.sim = settings(duration, step, scheme, nodes);
     m
 }
+
