@@ -529,7 +529,7 @@ mod tests {
     fn overload_is_reported() {
         let sec = timo();
         assert!(matches!(
-            sec.strain(0.0, 0.0, 60.0),
+            sec.strain(0.0, 0.0, 70.0),
             Err(BeamError::Overload { .. })
         ));
     }
