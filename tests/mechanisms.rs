@@ -1,1 +1,430 @@
-//! Mechanisms: joints, closed chains, the paper's examples.
+//! Mechanisms: joints, closed chains, the paper's examples (built in code).
+
+use cmech::model::{
+    End, Expr, Func, Initial, JointKind, Link, LinkId, Load, Mechanism, Probe, ProbeKind, Profile,
+    Scheme, Theory,
+};
+use cmech::sim::testing::*;
+use cmech::sim::{run, RunOptions, SimResult};
+use std::f64::consts::FRAC_PI_2;
+
+const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
+const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+
+fn solve(m: &Mechanism) -> SimResult {
+    let r = run(m, &RunOptions::default(), &mut ()).expect("setup");
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    r
+}
+
+fn series(r: &SimResult, name: &str) -> Vec<f64> {
+    let c = r
+        .columns
+        .iter()
+        .position(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    r.rows.iter().map(|row| row[c]).collect()
+}
+
+fn probe(name: &str, kind: ProbeKind) -> Probe {
+    Probe {
+        name: name.into(),
+        kind,
+    }
+}
+
+fn steel(name: &str, length: f64, theory: Theory, start: [f64; 2], angle: f64) -> Link {
+    rect_link(
+        name,
+        length,
+        200e9,
+        80e9,
+        7850.0,
+        0.0127,
+        0.0032,
+        fidelity(theory, true, true),
+        start,
+        angle,
+    )
+}
+
+fn smooth_tip_force(on: cmech::model::LinkEnd, f0: f64) -> Load {
+    let b = |e: Expr| Box::new(e);
+    let w = 4.0 * std::f64::consts::PI;
+    let shape = Expr::Pow(
+        b(Expr::Sub(
+            b(Expr::Num(1.0)),
+            b(Expr::Call(
+                Func::Cos,
+                b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))),
+            )),
+        )),
+        b(Expr::Num(2.0)),
+    );
+    Load::Force {
+        name: "F".into(),
+        on,
+        fx: Profile::Constant(0.3 * f0),
+        fy: Profile::Expr(Expr::Mul(b(Expr::Num(f0)), b(shape))),
+    }
+}
+
+/// One Timoshenko, extensible link of 1 m (40 intervals in 2 segments) and
+/// the same as two 0.5 m links clamped end to end (20 intervals each): the
+/// discrete problems are identical, so every tip value agrees to the Newton
+/// tolerance.
+fn single_and_split(static_load: bool) -> (Mechanism, Mechanism) {
+    let mut one = steel("rod", 1.0, Theory::Timoshenko, [0.0, 0.0], 0.3);
+    one.nodes = Some(40);
+    one.segments = Some(2);
+    let mut a = steel("a", 0.5, Theory::Timoshenko, [0.0, 0.0], 0.3);
+    let mut b = steel(
+        "b",
+        0.5,
+        Theory::Timoshenko,
+        [0.5 * 0.3f64.cos(), 0.5 * 0.3f64.sin()],
+        0.3,
+    );
+    a.nodes = Some(20);
+    b.nodes = Some(20);
+    a.segments = Some(1);
+    b.segments = Some(1);
+    let base = joint("base", clamp_at([0.0, 0.0]), vec![end(0, End::Start)]);
+    let mut m1 = mechanism("one", vec![one], vec![base.clone()], Vec::new());
+    let mut m2 = mechanism(
+        "two",
+        vec![a, b],
+        vec![
+            base,
+            joint(
+                "C",
+                JointKind::Clamp,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
+        ],
+        Vec::new(),
+    );
+    let ei = m1.links[0].ei();
+    for (m, tip) in [(&mut m1, 0u32), (&mut m2, 1u32)] {
+        let on = end(tip, End::End);
+        if static_load {
+            m.initial = Initial::Static {
+                loads: vec![force("P", on, 0.5 * ei, 2.0 * ei)],
+                find: None,
+            };
+        } else {
+            m.loads.push(smooth_tip_force(on, 1.0));
+            m.sim = settings(0.05, 1e-3, GA, 40);
+        }
+        m.probes = vec![
+            probe(
+                "tip",
+                ProbeKind::Point {
+                    link: LinkId(tip),
+                    u: 1.0,
+                },
+            ),
+            probe(
+                "a",
+                ProbeKind::Angle {
+                    link: LinkId(tip),
+                    u: 1.0,
+                },
+            ),
+            probe("base", ProbeKind::JointReaction(cmech::model::JointId(0))),
+        ];
+    }
+    (m1, m2)
+}
+
+#[test]
+fn two_clamped_links_equal_one_link_statics() {
+    let (m1, m2) = single_and_split(true);
+    let (r1, r2) = (solve(&m1), solve(&m2));
+    for c in ["tip.x", "tip.y", "a.angle"] {
+        let (a, b) = (series(&r1, c)[0], series(&r2, c)[0]);
+        assert!((a - b).abs() < 1e-9, "{c}: {a} vs {b}");
+    }
+    // large deflection indeed
+    assert!(
+        series(&r1, "a.angle")[0] > 0.8,
+        "{}",
+        series(&r1, "a.angle")[0]
+    );
+}
+
+#[test]
+fn two_clamped_links_equal_one_link_dynamics() {
+    let (m1, m2) = single_and_split(false);
+    let (r1, r2) = (solve(&m1), solve(&m2));
+    // compared in the units the Newton tolerance uses: L, 1 rad, EI/L
+    let ei_l = m1.links[0].ei();
+    for (c, unit) in [
+        ("tip.x", 1.0),
+        ("tip.y", 1.0),
+        ("a.angle", 1.0),
+        ("base.m", ei_l),
+    ] {
+        let (a, b) = (series(&r1, c), series(&r2, c));
+        let scale = a.iter().fold(unit, |s: f64, x| s.max(x.abs()));
+        for i in 0..a.len() {
+            assert!(
+                (a[i] - b[i]).abs() < 1e-9 * scale,
+                "{c} at step {i}: {} vs {}",
+                a[i],
+                b[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn pinned_joint_transmits_no_moment() {
+    // A clamped at the origin, B pinned to A's end and to ground at
+    // (1, 0): B is a two-force member, so a small vertical force at the pin
+    // is carried by A alone, δ = PL³/3EI (EB, linear range), and both end
+    // moments at the pin vanish. (Extensible: with both links inextensible
+    // and collinear the axial force would be redundant — a singular
+    // Jacobian, which the solver reports as such.)
+    let a = steel("a", 0.5, Theory::EulerBernoulli, [0.0, 0.0], 0.0);
+    let b = steel("b", 0.5, Theory::EulerBernoulli, [0.5, 0.0], 0.0);
+    let ei = a.ei();
+    let p = 1e-5 * 3.0 * ei / 0.25;
+    let mut m = mechanism(
+        "propped",
+        vec![a, b],
+        vec![
+            joint("base", clamp_at([0.0, 0.0]), vec![end(0, End::Start)]),
+            joint(
+                "C",
+                JointKind::Pin,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
+            joint(
+                "D",
+                JointKind::GroundRevolute { at: [1.0, 0.0] },
+                vec![end(1, End::End)],
+            ),
+        ],
+        Vec::new(),
+    );
+    m.initial = Initial::Static {
+        loads: vec![force("P", end(0, End::End), 0.0, p)],
+        find: None,
+    };
+    m.probes = vec![
+        probe(
+            "c",
+            ProbeKind::Point {
+                link: LinkId(0),
+                u: 1.0,
+            },
+        ),
+        probe("ma", ProbeKind::EndMoment(end(0, End::End))),
+        probe("mb", ProbeKind::EndMoment(end(1, End::Start))),
+        probe("fa", ProbeKind::EndForce(end(0, End::End))),
+        probe("fb", ProbeKind::EndForce(end(1, End::Start))),
+    ];
+    let r = solve(&m);
+    let g = |c: &str| series(&r, c)[0];
+    let m_scale = ei / 0.5;
+    assert!(g("ma.m").abs() < 1e-9 * m_scale && g("mb.m").abs() < 1e-9 * m_scale);
+    // force balance at C: f_a + f_b = applied
+    let f_scale = ei / 0.25;
+    assert!((g("fa.fx") + g("fb.fx")).abs() < 1e-9 * f_scale);
+    assert!((g("fa.fy") + g("fb.fy") - p).abs() < 1e-9 * f_scale);
+    let exact = p * 0.125 / (3.0 * ei);
+    assert!(
+        (g("c.y") / exact - 1.0).abs() < 1e-5,
+        "{} vs {exact}",
+        g("c.y")
+    );
+}
+
+#[test]
+fn determinate_frame_against_hand_calculation() {
+    // An L frame: column A from a ground clamp at the origin straight up
+    // (1 m), beam B clamped to its top, pointing +x (1 m), tip load (0, −P).
+    // Linear EB: δy = −(P L³/3EI + P L³/EI), δx = +P L³/2EI (the column
+    // under the end moment PL); exact global equilibrium of the reactions:
+    // f = (0, P), m = P·x_tip.
+    let mut a = steel("column", 1.0, Theory::EulerBernoulli, [0.0, 0.0], FRAC_PI_2);
+    let mut b = steel("beam", 1.0, Theory::EulerBernoulli, [0.0, 1.0], 0.0);
+    a.fidelity.extensible = false;
+    b.fidelity.extensible = false;
+    let ei = a.ei();
+    let p = 1e-6 * ei;
+    let mut m = mechanism(
+        "frame",
+        vec![a, b],
+        vec![
+            joint("O", clamp_at([0.0, 0.0]), vec![end(0, End::Start)]),
+            joint(
+                "K",
+                JointKind::Clamp,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
+        ],
+        Vec::new(),
+    );
+    m.initial = Initial::Static {
+        loads: vec![force("P", end(1, End::End), 0.0, -p)],
+        find: None,
+    };
+    m.probes = vec![
+        probe(
+            "tip",
+            ProbeKind::Point {
+                link: LinkId(1),
+                u: 1.0,
+            },
+        ),
+        probe("o", ProbeKind::JointReaction(cmech::model::JointId(0))),
+    ];
+    let r = solve(&m);
+    let g = |c: &str| series(&r, c)[0];
+    let dy = -(p / (3.0 * ei) + p / ei);
+    let dx = p / (2.0 * ei);
+    assert!(
+        ((g("tip.y") - 1.0) / dy - 1.0).abs() < 1e-5,
+        "{} vs {dy}",
+        g("tip.y") - 1.0
+    );
+    assert!(
+        ((g("tip.x") - 1.0) / dx - 1.0).abs() < 1e-5,
+        "{} vs {dx}",
+        g("tip.x") - 1.0
+    );
+    assert!(g("o.fx").abs() < 1e-9 * ei);
+    assert!((g("o.fy") - p).abs() < 1e-9 * ei);
+    assert!((g("o.m") - p * g("tip.x")).abs() < 1e-9 * ei);
+}
+
+#[test]
+fn slider_stays_on_its_line_and_carries_no_axial_force() {
+    let mut m = slider_crank(5e-3, 0.6, GA, 40);
+    m.probes
+        .push(probe("s", ProbeKind::EndForce(end(1, End::End))));
+    let r = solve(&m);
+    let y = series(&r, "slider.y");
+    let fx = series(&r, "s.fx");
+    assert!(
+        y.iter().all(|v| v.abs() < 1e-12),
+        "{:?}",
+        y.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    );
+    assert!(
+        fx.iter().all(|v| v.abs() < 1e-9),
+        "{:?}",
+        fx.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+    );
+    // the crank did turn and the slider moved
+    assert!(series(&r, "crank.angle").last().unwrap() > &0.5);
+    assert!(series(&r, "slider.x").last().unwrap() < &0.45);
+}
+
+#[test]
+fn slider_crank_runs_from_dead_centre() {
+    // The paper's Example I, 2 s at 5 ms with its own (½, ½): starts at
+    // dead centre, straight, and must not break.
+    let m = slider_crank(5e-3, 2.0, TRAP, 40);
+    let r = solve(&m);
+    let (k, v, w) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+    );
+    let wmax = w.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let err = (0..k.len()).fold(0.0f64, |a, i| a.max((k[i] + v[i] - w[i]).abs()));
+    assert!(err < 5e-3 * wmax, "energy error {}", err / wmax);
+}
+
+#[test]
+fn four_bar_energy_balance() {
+    // Conservative scheme over the smooth first 0.3 s (before the coupler
+    // snaps through): |K + V − W| ≤ 1e-3 max W (measured 1.5e-5).
+    let m = four_bar(2.5e-3, 0.3, TRAP, 40, Theory::Rigid, Theory::EulerBernoulli);
+    let r = solve(&m);
+    let (k, v, w) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+    );
+    let wmax = w.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    assert!(wmax > 10.0);
+    for i in 0..k.len() {
+        assert!((k[i] + v[i] - w[i]).abs() <= 1e-3 * wmax, "step {i}");
+    }
+}
+
+#[test]
+fn four_bar_full_run_loss_is_reported() {
+    // 1.5 s with generalized-α at 1 ms: the input work (≈ 187 J after the
+    // torque ends at 0.6 s) is conserved up to the scheme's loss, reported
+    // as W − (K + V) and bounded by 3 %; the kinetic energy dips as the
+    // coupler stores most of it (the paper's t ≈ 0.95 s observation).
+    let m = four_bar(1e-3, 1.5, GA, 40, Theory::Rigid, Theory::EulerBernoulli);
+    let r = solve(&m);
+    let (k, v, w) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+    );
+    let n = k.len() - 1;
+    let loss = w[n] - k[n] - v[n];
+    assert!(loss > 0.0 && loss < 0.03 * w[n], "loss {}", loss / w[n]);
+    assert!(
+        (w[n] - w[700]).abs() < 1e-9 * w[n],
+        "no work after the torque ends"
+    );
+    let kmin = k[700..].iter().fold(f64::INFINITY, |a, x| a.min(*x));
+    assert!(kmin < 0.4 * w[n], "kinetic minimum {kmin}");
+}
+
+#[test]
+fn rigid_links_match_stiff_flexible_links() {
+    // Crank and rocker rigid vs Timoshenko steel (E = 2.1e11 Pa): the
+    // crank angle at 0.25 s agrees to the links' compliance, |F| L²/EI ≈
+    // 1e-3 relative.
+    let angle = |t: Theory| {
+        let m = four_bar(2.5e-3, 0.25, GA, 20, t, Theory::EulerBernoulli);
+        *series(&solve(&m), "crank.angle").last().unwrap()
+    };
+    let (a, b) = (angle(Theory::Rigid), angle(Theory::Timoshenko));
+    assert!(a > 0.1);
+    assert!(((a - b) / a).abs() < 1e-2, "{a} vs {b}");
+}
+
+#[test]
+fn redundant_axial_constraint_is_reported_as_singular() {
+    let mut a = steel("a", 0.5, Theory::EulerBernoulli, [0.0, 0.0], 0.0);
+    let mut b = steel("b", 0.5, Theory::EulerBernoulli, [0.5, 0.0], 0.0);
+    a.fidelity.extensible = false;
+    b.fidelity.extensible = false;
+    let mut m = mechanism(
+        "propped",
+        vec![a, b],
+        vec![
+            joint("base", clamp_at([0.0, 0.0]), vec![end(0, End::Start)]),
+            joint(
+                "C",
+                JointKind::Pin,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
+            joint(
+                "D",
+                JointKind::GroundRevolute { at: [1.0, 0.0] },
+                vec![end(1, End::End)],
+            ),
+        ],
+        Vec::new(),
+    );
+    m.initial = Initial::Static {
+        loads: vec![force("P", end(0, End::End), 0.0, 1.0)],
+        find: None,
+    };
+    let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
+    let f = r.failure.expect("must fail");
+    assert!(f.reason.contains("singular"), "{}", f.reason);
+    assert!(f.worst_residual.is_some() && f.origin.is_some());
+}

@@ -55,7 +55,11 @@ fn tip_state(m: &Mechanism) -> (f64, f64, f64) {
     });
     let r = solve(&m);
     let row = &r.rows[0];
-    (row[col(&r, "tip.x")], row[col(&r, "tip.y")], row[col(&r, "a.angle")])
+    (
+        row[col(&r, "tip.x")],
+        row[col(&r, "tip.y")],
+        row[col(&r, "a.angle")],
+    )
 }
 
 /// Gauss–Legendre on `[a, b]` with `n` panels of 5 points (smooth integrands).
@@ -168,7 +172,10 @@ fn thick_cantilever_bending_plus_shear() {
     eb.links[0].fidelity.theory = Theory::EulerBernoulli;
     let (_, y, _) = tip_state(&eb);
     let exact = p / (3.0 * ei);
-    assert!((y / exact - 1.0).abs() < 1e-6, "euler-bernoulli {y} vs {exact}");
+    assert!(
+        (y / exact - 1.0).abs() < 1e-6,
+        "euler-bernoulli {y} vs {exact}"
+    );
 }
 
 #[test]
@@ -278,7 +285,11 @@ fn trapezoidal_conserves_energy_small_amplitude() {
     // intervals, 1.7e-6 at 80; 120 intervals.
     let m = forced_rod(0.005, 0.005, 4.8, TRAP, 120);
     let r = solve(&m);
-    let (k, v, w) = (series(&r, "energy.kinetic"), series(&r, "energy.strain"), series(&r, "energy.work"));
+    let (k, v, w) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+    );
     let scale = w.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     let drift = (0..k.len()).fold(0.0f64, |a, i| a.max((k[i] + v[i] - w[i]).abs()));
     assert!(scale > 0.0);
@@ -321,7 +332,10 @@ fn spatial_convergence_is_fourth_order() {
     // measured 20.6, 18.7, 17.4 for 12 → 96: the ratio approaches 16
     let (e1, e2, e3) = (err(24), err(48), err(96));
     for r in [e1 / e2, e2 / e3] {
-        assert!((r / 16.0 - 1.0).abs() < 0.2, "ratio {r} ({e1:e} {e2:e} {e3:e})");
+        assert!(
+            (r / 16.0 - 1.0).abs() < 0.2,
+            "ratio {r} ({e1:e} {e2:e} {e3:e})"
+        );
     }
 }
 
@@ -335,7 +349,10 @@ fn forced_rod(f0: f64, dt: f64, duration: f64, scheme: Scheme, nodes: u32) -> Me
     let shape = Expr::Pow(
         b(Expr::Sub(
             b(Expr::Num(1.0)),
-            b(Expr::Call(Func::Cos, b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))))),
+            b(Expr::Call(
+                Func::Cos,
+                b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))),
+            )),
         )),
         b(Expr::Num(2.0)),
     );
@@ -379,7 +396,10 @@ fn multiple_shooting_at_small_steps() {
         let mut m = forced_rod(2.0, dt, 0.02, TRAP, 320);
         m.links[0].segments = segments;
         let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
-        (r.failure.is_none(), r.rows.last().map(|row| row[1]).unwrap_or(f64::NAN))
+        (
+            r.failure.is_none(),
+            r.rows.last().map(|row| row[1]).unwrap_or(f64::NAN),
+        )
     };
     let (ok, _) = y(1e-4, Some(1));
     assert!(!ok, "single shooting should fail at Δt = 1e-4 s");
@@ -388,7 +408,11 @@ fn multiple_shooting_at_small_steps() {
     let (ok, c) = y(1e-4, None);
     assert!(ok);
     let est = (a - b) * 4.0 / 3.0 * (1.0 - 0.01);
-    assert!(((a - c) / est - 1.0).abs() < 0.1, "{a} {b} {c}: {} vs {est}", a - c);
+    assert!(
+        ((a - c) / est - 1.0).abs() < 0.1,
+        "{a} {b} {c}: {} vs {est}",
+        a - c
+    );
 }
 
 #[test]
@@ -405,7 +429,10 @@ fn paper_rod_found_shape_and_period() {
     assert!((p - 7.187).abs() < 2e-3, "found load {p}");
     let x0 = series(&r, "tip.x")[0];
     let y0 = series(&r, "tip.y")[0];
-    assert!((y0 - 0.4061).abs() < 1e-9 && (x0 - 1.0177).abs() < 2e-3, "{x0} {y0}");
+    assert!(
+        (y0 - 0.4061).abs() < 1e-9 && (x0 - 1.0177).abs() < 2e-3,
+        "{x0} {y0}"
+    );
     let per = period(&crossings(&r.times, &series(&r, "tip.y")));
     let eb = eb_period(&m);
     assert!((per / eb - 1.0).abs() < 0.01, "period {per} vs {eb}");
@@ -421,10 +448,19 @@ fn trapezoidal_runs_the_papers_cycle_at_10ms() {
     // Newton fails near t ≈ 0.9 s) while generalized-α runs the full 2 s.
     let m = steel_rod(0.01, 0.5, TRAP, 40);
     let r = solve(&m);
-    let (k, v, w) = (series(&r, "energy.kinetic"), series(&r, "energy.strain"), series(&r, "energy.work"));
+    let (k, v, w) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+    );
     let e0 = v[0];
     for i in 0..k.len() {
-        assert!((k[i] + v[i] - w[i] - e0).abs() < 0.02 * e0, "step {i}: {} {} {} {e0}", k[i], v[i], w[i]);
+        assert!(
+            (k[i] + v[i] - w[i] - e0).abs() < 0.02 * e0,
+            "step {i}: {} {} {} {e0}",
+            k[i],
+            v[i],
+            w[i]
+        );
     }
 }
-

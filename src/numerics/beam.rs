@@ -196,7 +196,11 @@ impl Section {
         let e1 = 1.0 + st.eps;
         let qq = q[V] * c - q[H] * s;
         [
-            if self.rigid { 0.0 } else { l * q[MOM] / self.ei },
+            if self.rigid {
+                0.0
+            } else {
+                l * q[MOM] / self.ei
+            },
             l * (-e1 * qq + k[1] * q[PSI] - b[2]),
             l * (k[0] * q[X] - b[0]),
             l * (k[0] * q[Y] - b[1]),
@@ -540,10 +544,7 @@ mod tests {
     fn rk4_sensitivities_match_central_differences() {
         for sec in [
             timo(),
-            Section {
-                ea: None,
-                ..timo()
-            },
+            Section { ea: None, ..timo() },
             Section {
                 kga: None,
                 ea: None,

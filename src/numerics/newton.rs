@@ -319,7 +319,12 @@ pub fn solve(
         std::mem::swap(&mut r, &mut rt);
         std::mem::swap(&mut jac, &mut jt);
     }
-    report(settings.max_iterations, &r, evaluations, Termination::MaxIterations)
+    report(
+        settings.max_iterations,
+        &r,
+        evaluations,
+        Termination::MaxIterations,
+    )
 }
 
 #[cfg(test)]

@@ -103,7 +103,10 @@ enum Rhs {
     /// `φ(t)` of a ground clamp.
     Rotation(Profile),
     /// Target value ramped with λ from the straight value.
-    Target { straight: f64, target: f64 },
+    Target {
+        straight: f64,
+        target: f64,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -391,7 +394,9 @@ impl Builder<'_> {
             let nodes = match l.nodes {
                 Some(n) if n > 0 => n as usize,
                 _ if rigid => 1,
-                _ => (self.m.sim.nodes.max(1) as usize).max((NODES_PER_LAMBDA * lam).ceil() as usize),
+                _ => {
+                    (self.m.sim.nodes.max(1) as usize).max((NODES_PER_LAMBDA * lam).ceil() as usize)
+                }
             };
             let per_seg = nodes.div_ceil(segments).max(1);
             let ei = l.ei();
@@ -540,7 +545,14 @@ impl Builder<'_> {
                     } else {
                         continue;
                     };
-                    self.load_entry(preload, i, LoadComponent::Torque, coef, &mut rhs, &mut terms);
+                    self.load_entry(
+                        preload,
+                        i,
+                        LoadComponent::Torque,
+                        coef,
+                        &mut rhs,
+                        &mut terms,
+                    );
                 }
             }
         }
@@ -557,9 +569,7 @@ impl Builder<'_> {
         terms: &mut Vec<Term>,
     ) {
         let found = match (&self.m.initial, preload) {
-            (Initial::Static { find: Some(f), .. }, true) => {
-                f.load == index && f.component == comp
-            }
+            (Initial::Static { find: Some(f), .. }, true) => f.load == index && f.component == comp,
             _ => false,
         };
         if found {
@@ -639,10 +649,24 @@ impl Builder<'_> {
                         self.applied_force(&[e], axis),
                         p.scale[H],
                     );
-                    self.push(format!("{}: free end {en} force {an}", l.name), "force balance", origin, eq);
+                    self.push(
+                        format!("{}: free end {en} force {an}", l.name),
+                        "force balance",
+                        origin,
+                        eq,
+                    );
                 }
-                let eq = self.eq(vec![self.action(e, MOM, 1.0)], self.applied_torque(e), p.scale[MOM]);
-                self.push(format!("{}: free end {en} moment", l.name), "moment condition", origin, eq);
+                let eq = self.eq(
+                    vec![self.action(e, MOM, 1.0)],
+                    self.applied_torque(e),
+                    p.scale[MOM],
+                );
+                self.push(
+                    format!("{}: free end {en} moment", l.name),
+                    "moment condition",
+                    origin,
+                    eq,
+                );
             }
         }
         Ok(())
@@ -683,7 +707,12 @@ impl Builder<'_> {
         for (axis, an) in [(H, "x"), (V, "y")] {
             let terms = ends.iter().map(|e| self.action(*e, axis, 1.0)).collect();
             let eq = self.eq(terms, self.applied_force(ends, axis), sc);
-            self.push(format!("joint {jn}: force balance {an}"), "force balance", origin, eq);
+            self.push(
+                format!("joint {jn}: force balance {an}"),
+                "force balance",
+                origin,
+                eq,
+            );
         }
     }
 
@@ -692,7 +721,12 @@ impl Builder<'_> {
             let sc = self.plan(*e).scale[MOM];
             let eq = self.eq(vec![self.action(*e, MOM, 1.0)], self.applied_torque(*e), sc);
             let en = end_name(self.m, *e);
-            self.push(format!("joint {jn}: moment on {en}"), "moment condition", origin, eq);
+            self.push(
+                format!("joint {jn}: moment on {en}"),
+                "moment condition",
+                origin,
+                eq,
+            );
         }
     }
 
@@ -706,7 +740,12 @@ impl Builder<'_> {
                     scale: sc,
                 };
                 let en = end_name(self.m, *e);
-                self.push(format!("joint {jn}: {en} at {an} = {v}"), "position", origin, eq);
+                self.push(
+                    format!("joint {jn}: {en} at {an} = {v}"),
+                    "position",
+                    origin,
+                    eq,
+                );
             }
         }
     }
@@ -750,7 +789,12 @@ impl Builder<'_> {
                     more.extend(t);
                 }
                 let eq = self.eq(terms, (rhs, more), sc);
-                self.push(format!("joint {jn}: moment balance"), "moment condition", origin, eq);
+                self.push(
+                    format!("joint {jn}: moment balance"),
+                    "moment condition",
+                    origin,
+                    eq,
+                );
             }
             JointKind::GroundRevolute { at } => {
                 self.at_point(&jn, origin, &ends, *at);
@@ -761,7 +805,10 @@ impl Builder<'_> {
                 for e in &ends {
                     let eq = Equation {
                         terms: vec![self.value(*e, PSI, 1.0)],
-                        rhs: vec![Rhs::Const(self.built_angle(*e)), Rhs::Rotation(rotation.clone())],
+                        rhs: vec![
+                            Rhs::Const(self.built_angle(*e)),
+                            Rhs::Rotation(rotation.clone()),
+                        ],
                         scale: 1.0,
                     };
                     let en = end_name(self.m, *e);
@@ -782,7 +829,12 @@ impl Builder<'_> {
                     rhs: vec![Rhs::Const(-s * through[0] + c * through[1])],
                     scale: sc,
                 };
-                self.push(format!("joint {jn}: on the slider line"), "position", origin, eq);
+                self.push(
+                    format!("joint {jn}: on the slider line"),
+                    "position",
+                    origin,
+                    eq,
+                );
                 let fs = self.min_scale(&ends, H);
                 let mut terms = Vec::new();
                 for e in &ends {
@@ -812,7 +864,12 @@ impl Builder<'_> {
                     }));
                 }
                 let eq = self.eq(terms, (rhs, more), fs);
-                self.push(format!("joint {jn}: no force along the slider"), "force balance", origin, eq);
+                self.push(
+                    format!("joint {jn}: no force along the slider"),
+                    "force balance",
+                    origin,
+                    eq,
+                );
                 match angle {
                     SliderAngle::Revolute => self.moment_each(&jn, origin, &ends),
                     SliderAngle::Clamped => {
@@ -860,7 +917,8 @@ impl Builder<'_> {
             .any(|e| e.terms.iter().any(|t| t.src == Src::Found));
         if !used {
             return Err(LayoutError {
-                message: "the load to be found acts on no equation (is it on a ground joint?)".into(),
+                message: "the load to be found acts on no equation (is it on a ground joint?)"
+                    .into(),
                 origins: vec![Origin::Initial],
             });
         }
@@ -1000,8 +1058,17 @@ impl Problem<'_> {
             let ns = p.per_seg;
             let b = &f.b[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns];
             let r = &f.r[s * ns..=(s + 1) * ns];
-            beam::integrate(&p.section, &q0, p.du(), f.k, b, r, sens, &mut self.ws.seg_nodes[g])
-                .map_err(|error| IntegrationError { link: lp, error })?;
+            beam::integrate(
+                &p.section,
+                &q0,
+                p.du(),
+                f.k,
+                b,
+                r,
+                sens,
+                &mut self.ws.seg_nodes[g],
+            )
+            .map_err(|error| IntegrationError { link: lp, error })?;
         }
         Ok(())
     }
@@ -1016,7 +1083,11 @@ impl Problem<'_> {
                 comp,
                 coef,
             } => coef * self.lay.load_value(*preload, *index, *comp, &self.ctx),
-            Rhs::Rotation(p) => p.eval(if self.ctx.lambda.is_some() { 0.0 } else { self.ctx.t }),
+            Rhs::Rotation(p) => p.eval(if self.ctx.lambda.is_some() {
+                0.0
+            } else {
+                self.ctx.t
+            }),
             Rhs::Target { straight, target } => {
                 let l = self.ctx.lambda.unwrap_or(1.0);
                 (1.0 - l) * straight + l * target
@@ -1045,7 +1116,11 @@ impl Problem<'_> {
     /// Residuals (scaled) from the current integration.
     fn residuals(&self, z: &[f64], r: &mut [f64]) {
         for (i, eq) in self.lay.eqs.iter().enumerate() {
-            let lhs: f64 = eq.terms.iter().map(|t| t.coef * self.term_value(t, z)).sum();
+            let lhs: f64 = eq
+                .terms
+                .iter()
+                .map(|t| t.coef * self.term_value(t, z))
+                .sum();
             let rhs: f64 = eq.rhs.iter().map(|x| self.rhs_value(x, z)).sum();
             r[i] = (lhs - rhs) / eq.scale;
         }
@@ -1111,9 +1186,8 @@ impl System for Problem<'_> {
     fn eval(&mut self, z: &[f64], r: &mut [f64], jac: Option<&mut [f64]>) -> Result<(), String> {
         self.evaluations += 1;
         let sens = jac.is_some();
-        self.integrate(z, sens).map_err(|e| {
-            format!("link `{}`: {}", self.lay.links[e.link].name, e.error)
-        })?;
+        self.integrate(z, sens)
+            .map_err(|e| format!("link `{}`: {}", self.lay.links[e.link].name, e.error))?;
         self.residuals(z, r);
         if let Some(j) = jac {
             self.jacobian(j);
@@ -1163,7 +1237,10 @@ mod tests {
         let mut prob = Problem {
             lay: &lay,
             ws: &mut ws,
-            ctx: Context { t: 0.3, lambda: None },
+            ctx: Context {
+                t: 0.3,
+                lambda: None,
+            },
             evaluations: 0,
         };
         let mut r0 = vec![0.0; n];
@@ -1203,7 +1280,10 @@ mod tests {
         assert_eq!(lay.residuals.len(), 12);
         let names: Vec<&str> = lay.residuals.iter().map(|e| e.name.as_str()).collect();
         assert!(names.contains(&"joint C: force balance x"), "{names:?}");
-        assert!(names.contains(&"joint S: no force along the slider"), "{names:?}");
+        assert!(
+            names.contains(&"joint S: no force along the slider"),
+            "{names:?}"
+        );
         assert!(lay.unknowns.iter().any(|e| e.name == "crank.seg0.start.h"));
     }
 

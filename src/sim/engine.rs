@@ -91,8 +91,7 @@ impl<'m> Engine<'m> {
     /// Compile `m` and set up the grid.
     pub fn new(m: &'m Mechanism) -> Result<Self, SetupError> {
         let s = &m.sim;
-        if !(s.step.is_finite() && s.step > 0.0) || !(s.duration.is_finite() && s.duration >= 0.0)
-        {
+        if !(s.step.is_finite() && s.step > 0.0) || !(s.duration.is_finite() && s.duration >= 0.0) {
             return Err(SetupError {
                 message: "the time step and duration must be positive and finite".into(),
                 origins: vec![Origin::Simulate],
@@ -145,8 +144,8 @@ impl<'m> Engine<'m> {
     }
 
     fn settings(&self) -> NewtonSettings {
-        // Positions carry ~eps·L absolute error, which the inertia terms
-        // k·x (k = ρA c) turn into a scaled residual floor ≈ λ⁴·eps.
+        // Roundoff floor of the scaled residual: the inertia terms k·ξ
+        // (k = ρA c ∝ λ⁴) amplify the last bits of the states.
         let c = self.params.step(self.dt, 0.0).c();
         let lam = self
             .m
@@ -174,6 +173,22 @@ impl<'m> Engine<'m> {
             .map(|e| (e.name.clone(), e.origin))
     }
 
+    /// Name and origin of unknown `i` (the static layout's extra unknown
+    /// is the found load).
+    pub fn unknown_entry(&self, i: usize) -> Option<(String, Origin)> {
+        match self.lay.unknowns.get(i) {
+            Some(e) => Some((e.name.clone(), e.origin)),
+            None => Some(("initial: found load".into(), Origin::Initial)),
+        }
+    }
+
+    /// Name and origin of residual `i` of the static layout (the dynamic
+    /// one plus the target).
+    pub fn static_residual_entry(&self, i: usize) -> Option<(String, Origin)> {
+        self.residual_entry(i)
+            .or_else(|| Some(("initial: target".into(), Origin::Initial)))
+    }
+
     /// Solve the initial state (straight, or static equilibrium), set the
     /// history and the energies.
     pub fn initialize(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
@@ -198,8 +213,17 @@ impl<'m> Engine<'m> {
             let rep = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
             self.count(&rep);
             if rep.termination != Termination::Converged {
-                let e = lay.residuals.get(rep.worst).map(|e| (e.name.clone(), e.origin));
-                return Err((SolveFailure { report: rep, lambda: None }, e));
+                let e = lay
+                    .residuals
+                    .get(rep.worst)
+                    .map(|e| (e.name.clone(), e.origin));
+                return Err((
+                    SolveFailure {
+                        report: rep,
+                        lambda: None,
+                    },
+                    e,
+                ));
             }
             self.z = z;
             self.ws = ws;
@@ -221,7 +245,13 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
             let f = &mut ws.forcing[lp];
             f.k = [0.0, 0.0];
             for b in f.b.iter_mut() {
-                *b = [l.rho_a() * g[0] * lambda, l.rho_a() * g[1] * lambda, 0.0, 0.0, 0.0];
+                *b = [
+                    l.rho_a() * g[0] * lambda,
+                    l.rho_a() * g[1] * lambda,
+                    0.0,
+                    0.0,
+                    0.0,
+                ];
             }
             for r in f.r.iter_mut() {
                 *r = [0.0, 0.0];
@@ -231,7 +261,6 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
 }
 
 impl<'m> Engine<'m> {
-
     fn statics(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
         let c = self.params.step(self.dt, 0.0).c();
         let slay = match Layout::new(self.m, c, true) {
@@ -322,8 +351,14 @@ impl<'m> Engine<'m> {
                 }
                 dl = (dl * 2.0).min(1.0);
             } else {
-                if first || dl < 1e-4 || matches!(rep.termination, Termination::Singular { .. }) && dl < 1e-2 {
-                    let e = slay.residuals.get(rep.worst).map(|e| (e.name.clone(), e.origin));
+                if first
+                    || dl < 1e-4
+                    || matches!(rep.termination, Termination::Singular { .. }) && dl < 1e-2
+                {
+                    let e = slay
+                        .residuals
+                        .get(rep.worst)
+                        .map(|e| (e.name.clone(), e.origin));
                     return Err((
                         SolveFailure {
                             report: rep,
@@ -483,7 +518,14 @@ impl<'m> Engine<'m> {
             let l = &self.m.links[self.lay.links[lp].link.index()];
             let sc = self.coeffs(lp);
             let c = sc.c();
-            let (ra, ri) = (l.rho_a(), if l.fidelity.rotary_inertia { l.rho_i() } else { 0.0 });
+            let (ra, ri) = (
+                l.rho_a(),
+                if l.fidelity.rotary_inertia {
+                    l.rho_i()
+                } else {
+                    0.0
+                },
+            );
             let f = &mut self.ws.forcing[lp];
             f.k = [ra * c, ri * c];
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
@@ -623,9 +665,8 @@ impl<'m> Engine<'m> {
                         x: 0.0,
                     };
                 }
-                grav_work += w[p]
-                    * l.rho_a()
-                    * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                grav_work +=
+                    w[p] * l.rho_a() * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
                 let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
                 let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
                 let ke = l.rho_a() * vv + l.rho_i() * rv;

@@ -147,7 +147,21 @@ pub fn run(
     };
     if let Err((f, worst)) = eng.initialize() {
         res.stats = eng.stats;
-        let (worst_residual, origin) = worst.map_or((None, None), |(n, o)| (Some(n), Some(o)));
+        let (worst_residual, origin) = match f.report.termination {
+            newton::Termination::Singular { col, row } => {
+                let u = eng.unknown_entry(col);
+                let r = eng.static_residual_entry(row);
+                (
+                    Some(format!(
+                        "residual {} / unknown {}",
+                        r.as_ref().map_or("?", |e| e.0.as_str()),
+                        u.as_ref().map_or("?", |e| e.0.as_str())
+                    )),
+                    r.map(|e| e.1).or(u.map(|e| e.1)),
+                )
+            }
+            _ => worst.map_or((None, None), |(n, o)| (Some(n), Some(o))),
+        };
         res.failure = Some(SimFailure {
             t: 0.0,
             step: 0,
@@ -189,11 +203,18 @@ pub fn run(
             }
             Err(rep) => {
                 let (worst_residual, origin) = match rep.termination {
-                    newton::Termination::Singular { col, .. } => eng
-                        .lay
-                        .unknowns
-                        .get(col)
-                        .map_or((None, None), |e| (Some(format!("unknown {}", e.name)), Some(e.origin))),
+                    newton::Termination::Singular { col, row } => {
+                        let u = eng.unknown_entry(col);
+                        let r = eng.residual_entry(row);
+                        (
+                            Some(format!(
+                                "residual {} / unknown {}",
+                                r.as_ref().map_or("?", |e| e.0.as_str()),
+                                u.as_ref().map_or("?", |e| e.0.as_str())
+                            )),
+                            r.map(|e| e.1).or(u.map(|e| e.1)),
+                        )
+                    }
                     _ => eng
                         .residual_entry(rep.worst)
                         .map_or((None, None), |(n, o)| (Some(n), Some(o))),

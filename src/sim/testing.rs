@@ -3,9 +3,9 @@
 //! API; the paper's three reference problems are built here in code.
 
 use crate::model::{
-    End, Fidelity, Find, Initial, Joint, JointId, JointKind, Link, LinkEnd, LinkId, Load,
-    LoadComponent, Mechanism, Piece, Placement, Probe, ProbeKind, Profile, Scheme, SimSettings,
-    SliderAngle, Theory, Expr, Coord,
+    Coord, End, Expr, Fidelity, Find, Initial, Joint, JointId, JointKind, Link, LinkEnd, LinkId,
+    Load, LoadComponent, Mechanism, Piece, Placement, Probe, ProbeKind, Profile, Scheme,
+    SimSettings, SliderAngle, Theory,
 };
 
 /// A link with a rectangular `width × thickness` section of an isotropic
@@ -147,7 +147,11 @@ pub fn cantilever(link: Link) -> Mechanism {
     let mut m = mechanism(
         "cantilever",
         vec![link],
-        vec![joint("base", clamp_at([0.0, 0.0]), vec![end(0, End::Start)])],
+        vec![joint(
+            "base",
+            clamp_at([0.0, 0.0]),
+            vec![end(0, End::Start)],
+        )],
         Vec::new(),
     );
     m.probes.push(Probe {
@@ -235,7 +239,11 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
                 JointKind::GroundRevolute { at: [0.0, 0.0] },
                 vec![end(0, End::Start)],
             ),
-            joint("C", JointKind::Pin, vec![end(0, End::End), end(1, End::Start)]),
+            joint(
+                "C",
+                JointKind::Pin,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
             joint(
                 "S",
                 JointKind::GroundSlider {
@@ -300,8 +308,28 @@ pub fn four_bar(
     let fs = fidelity(stiff, false, true);
     let fc = fidelity(coupler, true, true);
     let crank = table_link("crank", 0.5, 2.1e11, rho, a, i, fs, [0.0, 0.0], 0.0);
-    let coupler = table_link("coupler", 1.0, 2.1e8, rho, a, i, fc, [0.5, 0.0], coupler_angle);
-    let rocker = table_link("rocker", 1.0, 2.1e11, rho, a, i, fs, [0.75, py], rocker_angle);
+    let coupler = table_link(
+        "coupler",
+        1.0,
+        2.1e8,
+        rho,
+        a,
+        i,
+        fc,
+        [0.5, 0.0],
+        coupler_angle,
+    );
+    let rocker = table_link(
+        "rocker",
+        1.0,
+        2.1e11,
+        rho,
+        a,
+        i,
+        fs,
+        [0.75, py],
+        rocker_angle,
+    );
     let torque = pw(vec![
         (0.0, 0.2, lin(0.0, 500.0, 0.0)),
         (0.2, 0.4, Expr::Num(100.0)),
@@ -317,8 +345,16 @@ pub fn four_bar(
                 JointKind::GroundRevolute { at: [0.0, 0.0] },
                 vec![end(0, End::Start)],
             ),
-            joint("B", JointKind::Pin, vec![end(0, End::End), end(1, End::Start)]),
-            joint("P", JointKind::Pin, vec![end(1, End::End), end(2, End::Start)]),
+            joint(
+                "B",
+                JointKind::Pin,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
+            joint(
+                "P",
+                JointKind::Pin,
+                vec![end(1, End::End), end(2, End::Start)],
+            ),
             joint(
                 "D",
                 JointKind::GroundRevolute { at: [1.0, 0.0] },
@@ -349,4 +385,3 @@ pub fn four_bar(
     m.sim = settings(duration, step, scheme, nodes);
     m
 }
-
