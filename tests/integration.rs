@@ -1,3 +1,7 @@
 //! One integration-test binary; each area is a module.
+mod diagnostics;
+mod frontend_props;
 mod mechanisms;
 mod physics;
+mod sparse;
+mod units;

@@ -6,3 +6,4 @@
 pub mod beam;
 pub mod newton;
 pub mod scheme;
+pub mod sparse;
