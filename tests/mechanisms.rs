@@ -1,4 +1,5 @@
 //! Mechanisms: joints, closed chains, the paper's examples (built in code).
+#![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use cmech::model::{
     End, Expr, Func, Initial, JointKind, Link, LinkId, Load, Mechanism, Probe, ProbeKind, Profile,

@@ -1,5 +1,6 @@
 //! Physics oracles for one link: exact static solutions, vibration periods,
 //! convergence orders, energy behaviour, the paper's rod.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use cmech::model::{End, Initial, JointId, Load, Mechanism, Profile, Scheme, Theory};
 use cmech::sim::testing::*;

@@ -29,6 +29,9 @@
 //! (`k L ε_mach`) and accuracy (the stiff source makes RK4's error scale with
 //! `(λ Δu)⁴` instead of `Δu⁴`). Nodes still report absolute `x, y`.
 
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
+
 /// Number of state components.
 pub const NQ: usize = 6;
 /// Index of `ψ` in a [`State`].
@@ -280,7 +283,7 @@ fn solve_shear(psi: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
             lo = x;
         }
         let mut next = x - gx / dg;
-        if !(dg > 0.0) || !(next > lo && next < hi) {
+        if dg.is_nan() || dg <= 0.0 || next.is_nan() || next <= lo || next >= hi {
             next = 0.5 * (lo + hi);
         }
         let step = (next - x).abs();

@@ -14,6 +14,9 @@
 //! Unknowns and residuals are scaled per link (lengths by `L`, forces by
 //! `EI/L²`, moments by `EI/L`) so one tolerance means the same everywhere.
 
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
+
 use crate::model::{
     Coord, End, Initial, JointId, JointKind, LinkEnd, LinkId, Load, LoadComponent, Mechanism,
     Origin, Profile, SliderAngle, Theory,

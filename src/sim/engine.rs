@@ -15,6 +15,9 @@
 //! first step (the pair `(X₀, z̈₀)` stays consistent, so no spurious
 //! constant acceleration error is carried on).
 
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
+
 use super::{Column, SetupError, ShapeFrame, SimStats};
 use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind};
 use crate::numerics::beam::{self, State, H, MOM, PSI, V, X, Y};
@@ -61,6 +64,9 @@ pub struct Engine<'m> {
     /// Unknowns of the last converged step and the one before.
     z: Vec<f64>,
     z_prev: Option<Vec<f64>>,
+    z_prev2: Option<Vec<f64>>,
+    /// The last two accepted steps had the same size.
+    same_steps: bool,
     /// Time of the last converged state.
     pub t: f64,
     /// Energies now.
@@ -91,7 +97,7 @@ impl<'m> Engine<'m> {
     /// Compile `m` and set up the grid.
     pub fn new(m: &'m Mechanism) -> Result<Self, SetupError> {
         let s = &m.sim;
-        if !(s.step.is_finite() && s.step > 0.0) || !(s.duration.is_finite() && s.duration >= 0.0) {
+        if !(s.step.is_finite() && s.step > 0.0 && s.duration.is_finite() && s.duration >= 0.0) {
             return Err(SetupError {
                 message: "the time step and duration must be positive and finite".into(),
                 origins: vec![Origin::Simulate],
@@ -132,6 +138,8 @@ impl<'m> Engine<'m> {
             hist,
             z,
             z_prev: None,
+            z_prev2: None,
+            same_steps: false,
             t: 0.0,
             energy: Energies::default(),
             stats: SimStats::default(),
@@ -578,11 +586,21 @@ impl<'m> Engine<'m> {
         let t1 = self.t + dt;
         self.set_dynamic_forcing();
         let mut z = self.z.clone();
-        if let Some(zp) = &self.z_prev {
-            let w = dt / self.last_dt;
-            for i in 0..z.len() {
-                z[i] = self.z[i] + w * (self.z[i] - zp[i]);
+        let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
+        match (&self.z_prev, &self.z_prev2) {
+            (Some(zp), Some(zq)) if same => {
+                // quadratic extrapolation from three equal steps
+                for i in 0..z.len() {
+                    z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
+                }
             }
+            (Some(zp), _) => {
+                let w = dt / self.last_dt;
+                for i in 0..z.len() {
+                    z[i] = self.z[i] + w * (self.z[i] - zp[i]);
+                }
+            }
+            _ => {}
         }
         let settings = self.settings();
         let mut prob = Problem {
@@ -610,6 +628,8 @@ impl<'m> Engine<'m> {
             return Err(rep);
         }
         // fields are in ws (the accepted point was the last evaluation)
+        self.same_steps = (dt / self.last_dt - 1.0).abs() < 1e-12;
+        self.z_prev2 = self.z_prev.take();
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
         self.last_dt = dt;
         self.update_history();
@@ -858,6 +878,9 @@ impl<'m> Engine<'m> {
     pub fn row(&self) -> Vec<f64> {
         let mut r = Vec::new();
         for p in &self.m.probes {
+            if is_energy_dup(p) {
+                continue;
+            }
             self.probe(&p.kind, &mut r);
         }
         r.extend([
@@ -903,6 +926,9 @@ impl<'m> Engine<'m> {
 pub fn columns(m: &Mechanism) -> Vec<Column> {
     let mut c = Vec::new();
     for p in &m.probes {
+        if is_energy_dup(p) {
+            continue;
+        }
         let units: &[&'static str] = match p.kind {
             ProbeKind::Point { .. } => &["m", "m"],
             ProbeKind::Angle { .. } => &["rad"],
@@ -926,4 +952,10 @@ pub fn columns(m: &Mechanism) -> Vec<Column> {
         });
     }
     c
+}
+
+/// An energy probe named `energy` would repeat the trailing `energy.*`
+/// columns exactly: it adds none.
+fn is_energy_dup(p: &crate::model::Probe) -> bool {
+    p.kind == ProbeKind::Energy && p.name == "energy"
 }

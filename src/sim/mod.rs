@@ -75,7 +75,8 @@ pub struct SimFailure {
 pub struct SimResult {
     /// Columns of [`SimResult::rows`] after `t`: probe components in probe
     /// order, then `energy.kinetic`, `energy.strain`, `energy.work`,
-    /// `energy.dissipated`.
+    /// `energy.dissipated` (an energy probe named `energy` adds no columns
+    /// of its own: they would repeat these).
     pub columns: Vec<Column>,
     /// Recorded times \[s\] (t = 0 first).
     pub times: Vec<f64>,

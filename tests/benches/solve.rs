@@ -1,5 +1,95 @@
-//! Criterion benchmarks (release build).
-use criterion::{criterion_group, criterion_main, Criterion};
-fn noop(_c: &mut Criterion) {}
-criterion_group!(benches, noop);
-criterion_main!(benches);
+//! Criterion benchmarks of whole simulations (release build).
+//!
+//! `cargo bench --bench solve`; numbers and settings in `BENCHMARKS.md`.
+#![allow(clippy::expect_used)]
+
+use cmech::model::{End, JointKind, Scheme, Theory};
+use cmech::sim::testing::*;
+use cmech::sim::{run, RunOptions};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::hint::black_box;
+use std::time::Duration;
+
+const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
+const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+
+fn simulate(m: &cmech::model::Mechanism) -> usize {
+    let r = run(m, &RunOptions::default(), &mut ()).expect("setup");
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    r.rows.len()
+}
+
+/// A chain of `k` steel links clamped end to end along x (2 s would be
+/// long: 0.1 s at 5 ms), for the cost per link.
+fn chain(k: usize) -> cmech::model::Mechanism {
+    let len = 1.0 / k as f64;
+    let links = (0..k)
+        .map(|i| {
+            let mut l = rect_link(
+                &format!("l{i}"),
+                len,
+                200e9,
+                80e9,
+                7850.0,
+                0.0127,
+                0.0032,
+                fidelity(Theory::EulerBernoulli, false, false),
+                [i as f64 * len, 0.0],
+                0.0,
+            );
+            l.nodes = Some(8);
+            l
+        })
+        .collect();
+    let mut joints = vec![joint(
+        "base",
+        clamp_at([0.0, 0.0]),
+        vec![end(0, End::Start)],
+    )];
+    for i in 1..k {
+        joints.push(joint(
+            &format!("j{i}"),
+            JointKind::Clamp,
+            vec![end(i as u32 - 1, End::End), end(i as u32, End::Start)],
+        ));
+    }
+    let mut m = mechanism("chain", links, joints, Vec::new());
+    m.gravity = [0.0, -9.81];
+    m.sim = settings(0.1, 5e-3, GA, 8);
+    m
+}
+
+fn benches(c: &mut Criterion) {
+    let mut g = c.benchmark_group("solve");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    let rod = steel_rod(0.01, 2.0, GA, 40);
+    g.bench_function("steel_rod 2s dt=10ms gen-alpha", |b| {
+        b.iter(|| simulate(black_box(&rod)))
+    });
+    let rod20 = steel_rod(0.01, 2.0, GA, 20);
+    g.bench_function("steel_rod 2s dt=10ms gen-alpha 20 nodes", |b| {
+        b.iter(|| simulate(black_box(&rod20)))
+    });
+    let sc = slider_crank(5e-3, 2.0, TRAP, 40);
+    g.bench_function("slider_crank 2s dt=5ms trapezoidal", |b| {
+        b.iter(|| simulate(black_box(&sc)))
+    });
+    let sc20 = slider_crank(5e-3, 2.0, TRAP, 20);
+    g.bench_function("slider_crank 2s dt=5ms trapezoidal 20 nodes", |b| {
+        b.iter(|| simulate(black_box(&sc20)))
+    });
+    let fb = four_bar(2e-3, 1.5, GA, 20, Theory::Rigid, Theory::EulerBernoulli);
+    g.bench_function("four_bar 1.5s dt=2ms gen-alpha", |b| {
+        b.iter(|| simulate(black_box(&fb)))
+    });
+    for k in [2usize, 8, 32] {
+        let m = chain(k);
+        g.bench_with_input(BenchmarkId::new("clamped chain 0.1s", k), &m, |b, m| {
+            b.iter(|| simulate(black_box(m)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(solve, benches);
+criterion_main!(solve);
