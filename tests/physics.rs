@@ -301,7 +301,7 @@ fn trapezoidal_conserves_energy_small_amplitude() {
 fn generalized_alpha_loss_is_reported_and_bounded() {
     // The paper's rod released from its tip-loaded shape at Δt = 10 ms with
     // ρ∞ = 0.8: the numerical loss E₀ + W − D − (K + V) is positive, grows,
-    // and stays below 3 % of E₀ over 2 s (measured ≈ 1.5 %).
+    // and stays below 3 % of E₀ over 2 s (measured 0.49 %).
     let m = steel_rod(0.01, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.8 }, 40);
     let r = solve(&m);
     let (k, v, w, d) = (

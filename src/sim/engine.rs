@@ -2,21 +2,54 @@
 //! target finding, Newmark/generalized-α steps, energies and probes.
 //!
 //! Stage: sim. Fixed pipeline per step: forcing from history → predictor →
-//! Newton on the shooting problem → field recovery on the grid → history
-//! update → energies → probes.
+//! Newton on the shooting problem → field recovery → history update →
+//! energies → probes.
 //!
-//! Initial accelerations (physics.md trap 1): the history at `t = 0` pairs
-//! each field with the internal force density `X₀` of the `t = 0` fields and
-//! the acceleration `z̈₀ = X₀/ρ + g`. For a shape in static equilibrium
-//! `X₀ = −ρg`, so `z̈₀ = 0` in the interior (and `ψ̈₀ = 0`: the paper's
-//! eq. 14 keeps `EI ψ''/ρI` but drops the balancing shear term). For an
-//! inextensible or rigid link the axial force is a multiplier: its jump at
-//! the release is not represented in `z̈₀`; the scheme absorbs it in the
-//! first step (the pair `(X₀, z̈₀)` stays consistent, so no spurious
-//! constant acceleration error is carried on).
-
-// Index loops over small fixed-size state arrays read like the equations.
-#![allow(clippy::needless_range_loop)]
+//! ## Where the history lives
+//! Every RK4 stage of every interval is an evaluation point with its own
+//! Newmark history of `x, y, ψ` and of the slopes `x', y'` (stages 2 and 3
+//! share `u` but not their state). Storing the history at the stages, rather
+//! than at nodes and Hermite-interpolated midpoints, makes an unchanged
+//! state reproduce itself exactly; with midpoint interpolation the
+//! interpolation error (O(h⁴)) is multiplied by the inertia coefficient
+//! `ρA c ∝ 1/Δt²`, which measured as an energy drift growing like `1/Δt²`
+//! and a loss of temporal convergence at small steps. The stages integrate
+//! the displacement from the scheme's reference position (see
+//! [`crate::numerics::beam`]). Energies use the RK4 weights on the stages.
+//!
+//! ## Initial accelerations (physics.md trap 1)
+//! The history at `t = 0` pairs each field with the internal force density
+//! `X₀` of the `t = 0` fields and `z̈₀ = X₀/ρ + g`. For a shape in static
+//! equilibrium `X₀ = −ρg`, so `z̈₀ = 0` in the interior (and `ψ̈₀ = 0`: the
+//! paper's eq. 14 keeps `EI ψ''/ρI` but drops the balancing shear term).
+//! Ends held at a fixed ground point get `z̈₀ = 0`. For an inextensible or
+//! rigid link the axial force is a multiplier: its jump at the release is not
+//! in `z̈₀`; the scheme absorbs it in the first step (the pair `(X₀, z̈₀)`
+//! stays consistent). A released preload goes from its static value at
+//! `t = 0` to zero at `t = Δt`; its work over that step, `½ P₀·Δr`, is
+//! counted in `energy.work`, the discrete counterpart of the release.
+//!
+//! ## The trapezoidal rule on the paper's rod (physics.md trap 2)
+//! Measured: with `(½, ½)` at Δt = 10 ms the rod runs its first cycle (what
+//! the paper's Fig. 3 shows) with `K + V` within 1.1 % and then a growing
+//! step-to-step oscillation makes Newton fail near t ≈ 0.9 s. The same
+//! happens from a smooth start (tip force ramped as `(1 − cos 4πt)²`) at
+//! large amplitude, with or without shear, rotary inertia or extensibility,
+//! and for any Δt from 1 to 10 ms, while at small amplitude energy is kept
+//! to 1e-7: it is the rule's lack of energy conservation for the
+//! geometrically nonlinear internal forces with stiff (axial, shear)
+//! components it does not damp (Simo & Tarnow 1992; Kuhl & Crisfield 1999),
+//! not the release. The paper's single cycle does not reach it. A little
+//! high-frequency dissipation cures it: generalized-α with ρ∞ ≤ 0.9 runs the
+//! 2 s at 10 ms (loss 0.44–0.49 % of E₀); ρ∞ = 0.95 still fails at 1.2 s.
+//! The trapezoidal rule also shows a weak instability of the space–time
+//! discretisation at small steps (Δt ≤ 2.5 ms for the rod, after ~1000
+//! steps); generalized-α is the robust choice.
+//!
+//! ## Reference
+//! Simo, J. C., Tarnow, N. (1992), ZAMP 43, 757–792.
+//! Kuhl, D., Crisfield, M. A. (1999), IJNME 45, 569–599.
+//! Chung, J., Hulbert, G. M. (1993), J. Appl. Mech. 60, 371–375.
 
 use super::{Column, SetupError, ShapeFrame, SimStats};
 use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind};
