@@ -6,16 +6,18 @@
 //! energies → probes.
 //!
 //! ## Where the history lives
-//! Every RK4 stage of every interval is an evaluation point with its own
-//! Newmark history of `x, y, ψ` and of the slopes `x', y'` (stages 2 and 3
-//! share `u` but not their state). Storing the history at the stages, rather
-//! than at nodes and Hermite-interpolated midpoints, makes an unchanged
-//! state reproduce itself exactly; with midpoint interpolation the
-//! interpolation error (O(h⁴)) is multiplied by the inertia coefficient
-//! `ρA c ∝ 1/Δt²`, which measured as an energy drift growing like `1/Δt²`
-//! and a loss of temporal convergence at small steps. The stages integrate
-//! the displacement from the scheme's reference position (see
-//! [`crate::numerics::beam`]). Energies use the RK4 weights on the stages.
+//! Every RK4 stage of every interval is an evaluation slot with a Newmark
+//! history of `x, y, ψ` and of the slopes `x', y'`. What a slot records is
+//! a [`Recovery`] choice. The default records the node values and the cubic
+//! Hermite midpoint (4th order) shared by stages 2 and 3: stable, with an
+//! energy error from the interpolation error times the inertia
+//! `ρA c ∝ 1/Δt²` that the automatic node count keeps small. Recording each
+//! stage's own state reproduces an unchanged state exactly (energy kept to
+//! 8e-8 where the default gives 6.5e-5), but makes the twin slots at one
+//! `u` independent degrees of freedom whose difference was measured to grow
+//! at small steps — so it is not the default. The stages integrate the
+//! displacement from the scheme's reference position (see
+//! [`crate::numerics::beam`]). Energies use the RK4 weights on the slots.
 //!
 //! ## Initial accelerations (physics.md trap 1)
 //! The history at `t = 0` pairs each field with the internal force density
@@ -58,6 +60,24 @@ use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termin
 use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
 use crate::shooting::{Context, Layout, Problem, Workspace};
 
+/// What the time history records at the RK4 evaluation points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Recovery {
+    /// Each stage's own state: exact reproduction of an unchanged state
+    /// (the trapezoidal rule then keeps a small-amplitude rod's energy to
+    /// 8e-8 at Δt = 5 ms), but stages 2/3 and 4/1 at the same `u` become
+    /// twin degrees of freedom whose difference grows: measured unstable at
+    /// Δt ≤ 2.5 ms (rod, trapezoidal) and ≤ 1 ms (generalized-α 0.9).
+    /// Kept for study; not the default.
+    Stages,
+    /// The node values and the cubic Hermite midpoint (4th order) shared by
+    /// the stages at the same `u` (default): stable; the interpolation
+    /// error, multiplied by the inertia `ρA c ∝ 1/Δt²`, shows as an energy
+    /// error that the automatic node count (`λ·Δu ≤ ¼`) keeps near 1e-4
+    /// (rod, 0.5–5 ms).
+    Hermite,
+}
+
 /// Largest number of step halvings tried after a failed Newton solve.
 pub const MAX_HALVINGS: u32 = 3;
 
@@ -90,6 +110,8 @@ pub struct Engine<'m> {
     dt: f64,
     /// Size of the last accepted (sub)step \[s\].
     last_dt: f64,
+    /// What the history records at the stage slots.
+    pub recovery: Recovery,
     /// Per link, the history of every RK4 stage (`STAGES` per interval).
     hist: Vec<Vec<StageHist>>,
     /// Per link, the history of `x, y` at the nodes (reference positions).
@@ -168,6 +190,7 @@ impl<'m> Engine<'m> {
             params,
             dt: s.step,
             last_dt: s.step,
+            recovery: Recovery::Hermite,
             hist,
             z,
             z_prev: None,
@@ -453,6 +476,35 @@ impl<'m> Engine<'m> {
         (nd.sq[p % beam::STAGES], nd.ss[p % beam::STAGES])
     }
 
+    /// Absolute state and slope at slot `p` as the history records it: the
+    /// stage itself ([`Recovery::Stages`]) or the node / Hermite midpoint
+    /// at the slot's `u` ([`Recovery::Hermite`]). With `r` the slot's
+    /// reference (stage form only).
+    fn slot(&self, lp: usize, p: usize, r: [f64; 2]) -> (State, [f64; 2]) {
+        match self.recovery {
+            Recovery::Stages => {
+                let (mut q, sl) = self.stage(lp, p);
+                q[X] += r[0];
+                q[Y] += r[1];
+                (q, sl)
+            }
+            Recovery::Hermite => {
+                let j = p / beam::STAGES;
+                let nd = |i| self.ws.node(&self.lay, lp, i);
+                match p % beam::STAGES {
+                    0 => (nd(j).q, [nd(j).f[X], nd(j).f[Y]]),
+                    3 => (nd(j + 1).q, [nd(j + 1).f[X], nd(j + 1).f[Y]]),
+                    _ => {
+                        let plan = &self.lay.links[lp];
+                        let q = beam::hermite(nd(j), nd(j + 1), plan.du(), 0.5);
+                        let sl = plan.section.slope(&q).unwrap_or([0.0, 0.0]);
+                        (q, sl)
+                    }
+                }
+            }
+        }
+    }
+
     /// RK4 quadrature weights of the stage slots over a link of length
     /// `len`: `Δs (1, 2, 2, 1)/6` per interval.
     fn stage_weights(&self, lp: usize) -> Vec<f64> {
@@ -474,7 +526,7 @@ impl<'m> Engine<'m> {
             let at = |z: f64, a: f64, x: f64| PointHistory { z, v: 0.0, a, x };
             for p in 0..self.hist[lp].len() {
                 // the initial integration had r = 0: stage states are absolute
-                let (q, sl) = self.stage(lp, p);
+                let (q, sl) = self.slot(lp, p, [0.0, 0.0]);
                 let aa = |k: usize| xa(k) / l.rho_a() + g[k];
                 self.hist[lp][p] = [
                     at(q[X], aa(0), xa(0)),
@@ -686,17 +738,18 @@ impl<'m> Engine<'m> {
             let rot = l.fidelity.rotary_inertia;
             let c = sc.c();
             for p in 0..self.hist[lp].len() {
-                let (q, sl) = self.stage(lp, p);
                 let b = self.ws.forcing[lp].b[p];
                 let h = self.hist[lp][p];
+                let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+                let (q, sl) = self.slot(lp, p, r);
                 let mut nh = h;
                 for kk in 0..2 {
-                    // absolute stage position: reference + displacement
-                    let r = sc.history(&h[kk], g[kk]) / c;
-                    let xi = q[X + kk];
-                    let (v, a) = sc.update(&h[kk], r + xi);
+                    // absolute position; displacement from the reference
+                    let z = q[X + kk];
+                    let xi = z - r[kk];
+                    let (v, a) = sc.update(&h[kk], z);
                     nh[kk] = PointHistory {
-                        z: r + xi,
+                        z,
                         v,
                         a,
                         x: k[0] * xi - b[kk],
@@ -788,7 +841,7 @@ impl<'m> Engine<'m> {
             }
             let w = self.stage_weights(lp);
             for (p, wp) in w.iter().enumerate() {
-                let (q, _) = self.stage(lp, p);
+                let (q, _) = self.slot(lp, p, [0.0, 0.0]);
                 let mut d = q[MOM] * q[MOM] / plan.section.ei;
                 if let Ok(st) = plan.section.strain(q[PSI], q[H], q[V]) {
                     if let Some(kga) = plan.section.kga {
