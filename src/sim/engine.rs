@@ -53,6 +53,9 @@
 //! Kuhl, D., Crisfield, M. A. (1999), IJNME 45, 569–599.
 //! Chung, J., Hulbert, G. M. (1993), J. Appl. Mech. 60, 371–375.
 
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
+
 use super::{Column, SetupError, ShapeFrame, SimStats};
 use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind};
 use crate::numerics::beam::{self, State, H, MOM, PSI, V, X, Y};
