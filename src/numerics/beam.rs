@@ -106,6 +106,10 @@ pub struct Strain {
     pub dgamma: [f64; 3],
     /// `∂ε/∂(ψ, h, v)` (total, through `γ` too).
     pub deps: [f64; 3],
+    /// `sin θ`, `θ = ψ + γ`.
+    pub sin_t: f64,
+    /// `cos θ`.
+    pub cos_t: f64,
 }
 
 /// Largest `|F|/κGA` (and `|F|/EA`) accepted before the shear relation is
@@ -117,14 +121,17 @@ impl Section {
     /// (implicit function theorem on `κGA γ = (1+ε(θ)) Q(θ)`).
     pub fn strain(&self, psi: f64, h: f64, v: f64) -> Result<Strain, BeamError> {
         if self.rigid {
+            let (sin_t, cos_t) = psi.sin_cos();
             return Ok(Strain {
                 gamma: 0.0,
                 eps: 0.0,
                 dgamma: [0.0; 3],
                 deps: [0.0; 3],
+                sin_t,
+                cos_t,
             });
         }
-        let f = h.hypot(v);
+        let f = (h * h + v * v).sqrt();
         if !f.is_finite() || !psi.is_finite() {
             return Err(BeamError::NonFinite);
         }
@@ -150,6 +157,8 @@ impl Section {
                     eps: n * inv_ea,
                     dgamma: [0.0; 3],
                     deps: [q * inv_ea, c * inv_ea, s * inv_ea],
+                    sin_t: s,
+                    cos_t: c,
                 })
             }
             Some(kga) => {
@@ -159,8 +168,10 @@ impl Section {
                         stiffness: kga,
                     });
                 }
-                let gamma = solve_shear(psi, h, v, kga, inv_ea, f);
-                let (s, c) = (psi + gamma).sin_cos();
+                let (s0, c0) = psi.sin_cos();
+                let gamma = solve_shear(s0, c0, h, v, kga, inv_ea, f);
+                let (sg, cg) = small_sin_cos(gamma);
+                let (s, c) = (s0 * cg + c0 * sg, c0 * cg - s0 * sg);
                 let n = h * c + v * s;
                 let q = v * c - h * s;
                 let e = 1.0 + n * inv_ea;
@@ -180,6 +191,8 @@ impl Section {
                     eps: n * inv_ea,
                     dgamma,
                     deps,
+                    sin_t: s,
+                    cos_t: c,
                 })
             }
         }
@@ -194,8 +207,7 @@ impl Section {
 
     fn rhs_with(&self, q: &State, k: [f64; 2], b: Pt, st: &Strain) -> State {
         let l = self.length;
-        let th = q[PSI] + st.gamma;
-        let (s, c) = th.sin_cos();
+        let (s, c) = (st.sin_t, st.cos_t);
         let e1 = 1.0 + st.eps;
         let qq = q[V] * c - q[H] * s;
         [
@@ -215,7 +227,7 @@ impl Section {
     /// Tangent `(x', y') = L(1+ε)(cos θ, sin θ)` of the centre line in `u`.
     pub fn slope(&self, q: &State) -> Result<[f64; 2], BeamError> {
         let st = self.strain(q[PSI], q[H], q[V])?;
-        let (s, c) = (q[PSI] + st.gamma).sin_cos();
+        let (s, c) = (st.sin_t, st.cos_t);
         let l = self.length * (1.0 + st.eps);
         Ok([l * c, l * s])
     }
@@ -232,8 +244,7 @@ impl Section {
         let st = self.strain(q[PSI], q[H], q[V])?;
         let f = self.rhs_with(q, k, b, &st);
         let l = self.length;
-        let th = q[PSI] + st.gamma;
-        let (s, c) = th.sin_cos();
+        let (s, c) = (st.sin_t, st.cos_t);
         let e1 = 1.0 + st.eps;
         let n = q[H] * c + q[V] * s;
         let qq = q[V] * c - q[H] * s;
@@ -257,13 +268,15 @@ impl Section {
 
 /// Root of `κGA γ − (1 + N(θ)/EA) Q(θ) = 0`, `θ = ψ + γ`, by Newton
 /// safeguarded with bisection inside the bracket `|γ| ≤ (1+|F|/EA)|F|/κGA`.
-fn solve_shear(psi: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
+fn solve_shear(s0: f64, c0: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
     let bound = (1.0 + f * inv_ea) * f / kga;
     if bound == 0.0 {
         return 0.0;
     }
+    // sin/cos of ψ + γ from those of ψ (one trig call per point)
     let g = |gamma: f64| {
-        let (s, c) = (psi + gamma).sin_cos();
+        let (sg, cg) = small_sin_cos(gamma);
+        let (s, c) = (s0 * cg + c0 * sg, c0 * cg - s0 * sg);
         let n = h * c + v * s;
         let q = v * c - h * s;
         let e = 1.0 + n * inv_ea;
@@ -287,12 +300,30 @@ fn solve_shear(psi: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
             next = 0.5 * (lo + hi);
         }
         let step = (next - x).abs();
+        let newton = next != 0.5 * (lo + hi);
         x = next;
-        if step <= 1e-16 * (bound + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * bound {
+        // a Newton step this small leaves an error ~ step²/bound (quadratic
+        // convergence, g'' ~ g'/bound): below roundoff, stop without another
+        // evaluation
+        if (newton && step <= 1e-8 * bound) || hi - lo <= 4.0 * f64::EPSILON * bound {
             break;
         }
     }
     x
+}
+
+/// `(sin γ, cos γ)`, by Taylor series for the small shear angles of
+/// practice (|γ| < 1e-2: truncation below 1e-18), else the library call.
+fn small_sin_cos(g: f64) -> (f64, f64) {
+    if g.abs() < 1e-2 {
+        let g2 = g * g;
+        (
+            g * (1.0 - g2 / 6.0 * (1.0 - g2 / 20.0 * (1.0 - g2 / 42.0))),
+            1.0 - g2 / 2.0 * (1.0 - g2 / 12.0 * (1.0 - g2 / 30.0)),
+        )
+    } else {
+        g.sin_cos()
+    }
 }
 
 /// Source terms at one RK4 stage: `(b_x, b_y, b_ψ, r'_x, r'_y)` (force
