@@ -429,3 +429,44 @@ fn redundant_axial_constraint_is_reported_as_singular() {
     assert!(f.reason.contains("singular"), "{}", f.reason);
     assert!(f.worst_residual.is_some() && f.origin.is_some());
 }
+
+#[test]
+fn failure_keeps_rows_and_names_the_link() {
+    // The trapezoidal rule on the paper's four-bar at 5 ms fails at the
+    // coupler's snap-through (t ≈ 0.36 s): the rows so far are returned
+    // with the time, the step and the declaration involved.
+    let m = four_bar(5e-3, 1.5, TRAP, 20, Theory::Rigid, Theory::EulerBernoulli);
+    let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
+    let f = r.failure.expect("expected to fail");
+    assert!(f.t > 0.3 && f.t < 0.5, "{}", f.t);
+    assert_eq!(r.rows.len(), f.step);
+    assert!(f.origin.is_some(), "{f:?}");
+    assert!(!f.hint.is_empty());
+}
+
+#[test]
+fn shapes_and_interruption() {
+    struct StopAt(usize);
+    impl cmech::sim::Observer for StopAt {
+        fn on_step(&mut self, step: usize, _: usize, _: f64) -> std::ops::ControlFlow<()> {
+            if step >= self.0 {
+                std::ops::ControlFlow::Break(())
+            } else {
+                std::ops::ControlFlow::Continue(())
+            }
+        }
+    }
+    let m = slider_crank(5e-3, 0.5, GA, 10);
+    let opts = RunOptions {
+        shapes_every: Some(10),
+    };
+    let r = run(&m, &opts, &mut StopAt(25)).unwrap();
+    assert!(r.interrupted && r.failure.is_none());
+    assert_eq!(r.rows.len(), 26);
+    // t = 0, steps 10 and 20
+    assert_eq!(r.shapes.len(), 3);
+    assert_eq!(r.shapes[0].links.len(), 2);
+    let tip = r.shapes[1].links[1].last().unwrap();
+    let slider = series(&r, "slider.x")[10];
+    assert!((tip[0] - slider).abs() < 1e-12);
+}

@@ -161,6 +161,7 @@ pub fn run(
                     r.map(|e| e.1).or(u.map(|e| e.1)),
                 )
             }
+            newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
             _ => worst.map_or((None, None), |(n, o)| (Some(n), Some(o))),
         };
         res.failure = Some(SimFailure {
@@ -216,6 +217,7 @@ pub fn run(
                             r.map(|e| e.1).or(u.map(|e| e.1)),
                         )
                     }
+                    newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
                     _ => eng
                         .residual_entry(rep.worst)
                         .map_or((None, None), |(n, o)| (Some(n), Some(o))),
@@ -236,6 +238,16 @@ pub fn run(
     }
     res.stats = eng.stats;
     Ok(res)
+}
+
+/// The link named in an evaluation error (``link `name`: …``).
+fn link_origin(mech: &crate::model::Mechanism, msg: &str) -> Option<Origin> {
+    let rest = msg.strip_prefix("link `")?;
+    let name = &rest[..rest.find('`')?];
+    mech.links
+        .iter()
+        .position(|l| l.name == name)
+        .map(|i| Origin::Link(crate::model::LinkId(i as u32)))
 }
 
 fn describe(t: &newton::Termination) -> String {
