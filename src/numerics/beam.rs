@@ -296,11 +296,12 @@ fn solve_shear(s0: f64, c0: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) 
             lo = x;
         }
         let mut next = x - gx / dg;
+        let mut newton = true;
         if dg.is_nan() || dg <= 0.0 || next.is_nan() || next <= lo || next >= hi {
             next = 0.5 * (lo + hi);
+            newton = false;
         }
         let step = (next - x).abs();
-        let newton = next != 0.5 * (lo + hi);
         x = next;
         // a Newton step this small leaves an error ~ step²/bound (quadratic
         // convergence, g'' ~ g'/bound): below roundoff, stop without another
