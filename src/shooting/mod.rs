@@ -158,8 +158,11 @@ fn end_name(m: &Mechanism, e: LinkEnd) -> String {
     }
 }
 
-/// Default growth bound per segment: measured (see `BENCHMARKS.md`), at
-/// λ·Δu ≈ 6 single shooting still gives ~1e-12 relative residual accuracy.
+/// Default growth bound per segment. Measured on the paper's rod at
+/// Δt = 1e-4 s (λ ≈ 72 over the link, gen-α 0.8, 0.02 s): 6 segments
+/// (λ ≈ 12 each) fail in the first step, 8 (≈ 9) run with up to 8 Newton
+/// iterations, 13 (≈ 5.5, the default) and 19 (≈ 3.8) with 7–9; 6 keeps a
+/// margin.
 pub const LAMBDA_MAX: f64 = 6.0;
 
 /// RK4 intervals per unit of `λ` when the node count is chosen
