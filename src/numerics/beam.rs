@@ -112,9 +112,12 @@ pub struct Strain {
     pub cos_t: f64,
 }
 
-/// Largest `|F|/κGA` (and `|F|/EA`) accepted before the shear relation is
-/// declared overloaded.
+/// Largest `|F|/EA` accepted (80 % axial strain: far outside the model).
 const OVERLOAD: f64 = 0.8;
+
+/// Smallest accepted lower bound of `∂g/∂γ` of the shear relation, as a
+/// fraction of `κGA` (uniqueness of the root).
+const SHEAR_MARGIN: f64 = 0.05;
 
 impl Section {
     /// Shear angle and axial strain from `(ψ, h, v)`, with their derivatives
@@ -162,7 +165,11 @@ impl Section {
                 })
             }
             Some(kga) => {
-                if f > OVERLOAD * kga {
+                // g'(γ) = κGA − Q²/EA + (1+N/EA) N ≥ κGA − F²/EA − (1+F/EA) F:
+                // the root is unique while this bound stays positive; stop
+                // when it falls below 5 % of κGA (|F| → κGA)
+                let margin = kga - f * f * inv_ea - (1.0 + f * inv_ea) * f;
+                if margin < SHEAR_MARGIN * kga {
                     return Err(BeamError::Overload {
                         force: f,
                         stiffness: kga,
@@ -568,7 +575,7 @@ mod tests {
     fn overload_is_reported() {
         let sec = timo();
         assert!(matches!(
-            sec.strain(0.0, 0.0, 70.0),
+            sec.strain(0.0, 0.0, 77.0),
             Err(BeamError::Overload { .. })
         ));
     }

@@ -288,9 +288,9 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
 
 /// The paper's four-bar (Table 5) in the configuration of `docs/physics.md`;
 /// `stiff` is the theory of the steel crank and rocker, `coupler` that of
-/// the soft, extensible coupler. (With `Timoshenko` the coupler's shear
-/// stiffness κGA ≈ 9e4 N is overloaded, |F| > 0.8 κGA, near t ≈ 1.08 s:
-/// use `EulerBernoulli` for the full 1.5 s.)
+/// the soft, extensible coupler. The coupler snaps through near
+/// t ≈ 0.35 s: steps of 5 ms do not resolve it (every scheme fails there),
+/// 2 ms do with generalized-α.
 pub fn four_bar(
     step: f64,
     duration: f64,
