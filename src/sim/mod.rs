@@ -1,6 +1,6 @@
 //! The time loop and what it returns.
 //!
-//! Stage: sim. Takes a checked [`Mechanism`], compiles it with
+//! Stage: sim. Takes a checked [`crate::model::Mechanism`], compiles it with
 //! [`crate::shooting`], finds the initial state (straight, or static with
 //! load continuation and target finding), then steps in time. Returns data
 //! only; writers live in `output`, progress in the binary.
@@ -30,7 +30,7 @@ pub struct Column {
 pub struct ShapeFrame {
     /// Time \[s\].
     pub t: f64,
-    /// Per link (in [`Mechanism::links`] order), points `(x, y)` \[m\] from
+    /// Per link (in [`crate::model::Mechanism::links`] order), points `(x, y)` \[m\] from
     /// start to end.
     pub links: Vec<Vec<[f64; 2]>>,
 }
