@@ -3,5 +3,6 @@ mod diagnostics;
 mod frontend_props;
 mod mechanisms;
 mod physics;
+mod readme;
 mod sparse;
 mod units;
