@@ -23,7 +23,11 @@ fn readme_tour_checks_clean_and_matches_the_paper_table_4() {
     // Table 4: A = 7.854e-5 m², I = 4.909e-10 m⁴ (d = 10 mm circle).
     for l in &m.links {
         assert!((l.area / 7.854e-5 - 1.0).abs() < 1e-4, "A = {}", l.area);
-        assert!((l.second_moment / 4.909e-10 - 1.0).abs() < 1e-4, "I = {}", l.second_moment);
+        assert!(
+            (l.second_moment / 4.909e-10 - 1.0).abs() < 1e-4,
+            "I = {}",
+            l.second_moment
+        );
     }
     // M(t) at t = 0.25 s is 0.02·0.25 = 0.005 N·m.
     let torque = m
