@@ -11,6 +11,10 @@ pub(crate) mod compile;
 pub(crate) mod run;
 pub(crate) mod study;
 
+/// Loads material libraries relative to the `.mech` file (shared by the
+/// subcommands).
+pub(crate) use check::FsLoader;
+
 /// Compiler and simulator for planar mechanisms with highly compliant links.
 #[derive(Debug, Parser)]
 #[command(name = "cmech", version, about, long_about = None)]
