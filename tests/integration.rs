@@ -1,4 +1,5 @@
 //! One integration-test binary; each area is a module.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 mod diagnostics;
 mod frontend_props;
 mod mechanisms;
