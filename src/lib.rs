@@ -17,6 +17,7 @@ pub mod diag;
 pub mod model;
 pub mod numerics;
 pub mod output;
+pub mod shooting;
 pub mod sim;
 pub mod source;
 pub mod syntax;

@@ -1,5 +1,9 @@
 //! One integration-test binary; each area is a module.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 mod diagnostics;
 mod frontend_props;
+mod mechanisms;
+mod physics;
+mod readme;
 mod sparse;
 mod units;

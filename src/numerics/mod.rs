@@ -3,5 +3,7 @@
 //! Stage: numerics. Imports only `crate::model` (for plain parameter types),
 //! nalgebra and thiserror.
 
+pub mod beam;
+pub mod newton;
 pub mod scheme;
 pub mod sparse;

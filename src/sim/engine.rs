@@ -1,0 +1,1050 @@
+//! The stepper: history on the grid, statics with load continuation and
+//! target finding, Newmark/generalized-α steps, energies and probes.
+//!
+//! Stage: sim. Fixed pipeline per step: forcing from history → predictor →
+//! Newton on the shooting problem → field recovery → history update →
+//! energies → probes.
+//!
+//! ## Where the history lives
+//! Every RK4 stage of every interval is an evaluation slot with a Newmark
+//! history of `x, y, ψ` and of the slopes `x', y'`. What a slot records is
+//! a [`Recovery`] choice. The default records the node values and the cubic
+//! Hermite midpoint (4th order) shared by stages 2 and 3: stable, with an
+//! energy error from the interpolation error times the inertia
+//! `ρA c ∝ 1/Δt²` that the automatic node count keeps small. Recording each
+//! stage's own state reproduces an unchanged state exactly (energy kept to
+//! 8e-8 where the default gives 6.5e-5), but makes the twin slots at one
+//! `u` independent degrees of freedom whose difference was measured to grow
+//! at small steps — so it is not the default. The stages integrate the
+//! displacement from the scheme's reference position (see
+//! [`crate::numerics::beam`]). Energies use the RK4 weights on the slots.
+//!
+//! ## Initial accelerations (physics.md trap 1)
+//! The history at `t = 0` pairs each field with the internal force density
+//! `X₀` of the `t = 0` fields and `z̈₀ = X₀/ρ + g`. For a shape in static
+//! equilibrium `X₀ = −ρg`, so `z̈₀ = 0` in the interior (and `ψ̈₀ = 0`: the
+//! paper's eq. 14 keeps `EI ψ''/ρI` but drops the balancing shear term).
+//! Ends held at a fixed ground point get `z̈₀ = 0`. For an inextensible or
+//! rigid link the axial force is a multiplier: its jump at the release is not
+//! in `z̈₀`; the scheme absorbs it in the first step (the pair `(X₀, z̈₀)`
+//! stays consistent). A released preload goes from its static value at
+//! `t = 0` to zero at `t = Δt`; its work over that step, `½ P₀·Δr`, is
+//! counted in `energy.work`, the discrete counterpart of the release.
+//!
+//! ## The trapezoidal rule on the paper's rod (physics.md trap 2)
+//! Measured: with `(½, ½)` at Δt = 10 ms the rod runs its first cycle (what
+//! the paper's Fig. 3 shows) with `K + V` within 1.1 % and then a growing
+//! step-to-step oscillation makes Newton fail near t ≈ 0.9 s. The same
+//! happens from a smooth start (tip force ramped as `(1 − cos 4πt)²`) at
+//! large amplitude, with or without shear, rotary inertia or extensibility,
+//! and for any Δt from 1 to 10 ms, while at small amplitude energy is kept
+//! to 1e-7: it is the rule's lack of energy conservation for the
+//! geometrically nonlinear internal forces with stiff (axial, shear)
+//! components it does not damp (Simo & Tarnow 1992; Kuhl & Crisfield 1999),
+//! not the release. The paper's single cycle does not reach it. A little
+//! high-frequency dissipation cures it: generalized-α with ρ∞ ≤ 0.9 runs the
+//! 2 s at 10 ms (loss 0.44–0.49 % of E₀); ρ∞ = 0.95 still fails at 1.2 s.
+//! The trapezoidal rule also shows a weak instability of the space–time
+//! discretisation at small steps (Δt ≤ 2.5 ms for the rod, after ~1000
+//! steps); generalized-α is the robust choice.
+//!
+//! ## Reference
+//! Simo, J. C., Tarnow, N. (1992), ZAMP 43, 757–792.
+//! Kuhl, D., Crisfield, M. A. (1999), IJNME 45, 569–599.
+//! Chung, J., Hulbert, G. M. (1993), J. Appl. Mech. 60, 371–375.
+
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
+
+use super::{Column, SetupError, ShapeFrame, SimStats};
+use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind};
+use crate::numerics::beam::{self, State, H, MOM, PSI, V, X, Y};
+use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termination};
+use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
+use crate::shooting::{Context, Layout, Problem, Workspace};
+
+/// What the time history records at the RK4 evaluation points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Recovery {
+    /// Each stage's own state: exact reproduction of an unchanged state
+    /// (the trapezoidal rule then keeps a small-amplitude rod's energy to
+    /// 8e-8 at Δt = 5 ms), but stages 2/3 and 4/1 at the same `u` become
+    /// twin degrees of freedom whose difference grows: measured unstable at
+    /// Δt ≤ 2.5 ms (rod, trapezoidal) and ≤ 1 ms (generalized-α 0.9).
+    /// Kept for study; not the default.
+    Stages,
+    /// The node values and the cubic Hermite midpoint (4th order) shared by
+    /// the stages at the same `u` (default): stable; the interpolation
+    /// error, multiplied by the inertia `ρA c ∝ 1/Δt²`, shows as an energy
+    /// error that the automatic node count (`λ·Δu ≤ ¼`) keeps near 1e-4
+    /// (rod, 0.5–5 ms).
+    Hermite,
+}
+
+/// Largest number of step halvings tried after a failed Newton solve.
+pub const MAX_HALVINGS: u32 = 3;
+
+/// History at one RK4 stage of one link: `x, y, ψ, x', y'`.
+type StageHist = [PointHistory; 5];
+
+/// Energies at one time \[J\].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Energies {
+    /// Kinetic (translational + rotational).
+    pub kinetic: f64,
+    /// Strain (bending + shear + axial).
+    pub strain: f64,
+    /// Work of the applied loads and gravity since t = 0.
+    pub work: f64,
+    /// Loss to mass-proportional damping since t = 0.
+    pub dissipated: f64,
+}
+
+/// The stepper state.
+#[derive(Debug)]
+pub struct Engine<'m> {
+    m: &'m Mechanism,
+    /// The dynamic layout.
+    pub lay: Layout,
+    ws: Workspace,
+    pattern: Vec<(usize, usize)>,
+    lin: Linear,
+    params: SchemeParams,
+    dt: f64,
+    /// Size of the last accepted (sub)step \[s\].
+    last_dt: f64,
+    /// What the history records at the stage slots.
+    pub recovery: Recovery,
+    /// Per link, the history of every RK4 stage (`STAGES` per interval).
+    hist: Vec<Vec<StageHist>>,
+    /// Per link, the history of `x, y` at the nodes (reference positions).
+    nhist: Vec<Vec<[PointHistory; 2]>>,
+    /// Unknowns of the last converged step and the one before.
+    z: Vec<f64>,
+    z_prev: Option<Vec<f64>>,
+    z_prev2: Option<Vec<f64>>,
+    /// The last two accepted steps had the same size.
+    same_steps: bool,
+    /// Time of the last converged state.
+    pub t: f64,
+    /// Energies now.
+    pub energy: Energies,
+    /// Counters.
+    pub stats: SimStats,
+    /// Found load of the initial target search.
+    pub found_load: Option<f64>,
+    /// Load-end positions/angles at the last step (for work).
+    load_pos: Vec<[f64; 3]>,
+    /// Ground-clamp end moments and angles at the last step.
+    clamp_state: Vec<(usize, LinkEnd, f64, f64)>,
+    dissipation_rate: f64,
+    /// Released preload: per load, (force or torque values, positions at 0).
+    released: Vec<(Load, [f64; 3], [f64; 3])>,
+}
+
+/// A failed solve (static or dynamic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveFailure {
+    /// Newton's report.
+    pub report: NewtonReport,
+    /// Load factor reached (statics).
+    pub lambda: Option<f64>,
+}
+
+impl<'m> Engine<'m> {
+    /// Compile `m` and set up the grid.
+    pub fn new(m: &'m Mechanism) -> Result<Self, SetupError> {
+        let s = &m.sim;
+        if !(s.step.is_finite() && s.step > 0.0 && s.duration.is_finite() && s.duration >= 0.0) {
+            return Err(SetupError {
+                message: "the time step and duration must be positive and finite".into(),
+                origins: vec![Origin::Simulate],
+                hint: "set `step` and `duration` in the `simulate` block".into(),
+            });
+        }
+        let params = SchemeParams::from_scheme(&s.scheme);
+        let c = params.step(s.step, 0.0).c();
+        let lay = Layout::new(m, c, false).map_err(|e| SetupError {
+            message: e.message,
+            origins: e.origins,
+            hint: "check that every link end is held or free as intended".into(),
+        })?;
+        let ws = Workspace::new(&lay);
+        let pattern = lay.pattern();
+        let lin = Linear::new(lay.dim(), &pattern);
+        let hist = lay
+            .links
+            .iter()
+            .map(|p| vec![[PointHistory::default(); 5]; beam::STAGES * p.intervals()])
+            .collect();
+        let z = lay.straight(m);
+        let nhist = lay
+            .links
+            .iter()
+            .map(|p| vec![[PointHistory::default(); 2]; p.intervals() + 1])
+            .collect();
+        Ok(Engine {
+            nhist,
+            m,
+            lay,
+            ws,
+            pattern,
+            lin,
+            params,
+            dt: s.step,
+            last_dt: s.step,
+            recovery: Recovery::Hermite,
+            hist,
+            z,
+            z_prev: None,
+            z_prev2: None,
+            same_steps: false,
+            t: 0.0,
+            energy: Energies::default(),
+            stats: SimStats::default(),
+            found_load: None,
+            load_pos: Vec::new(),
+            clamp_state: Vec::new(),
+            dissipation_rate: 0.0,
+            released: Vec::new(),
+        })
+    }
+
+    fn settings(&self) -> NewtonSettings {
+        // Roundoff floor of the scaled residual: the inertia terms k·ξ
+        // (k = ρA c ∝ λ⁴) amplify the last bits of the states.
+        let c = self.params.step(self.dt, 0.0).c();
+        let lam = self
+            .m
+            .links
+            .iter()
+            .map(|l| crate::shooting::growth(l, c))
+            .fold(1.0f64, f64::max);
+        NewtonSettings {
+            tol: self.m.sim.newton_tol,
+            max_iterations: self.m.sim.max_iterations as usize,
+            floor: (64.0 * f64::EPSILON * lam.powi(4)).max(self.m.sim.newton_tol),
+        }
+    }
+
+    fn count(&mut self, rep: &NewtonReport) {
+        self.stats.newton_iterations += rep.iterations;
+        self.stats.residual_evaluations += rep.evaluations;
+    }
+
+    /// Name and origin of residual `i` of the dynamic layout.
+    pub fn residual_entry(&self, i: usize) -> Option<(String, Origin)> {
+        self.lay
+            .residuals
+            .get(i)
+            .map(|e| (e.name.clone(), e.origin))
+    }
+
+    /// Name and origin of unknown `i` (the static layout's extra unknown
+    /// is the found load).
+    pub fn unknown_entry(&self, i: usize) -> Option<(String, Origin)> {
+        match self.lay.unknowns.get(i) {
+            Some(e) => Some((e.name.clone(), e.origin)),
+            None => Some(("initial: found load".into(), Origin::Initial)),
+        }
+    }
+
+    /// Name and origin of residual `i` of the static layout (the dynamic
+    /// one plus the target).
+    pub fn static_residual_entry(&self, i: usize) -> Option<(String, Origin)> {
+        self.residual_entry(i)
+            .or_else(|| Some(("initial: target".into(), Origin::Initial)))
+    }
+
+    /// Solve the initial state (straight, or static equilibrium), set the
+    /// history and the energies.
+    pub fn initialize(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
+        if let Initial::Static { .. } = self.m.initial {
+            self.statics()?;
+        } else {
+            // the assembled configuration; check it satisfies the joints
+            let ctx = Context {
+                t: 0.0,
+                lambda: Some(0.0),
+            };
+            let (lay, mut ws) = (self.lay.clone(), Workspace::new(&self.lay));
+            self.set_static_forcing(&lay, &mut ws, 0.0);
+            let mut prob = Problem {
+                lay: &lay,
+                ws: &mut ws,
+                ctx,
+                evaluations: 0,
+            };
+            let mut z = self.z.clone();
+            let settings = self.settings();
+            let rep = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
+            self.count(&rep);
+            if rep.termination != Termination::Converged {
+                let e = lay
+                    .residuals
+                    .get(rep.worst)
+                    .map(|e| (e.name.clone(), e.origin));
+                return Err((
+                    SolveFailure {
+                        report: rep,
+                        lambda: None,
+                    },
+                    e,
+                ));
+            }
+            self.z = z;
+            self.ws = ws;
+        }
+        self.init_history();
+        Ok(())
+    }
+
+    fn set_static_forcing(&self, lay: &Layout, ws: &mut Workspace, lambda: f64) {
+        static_forcing(self.m, lay, ws, lambda);
+    }
+}
+
+fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) {
+    {
+        let g = m.gravity;
+        for (lp, p) in lay.links.iter().enumerate() {
+            let l = &m.links[p.link.index()];
+            let f = &mut ws.forcing[lp];
+            f.k = [0.0, 0.0];
+            for b in f.b.iter_mut() {
+                *b = [
+                    l.rho_a() * g[0] * lambda,
+                    l.rho_a() * g[1] * lambda,
+                    0.0,
+                    0.0,
+                    0.0,
+                ];
+            }
+            for r in f.r.iter_mut() {
+                *r = [0.0, 0.0];
+            }
+        }
+    }
+}
+
+impl<'m> Engine<'m> {
+    fn statics(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
+        let c = self.params.step(self.dt, 0.0).c();
+        let slay = match Layout::new(self.m, c, true) {
+            Ok(l) => l,
+            Err(e) => {
+                return Err((
+                    SolveFailure {
+                        report: NewtonReport {
+                            iterations: 0,
+                            residual_norm: f64::NAN,
+                            worst: 0,
+                            evaluations: 0,
+                            termination: Termination::EvalFailed(e.message),
+                        },
+                        lambda: Some(0.0),
+                    },
+                    None,
+                ))
+            }
+        };
+        let mut ws = Workspace::new(&slay);
+        let pattern = slay.pattern();
+        let mut lin = Linear::new(slay.dim(), &pattern);
+        let mut z0 = slay.straight(self.m);
+        let mut found_first = None;
+        if slay.has_found {
+            if let Initial::Static {
+                loads,
+                find: Some(f),
+            } = &self.m.initial
+            {
+                let v = match (loads.get(f.load), f.component) {
+                    (Some(Load::Force { fx, .. }), crate::model::LoadComponent::Fx) => fx.eval(0.0),
+                    (Some(Load::Force { fy, .. }), crate::model::LoadComponent::Fy) => fy.eval(0.0),
+                    (Some(Load::Torque { value, .. }), _) => value.eval(0.0),
+                    _ => 0.0,
+                };
+                let n = slay.dim();
+                found_first = Some(v / slay.unknowns[n - 1].scale);
+                z0[n - 1] = 0.0;
+            }
+        }
+        let settings = self.settings();
+        // λ = 0 must hold for the assembled shape
+        let mut lam = 0.0;
+        let mut z = z0.clone();
+        let mut hist: Vec<(f64, Vec<f64>)> = Vec::new();
+        let mut dl: f64 = 1.0;
+        let mut first = true;
+        loop {
+            let target = if first { 0.0 } else { (lam + dl).min(1.0) };
+            let mut guess = z.clone();
+            if hist.len() >= 2 {
+                let (l1, z1) = &hist[hist.len() - 1];
+                let (l0, z0) = &hist[hist.len() - 2];
+                let w = (target - l1) / (l1 - l0);
+                for i in 0..guess.len() {
+                    guess[i] = z1[i] + w * (z1[i] - z0[i]);
+                }
+            } else if !first {
+                if let (Some(v), true) = (found_first, hist.len() == 1) {
+                    let n = guess.len();
+                    guess[n - 1] = v * target;
+                }
+            }
+            self.set_static_forcing(&slay, &mut ws, target);
+            let mut prob = Problem {
+                lay: &slay,
+                ws: &mut ws,
+                ctx: Context {
+                    t: 0.0,
+                    lambda: Some(target),
+                },
+                evaluations: 0,
+            };
+            let rep = newton::solve(&mut prob, &mut lin, &pattern, &mut guess, &settings);
+            self.count(&rep);
+            if rep.termination == Termination::Converged {
+                lam = target;
+                z = guess;
+                hist.push((lam, z.clone()));
+                if first {
+                    first = false;
+                    continue;
+                }
+                if lam >= 1.0 {
+                    break;
+                }
+                dl = (dl * 2.0).min(1.0);
+            } else {
+                if first
+                    || dl < 1e-4
+                    || matches!(rep.termination, Termination::Singular { .. }) && dl < 1e-2
+                {
+                    let e = slay
+                        .residuals
+                        .get(rep.worst)
+                        .map(|e| (e.name.clone(), e.origin));
+                    return Err((
+                        SolveFailure {
+                            report: rep,
+                            lambda: Some(lam),
+                        },
+                        e,
+                    ));
+                }
+                dl *= 0.25;
+            }
+        }
+        // integrate once more at λ = 1 to fill the dynamic workspace
+        if slay.has_found {
+            let n = slay.dim();
+            self.found_load = Some(z[n - 1] * slay.unknowns[n - 1].scale);
+        }
+        let nd = self.lay.dim();
+        self.z = z[..nd].to_vec();
+        static_forcing(self.m, &self.lay, &mut self.ws, 1.0);
+        let mut prob = Problem {
+            lay: &self.lay,
+            ws: &mut self.ws,
+            ctx: Context {
+                t: 0.0,
+                lambda: Some(1.0),
+            },
+            evaluations: 0,
+        };
+        prob.integrate(&self.z, false).map_err(|e| {
+            (
+                SolveFailure {
+                    report: NewtonReport {
+                        iterations: 0,
+                        residual_norm: f64::NAN,
+                        worst: 0,
+                        evaluations: 0,
+                        termination: Termination::EvalFailed(e.error.to_string()),
+                    },
+                    lambda: Some(1.0),
+                },
+                None,
+            )
+        })?;
+        Ok(())
+    }
+
+    /// Stage `(state in displacement form, absolute slope)` at slot `p`
+    /// (`STAGES·j + s`) of link plan `lp`.
+    fn stage(&self, lp: usize, p: usize) -> (State, [f64; 2]) {
+        let nd = self.ws.node(&self.lay, lp, p / beam::STAGES);
+        (nd.sq[p % beam::STAGES], nd.ss[p % beam::STAGES])
+    }
+
+    /// Absolute state and slope at slot `p` as the history records it: the
+    /// stage itself ([`Recovery::Stages`]) or the node / Hermite midpoint
+    /// at the slot's `u` ([`Recovery::Hermite`]). With `r` the slot's
+    /// reference (stage form only).
+    fn slot(&self, lp: usize, p: usize, r: [f64; 2]) -> (State, [f64; 2]) {
+        match self.recovery {
+            Recovery::Stages => {
+                let (mut q, sl) = self.stage(lp, p);
+                q[X] += r[0];
+                q[Y] += r[1];
+                (q, sl)
+            }
+            Recovery::Hermite => {
+                let j = p / beam::STAGES;
+                let nd = |i| self.ws.node(&self.lay, lp, i);
+                match p % beam::STAGES {
+                    0 => (nd(j).q, [nd(j).f[X], nd(j).f[Y]]),
+                    3 => (nd(j + 1).q, [nd(j + 1).f[X], nd(j + 1).f[Y]]),
+                    _ => {
+                        let plan = &self.lay.links[lp];
+                        let q = beam::hermite(nd(j), nd(j + 1), plan.du(), 0.5);
+                        let sl = plan.section.slope(&q).unwrap_or([0.0, 0.0]);
+                        (q, sl)
+                    }
+                }
+            }
+        }
+    }
+
+    /// RK4 quadrature weights of the stage slots over a link of length
+    /// `len`: `Δs (1, 2, 2, 1)/6` per interval.
+    fn stage_weights(&self, lp: usize) -> Vec<f64> {
+        let p = &self.lay.links[lp];
+        let ds = p.section.length * p.du();
+        (0..beam::STAGES * p.intervals())
+            .map(|i| ds * [1.0, 2.0, 2.0, 1.0][i % beam::STAGES] / 6.0)
+            .collect()
+    }
+
+    fn init_history(&mut self) {
+        let g = self.m.gravity;
+        let released = matches!(self.m.initial, Initial::Static { .. });
+        for lp in 0..self.lay.links.len() {
+            let l = &self.m.links[self.lay.links[lp].link.index()];
+            // X₀ of the t = 0 fields: −ρg in equilibrium, 0 straight;
+            // z̈₀ = X₀/ρ + g.
+            let xa = |k: usize| if released { -l.rho_a() * g[k] } else { 0.0 };
+            let at = |z: f64, a: f64, x: f64| PointHistory { z, v: 0.0, a, x };
+            for p in 0..self.hist[lp].len() {
+                // the initial integration had r = 0: stage states are absolute
+                let (q, sl) = self.slot(lp, p, [0.0, 0.0]);
+                let aa = |k: usize| xa(k) / l.rho_a() + g[k];
+                self.hist[lp][p] = [
+                    at(q[X], aa(0), xa(0)),
+                    at(q[Y], aa(1), xa(1)),
+                    at(q[PSI], 0.0, 0.0),
+                    at(sl[0], 0.0, 0.0),
+                    at(sl[1], 0.0, 0.0),
+                ];
+            }
+            for i in 0..self.nhist[lp].len() {
+                let q = self.ws.node(&self.lay, lp, i).q;
+                let aa = |k: usize| xa(k) / l.rho_a() + g[k];
+                self.nhist[lp][i] = [at(q[X], aa(0), xa(0)), at(q[Y], aa(1), xa(1))];
+            }
+        }
+        // Ends held at a fixed ground point cannot accelerate: z̈₀ = 0 there
+        // (X₀ = −ρg), else a start under gravity carries an inconsistent
+        // boundary acceleration that the trapezoidal rule never damps.
+        for j in &self.m.joints {
+            if !matches!(
+                j.kind,
+                JointKind::GroundRevolute { .. } | JointKind::GroundClamp { .. }
+            ) {
+                continue;
+            }
+            for e in &j.ends {
+                let lp = e.link.index();
+                let l = &self.m.links[lp];
+                let (node, slot) = if e.end == End::Start {
+                    (0, 0)
+                } else {
+                    (self.nhist[lp].len() - 1, self.hist[lp].len() - 1)
+                };
+                for k in 0..2 {
+                    let x0 = -l.rho_a() * g[k];
+                    self.nhist[lp][node][k].a = 0.0;
+                    self.nhist[lp][node][k].x = x0;
+                    self.hist[lp][slot][k].a = 0.0;
+                    self.hist[lp][slot][k].x = x0;
+                }
+            }
+        }
+        self.energy = Energies {
+            kinetic: 0.0,
+            strain: self.strain_energy(),
+            work: 0.0,
+            dissipated: 0.0,
+        };
+        self.load_pos = self.load_positions();
+        self.clamp_state = self.clamp_states();
+        self.dissipation_rate = 0.0;
+        self.released.clear();
+        if let Initial::Static { loads, find } = &self.m.initial {
+            for (i, l) in loads.iter().enumerate() {
+                let mut v = match l {
+                    Load::Force { fx, fy, .. } => [fx.eval(0.0), fy.eval(0.0), 0.0],
+                    Load::Torque { value, .. } => [0.0, 0.0, value.eval(0.0)],
+                };
+                if let (Some(f), Some(found)) = (find, self.found_load) {
+                    if f.load == i {
+                        match f.component {
+                            crate::model::LoadComponent::Fx => v[0] = found,
+                            crate::model::LoadComponent::Fy => v[1] = found,
+                            crate::model::LoadComponent::Torque => v[2] = found,
+                        }
+                    }
+                }
+                let pos = self.load_position(l);
+                self.released.push((l.clone(), v, pos));
+            }
+        }
+    }
+
+    fn coeffs(&self, lp: usize) -> StepCoefficients {
+        let l = &self.m.links[self.lay.links[lp].link.index()];
+        self.params.step(self.dt, l.damping)
+    }
+
+    fn set_dynamic_forcing(&mut self) {
+        let g = self.m.gravity;
+        for lp in 0..self.lay.links.len() {
+            let l = &self.m.links[self.lay.links[lp].link.index()];
+            let sc = self.coeffs(lp);
+            let c = sc.c();
+            let (ra, ri) = (
+                l.rho_a(),
+                if l.fidelity.rotary_inertia {
+                    l.rho_i()
+                } else {
+                    0.0
+                },
+            );
+            let f = &mut self.ws.forcing[lp];
+            f.k = [ra * c, ri * c];
+            // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
+            // reference r = d/c; the stages integrate ξ = x − r with the
+            // reference slope r' from the slope history (linear in u).
+            for (p, h) in self.hist[lp].iter().enumerate() {
+                f.b[p] = [
+                    sc.x_term(&h[0]),
+                    sc.x_term(&h[1]),
+                    ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
+                    sc.history(&h[3], 0.0) / c,
+                    sc.history(&h[4], 0.0) / c,
+                ];
+            }
+            for (i, h) in self.nhist[lp].iter().enumerate() {
+                f.r[i] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+            }
+        }
+    }
+
+    /// Advance one output step to `t + Δt`. A step whose Newton solve fails
+    /// is retried as two half steps, recursively up to [`MAX_HALVINGS`]
+    /// times (the Newmark history allows any step sequence), so output stays
+    /// on the requested grid.
+    pub fn step(&mut self) -> Result<NewtonReport, NewtonReport> {
+        let t_end = self.t + self.dt;
+        let dt = self.dt;
+        let r = self.advance(dt, 0);
+        self.dt = dt;
+        if r.is_ok() {
+            self.t = t_end;
+            self.stats.steps += 1;
+        }
+        r
+    }
+
+    fn advance(&mut self, dt: f64, depth: u32) -> Result<NewtonReport, NewtonReport> {
+        match self.solve_step(dt) {
+            Ok(r) => Ok(r),
+            Err(e) if depth >= MAX_HALVINGS => Err(e),
+            Err(_) => {
+                self.advance(0.5 * dt, depth + 1)?;
+                self.advance(0.5 * dt, depth + 1)
+            }
+        }
+    }
+
+    fn solve_step(&mut self, dt: f64) -> Result<NewtonReport, NewtonReport> {
+        self.dt = dt;
+        let t1 = self.t + dt;
+        self.set_dynamic_forcing();
+        let mut z = self.z.clone();
+        let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
+        match (&self.z_prev, &self.z_prev2) {
+            (Some(zp), Some(zq)) if same => {
+                // quadratic extrapolation from three equal steps
+                for i in 0..z.len() {
+                    z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
+                }
+            }
+            (Some(zp), _) => {
+                let w = dt / self.last_dt;
+                for i in 0..z.len() {
+                    z[i] = self.z[i] + w * (self.z[i] - zp[i]);
+                }
+            }
+            _ => {}
+        }
+        let settings = self.settings();
+        let mut prob = Problem {
+            lay: &self.lay,
+            ws: &mut self.ws,
+            ctx: Context {
+                t: t1,
+                lambda: None,
+            },
+            evaluations: 0,
+        };
+        let mut rep = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
+        if rep.termination != Termination::Converged && self.z_prev.is_some() {
+            // retry from the last state (the extrapolation may have overshot)
+            let mut z2 = self.z.clone();
+            let rep2 = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z2, &settings);
+            self.stats.newton_iterations += rep.iterations;
+            self.stats.residual_evaluations += rep.evaluations;
+            rep = rep2;
+            z = z2;
+        }
+        self.count(&rep);
+        self.stats.max_newton_per_step = self.stats.max_newton_per_step.max(rep.iterations);
+        if rep.termination != Termination::Converged {
+            return Err(rep);
+        }
+        // fields are in ws (the accepted point was the last evaluation)
+        self.same_steps = (dt / self.last_dt - 1.0).abs() < 1e-12;
+        self.z_prev2 = self.z_prev.take();
+        self.z_prev = Some(std::mem::replace(&mut self.z, z));
+        self.last_dt = dt;
+        self.update_history();
+        self.t = t1;
+        Ok(rep)
+    }
+
+    fn update_history(&mut self) {
+        let old_load_pos = std::mem::take(&mut self.load_pos);
+        let old_clamp = std::mem::take(&mut self.clamp_state);
+        let g = self.m.gravity;
+        let mut grav_work = 0.0;
+        let mut rate = 0.0;
+        let mut kin = 0.0;
+        for lp in 0..self.lay.links.len() {
+            let sc = self.coeffs(lp);
+            let plan = &self.lay.links[lp];
+            let l = &self.m.links[plan.link.index()];
+            let k = self.ws.forcing[lp].k;
+            let w = self.stage_weights(lp);
+            let rot = l.fidelity.rotary_inertia;
+            let c = sc.c();
+            for p in 0..self.hist[lp].len() {
+                let b = self.ws.forcing[lp].b[p];
+                let h = self.hist[lp][p];
+                let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+                let (q, sl) = self.slot(lp, p, r);
+                let mut nh = h;
+                for kk in 0..2 {
+                    // absolute position; displacement from the reference
+                    let z = q[X + kk];
+                    let xi = z - r[kk];
+                    let (v, a) = sc.update(&h[kk], z);
+                    nh[kk] = PointHistory {
+                        z,
+                        v,
+                        a,
+                        x: k[0] * xi - b[kk],
+                    };
+                }
+                let (v, a) = sc.update(&h[2], q[PSI]);
+                nh[2] = PointHistory {
+                    z: q[PSI],
+                    v,
+                    a,
+                    x: k[1] * q[PSI] - b[2],
+                };
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&h[3 + kk], sl[kk]);
+                    nh[3 + kk] = PointHistory {
+                        z: sl[kk],
+                        v,
+                        a,
+                        x: 0.0,
+                    };
+                }
+                grav_work +=
+                    w[p] * l.rho_a() * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
+                let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
+                let ke = l.rho_a() * vv + l.rho_i() * rv;
+                kin += w[p] * 0.5 * ke;
+                rate += w[p] * l.damping * ke;
+                self.hist[lp][p] = nh;
+            }
+            for i in 0..self.nhist[lp].len() {
+                let q = self.ws.node(&self.lay, lp, i).q;
+                let h = self.nhist[lp][i];
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&h[kk], q[X + kk]);
+                    self.nhist[lp][i][kk] = PointHistory {
+                        z: q[X + kk],
+                        v,
+                        a,
+                        x: 0.0,
+                    };
+                }
+            }
+        }
+        // work of loads (trapezoidal in time of load · displacement)
+        let t0 = self.t;
+        let t1 = self.t + self.dt;
+        let new_pos = self.load_positions();
+        let mut work = 0.0;
+        for (i, load) in self.m.loads.iter().enumerate() {
+            let (a, b) = (old_load_pos[i], new_pos[i]);
+            match load {
+                Load::Force { fx, fy, .. } => {
+                    work += 0.5 * (fx.eval(t0) + fx.eval(t1)) * (b[0] - a[0])
+                        + 0.5 * (fy.eval(t0) + fy.eval(t1)) * (b[1] - a[1]);
+                }
+                Load::Torque { value, .. } => {
+                    work += 0.5 * (value.eval(t0) + value.eval(t1)) * (b[2] - a[2]);
+                }
+            }
+        }
+        // A released preload goes from its static value at t = 0 to zero at
+        // t = Δt: its work over the first step is ½ P₀ · Δr (the discrete
+        // counterpart of the release; without it the trapezoidal rule shows
+        // an O((ωΔt)²) energy jump at the release).
+        for (l, v, a) in std::mem::take(&mut self.released) {
+            let b = self.load_position(&l);
+            work += 0.5 * (v[0] * (b[0] - a[0]) + v[1] * (b[1] - a[1]) + v[2] * (b[2] - a[2]));
+        }
+        let new_clamp = self.clamp_states();
+        for (a, b) in old_clamp.iter().zip(&new_clamp) {
+            work += 0.5 * (a.2 + b.2) * (b.3 - a.3);
+        }
+        self.load_pos = new_pos;
+        self.clamp_state = new_clamp;
+        self.energy.work += work + grav_work;
+        self.energy.dissipated += 0.5 * self.dt * (self.dissipation_rate + rate);
+        self.dissipation_rate = rate;
+        self.energy.kinetic = kin;
+        self.energy.strain = self.strain_energy();
+    }
+
+    fn strain_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for lp in 0..self.lay.links.len() {
+            let plan = &self.lay.links[lp];
+            if plan.section.rigid {
+                continue;
+            }
+            let w = self.stage_weights(lp);
+            for (p, wp) in w.iter().enumerate() {
+                let (q, _) = self.slot(lp, p, [0.0, 0.0]);
+                let mut d = q[MOM] * q[MOM] / plan.section.ei;
+                if let Ok(st) = plan.section.strain(q[PSI], q[H], q[V]) {
+                    if let Some(kga) = plan.section.kga {
+                        d += kga * st.gamma * st.gamma;
+                    }
+                    if let Some(ea) = plan.section.ea {
+                        d += ea * st.eps * st.eps;
+                    }
+                }
+                e += wp * 0.5 * d;
+            }
+        }
+        e
+    }
+
+    /// End state of a link end (current integration).
+    pub fn end_state(&self, e: LinkEnd) -> State {
+        let lp = e.link.index();
+        let n = self.lay.links[lp].intervals();
+        let i = if e.end == End::Start { 0 } else { n };
+        self.ws.node(&self.lay, lp, i).q
+    }
+
+    /// `(x, y, angle difference)` per dynamic load, for the work.
+    fn load_positions(&self) -> Vec<[f64; 3]> {
+        self.m.loads.iter().map(|l| self.load_position(l)).collect()
+    }
+
+    fn load_position(&self, l: &Load) -> [f64; 3] {
+        match l {
+            Load::Force { on, .. } => {
+                let q = self.end_state(*on);
+                [q[X], q[Y], 0.0]
+            }
+            Load::Torque { on, reaction, .. } => {
+                let a = self.end_state(*on)[PSI];
+                let b = reaction.map_or(0.0, |r| self.end_state(r)[PSI]);
+                [0.0, 0.0, a - b]
+            }
+        }
+    }
+
+    /// Ends of rotating ground clamps: (joint, end, moment on end, angle).
+    fn clamp_states(&self) -> Vec<(usize, LinkEnd, f64, f64)> {
+        let mut v = Vec::new();
+        for (ji, j) in self.m.joints.iter().enumerate() {
+            if let JointKind::GroundClamp { rotation, .. } = &j.kind {
+                if matches!(rotation, crate::model::Profile::Constant(_)) {
+                    continue;
+                }
+                for e in &j.ends {
+                    let (f, m) = self.end_action(*e);
+                    let _ = f;
+                    v.push((ji, *e, m, self.end_state(*e)[PSI]));
+                }
+            }
+        }
+        v
+    }
+
+    /// Force and moment the outside exerts on a link end.
+    pub fn end_action(&self, e: LinkEnd) -> ([f64; 2], f64) {
+        let q = self.end_state(e);
+        let s = if e.end == End::End { 1.0 } else { -1.0 };
+        ([s * q[H], s * q[V]], s * q[MOM])
+    }
+
+    /// Probe values, in component order.
+    pub fn probe(&self, k: &ProbeKind, out: &mut Vec<f64>) {
+        match k {
+            ProbeKind::Point { link, u } => {
+                let q = self.ws.state_at(&self.lay, link.index(), *u);
+                out.push(q[X]);
+                out.push(q[Y]);
+            }
+            ProbeKind::Angle { link, u } => {
+                out.push(self.ws.state_at(&self.lay, link.index(), *u)[PSI]);
+            }
+            ProbeKind::EndForce(e) => {
+                let (f, _) = self.end_action(*e);
+                out.extend(f);
+            }
+            ProbeKind::EndMoment(e) => out.push(self.end_action(*e).1),
+            ProbeKind::JointReaction(j) => {
+                let (mut fx, mut fy, mut mm) = (0.0, 0.0, 0.0);
+                if let Some(j) = self.m.joints.get(j.index()) {
+                    for e in &j.ends {
+                        let (f, m) = self.end_action(*e);
+                        fx += f[0];
+                        fy += f[1];
+                        mm += m;
+                    }
+                }
+                out.extend([fx, fy, mm]);
+            }
+            ProbeKind::MidDeflection(l) => {
+                let lp = l.index();
+                let a = self.ws.state_at(&self.lay, lp, 0.0);
+                let b = self.ws.state_at(&self.lay, lp, 1.0);
+                let c = self.ws.state_at(&self.lay, lp, 0.5);
+                let (dx, dy) = (b[X] - a[X], b[Y] - a[Y]);
+                let len = dx.hypot(dy);
+                let d = if len > 0.0 {
+                    (dx * (c[Y] - a[Y]) - dy * (c[X] - a[X])) / len
+                } else {
+                    0.0
+                };
+                out.push(d);
+            }
+            ProbeKind::Energy => out.extend([
+                self.energy.kinetic,
+                self.energy.strain,
+                self.energy.work,
+                self.energy.dissipated,
+            ]),
+        }
+    }
+
+    /// One output row: probes then energies.
+    pub fn row(&self) -> Vec<f64> {
+        let mut r = Vec::new();
+        for p in &self.m.probes {
+            if is_energy_dup(p) {
+                continue;
+            }
+            self.probe(&p.kind, &mut r);
+        }
+        r.extend([
+            self.energy.kinetic,
+            self.energy.strain,
+            self.energy.work,
+            self.energy.dissipated,
+        ]);
+        r
+    }
+
+    /// Centre lines at the nodes.
+    pub fn shape(&self) -> ShapeFrame {
+        ShapeFrame {
+            t: self.t,
+            links: (0..self.lay.links.len())
+                .map(|lp| {
+                    (0..=self.lay.links[lp].intervals())
+                        .map(|i| {
+                            let q = self.ws.node(&self.lay, lp, i).q;
+                            [q[X], q[Y]]
+                        })
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
+    /// Current unknowns (SI start states) — for tests.
+    pub fn start_states(&self) -> Vec<State> {
+        (0..self.lay.segments())
+            .map(|g| self.lay.start_state(&self.z, g))
+            .collect()
+    }
+
+    /// Hint for a failure.
+    pub fn hint(&self) -> String {
+        "try a smaller step, more nodes or segments, or a dissipative scheme (generalized_alpha with rho_inf = 0.8)".into()
+    }
+}
+
+/// Columns of a mechanism's output.
+pub fn columns(m: &Mechanism) -> Vec<Column> {
+    let mut c = Vec::new();
+    for p in &m.probes {
+        if is_energy_dup(p) {
+            continue;
+        }
+        let units: &[&'static str] = match p.kind {
+            ProbeKind::Point { .. } => &["m", "m"],
+            ProbeKind::Angle { .. } => &["rad"],
+            ProbeKind::EndForce(_) => &["N", "N"],
+            ProbeKind::EndMoment(_) => &["N*m"],
+            ProbeKind::JointReaction(_) => &["N", "N", "N*m"],
+            ProbeKind::MidDeflection(_) => &["m"],
+            ProbeKind::Energy => &["J", "J", "J", "J"],
+        };
+        for (comp, unit) in p.kind.components().iter().zip(units) {
+            c.push(Column {
+                name: format!("{}.{comp}", p.name),
+                unit,
+            });
+        }
+    }
+    for k in ["kinetic", "strain", "work", "dissipated"] {
+        c.push(Column {
+            name: format!("energy.{k}"),
+            unit: "J",
+        });
+    }
+    c
+}
+
+/// An energy probe named `energy` would repeat the trailing `energy.*`
+/// columns exactly: it adds none.
+fn is_energy_dup(p: &crate::model::Probe) -> bool {
+    p.kind == ProbeKind::Energy && p.name == "energy"
+}

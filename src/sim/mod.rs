@@ -1,0 +1,264 @@
+//! The time loop and what it returns.
+//!
+//! Stage: sim. Takes a checked [`crate::model::Mechanism`], compiles it with
+//! [`crate::shooting`], finds the initial state (straight, or static with
+//! load continuation and target finding), then steps in time. Returns data
+//! only; writers live in `output`, progress in the binary.
+//!
+//! A run that fails part-way still returns every step computed so far, with
+//! [`SimResult::failure`] saying where and why.
+
+use crate::model::Origin;
+use crate::numerics::newton;
+use serde::Serialize;
+use std::ops::ControlFlow;
+
+pub mod engine;
+pub mod testing;
+
+/// One output column (besides time `t`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Column {
+    /// `<probe>.<component>` or `energy.<kind>`.
+    pub name: String,
+    /// SI unit symbol: `m`, `rad`, `N`, `N*m`, `J`.
+    pub unit: &'static str,
+}
+
+/// Centre lines of every link at one time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShapeFrame {
+    /// Time \[s\].
+    pub t: f64,
+    /// Per link (in [`crate::model::Mechanism::links`] order), points `(x, y)` \[m\] from
+    /// start to end.
+    pub links: Vec<Vec<[f64; 2]>>,
+}
+
+/// Counters of the work done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct SimStats {
+    /// Time steps completed.
+    pub steps: usize,
+    /// Newton iterations, summed over all solves (static and dynamic).
+    pub newton_iterations: usize,
+    /// Largest Newton iteration count of one time step.
+    pub max_newton_per_step: usize,
+    /// Residual (shooting) evaluations.
+    pub residual_evaluations: usize,
+}
+
+/// Why and where a run stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimFailure {
+    /// Time the failing step was aiming at \[s\].
+    pub t: f64,
+    /// Index of the failing step (1-based; 0 = the initial state).
+    pub step: usize,
+    /// Plain-words reason, e.g. "Newton did not converge in 30 iterations".
+    pub reason: String,
+    /// Newton iterations spent on the failing solve.
+    pub iterations: usize,
+    /// Scaled residual ∞-norm when it stopped.
+    pub residual_norm: f64,
+    /// Name of the largest residual, e.g. `joint C: force balance x`.
+    pub worst_residual: Option<String>,
+    /// The declaration the largest residual belongs to.
+    #[serde(skip)]
+    pub origin: Option<Origin>,
+    /// What to try.
+    pub hint: String,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimResult {
+    /// Columns of [`SimResult::rows`] after `t`: probe components in probe
+    /// order, then `energy.kinetic`, `energy.strain`, `energy.work`,
+    /// `energy.dissipated` (an energy probe named `energy` adds no columns
+    /// of its own: they would repeat these).
+    pub columns: Vec<Column>,
+    /// Recorded times \[s\] (t = 0 first).
+    pub times: Vec<f64>,
+    /// One row per time, values in [`SimResult::columns`] order (SI).
+    pub rows: Vec<Vec<f64>>,
+    /// Shapes at the requested times.
+    pub shapes: Vec<ShapeFrame>,
+    /// Value of the load component found by the initial target search.
+    pub found_load: Option<f64>,
+    /// Work counters.
+    pub stats: SimStats,
+    /// Set when the run stopped early; rows hold everything before it.
+    pub failure: Option<SimFailure>,
+    /// Set when an observer asked to stop (e.g. Ctrl-C).
+    pub interrupted: bool,
+}
+
+/// Run-time options that are not part of the model.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunOptions {
+    /// Record link shapes every this many steps (`None`: never; t = 0 and the
+    /// last step are always included when set).
+    pub shapes_every: Option<usize>,
+}
+
+/// Called after every completed step; return `Break` to stop the run.
+pub trait Observer {
+    /// `step` of `total` done, at time `t` \[s\].
+    fn on_step(&mut self, _step: usize, _total: usize, _t: f64) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+}
+
+impl Observer for () {}
+
+/// The mechanism cannot be turned into a solvable shooting problem (found
+/// before any solve).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct SetupError {
+    /// Plain-words description.
+    pub message: String,
+    /// Declarations involved.
+    pub origins: Vec<Origin>,
+    /// What to try.
+    pub hint: String,
+}
+
+/// Simulate `mech`: initial state, then every time step until the duration,
+/// a failure, or an observer's `Break`.
+///
+/// CONTRACT: always returns the rows computed so far; a solver failure is in
+/// [`SimResult::failure`], not in `Err`.
+pub fn run(
+    mech: &crate::model::Mechanism,
+    opts: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<SimResult, SetupError> {
+    let mut eng = engine::Engine::new(mech)?;
+    let mut res = SimResult {
+        columns: engine::columns(mech),
+        times: Vec::new(),
+        rows: Vec::new(),
+        shapes: Vec::new(),
+        found_load: None,
+        stats: SimStats::default(),
+        failure: None,
+        interrupted: false,
+    };
+    if let Err((f, worst)) = eng.initialize() {
+        res.stats = eng.stats;
+        let (worst_residual, origin) = match f.report.termination {
+            newton::Termination::Singular { col, row } => {
+                let u = eng.unknown_entry(col);
+                let r = eng.static_residual_entry(row);
+                (
+                    Some(format!(
+                        "residual {} / unknown {}",
+                        r.as_ref().map_or("?", |e| e.0.as_str()),
+                        u.as_ref().map_or("?", |e| e.0.as_str())
+                    )),
+                    r.map(|e| e.1).or(u.map(|e| e.1)),
+                )
+            }
+            newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
+            _ => worst.map_or((None, None), |(n, o)| (Some(n), Some(o))),
+        };
+        res.failure = Some(SimFailure {
+            t: 0.0,
+            step: 0,
+            reason: format!(
+                "the initial state was not found: {}{}",
+                describe(&f.report.termination),
+                f.lambda
+                    .map_or(String::new(), |l| format!(" (load factor reached {l:.4})"))
+            ),
+            iterations: f.report.iterations,
+            residual_norm: f.report.residual_norm,
+            worst_residual,
+            origin,
+            hint: "check the preload and the target; try more nodes".into(),
+        });
+        return Ok(res);
+    }
+    res.found_load = eng.found_load;
+    res.times.push(0.0);
+    res.rows.push(eng.row());
+    if opts.shapes_every.is_some() {
+        res.shapes.push(eng.shape());
+    }
+    let total = (mech.sim.duration / mech.sim.step - 1e-9).ceil().max(0.0) as usize;
+    for step in 1..=total {
+        match eng.step() {
+            Ok(_) => {
+                res.times.push(eng.t);
+                res.rows.push(eng.row());
+                if let Some(k) = opts.shapes_every {
+                    if k > 0 && (step % k == 0 || step == total) {
+                        res.shapes.push(eng.shape());
+                    }
+                }
+                if observer.on_step(step, total, eng.t).is_break() {
+                    res.interrupted = true;
+                    break;
+                }
+            }
+            Err(rep) => {
+                let (worst_residual, origin) = match rep.termination {
+                    newton::Termination::Singular { col, row } => {
+                        let u = eng.unknown_entry(col);
+                        let r = eng.residual_entry(row);
+                        (
+                            Some(format!(
+                                "residual {} / unknown {}",
+                                r.as_ref().map_or("?", |e| e.0.as_str()),
+                                u.as_ref().map_or("?", |e| e.0.as_str())
+                            )),
+                            r.map(|e| e.1).or(u.map(|e| e.1)),
+                        )
+                    }
+                    newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
+                    _ => eng
+                        .residual_entry(rep.worst)
+                        .map_or((None, None), |(n, o)| (Some(n), Some(o))),
+                };
+                res.failure = Some(SimFailure {
+                    t: eng.t + mech.sim.step,
+                    step,
+                    reason: describe(&rep.termination),
+                    iterations: rep.iterations,
+                    residual_norm: rep.residual_norm,
+                    worst_residual,
+                    origin,
+                    hint: eng.hint(),
+                });
+                break;
+            }
+        }
+    }
+    res.stats = eng.stats;
+    Ok(res)
+}
+
+/// The link named in an evaluation error (``link `name`: …``).
+fn link_origin(mech: &crate::model::Mechanism, msg: &str) -> Option<Origin> {
+    let rest = msg.strip_prefix("link `")?;
+    let name = &rest[..rest.find('`')?];
+    mech.links
+        .iter()
+        .position(|l| l.name == name)
+        .map(|i| Origin::Link(crate::model::LinkId(i as u32)))
+}
+
+fn describe(t: &newton::Termination) -> String {
+    use newton::Termination::*;
+    match t {
+        Converged => "converged".into(),
+        MaxIterations => "Newton did not converge within the iteration limit".into(),
+        LineSearchFailed => "Newton's line search found no decrease of the residual".into(),
+        Singular { row, col } => {
+            format!("the Jacobian is singular (unknown {col}, residual {row})")
+        }
+        EvalFailed(e) => format!("the link equations could not be evaluated: {e}"),
+    }
+}
