@@ -308,6 +308,31 @@ fn origin_words(m: &Mechanism, o: Origin) -> String {
     }
 }
 
+/// The miette report of a [`sim::SetupError`], labelling every declaration
+/// involved.
+fn setup_report(
+    e: &sim::SetupError,
+    mech: &Mechanism,
+    src: &SourceFile,
+    spans: &cmech::check::SpanTable,
+) -> SetupFailed {
+    let labels = e
+        .origins
+        .iter()
+        .filter_map(|&o| {
+            spans
+                .span(o)
+                .map(|s| LabeledSpan::new_with_span(Some(origin_words(mech, o)), s))
+        })
+        .collect();
+    SetupFailed {
+        message: format!("cannot set up `{}` for solving: {}", mech.name, e.message),
+        src: named(src),
+        spans: labels,
+        help: (!e.hint.is_empty()).then(|| e.hint.clone()),
+    }
+}
+
 /// The miette report of a solver failure: time, step, reason, the largest
 /// residual labelled at its declaration, and what to try.
 fn failure_report(
@@ -541,21 +566,7 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     let mut res = match outcome {
         Ok(res) => res,
         Err(e) => {
-            let spans = e
-                .origins
-                .iter()
-                .filter_map(|&o| {
-                    spans
-                        .span(o)
-                        .map(|s| LabeledSpan::new_with_span(Some(origin_words(&mech, o)), s))
-                })
-                .collect();
-            report(SetupFailed {
-                message: format!("cannot set up `{}` for solving: {}", mech.name, e.message),
-                src: named(&src),
-                spans,
-                help: (!e.hint.is_empty()).then(|| e.hint.clone()),
-            });
+            report(setup_report(&e, &mech, &src, &spans));
             return ExitCode::from(1);
         }
     };
@@ -832,6 +843,37 @@ mod tests {
             "rod.mech:2:1",
             "try a smaller step",
             "results up to t = 0.01 s were written to out/rod",
+        ] {
+            assert!(out.contains(want), "missing `{want}` in\n{out}");
+        }
+    }
+
+    #[test]
+    fn setup_report_labels_every_origin() {
+        let text = "mechanism rod\nlink rod { length = 1 m }\nsimulate { step = 0 s }\n";
+        let src = SourceFile::new("rod.mech", text);
+        let spans = cmech::check::SpanTable {
+            links: vec![(14..39).into()],
+            simulate: Some((40..63).into()),
+            ..Default::default()
+        };
+        let e = sim::SetupError {
+            message: "the time step must be positive".into(),
+            origins: vec![Origin::Simulate, Origin::Link(cmech::model::LinkId(0))],
+            hint: "set `step`".into(),
+        };
+        let d = setup_report(&e, &mechanism(), &src, &spans);
+        let mut out = String::new();
+        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+            .with_width(200)
+            .render_report(&mut out, &d)
+            .unwrap();
+        for want in [
+            "cannot set up `rod` for solving: the time step must be positive",
+            "the `simulate` block",
+            "link `rod`",
+            "simulate { step = 0 s }",
+            "set `step`",
         ] {
             assert!(out.contains(want), "missing `{want}` in\n{out}");
         }
