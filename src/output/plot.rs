@@ -382,7 +382,8 @@ pub fn line_chart(chart: &Chart) -> Scene {
             let color = PALETTE[palette_index % PALETTE.len()];
             palette_index += 1;
             let mut run: Vec<[f64; 2]> = Vec::new();
-            for (&x, &y) in s.x.iter().zip(&s.y) {
+            let (xs, ys) = decimate(&s.x, &s.y, MAX_POINTS);
+            for (&x, &y) in xs.iter().zip(&ys) {
                 if x.is_finite() && y.is_finite() {
                     run.push([sx(x), sy(y)]);
                 } else if !run.is_empty() {
@@ -425,6 +426,53 @@ pub fn line_chart(chart: &Chart) -> Scene {
         title: chart.title.clone(),
         shapes,
     }
+}
+
+/// Most points drawn per series; longer series are decimated.
+const MAX_POINTS: usize = 4000;
+
+/// At most about `max` points of `(x, y)`: each bucket of consecutive
+/// points is replaced by its minimum and maximum (in time order), so peaks
+/// survive; non-finite values are kept (they break the line).
+pub fn decimate(x: &[f64], y: &[f64], max: usize) -> (Vec<f64>, Vec<f64>) {
+    let n = x.len().min(y.len());
+    if n <= max || max < 4 {
+        return (x[..n].to_vec(), y[..n].to_vec());
+    }
+    let bucket = n.div_ceil(max / 2);
+    let (mut xo, mut yo) = (Vec::with_capacity(max + 2), Vec::with_capacity(max + 2));
+    let mut start = 0;
+    while start < n {
+        let end = (start + bucket).min(n);
+        let mut lo = start;
+        let mut hi = start;
+        for i in start..end {
+            if !y[i].is_finite() {
+                lo = i;
+                hi = i;
+                break;
+            }
+            if y[i] < y[lo] {
+                lo = i;
+            }
+            if y[i] > y[hi] {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        xo.push(x[a]);
+        yo.push(y[a]);
+        if b != a {
+            xo.push(x[b]);
+            yo.push(y[b]);
+        }
+        start = end;
+    }
+    if xo.last() != Some(&x[n - 1]) {
+        xo.push(x[n - 1]);
+        yo.push(y[n - 1]);
+    }
+    (xo, yo)
 }
 
 fn polyline(points: Vec<[f64; 2]>, color: Color, dashed: bool) -> Shape {
@@ -979,6 +1027,21 @@ mod tests {
         assert_eq!(format_tick(0.0015, 0.0005), "0.0015");
         assert_eq!(format_tick(2e-6, 1e-6), "2e-6");
         assert_eq!(format_tick(3e7, 1e7), "3e7");
+    }
+
+    #[test]
+    fn decimation_keeps_peaks_and_ends() {
+        let x: Vec<f64> = (0..100_000).map(|i| i as f64 * 1e-4).collect();
+        let mut y: Vec<f64> = x.iter().map(|t| (20.0 * t).sin()).collect();
+        y[54_321] = 7.0; // a spike must survive
+        let (xd, yd) = decimate(&x, &y, 4000);
+        assert!(xd.len() <= 4002, "{}", xd.len());
+        assert!(yd.contains(&7.0));
+        assert_eq!(xd.first(), x.first());
+        assert_eq!(xd.last(), x.last());
+        assert!(xd.windows(2).all(|w| w[0] < w[1]), "time order kept");
+        let (xs, _) = decimate(&x[..10], &y[..10], 4000);
+        assert_eq!(xs.len(), 10);
     }
 
     #[test]
