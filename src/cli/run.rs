@@ -445,6 +445,7 @@ fn write_all(
     let names: Vec<String> = mech.links.iter().map(|l| l.name.clone()).collect();
     out.write("shapes.csv", |w| table::write_shapes(w, res, &names))?;
     let title = mech.title.clone().unwrap_or_else(|| mech.name.clone());
+    let ground = cmech::output::ground_marks(mech);
     let mut scenes = Vec::new();
     for (probe, chart) in probe_charts(res) {
         let mut chart = chart;
@@ -458,7 +459,12 @@ fn write_all(
         scenes.push(("energy".to_string(), plot::line_chart(&chart)));
     }
     if !res.shapes.is_empty() {
-        let scene = plot::snapshots(&res.shapes, SNAPSHOTS, &format!("{title}: snapshots"));
+        let scene = plot::snapshots(
+            &res.shapes,
+            &ground,
+            SNAPSHOTS,
+            &format!("{title}: snapshots"),
+        );
         scenes.push(("snapshots".to_string(), scene));
     }
     for (stem, scene) in &scenes {
@@ -471,7 +477,7 @@ fn write_all(
     }
     if !res.shapes.is_empty() {
         out.write("motion.svg", |w| {
-            plot::write_motion_svg(w, &res.shapes, &title, MOTION_FRAMES)
+            plot::write_motion_svg(w, &res.shapes, &ground, &title, MOTION_FRAMES)
         })?;
     }
     let name = match format {

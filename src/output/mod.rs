@@ -137,6 +137,22 @@ pub fn energy_balance_error(res: &SimResult) -> Option<f64> {
     Energies::of(res)?.balance_error()
 }
 
+/// The ground supports of `m` for the mechanism drawings.
+pub fn ground_marks(m: &crate::model::Mechanism) -> Vec<plot::Ground> {
+    use crate::model::JointKind;
+    m.joints
+        .iter()
+        .filter_map(|j| match j.kind {
+            JointKind::GroundRevolute { at } => Some(plot::Ground::Pivot(at)),
+            JointKind::GroundClamp { at, .. } => Some(plot::Ground::Clamp(at)),
+            JointKind::GroundSlider {
+                through, direction, ..
+            } => Some(plot::Ground::Line { through, direction }),
+            JointKind::Pin | JointKind::Clamp => None,
+        })
+        .collect()
+}
+
 /// What a unit measures, for axis labels.
 fn quantity(unit: &str) -> &'static str {
     match unit {

@@ -565,6 +565,85 @@ fn time_color(k: usize, n: usize) -> Color {
     Color(lerp(158.0, 8.0), lerp(202.0, 48.0), lerp(225.0, 107.0))
 }
 
+/// A ground support, drawn behind the links.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Ground {
+    /// A pivot (revolute joint to ground) at a point \[m\].
+    Pivot([f64; 2]),
+    /// A clamp to ground at a point \[m\].
+    Clamp([f64; 2]),
+    /// A slider's line through a point \[m\] along a direction \[rad\].
+    Line {
+        /// A point of the line \[m\].
+        through: [f64; 2],
+        /// Direction \[rad\].
+        direction: f64,
+    },
+}
+
+const GROUND: Color = Color(110, 110, 110);
+
+/// Shapes of the ground supports inside the box `at`, `size` \[px\].
+fn ground_shapes(fr: &Frame, ground: &[Ground], at: [f64; 2], size: [f64; 2]) -> Vec<Shape> {
+    let mut out = Vec::new();
+    for g in ground {
+        match *g {
+            Ground::Pivot(p) => {
+                let [x, y] = fr.map(p);
+                out.push(Shape::Polyline {
+                    points: vec![[x, y], [x - 7.0, y + 12.0], [x + 7.0, y + 12.0], [x, y]],
+                    color: GROUND,
+                    width: 1.5,
+                    dashed: false,
+                });
+                out.push(line(
+                    [x - 11.0, y + 12.0],
+                    [x + 11.0, y + 12.0],
+                    GROUND,
+                    2.5,
+                ));
+            }
+            Ground::Clamp(p) => {
+                let [x, y] = fr.map(p);
+                out.push(Shape::Rect {
+                    at: [x - 6.0, y - 6.0],
+                    size: [12.0, 12.0],
+                    stroke: Some(GROUND),
+                    fill: Some(Color(200, 200, 200)),
+                });
+            }
+            Ground::Line { through, direction } => {
+                let p = fr.map(through);
+                let d = [direction.cos(), -direction.sin()];
+                let (mut s0, mut s1) = (f64::NEG_INFINITY, f64::INFINITY);
+                for i in 0..2 {
+                    let (lo, hi) = (at[i], at[i] + size[i]);
+                    if d[i].abs() < 1e-12 {
+                        if p[i] < lo || p[i] > hi {
+                            s1 = s0 - 1.0;
+                        }
+                    } else {
+                        let a = (lo - p[i]) / d[i];
+                        let b = (hi - p[i]) / d[i];
+                        s0 = s0.max(a.min(b));
+                        s1 = s1.min(a.max(b));
+                    }
+                }
+                if s0.is_finite() && s1.is_finite() && s1 > s0 {
+                    let q = |s: f64| [p[0] + s * d[0], p[1] + s * d[1]];
+                    out.push(Shape::Polyline {
+                        points: vec![q(s0), q(s1)],
+                        color: GROUND,
+                        width: 1.2,
+                        dashed: true,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Maps model coordinates \[m\] to pixels with equal scales on both axes.
 #[derive(Debug, Clone, Copy)]
 struct Frame {
@@ -578,10 +657,25 @@ struct Frame {
 }
 
 impl Frame {
-    fn fit(frames: &[&ShapeFrame], left: f64, top: f64, w: f64, h: f64) -> Frame {
+    fn fit(
+        frames: &[&ShapeFrame],
+        ground: &[Ground],
+        left: f64,
+        top: f64,
+        w: f64,
+        h: f64,
+    ) -> Frame {
+        let fixed: Vec<[f64; 2]> = ground
+            .iter()
+            .filter_map(|g| match g {
+                Ground::Pivot(p) | Ground::Clamp(p) => Some(*p),
+                Ground::Line { .. } => None,
+            })
+            .collect();
         let pts = frames
             .iter()
             .flat_map(|f| f.links.iter().flatten())
+            .chain(fixed.iter())
             .filter(|p| p[0].is_finite() && p[1].is_finite());
         let (x0, x1) = finite_range(pts.clone().map(|p| p[0])).unwrap_or((0.0, 1.0));
         let (y0, y1) = finite_range(pts.map(|p| p[1])).unwrap_or((0.0, 1.0));
@@ -614,15 +708,21 @@ impl Frame {
 }
 
 /// Deformed mechanism at up to `max_frames` evenly spread recorded times,
-/// shaded light (early) to dark (late), equal axis scales, in metres.
-pub fn snapshots(frames: &[ShapeFrame], max_frames: usize, title: &str) -> Scene {
+/// shaded light (early) to dark (late), over its ground supports; equal
+/// axis scales, in metres.
+pub fn snapshots(
+    frames: &[ShapeFrame],
+    ground: &[Ground],
+    max_frames: usize,
+    title: &str,
+) -> Scene {
     let (width, height) = (800.0, 620.0);
     let (pw, ph) = (width - LEFT - 170.0, height - TOP - BOTTOM);
     let chosen: Vec<&ShapeFrame> = pick_frames(frames.len(), max_frames)
         .into_iter()
         .map(|i| &frames[i])
         .collect();
-    let fr = Frame::fit(&chosen, LEFT, TOP, pw, ph);
+    let fr = Frame::fit(&chosen, ground, LEFT, TOP, pw, ph);
     let mut shapes = vec![
         Shape::Rect {
             at: [0.0, 0.0],
@@ -655,6 +755,7 @@ pub fn snapshots(frames: &[ShapeFrame], max_frames: usize, title: &str) -> Scene
             Anchor::End,
         ));
     }
+    shapes.extend(ground_shapes(&fr, ground, [LEFT, TOP], [pw, ph]));
     let n = chosen.len();
     let mut entries = Vec::new();
     for (k, f) in chosen.iter().enumerate() {
@@ -766,78 +867,84 @@ pub fn write_svg(w: &mut impl Write, scene: &Scene) -> io::Result<()> {
     )?;
     writeln!(w, "<title>{}</title>", xml_escape(&scene.title))?;
     for shape in &scene.shapes {
-        match shape {
-            Shape::Polyline {
-                points,
-                color,
-                width,
-                dashed,
-            } => {
-                let dash = if *dashed {
-                    r#" stroke-dasharray="6 4""#
-                } else {
-                    ""
-                };
-                writeln!(
-                    w,
-                    r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{width}" stroke-linejoin="round"{dash}/>"#,
-                    points_attr(points),
-                    color.hex()
-                )?;
-            }
-            Shape::Rect {
-                at,
-                size,
-                stroke,
-                fill,
-            } => {
-                let fill = fill.map_or("none".to_string(), Color::hex);
-                let stroke = stroke.map_or("none".to_string(), Color::hex);
-                writeln!(
-                    w,
-                    r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{fill}" stroke="{stroke}"/>"#,
-                    at[0], at[1], size[0], size[1]
-                )?;
-            }
-            Shape::Circle { at, r, fill } => {
-                writeln!(
-                    w,
-                    r#"<circle cx="{:.2}" cy="{:.2}" r="{r}" fill="{}"/>"#,
-                    at[0],
-                    at[1],
-                    fill.hex()
-                )?;
-            }
-            Shape::Text {
-                at,
-                text,
-                size,
-                anchor,
-                vertical,
-                color,
-            } => {
-                let anchor = match anchor {
-                    Anchor::Start => "start",
-                    Anchor::Middle => "middle",
-                    Anchor::End => "end",
-                };
-                let rot = if *vertical {
-                    format!(r#" transform="rotate(-90 {:.2} {:.2})""#, at[0], at[1])
-                } else {
-                    String::new()
-                };
-                writeln!(
-                    w,
-                    r#"<text x="{:.2}" y="{:.2}" font-size="{size}" text-anchor="{anchor}" fill="{}"{rot}>{}</text>"#,
-                    at[0],
-                    at[1],
-                    color.hex(),
-                    xml_escape(text)
-                )?;
-            }
-        }
+        write_shape(w, shape)?;
     }
     writeln!(w, "</svg>")
+}
+
+/// Write one shape as an SVG element.
+fn write_shape(w: &mut dyn Write, shape: &Shape) -> io::Result<()> {
+    match shape {
+        Shape::Polyline {
+            points,
+            color,
+            width,
+            dashed,
+        } => {
+            let dash = if *dashed {
+                r#" stroke-dasharray="6 4""#
+            } else {
+                ""
+            };
+            writeln!(
+                w,
+                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="{width}" stroke-linejoin="round"{dash}/>"#,
+                points_attr(points),
+                color.hex()
+            )?;
+        }
+        Shape::Rect {
+            at,
+            size,
+            stroke,
+            fill,
+        } => {
+            let fill = fill.map_or("none".to_string(), Color::hex);
+            let stroke = stroke.map_or("none".to_string(), Color::hex);
+            writeln!(
+                w,
+                r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{fill}" stroke="{stroke}"/>"#,
+                at[0], at[1], size[0], size[1]
+            )?;
+        }
+        Shape::Circle { at, r, fill } => {
+            writeln!(
+                w,
+                r#"<circle cx="{:.2}" cy="{:.2}" r="{r}" fill="{}"/>"#,
+                at[0],
+                at[1],
+                fill.hex()
+            )?;
+        }
+        Shape::Text {
+            at,
+            text,
+            size,
+            anchor,
+            vertical,
+            color,
+        } => {
+            let anchor = match anchor {
+                Anchor::Start => "start",
+                Anchor::Middle => "middle",
+                Anchor::End => "end",
+            };
+            let rot = if *vertical {
+                format!(r#" transform="rotate(-90 {:.2} {:.2})""#, at[0], at[1])
+            } else {
+                String::new()
+            };
+            writeln!(
+                w,
+                r#"<text x="{:.2}" y="{:.2}" font-size="{size}" text-anchor="{anchor}" fill="{}"{rot}>{}</text>"#,
+                at[0],
+                at[1],
+                color.hex(),
+                xml_escape(text)
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// Write an animated SVG (SMIL `<animate>` of each link's polyline) of the
@@ -846,6 +953,7 @@ pub fn write_svg(w: &mut impl Write, scene: &Scene) -> io::Result<()> {
 pub fn write_motion_svg(
     w: &mut impl Write,
     frames: &[ShapeFrame],
+    ground: &[Ground],
     title: &str,
     max_frames: usize,
 ) -> io::Result<()> {
@@ -854,7 +962,7 @@ pub fn write_motion_svg(
         .into_iter()
         .map(|i| &frames[i])
         .collect();
-    let fr = Frame::fit(&chosen, 20.0, 50.0, width - 40.0, height - 100.0);
+    let fr = Frame::fit(&chosen, ground, 20.0, 50.0, width - 40.0, height - 100.0);
     let t0 = chosen.first().map_or(0.0, |f| f.t);
     let t1 = chosen.last().map_or(0.0, |f| f.t);
     let span = t1 - t0;
@@ -911,6 +1019,9 @@ pub fn write_motion_svg(
         x = 30.0 + bar_px,
         ty = height - 38.0
     )?;
+    for g in ground_shapes(&fr, ground, [0.0, 40.0], [width, height - 80.0]) {
+        write_shape(w, &g)?;
+    }
     let n_links = chosen.first().map_or(0, |f| f.links.len());
     let timing = |w: &mut dyn Write| -> io::Result<()> {
         write!(w, r#" dur="{play}s" repeatCount="indefinite""#)?;
@@ -1129,7 +1240,15 @@ mod tests {
     #[test]
     fn snapshots_svg_has_one_polyline_per_link_and_frame() {
         let mut buf = Vec::new();
-        write_svg(&mut buf, &snapshots(&frames(), 6, "snap")).unwrap();
+        let ground = [
+            Ground::Clamp([0.0, 0.0]),
+            Ground::Pivot([1.0, 0.0]),
+            Ground::Line {
+                through: [0.0, -0.2],
+                direction: 0.0,
+            },
+        ];
+        write_svg(&mut buf, &snapshots(&frames(), &ground, 6, "snap")).unwrap();
         let s = String::from_utf8(buf).unwrap();
         let doc = roxmltree::Document::parse(&s).unwrap();
         let thick = doc
@@ -1137,13 +1256,36 @@ mod tests {
             .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke-width") == Some("2"))
             .count();
         assert_eq!(thick, 6 * 2);
+        // The slider line is dashed and spans the plot box (LEFT … LEFT + pw).
+        let dashed: Vec<_> = doc
+            .descendants()
+            .filter(|n| {
+                n.has_tag_name("polyline")
+                    && n.attribute("stroke") == Some("#6e6e6e")
+                    && n.attribute("stroke-dasharray").is_some()
+            })
+            .collect();
+        assert_eq!(dashed.len(), 1);
+        let pts = dashed[0].attribute("points").unwrap();
+        assert!(pts.starts_with("90.00,"), "{pts}");
+        // The clamp square and the pivot's base line.
+        assert!(doc
+            .descendants()
+            .any(|n| n.has_tag_name("rect") && n.attribute("width") == Some("12.00")));
         assert!(s.contains("t = 0 s") && s.contains("t = 2.9 s"));
     }
 
     #[test]
     fn motion_svg_animates_every_link() {
         let mut buf = Vec::new();
-        write_motion_svg(&mut buf, &frames(), "motion", 20).unwrap();
+        write_motion_svg(
+            &mut buf,
+            &frames(),
+            &[Ground::Pivot([0.0, 0.0])],
+            "motion",
+            20,
+        )
+        .unwrap();
         let s = String::from_utf8(buf).unwrap();
         let doc = roxmltree::Document::parse(&s).unwrap();
         let anims: Vec<_> = doc
