@@ -115,7 +115,7 @@ fn steel_rod_numbers() {
     assert_eq!(find.component, LoadComponent::Fy);
     assert_eq!(find.coord, Coord::Y);
     assert!((find.u - 1.0).abs() < 1e-15 && (find.value - 0.4061).abs() < 1e-15);
-    assert_eq!(m.sim.scheme, Scheme::Newmark { a1: 0.5, a2: 0.5 });
+    assert_eq!(m.sim.scheme, Scheme::GeneralizedAlpha { rho_inf: 0.8 });
     assert!(rel(m.sim.step, 0.01) < 1e-15 && rel(m.sim.duration, 2.0) < 1e-15);
     assert_eq!(m.sim.nodes, 40);
     assert_eq!(m.probes[0].name, "tip");
