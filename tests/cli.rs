@@ -1,0 +1,378 @@
+//! `cmech run` through the real binary: files and their contract, plots,
+//! exit codes, failures and Ctrl-C.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cmech"))
+}
+
+fn mechanism(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mechanisms")
+        .join(name)
+}
+
+fn run(args: &[&str], out: &Path) -> Output {
+    let mut c = bin();
+    c.arg("run").args(args).arg("-o").arg(out);
+    c.output().unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// Parse `timeseries.csv`: header and numeric rows (every row as wide as
+/// the header).
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let s = std::fs::read_to_string(path).unwrap();
+    let mut lines = s.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            let r: Vec<f64> = l
+                .split(',')
+                .map(|v| v.parse().unwrap_or_else(|_| panic!("not a number: {v}")))
+                .collect();
+            assert_eq!(r.len(), header.len(), "row `{l}`");
+            r
+        })
+        .collect();
+    (header, rows)
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Parse an SVG and return its document text (panics if not well-formed).
+fn assert_svg(path: &Path) -> String {
+    let s = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let doc = roxmltree::Document::parse(&s).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    assert!(doc.descendants().any(|n| n.has_tag_name("polyline")));
+    s
+}
+
+const ENERGY: [&str; 4] = [
+    "energy.kinetic",
+    "energy.strain",
+    "energy.work",
+    "energy.dissipated",
+];
+
+#[test]
+fn steel_rod_run_writes_the_contract_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rod");
+    let o = run(
+        &[
+            mechanism("steel_rod.mech").to_str().unwrap(),
+            "--duration",
+            "0.05",
+            "--dt",
+            "0.01",
+            "--nodes",
+            "12",
+            "--scheme",
+            "newmark:0.5,0.5",
+        ],
+        &out,
+    );
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "stderr:\n{err}");
+    // Not a terminal: no progress bar.
+    assert!(!err.contains("ETA"), "{err}");
+
+    let (header, rows) = read_csv(&out.join("timeseries.csv"));
+    assert_eq!(header[0], "t");
+    assert_eq!(&header[1..3], ["tip.x", "tip.y"]);
+    assert_eq!(&header[header.len() - 4..], ENERGY);
+    // t = 0 and 5 steps of 0.01 s.
+    assert_eq!(rows.len(), 6);
+    assert_eq!(rows[0][0].to_bits(), 0f64.to_bits(), "t starts at 0");
+    assert!((rows[5][0] - 0.05).abs() < 1e-12, "{}", rows[5][0]);
+    // Released from the target shape: tip.y starts at the target 0.4061 m
+    // (the initial static search; tolerance of that search, 1 µm).
+    assert!(
+        (rows[0][2] - 0.4061).abs() < 1e-6,
+        "tip.y(0) = {}",
+        rows[0][2]
+    );
+
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["cmech_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(s["settings"]["duration_s"], 0.05);
+    assert_eq!(s["settings"]["step_s"], 0.01);
+    assert_eq!(s["settings"]["nodes"], 12);
+    assert_eq!(s["overrides"]["duration_s"], 0.05);
+    assert_eq!(s["overrides"]["step_s"], 0.01);
+    assert_eq!(s["overrides"]["nodes"], 12);
+    assert_eq!(s["overrides"]["scheme"]["kind"], "newmark");
+    assert_eq!(s["settings"]["scheme"]["a1"], 0.5);
+    assert!(s["overrides"].get("max_iterations").is_none());
+    assert_eq!(s["steps"], 5);
+    let total = s["newton_iterations"]["total"].as_u64().unwrap();
+    let max = s["newton_iterations"]["max_per_step"].as_u64().unwrap();
+    assert!(max >= 1 && total >= 5 && total >= max, "{total} {max}");
+    assert!(s["wall_time_s"].as_f64().unwrap() >= 0.0);
+    assert!(
+        s["found_load"].as_f64().is_some(),
+        "the tip load P is found"
+    );
+    assert!(s["failure"].is_null());
+    let cols: Vec<(&str, &str)> = s["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| (c["name"].as_str().unwrap(), c["unit"].as_str().unwrap()))
+        .collect();
+    assert_eq!(cols.len(), header.len());
+    for (c, h) in cols.iter().zip(&header) {
+        assert_eq!(c.0, h);
+    }
+    assert_eq!(cols[0], ("t", "s"));
+    assert_eq!(cols[1], ("tip.x", "m"));
+    assert_eq!(cols[cols.len() - 1], ("energy.dissipated", "J"));
+    // The trapezoidal rule conserves the energy of a linear system exactly;
+    // for this geometrically nonlinear, undamped rod the balance drifts only
+    // through the nonlinearity and Newton's tolerance. Over 5 steps it must
+    // hold to 1 % of the initial strain energy (measured: 8e-4).
+    let eb = s["energy_balance_error"].as_f64().unwrap();
+    assert!((0.0..0.01).contains(&eb), "energy balance error {eb}");
+
+    // shapes.csv: t,link,i,x,y; t = 0 and the last step are included.
+    let shapes = std::fs::read_to_string(out.join("shapes.csv")).unwrap();
+    let mut lines = shapes.lines();
+    assert_eq!(lines.next(), Some("t,link,i,x,y"));
+    let mut times = Vec::new();
+    for l in lines {
+        let c: Vec<&str> = l.split(',').collect();
+        assert_eq!(c.len(), 5);
+        assert_eq!(c[1], "rod");
+        let t: f64 = c[0].parse().unwrap();
+        let _: usize = c[2].parse().unwrap();
+        let _: f64 = c[3].parse().unwrap();
+        let _: f64 = c[4].parse().unwrap();
+        if times.last() != Some(&t) {
+            times.push(t);
+        }
+    }
+    assert_eq!(times.first(), Some(&0.0));
+    assert!((times.last().unwrap() - 0.05).abs() < 1e-12);
+
+    for f in ["probe_tip.svg", "energy.svg", "snapshots.svg"] {
+        assert_svg(&out.join(f));
+    }
+    let motion = assert_svg(&out.join("motion.svg"));
+    assert!(motion.contains("<animate attributeName=\"points\""));
+    let files: Vec<&str> = s["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    for f in &files {
+        assert!(out.join(f).is_file(), "{f} listed but missing");
+    }
+}
+
+#[test]
+fn default_folder_yaml_summary_and_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = bin()
+        .current_dir(dir.path())
+        .args(["run", mechanism("four_bar.mech").to_str().unwrap()])
+        .args(["--duration", "0.02", "--nodes", "8"])
+        .args([
+            "--scheme",
+            "gen-alpha:0.8",
+            "--summary-format",
+            "yaml",
+            "--png",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = dir.path().join("out").join("four_bar");
+    let y = std::fs::read_to_string(out.join("summary.yaml")).unwrap();
+    let s: serde_json::Value = serde_saphyr::from_str(&y).unwrap();
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["settings"]["scheme"]["kind"], "gen-alpha");
+    assert_eq!(s["settings"]["scheme"]["rho_inf"], 0.8);
+    assert_eq!(s["overrides"]["scheme"]["kind"], "gen-alpha");
+    assert!(!out.join("summary.json").exists());
+    let (header, _) = read_csv(&out.join("timeseries.csv"));
+    assert!(header.iter().any(|h| h == "mid.deflection"), "{header:?}");
+    for f in ["probe_mid.png", "energy.png", "snapshots.png"] {
+        let b = std::fs::read(out.join(f)).unwrap();
+        assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{f}");
+    }
+}
+
+#[test]
+fn slider_crank_probes() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        &[
+            mechanism("slider_crank.mech").to_str().unwrap(),
+            "--duration",
+            "0.02",
+            "--nodes",
+            "8",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let (header, rows) = read_csv(&dir.path().join("timeseries.csv"));
+    for want in ["slider.x", "slider.y", "mid.deflection", "crank.angle"] {
+        assert!(header.iter().any(|h| h == want), "{want} in {header:?}");
+        assert_svg(
+            &dir.path()
+                .join(format!("probe_{}.svg", want.split('.').next().unwrap())),
+        );
+    }
+    // Straight as assembled at t = 0: the slider sits at crank + conrod
+    // lengths (152 + 304 mm) on the x axis.
+    let k = header.iter().position(|h| h == "slider.x").unwrap();
+    assert!(
+        (rows[0][k] - 0.456).abs() < 1e-9,
+        "slider.x(0) = {}",
+        rows[0][k]
+    );
+}
+
+#[test]
+fn bad_file_exits_1_with_a_diagnostic() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(mechanism("steel_rod.mech")).unwrap();
+    let bad = dir.path().join("broken.mech");
+    std::fs::write(&bad, format!("{good}\nlink @@@ {{\n")).unwrap();
+    let out = dir.path().join("o");
+    let o = run(&[bad.to_str().unwrap()], &out);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("broken.mech"), "{err}");
+    assert!(err.contains("@@@"), "the snippet shows the error: {err}");
+    assert!(!out.join("timeseries.csv").exists());
+}
+
+#[test]
+fn usage_and_io_errors_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        &[dir.path().join("none.mech").to_str().unwrap()],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("none.mech"));
+    let o = run(
+        &[mechanism("steel_rod.mech").to_str().unwrap(), "--dt", "-1"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let o = run(
+        &[
+            mechanism("steel_rod.mech").to_str().unwrap(),
+            "--scheme",
+            "euler",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    // The output folder is a file: cannot be created.
+    let file = dir.path().join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    let o = run(&[mechanism("steel_rod.mech").to_str().unwrap()], &file);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("a_file"), "{err}");
+}
+
+/// A run that must fail: the slider-crank starts straight (no solve at
+/// t = 0), and one Newton iteration cannot bring the first step's scaled
+/// residual from the predictor's O(Δt²) error down to the 1e-10 tolerance.
+const FAILING: [&str; 5] = [
+    concat!(env!("CARGO_MANIFEST_DIR"), "/mechanisms/slider_crank.mech"),
+    "--max-iterations",
+    "1",
+    "--duration",
+    "0.1",
+];
+
+#[test]
+fn solver_failure_keeps_partial_results_and_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(&FAILING, dir.path());
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    // The message names the time, the step, the largest residual and what
+    // to try, and shows the declaration in the source.
+    assert!(err.contains("the solver failed at t = "), "{err}");
+    assert!(err.contains("(step "), "{err}");
+    assert!(err.contains("largest residual"), "{err}");
+    assert!(err.contains("help:"), "{err}");
+    let s = read_json(&dir.path().join("summary.json"));
+    assert_eq!(s["status"], "failed");
+    let f = &s["failure"];
+    let step = f["step"].as_u64().unwrap();
+    assert!(step >= 1, "{f}");
+    assert!(f["reason"].as_str().unwrap().len() > 5);
+    assert!(f["worst_residual"].is_string(), "{f}");
+    assert!(!f["hint"].as_str().unwrap().is_empty());
+    // Rows up to the failing step are kept: t = 0 … step − 1.
+    let (_, rows) = read_csv(&dir.path().join("timeseries.csv"));
+    assert_eq!(rows.len() as u64, step, "one row per completed step");
+    assert_eq!(s["steps"].as_u64().unwrap() + 1, step);
+    assert!(dir.path().join("energy.svg").is_file());
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_writes_what_exists_and_exits_130() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = bin()
+        .arg("run")
+        .arg(mechanism("slider_crank.mech"))
+        .args(["--duration", "10000", "--nodes", "200", "-o"])
+        .arg(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Long enough to be past checking (milliseconds), early enough that the
+    // run is far from done.
+    std::thread::sleep(Duration::from_millis(500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("cmech did not stop within 60 s of SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(status.code(), Some(130));
+    let s = read_json(&dir.path().join("summary.json"));
+    assert_eq!(s["status"], "interrupted");
+    let (_, rows) = read_csv(&dir.path().join("timeseries.csv"));
+    assert!(!rows.is_empty());
+    let t_end = rows.last().unwrap()[0];
+    assert!(t_end < 10000.0, "stopped early, at t = {t_end}");
+}
