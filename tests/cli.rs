@@ -298,42 +298,76 @@ fn usage_and_io_errors_exit_2() {
     assert!(err.contains("a_file"), "{err}");
 }
 
-/// A run that must fail: the slider-crank starts straight (no solve at
-/// t = 0), and one Newton iteration cannot bring the first step's scaled
-/// residual from the predictor's O(Δt²) error down to the 1e-10 tolerance.
-const FAILING: [&str; 5] = [
-    concat!(env!("CARGO_MANIFEST_DIR"), "/mechanisms/slider_crank.mech"),
-    "--max-iterations",
-    "1",
-    "--duration",
-    "0.1",
-];
+/// The slider-crank with its torque replaced by a kick: the paper's ramp
+/// until 0.03 s, then 50 N·m — 100× what bends the soft crank
+/// (EI ≈ 0.49 N·m², so M/EI ≈ 100 /m on a 0.152 m link). With 5 ms steps
+/// the first six steps' predictors are good (≤ 2 Newton iterations), and
+/// step 6 (t = 0.03 s) cannot converge within 3.
+fn kicked_slider_crank(dir: &Path) -> PathBuf {
+    let s = std::fs::read_to_string(mechanism("slider_crank.mech")).unwrap();
+    let i = s
+        .find("input M = torque on crank at O")
+        .expect("the torque input");
+    let j = i + s[i..].find("}\n").unwrap() + 2;
+    let kicked = format!(
+        "{}input M = torque on crank at O = piecewise(t [s]) [N*m] {{\n    0 <= t < 0.03 : 0.02t\n    0.03 <= t : 50\n}}\n{}",
+        &s[..i],
+        &s[j..]
+    );
+    let path = dir.join("kicked.mech");
+    std::fs::write(&path, kicked).unwrap();
+    path
+}
 
 #[test]
 fn solver_failure_keeps_partial_results_and_exits_3() {
     let dir = tempfile::tempdir().unwrap();
-    let o = run(&FAILING, dir.path());
+    let file = kicked_slider_crank(dir.path());
+    let out = dir.path().join("o");
+    let o = run(
+        &[
+            file.to_str().unwrap(),
+            "--max-iterations",
+            "3",
+            "--duration",
+            "0.1",
+        ],
+        &out,
+    );
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{err}");
-    // The message names the time, the step, the largest residual and what
-    // to try, and shows the declaration in the source.
+    // The message names the time, the step, the largest residual with its
+    // declaration in the source, and what to try.
     assert!(err.contains("the solver failed at t = "), "{err}");
-    assert!(err.contains("(step "), "{err}");
+    assert!(err.contains("(step 6)"), "{err}");
     assert!(err.contains("largest residual"), "{err}");
+    assert!(err.contains("kicked.mech:"), "source location: {err}");
     assert!(err.contains("help:"), "{err}");
-    let s = read_json(&dir.path().join("summary.json"));
+    let s = read_json(&out.join("summary.json"));
     assert_eq!(s["status"], "failed");
     let f = &s["failure"];
-    let step = f["step"].as_u64().unwrap();
-    assert!(step >= 1, "{f}");
+    assert_eq!(f["step"], 6, "{f}");
     assert!(f["reason"].as_str().unwrap().len() > 5);
     assert!(f["worst_residual"].is_string(), "{f}");
+    assert!(
+        f["location"].as_str().unwrap().contains("kicked.mech:"),
+        "{f}"
+    );
     assert!(!f["hint"].as_str().unwrap().is_empty());
-    // Rows up to the failing step are kept: t = 0 … step − 1.
-    let (_, rows) = read_csv(&dir.path().join("timeseries.csv"));
-    assert_eq!(rows.len() as u64, step, "one row per completed step");
-    assert_eq!(s["steps"].as_u64().unwrap() + 1, step);
-    assert!(dir.path().join("energy.svg").is_file());
+    assert_eq!(s["steps"], 5);
+    // Rows up to the failing step are kept: t = 0, 0.005, …, 0.025.
+    let (_, rows) = read_csv(&out.join("timeseries.csv"));
+    assert_eq!(rows.len(), 6, "one row per completed step and t = 0");
+    assert!((rows[5][0] - 0.025).abs() < 1e-12);
+    assert!(f["t"].as_f64().unwrap() > rows[5][0]);
+    for p in [
+        "energy.svg",
+        "snapshots.svg",
+        "motion.svg",
+        "probe_slider.svg",
+    ] {
+        assert_svg(&out.join(p));
+    }
 }
 
 #[cfg(unix)]
@@ -344,7 +378,9 @@ fn ctrl_c_writes_what_exists_and_exits_130() {
     let mut child = bin()
         .arg("run")
         .arg(mechanism("slider_crank.mech"))
-        .args(["--duration", "10000", "--nodes", "200", "-o"])
+        // Tiny steps: the run is far from done (and far from any trouble in
+        // simulated time, < 0.1 s) when the signal comes.
+        .args(["--duration", "1000", "--dt", "1e-5", "-o"])
         .arg(dir.path())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -368,11 +404,15 @@ fn ctrl_c_writes_what_exists_and_exits_130() {
         }
         std::thread::sleep(Duration::from_millis(50));
     };
-    assert_eq!(status.code(), Some(130));
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted at t = "), "{err}");
     let s = read_json(&dir.path().join("summary.json"));
     assert_eq!(s["status"], "interrupted");
     let (_, rows) = read_csv(&dir.path().join("timeseries.csv"));
     assert!(!rows.is_empty());
     let t_end = rows.last().unwrap()[0];
-    assert!(t_end < 10000.0, "stopped early, at t = {t_end}");
+    assert!(t_end < 1000.0, "stopped early, at t = {t_end}");
+    assert_eq!(s["t_end_s"].as_f64().unwrap().to_bits(), t_end.to_bits());
 }
