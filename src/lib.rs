@@ -19,6 +19,7 @@ pub mod numerics;
 pub mod shooting;
 pub mod sim;
 pub mod source;
+pub mod study;
 
 pub use check::{check, Checked};
 pub use source::SourceFile;
