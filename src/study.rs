@@ -64,23 +64,28 @@ impl Setting {
         }
     }
 
-    /// `m` with this setting applied.
+    /// `m` with this setting applied: `sim.nodes = nodes` (a link that
+    /// overrides the global count is scaled by `nodes / m.sim.nodes`). The
+    /// solver still raises a link's count to resolve its boundary layers at
+    /// small steps (`shooting::NODES_PER_LAMBDA`); [`RunRecord::intervals_used`]
+    /// says what was used.
     pub fn apply(&self, m: &Mechanism) -> Mechanism {
         let mut out = m.clone();
         let base = m.sim.nodes.max(1);
+        let n = self.nodes.max(1);
         out.sim.step = self.step;
-        out.sim.nodes = self.nodes.max(1);
+        out.sim.nodes = n;
         out.sim.scheme = self.scheme;
         for l in &mut out.links {
-            if let Some(n) = l.nodes {
-                let scaled =
-                    (u64::from(n) * u64::from(self.nodes.max(1))).div_ceil(u64::from(base));
+            if l.fidelity.theory == Theory::Rigid {
+                continue;
+            }
+            if let Some(k) = l.nodes {
+                let scaled = (u64::from(k) * u64::from(n)).div_ceil(u64::from(base));
                 l.nodes = Some(u32::try_from(scaled.max(1)).unwrap_or(u32::MAX));
             }
             if let Some(s) = self.segments {
-                if l.fidelity.theory != Theory::Rigid {
-                    l.segments = Some(s.max(1));
-                }
+                l.segments = Some(s.max(1));
             }
         }
         out
@@ -200,6 +205,8 @@ pub struct RunRecord {
     pub stats: SimStats,
     /// Shooting segments actually used, summed over links.
     pub segments_used: usize,
+    /// RK4 intervals actually used, summed over links.
+    pub intervals_used: usize,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
     /// Per probe column, error against the reference (`None` for a failed
@@ -229,7 +236,7 @@ pub struct Richardson {
     pub parameter: &'static str,
     /// Column name.
     pub column: String,
-    /// The three levels (Δt in s or nodes), coarse to fine.
+    /// The three levels (Δt in s, or RK4 intervals used), coarse to fine.
     pub levels: [f64; 3],
     /// Refinement ratio `r` between levels.
     pub ratio: f64,
@@ -292,12 +299,15 @@ fn probe_columns(r: &SimResult) -> usize {
         .count()
 }
 
-/// Shooting segments the solver uses for `m` at its step (as the engine
-/// chooses them).
-pub fn segments_used(m: &Mechanism) -> usize {
+/// Shooting segments and RK4 intervals the solver uses for `m` at its
+/// step, summed over links (as the engine chooses them; `(0, 0)` if the
+/// layout cannot be built).
+pub fn discretisation(m: &Mechanism) -> (usize, usize) {
     let p = crate::numerics::scheme::SchemeParams::from_scheme(&m.sim.scheme);
     let c = p.step(m.sim.step, 0.0).c();
-    crate::shooting::Layout::new(m, c, false).map_or(0, |l| l.segments())
+    crate::shooting::Layout::new(m, c, false).map_or((0, 0), |l| {
+        (l.segments(), l.links.iter().map(|p| p.intervals()).sum())
+    })
 }
 
 /// Value of column `c` of `r` at time `t` by cubic Lagrange interpolation
@@ -415,11 +425,13 @@ pub fn study(
                     .map_or(String::new(), |w| format!(" (largest residual: {w})"))
             )
         });
+        let (segments_used, intervals_used) = discretisation(&mi);
         let rec = RunRecord {
             setting: *s,
             wall: wall.max(0.0),
             stats: r.stats,
-            segments_used: segments_used(&mi),
+            segments_used,
+            intervals_used,
             failure,
             errors: Vec::new(),
             error: None,
@@ -520,11 +532,12 @@ fn richardson_in(
             };
             (scheme_label(&s.scheme), s.segments, other.to_bits())
         };
-        let level = |s: &Setting| {
+        // levels as mesh sizes (finest smallest): Δt, or 1/intervals used
+        let level_of = |r: &RunRecord| {
             if param == "step" {
-                s.step
+                r.setting.step
             } else {
-                1.0 / f64::from(s.nodes.max(1))
+                1.0 / (r.intervals_used.max(1) as f64)
             }
         };
         let mut families: Vec<(_, Vec<usize>)> = Vec::new();
@@ -540,16 +553,14 @@ fn richardson_in(
         }
         for (_, mut fam) in families {
             // finest first
-            fam.sort_by(|&a, &b| level(&runs[a].setting).total_cmp(&level(&runs[b].setting)));
-            fam.dedup_by(|a, b| {
-                level(&runs[*a].setting).to_bits() == level(&runs[*b].setting).to_bits()
-            });
+            fam.sort_by(|&a, &b| level_of(&runs[a]).total_cmp(&level_of(&runs[b])));
+            fam.dedup_by(|a, b| level_of(&runs[*a]).to_bits() == level_of(&runs[*b]).to_bits());
             // the finest three consecutive levels with a constant ratio
             let Some(w) = fam.windows(3).find(|w| {
                 let (c, b, a) = (
-                    level(&runs[w[0]].setting),
-                    level(&runs[w[1]].setting),
-                    level(&runs[w[2]].setting),
+                    level_of(&runs[w[0]]),
+                    level_of(&runs[w[1]]),
+                    level_of(&runs[w[2]]),
                 );
                 let (r1, r2) = (a / b, b / c);
                 r1 > 1.01 && (r1 / r2 - 1.0).abs() < 1e-6
@@ -561,10 +572,10 @@ fn richardson_in(
                 if param == "step" {
                     runs[i].setting.step
                 } else {
-                    f64::from(runs[i].setting.nodes)
+                    runs[i].intervals_used as f64
                 }
             };
-            let ratio = level(&runs[a].setting) / level(&runs[b].setting);
+            let ratio = level_of(&runs[a]) / level_of(&runs[b]);
             for (k, name) in columns.iter().enumerate().take(ncol) {
                 let (Some(d1), Some(d2)) = (
                     difference(&results[a], &results[b], k),
@@ -681,7 +692,7 @@ pub fn estimate_error_with(
 /// The study as CSV: one row per run.
 pub fn to_csv(s: &Study) -> String {
     let mut out = String::from(
-        "step_s,nodes,segments,segments_used,scheme,wall_s,steps,newton_iterations,max_newton_per_step,residual_evaluations,rel_error,reference,pareto,failure",
+        "step_s,nodes,segments,segments_used,intervals_used,scheme,wall_s,steps,newton_iterations,max_newton_per_step,residual_evaluations,rel_error,reference,pareto,failure",
     );
     for c in &s.columns {
         out.push_str(&format!(",{c}.abs_error,{c}.rel_error"));
@@ -690,11 +701,12 @@ pub fn to_csv(s: &Study) -> String {
     for (i, r) in s.runs.iter().enumerate() {
         let st = &r.setting;
         out.push_str(&format!(
-            "{},{},{},{},{},{:.6e},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{:.6e},{},{},{},{},{},{},{},{}",
             st.step,
             st.nodes,
             st.segments.map_or("auto".into(), |x| x.to_string()),
             r.segments_used,
+            r.intervals_used,
             scheme_label(&st.scheme),
             r.wall,
             r.stats.steps,
@@ -961,6 +973,7 @@ mod tests {
             wall,
             stats: SimStats::default(),
             segments_used: 1,
+            intervals_used: 10,
             failure: None,
             errors: Vec::new(),
             error,
@@ -996,7 +1009,10 @@ mod tests {
         assert_eq!(mm.links[0].segments, Some(3));
         assert_eq!(mm.sim.nodes, 80);
         assert!((mm.sim.step - 5e-3).abs() < 1e-18);
-        assert_eq!(segments_used(&mm), 3);
+        // 40 intervals over 3 segments: 14 per segment
+        assert_eq!(discretisation(&mm), (3, 42));
+        m.links[0].nodes = None;
+        assert_eq!(s.apply(&m).links[0].nodes, None);
     }
 
     #[test]
