@@ -1,36 +1,664 @@
-//! Exploration (temporary).
-use cmech::model::*;
+//! Stability at the extremes: each case gives a right answer or refuses with
+//! a clear message (a `SimFailure` with a reason, or a `SetupError`) —
+//! never NaN, never a silent wrong answer.
+//!
+//! "Right" is measured against exact solutions where they exist (stepped
+//! and Timoshenko cantilevers, elastica, circular arc), against a converged
+//! run, or by the energy balance `K + V − (K₀ + V₀) = W − D`.
+
+use cmech::model::{
+    End, Initial, JointId, JointKind, LinkId, Load, Mechanism, Probe, ProbeKind, Profile, Scheme,
+    Theory,
+};
 use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions, SimResult};
+use cmech::sim::{run, RunOptions, SimFailure, SimResult};
+use cmech::study;
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
 
-fn show(name: &str, r: &SimResult) {
-    let n = r.rows.len();
-    println!("== {name}: steps {} stats {:?}\n   failure {:?}", n, r.stats, r.failure);
-    if n > 0 {
-        println!("   first {:?}\n   last t={} {:?}", r.rows[0], r.times[n - 1], r.rows[n - 1]);
+fn go(m: &Mechanism) -> SimResult {
+    match run(m, &RunOptions::default(), &mut ()) {
+        Ok(r) => r,
+        Err(e) => panic!("setup refused: {e} ({})", e.hint),
+    }
+}
+
+fn col(r: &SimResult, name: &str) -> usize {
+    r.columns
+        .iter()
+        .position(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+fn series(r: &SimResult, name: &str) -> Vec<f64> {
+    let c = col(r, name);
+    r.rows.iter().map(|row| row[c]).collect()
+}
+
+/// Every recorded number is finite.
+fn assert_finite(what: &str, r: &SimResult) {
+    for (k, row) in r.rows.iter().enumerate() {
+        assert!(
+            row.iter().all(|v| v.is_finite()),
+            "{what}: non-finite output at t = {}: {row:?}",
+            r.times[k]
+        );
+    }
+}
+
+/// A refusal must say when, why, which residual and what to try.
+fn assert_clear(what: &str, f: &SimFailure) {
+    assert!(
+        f.t.is_finite() && f.t >= 0.0,
+        "{what}: failure time {}",
+        f.t
+    );
+    assert!(!f.reason.trim().is_empty(), "{what}: empty reason");
+    assert!(!f.hint.trim().is_empty(), "{what}: empty hint");
+    assert!(
+        f.worst_residual.is_some(),
+        "{what}: no residual named: {f:?}"
+    );
+}
+
+/// Energy balance over the run: the largest gain and the largest loss of
+/// `K + V + D − W` against `K₀ + V₀`, relative to `K₀ + V₀` (or the largest
+/// energy or work seen, if larger). Numerical dissipation (generalized-α)
+/// shows as a loss; a gain is never physical.
+fn energy_defect(r: &SimResult) -> (f64, f64) {
+    let (k, v, w, d) = (
+        col(r, "energy.kinetic"),
+        col(r, "energy.strain"),
+        col(r, "energy.work"),
+        col(r, "energy.dissipated"),
+    );
+    let e0 = r.rows[0][k] + r.rows[0][v];
+    let scale = r
+        .rows
+        .iter()
+        .map(|x| x[k] + x[v])
+        .fold(e0.abs(), f64::max)
+        .max(r.rows.iter().map(|x| x[w].abs()).fold(0.0, f64::max));
+    let mut gain = 0.0f64;
+    let mut loss = 0.0f64;
+    for x in &r.rows {
+        let e = (x[k] + x[v] + x[d] - x[w] - e0) / scale;
+        gain = gain.max(e);
+        loss = loss.max(-e);
+    }
+    (gain, loss)
+}
+
+// ---------------------------------------------------------------- Δt range
+
+#[test]
+fn rod_from_tiny_to_huge_time_steps() {
+    // The paper's rod (period ≈ 0.49 s, ω = 2π/0.49 s) at Δt from 1e-5 s
+    // to 0.05 s with both schemes. At 1e-5 s the spatial growth rate is
+    // λ ≈ 220, so only multiple shooting (≈ 37 segments) keeps it solvable.
+    //
+    // Right answer: the energy balance holds to a second-order bound
+    // 0.2 (ωΔt)² + 1e-5 (measured: 6e-7 at 1e-5 s, 2e-5 at 1e-3 s,
+    // 1.8e-3 at 1e-2 s); for Δt ≥ 0.01 s, where the answer is coarse, the
+    // run's own error estimate (`study::estimate_error_with`) must not
+    // claim more than 3× better than the true error against a converged
+    // run (Δt = 1 ms), so a coarse answer is never presented as a good one.
+    let omega = std::f64::consts::TAU / 0.49;
+    let reference = go(&steel_rod(1e-3, 1.0, GA, 40));
+    assert!(reference.failure.is_none());
+    let ky = col(&reference, "tip.y");
+    for (dt, dur) in [
+        (1e-5, 2e-4),
+        (1e-4, 5e-3),
+        (1e-3, 0.05),
+        (1e-2, 1.0),
+        (2e-2, 1.0),
+        (5e-2, 1.0),
+    ] {
+        for scheme in [TRAP, GA] {
+            let what = format!("rod Δt = {dt} s, {}", study::scheme_label(&scheme));
+            let m = steel_rod(dt, dur, scheme, 40);
+            let r = go(&m);
+            assert_finite(&what, &r);
+            if let Some(f) = &r.failure {
+                assert_clear(&what, f);
+                continue;
+            }
+            let x = omega * dt;
+            let (gain, loss) = energy_defect(&r);
+            let defect = gain.max(loss);
+            println!("{what}: gain {gain:.3e} loss {loss:.3e}");
+            if dt <= 1e-2 {
+                let bound = 0.2 * x * x + 1e-5;
+                assert!(gain <= bound, "{what}: energy gain {gain:.3e}");
+                let loss_bound = if scheme == TRAP {
+                    bound
+                } else {
+                    0.5 * x * x + 1e-5
+                };
+                assert!(loss <= loss_bound, "{what}: energy loss {loss:.3e}");
+            }
+            if dt >= 1e-2 {
+                let truth = study::column_errors(&r, &reference)[ky].expect("overlap");
+                let est = study::estimate_error_with(&m, &r, &mut ()).expect("setup");
+                let e = &est.columns[ky];
+                assert!(e.abs.is_finite(), "{what}: estimate {e:?}");
+                if est.extra_failure.is_none() {
+                    assert!(
+                        e.abs >= truth.abs / 3.0,
+                        "{what}: estimate {:.3e} m hides the true error {:.3e} m (energy defect {defect:.3e})",
+                        e.abs,
+                        truth.abs
+                    );
+                }
+            }
+        }
     }
 }
 
 #[test]
-#[ignore]
-fn explore_extremes() {
-    for (dt, dur) in [(1e-5, 2e-4), (1e-4, 5e-3), (1e-3, 0.05), (1e-2, 0.5), (0.02, 1.0), (0.05, 1.0)] {
-        for s in [TRAP, GA] {
-            let m = steel_rod(dt, dur, s, 40);
-            let t0 = std::time::Instant::now();
-            let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
-            show(&format!("rod dt {dt} {s:?} {:.3}s", t0.elapsed().as_secs_f64()), &r);
+fn rod_at_tiny_step_moves_like_the_finer_run() {
+    // Over 2e-4 s the tip has barely started moving; the Δt = 2e-5 s and
+    // 1e-5 s runs must agree to the temporal error, which here is dominated
+    // by the half-step lag of the release (tip speed × Δt/2 ≈ 0.2 m/s ×
+    // 1e-5 s = 2e-6 m): 5e-6 m allowed.
+    let a = go(&steel_rod(2e-5, 2e-4, GA, 40));
+    let b = go(&steel_rod(1e-5, 2e-4, GA, 40));
+    assert!(a.failure.is_none() && b.failure.is_none());
+    let ky = col(&a, "tip.y");
+    let e = study::column_errors(&a, &b)[ky].expect("overlap");
+    println!("tiny step: {e:?}");
+    assert!(e.abs < 5e-6, "{e:?}");
+    let y = series(&a, "tip.y");
+    let moved = y[0] - y[y.len() - 1];
+    assert!(moved > 0.0 && moved < 1e-4, "tip moved {moved} m in 0.2 ms");
+}
+
+// ---------------------------------------------------------- stiffness ratio
+
+/// Two Euler–Bernoulli links of length `a` and `l − a` clamped end to end,
+/// the first clamped to ground; bending stiffness of the second is `ratio`
+/// times the first's.
+fn stepped(ratio: f64, a: f64, l: f64) -> Mechanism {
+    let f = fidelity(Theory::EulerBernoulli, false, false);
+    let mut l1 = rect_link(
+        "root",
+        a,
+        200e9,
+        80e9,
+        7850.0,
+        0.02,
+        0.01,
+        f,
+        [0.0, 0.0],
+        0.0,
+    );
+    let mut l2 = rect_link(
+        "tip",
+        l - a,
+        200e9 * ratio,
+        80e9 * ratio,
+        7850.0,
+        0.02,
+        0.01,
+        f,
+        [a, 0.0],
+        0.0,
+    );
+    l1.nodes = Some(20);
+    l2.nodes = Some(20);
+    let mut m = mechanism(
+        "stepped",
+        vec![l1, l2],
+        vec![
+            joint("base", clamp_at([0.0, 0.0]), vec![end(0, End::Start)]),
+            joint(
+                "weld",
+                JointKind::Clamp,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
+        ],
+        Vec::new(),
+    );
+    m.probes.push(Probe {
+        name: "tip".into(),
+        kind: ProbeKind::Point {
+            link: LinkId(1),
+            u: 1.0,
+        },
+    });
+    m
+}
+
+#[test]
+fn stiffness_ratio_1e4_between_joined_links() {
+    // Static tip load P on a stepped cantilever (EI₁ on [0, a], EI₂ on
+    // [a, L]): by the unit-load method δ = P[(L³ − (L−a)³)/(3EI₁) +
+    // (L−a)³/(3EI₂)]. P is small (δ/L ~ 1e-5), so the geometric
+    // nonlinearity (~(δ/L)²) is far below the 1e-6 tolerance.
+    let (a, l) = (0.5, 1.0);
+    for ratio in [1e4, 1e-4] {
+        let m = stepped(ratio, a, l);
+        let ei1 = m.links[0].ei();
+        let ei2 = m.links[1].ei();
+        let flex = (l * l * l - (l - a).powi(3)) / (3.0 * ei1) + (l - a).powi(3) / (3.0 * ei2);
+        let p = 1e-5 * l / flex;
+        let mut ms = m.clone();
+        ms.initial = Initial::Static {
+            loads: vec![force("P", end(1, End::End), 0.0, p)],
+            find: None,
+        };
+        let r = go(&ms);
+        assert!(r.failure.is_none(), "ratio {ratio}: {:?}", r.failure);
+        let y = r.rows[0][col(&r, "tip.y")];
+        let exact = p * flex;
+        assert!(
+            (y / exact - 1.0).abs() < 1e-6,
+            "ratio {ratio}: {y} vs {exact}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "solver defect (reported to the lead): a soft root with a 1e4× stiffer tip gains energy steadily (1e-3 in 10 ms at 0.2 ms steps, 100 % at 0.05 ms)"]
+fn stiffness_ratio_1e4_released_keeps_its_energy() {
+    // The stepped cantilever above, released from the tip-loaded shape:
+    // 10 ms (a fifth of the first period) at Δt = 0.2 ms and 0.05 ms. The
+    // paper's rod at such steps keeps the balance to < 1e-5 (see
+    // `rod_from_tiny_to_huge_time_steps`); an energy *gain* is never
+    // physical and generalized-α can only lose. Allowed: gain < 1e-4.
+    let (a, l) = (0.5, 1.0);
+    for ratio in [1e4, 1e-4] {
+        let m = stepped(ratio, a, l);
+        let flex = (l * l * l - (l - a).powi(3)) / (3.0 * m.links[0].ei())
+            + (l - a).powi(3) / (3.0 * m.links[1].ei());
+        let p = 1e-5 * l / flex;
+        let mut ms = m.clone();
+        ms.initial = Initial::Static {
+            loads: vec![force("P", end(1, End::End), 0.0, p)],
+            find: None,
+        };
+        for dt in [2e-4, 5e-5] {
+            ms.sim = settings(0.01, dt, GA, 20);
+            let r = go(&ms);
+            let what = format!("stepped {ratio} at Δt = {dt} s");
+            assert_finite(&what, &r);
+            match &r.failure {
+                Some(f) => assert_clear(&what, f),
+                None => {
+                    let (gain, loss) = energy_defect(&r);
+                    assert!(
+                        gain < 1e-4 && loss < 1e-2,
+                        "{what}: gain {gain:.3e} loss {loss:.3e}"
+                    );
+                }
+            }
         }
     }
-    let t0 = std::time::Instant::now();
-    let m = slider_crank(1e-3, 0.3, GA, 20);
-    let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
-    show(&format!("slider crank {:.3}", t0.elapsed().as_secs_f64()), &r);
-    let t0 = std::time::Instant::now();
-    let m = four_bar(1e-3, 0.1, GA, 20, Theory::Timoshenko);
-    let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
-    show(&format!("four bar {:.3}", t0.elapsed().as_secs_f64()), &r);
+}
+
+// --------------------------------------------------------------- slenderness
+
+#[test]
+fn slenderness_from_2_to_1e4() {
+    // Timoshenko cantilever, tip load with δ/L = 1e-5: δ = PL³/3EI + PL/κGA
+    // (exact for the linear Timoshenko beam; the link is geometrically
+    // exact, the nonlinearity is ~(δ/L)² ≪ 1e-6). No shear locking: the
+    // slender limit approaches Euler–Bernoulli, the thick one keeps the
+    // shear term (at L/h = 2 it is 37 % of δ).
+    for slender in [2.0, 5.0, 10.0, 100.0, 1e3, 1e4] {
+        let h = 1.0 / slender;
+        let mut link = rect_link(
+            "bar",
+            1.0,
+            200e9,
+            80e9,
+            7850.0,
+            0.02,
+            h,
+            fidelity(Theory::Timoshenko, false, false),
+            [0.0, 0.0],
+            0.0,
+        );
+        link.nodes = Some(20);
+        let (ei, kga) = (link.ei(), link.kga());
+        let exact_unit = 1.0 / (3.0 * ei) + 1.0 / kga;
+        let p = 1e-5 / exact_unit;
+        let mut m = cantilever(link);
+        m.initial = Initial::Static {
+            loads: vec![force("P", end(0, End::End), 0.0, p)],
+            find: None,
+        };
+        let r = go(&m);
+        assert!(r.failure.is_none(), "L/h {slender}: {:?}", r.failure);
+        let y = r.rows[0][col(&r, "tip.y")];
+        assert!(
+            (y / (p * exact_unit) - 1.0).abs() < 1e-6,
+            "L/h {slender}: {y} vs {}",
+            p * exact_unit
+        );
+    }
+}
+
+// ------------------------------------------------------- large deflections
+
+/// Gauss–Legendre on `[a, b]` with `n` panels of 5 points.
+fn integrate(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    let x = [
+        0.0,
+        -0.538_469_310_105_683,
+        0.538_469_310_105_683,
+        -0.906_179_845_938_664,
+        0.906_179_845_938_664,
+    ];
+    let w = [
+        0.568_888_888_888_889,
+        0.478_628_670_499_366,
+        0.478_628_670_499_366,
+        0.236_926_885_056_189,
+        0.236_926_885_056_189,
+    ];
+    let h = (b - a) / n as f64;
+    let mut s = 0.0;
+    for i in 0..n {
+        let c = a + (i as f64 + 0.5) * h;
+        for k in 0..5 {
+            s += w[k] * f(c + 0.5 * h * x[k]) * 0.5 * h;
+        }
+    }
+    s
+}
+
+/// Exact elastica of a cantilever under a tip force perpendicular to its
+/// undeformed axis, α = PL²/EI (Bisshopp & Drucker 1945): with tip angle
+/// φ₀, k² = (1 + sin φ₀)/2, sin φ₁ = 1/(k√2): √α = K(k) − F(φ₁, k),
+/// x/L = √(2 sin φ₀/α), y/L = 1 − (2/√α)(E(k) − E(φ₁, k)).
+fn elastica(alpha: f64) -> (f64, f64, f64) {
+    let parts = |phi0: f64| {
+        let k2 = 0.5 * (1.0 + phi0.sin());
+        let phi1 = (1.0 / (2.0 * k2).sqrt()).asin();
+        let hp = std::f64::consts::FRAC_PI_2;
+        let f = integrate(|p| 1.0 / (1.0 - k2 * p.sin().powi(2)).sqrt(), phi1, hp, 400);
+        let e = integrate(|p| (1.0 - k2 * p.sin().powi(2)).sqrt(), phi1, hp, 400);
+        (f, e)
+    };
+    let (mut lo, mut hi) = (1e-12, std::f64::consts::FRAC_PI_2 - 1e-12);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if parts(mid).0 < alpha.sqrt() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let phi0 = 0.5 * (lo + hi);
+    let (f, e) = parts(phi0);
+    let p = alpha.sqrt();
+    ((2.0 * phi0.sin() / alpha).sqrt(), (f - 2.0 * e) / p, phi0)
+}
+
+fn eb_bar(nodes: u32, fid: cmech::model::Fidelity) -> Mechanism {
+    let mut l = rect_link(
+        "bar",
+        1.0,
+        200e9,
+        80e9,
+        7850.0,
+        0.02,
+        0.005,
+        fid,
+        [0.0, 0.0],
+        0.0,
+    );
+    l.nodes = Some(nodes);
+    let mut m = cantilever(l);
+    m.probes.push(Probe {
+        name: "a".into(),
+        kind: ProbeKind::Angle {
+            link: LinkId(0),
+            u: 1.0,
+        },
+    });
+    m
+}
+
+#[test]
+fn elastica_up_to_alpha_20() {
+    // Beyond the physics tests' α ≤ 10: the tip turns past 80°, load
+    // continuation must find the branch. 200 RK4 intervals; tolerance
+    // 1e-6 of L.
+    for alpha in [15.0, 20.0] {
+        let mut m = eb_bar(200, fidelity(Theory::EulerBernoulli, false, false));
+        let p = alpha * m.links[0].ei();
+        m.initial = Initial::Static {
+            loads: vec![force("P", end(0, End::End), 0.0, p)],
+            find: None,
+        };
+        let r = go(&m);
+        assert!(r.failure.is_none(), "α {alpha}: {:?}", r.failure);
+        let row = &r.rows[0];
+        let (x, y, a) = (
+            row[col(&r, "tip.x")],
+            row[col(&r, "tip.y")],
+            row[col(&r, "a.angle")],
+        );
+        let (xe, ye, ae) = elastica(alpha);
+        assert!((x - xe).abs() < 1e-6, "α {alpha}: x {x} vs {xe}");
+        assert!((y - ye).abs() < 1e-6, "α {alpha}: y {y} vs {ye}");
+        assert!((a - ae).abs() < 1e-6, "α {alpha}: angle {a} vs {ae}");
+    }
+}
+
+#[test]
+fn tip_moment_rolls_up_past_a_full_circle() {
+    // Pure moment: κ = M/EI, an exact arc for every fidelity (no shear
+    // force, no axial force). At 40 RK4 intervals the error bound is
+    // (κL)⁴/(2880·40⁴) ≈ 2e-7 at one turn, 1e-6 at 1.5 turns.
+    let full = fidelity(Theory::Timoshenko, true, true);
+    for turns in [1.0, 1.5] {
+        for fid in [fidelity(Theory::EulerBernoulli, false, false), full] {
+            let mut m = eb_bar(40, fid);
+            let kl = std::f64::consts::TAU * turns;
+            m.initial = Initial::Static {
+                loads: vec![Load::Torque {
+                    name: "M".into(),
+                    joint: JointId(0),
+                    on: end(0, End::End),
+                    reaction: None,
+                    value: Profile::Constant(kl * m.links[0].ei()),
+                }],
+                find: None,
+            };
+            let r = go(&m);
+            assert!(r.failure.is_none(), "{turns} turns: {:?}", r.failure);
+            let row = &r.rows[0];
+            let (x, y, a) = (
+                row[col(&r, "tip.x")],
+                row[col(&r, "tip.y")],
+                row[col(&r, "a.angle")],
+            );
+            let tol = 2e-6;
+            assert!(
+                (x - kl.sin() / kl).abs() < tol,
+                "{turns} turns {fid:?}: x {x}"
+            );
+            assert!(
+                (y - (1.0 - kl.cos()) / kl).abs() < tol,
+                "{turns} turns {fid:?}: y {y}"
+            );
+            assert!((a - kl).abs() < tol, "{turns} turns {fid:?}: angle {a}");
+        }
+    }
+}
+
+// ------------------------------------------------------------- long runs
+
+/// A short steel strip (L = 0.2 m, 10 × 2 mm), Euler–Bernoulli, released
+/// from a small tip deflection (δ/L = 1e-3). First period
+/// T₁ = 2π/(1.875104² √(EI/ρAL⁴)) ≈ 24.5 ms.
+fn strip(scheme: Scheme, periods: f64, steps_per_period: f64) -> (Mechanism, f64) {
+    let mut l = rect_link(
+        "strip",
+        0.2,
+        200e9,
+        80e9,
+        7850.0,
+        0.01,
+        0.002,
+        fidelity(Theory::EulerBernoulli, false, false),
+        [0.0, 0.0],
+        0.0,
+    );
+    l.nodes = Some(8);
+    let beta = 1.875_104_f64;
+    let t1 =
+        std::f64::consts::TAU / (beta * beta * (l.ei() / (l.rho_a() * l.length.powi(4))).sqrt());
+    let p = 1e-3 * l.length * 3.0 * l.ei() / l.length.powi(3);
+    let mut m = cantilever(l);
+    m.initial = Initial::Static {
+        loads: vec![force("P", end(0, End::End), 0.0, p)],
+        find: None,
+    };
+    m.sim = settings(periods * t1, t1 / steps_per_period, scheme, 8);
+    (m, t1)
+}
+
+/// Upward zero crossings of the tip deflection → mean period \[s\] and count.
+fn tip_period(r: &SimResult) -> (f64, usize) {
+    let y = series(r, "tip.y");
+    let mut ups = Vec::new();
+    for i in 1..y.len() {
+        if y[i - 1] < 0.0 && y[i] >= 0.0 {
+            let s = y[i - 1] / (y[i - 1] - y[i]);
+            ups.push(r.times[i - 1] + s * (r.times[i] - r.times[i - 1]));
+        }
+    }
+    if ups.len() < 2 {
+        return (f64::NAN, ups.len());
+    }
+    (
+        (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64,
+        ups.len(),
+    )
+}
+
+#[test]
+fn two_hundred_periods_generalized_alpha() {
+    // 200 periods at 20 steps per period (4000 steps), 16 intervals.
+    // Generalized-α (ρ∞ = 0.9) damps the release's high-frequency content
+    // and barely touches the fundamental (ωΔt = 0.31): the balance may only
+    // lose, by less than 5 % over 200 periods (measured 1.3 %), and never
+    // gain more than 1e-4. The period stays within 1 % of T₁ (discrete
+    // period error ~(ωΔt)²/12 ≈ 0.8 %).
+    let (mut m, t1) = strip(GA, 200.0, 20.0);
+    m.links[0].nodes = Some(16);
+    let r = go(&m);
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    assert_finite("ga 200 periods", &r);
+    let (gain, loss) = energy_defect(&r);
+    assert!(gain < 1e-4, "energy gain {gain:.3e}");
+    assert!(loss < 0.05, "energy loss {loss:.3e}");
+    let (period, n) = tip_period(&r);
+    assert!(n >= 195, "{n} crossings");
+    assert!((period / t1 - 1.0).abs() < 0.01, "period {period} vs {t1}");
+}
+
+#[test]
+#[ignore = "solver defect (reported to the lead): the trapezoidal rule grows energy exponentially after ~60 periods and refuses at 140"]
+fn two_hundred_periods_trapezoidal() {
+    // The same with the paper's trapezoidal rule: for a linear(ised)
+    // problem it conserves a discrete energy exactly, so the measured
+    // balance must stay within 1e-3 for all 200 periods — or the run must
+    // refuse before it goes wrong.
+    let (mut m, t1) = strip(TRAP, 200.0, 20.0);
+    m.links[0].nodes = Some(16);
+    let r = go(&m);
+    assert_finite("trap 200 periods", &r);
+    let (gain, loss) = energy_defect(&r);
+    assert!(
+        gain < 1e-3 && loss < 1e-3,
+        "energy gain {gain:.3e} loss {loss:.3e} by t = {:.3} s (failure: {:?})",
+        r.times[r.times.len() - 1],
+        r.failure.as_ref().map(|f| &f.reason)
+    );
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let (period, _) = tip_period(&r);
+    assert!((period / t1 - 1.0).abs() < 0.01, "period {period} vs {t1}");
+}
+
+#[test]
+#[ignore = "solver defect (reported to the lead): generalized-α gains 2 % energy in 40 periods on an 8-interval strip"]
+fn coarse_grid_never_gains_energy() {
+    // 8 intervals over the strip (the solver's growth rule asks for 10 at
+    // this step): coarse, but generalized-α must still not create energy;
+    // 40 periods.
+    let (m, _) = strip(GA, 40.0, 20.0);
+    let r = go(&m);
+    assert_finite("ga coarse", &r);
+    if let Some(f) = &r.failure {
+        assert_clear("ga coarse", f);
+        return;
+    }
+    let (gain, _) = energy_defect(&r);
+    assert!(gain < 1e-4, "energy gain {gain:.3e}");
+}
+
+// --------------------------------------------------------- mechanisms
+
+#[test]
+fn slider_crank_starts_from_dead_centre() {
+    // The paper's slider-crank starts straight and at rest with crank and
+    // connecting rod aligned: a rigid mechanism would be singular there
+    // (the torque cannot move the slider to first order). The compliant
+    // links must carry it through: 0.4 s at Δt = 1 ms, the crank turns
+    // forward (M > 0), the slider can only come towards the pivot (it
+    // starts at full reach 0.456 m; axial strain allowance 1e-3), and the
+    // energy balance holds.
+    let m = slider_crank(1e-3, 0.4, GA, 20);
+    let r = go(&m);
+    assert_finite("slider-crank", &r);
+    if let Some(f) = &r.failure {
+        assert_clear("slider-crank", f);
+        panic!("slider-crank refused the dead-centre start: {f:?}");
+    }
+    let crank = series(&r, "crank.angle");
+    let sx = series(&r, "slider.x");
+    assert!(
+        crank[crank.len() - 1] > 0.05,
+        "crank turned {} rad",
+        crank[crank.len() - 1]
+    );
+    assert!(
+        sx.iter().all(|&x| x <= 0.456 * (1.0 + 1e-3)),
+        "slider beyond reach"
+    );
+    assert!(sx[sx.len() - 1] < 0.456, "slider did not move");
+    let (gain, loss) = energy_defect(&r);
+    println!("slider-crank: gain {gain:.3e} loss {loss:.3e}");
+    assert!(
+        gain < 1e-3 && loss < 1e-2,
+        "energy gain {gain:.3e} loss {loss:.3e}"
+    );
+}
+
+#[test]
+fn identical_runs_give_identical_outputs() {
+    // Bitwise: same model, same options → same numbers and counters (no
+    // hidden state, no time- or thread-dependent order of operations).
+    for m in [
+        steel_rod(1e-2, 0.3, GA, 20),
+        slider_crank(2e-3, 0.1, TRAP, 10),
+    ] {
+        let a = go(&m);
+        let b = go(&m);
+        assert_eq!(a.stats, b.stats);
+        assert_eq!(a.times.len(), b.times.len());
+        for (ra, rb) in a.rows.iter().zip(&b.rows) {
+            let ba: Vec<u64> = ra.iter().map(|x| x.to_bits()).collect();
+            let bb: Vec<u64> = rb.iter().map(|x| x.to_bits()).collect();
+            assert_eq!(ba, bb);
+        }
+        assert_eq!(format!("{:?}", a.failure), format!("{:?}", b.failure));
+    }
 }
