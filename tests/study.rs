@@ -78,20 +78,20 @@ fn temporal_order_is_two_for_smooth_forcing() {
 #[test]
 fn spatial_order_is_four_for_rk4() {
     // The paper's rod at a fixed Δt = 4 ms (growth λ ≈ 11, so the solver's
-    // minimum is 22 intervals): 24, 48, 96 intervals over 2 segments; RK4
-    // gives ~16× per halving.
-    let m = steel_rod(4e-3, 0.1, GA, 24);
+    // minimum is 4λ ≈ 46 intervals): 48, 96, 192 intervals over 2
+    // segments; RK4 gives ~16× per halving.
+    let m = steel_rod(4e-3, 0.1, GA, 48);
     let base = Setting {
         segments: Some(2),
         ..Setting::of(&m)
     };
-    let settings = [24, 48, 96]
+    let settings = [48, 96, 192]
         .iter()
         .map(|&nodes| Setting { nodes, ..base })
         .collect();
     let s = study::study(&m, &Ladder { settings }, &mut ticking(), &mut |_, _| {}).expect("study");
     let used: Vec<usize> = s.runs.iter().map(|r| r.intervals_used).collect();
-    assert_eq!(used, vec![24, 48, 96]);
+    assert_eq!(used, vec![48, 96, 192]);
     let p = order(&s, "nodes", "tip.y");
     assert!(
         (3.3..4.7).contains(&p),
