@@ -291,12 +291,12 @@ pub enum StudyError {
     EmptyLadder,
 }
 
-/// Number of probe columns of a result (the energy columns come last).
-fn probe_columns(r: &SimResult) -> usize {
-    r.columns
-        .iter()
-        .take_while(|c| !c.name.starts_with("energy."))
-        .count()
+/// Indices of the columns whose errors are measured: every probe column
+/// except energies (the run's four `energy.*` columns come last and are
+/// diagnostics, as are `energy` probes, unit `J`).
+fn probe_columns(r: &SimResult) -> Vec<usize> {
+    let n = r.columns.len().saturating_sub(4);
+    (0..n).filter(|&c| r.columns[c].unit != "J").collect()
 }
 
 /// Shooting segments and RK4 intervals the solver uses for `m` at its
@@ -371,9 +371,11 @@ fn difference(a: &SimResult, b: &SimResult, c: usize) -> Option<(f64, f64, f64)>
     any.then_some((worst.0, worst.1, peak))
 }
 
-/// Error of every probe column of `run` against `reference`.
+/// Error of every column of `run` against `reference`, aligned with
+/// `reference.columns` (`None` where the runs do not overlap in time or a
+/// value is not finite).
 pub fn column_errors(run: &SimResult, reference: &SimResult) -> Vec<Option<ColumnError>> {
-    let n = probe_columns(reference).min(probe_columns(run));
+    let n = reference.columns.len().min(run.columns.len());
     (0..n)
         .map(|c| {
             difference(run, reference, c).map(|(abs, at, peak)| ColumnError {
@@ -460,25 +462,29 @@ pub fn study(
             )
         })?;
     let refr = &results[reference];
-    let ncol = probe_columns(refr);
-    let columns: Vec<String> = refr.columns[..ncol]
+    let measured = probe_columns(refr);
+    let columns: Vec<String> = measured
         .iter()
-        .map(|c| c.name.clone())
+        .map(|&c| refr.columns[c].name.clone())
         .collect();
     for (i, rec) in runs.iter_mut().enumerate() {
         rec.is_reference = i == reference;
         if i == reference || rec.failure.is_some() {
-            rec.errors = vec![None; ncol];
+            rec.errors = vec![None; measured.len()];
             continue;
         }
-        rec.errors = column_errors(&results[i], refr);
+        let all = column_errors(&results[i], refr);
+        rec.errors = measured
+            .iter()
+            .map(|&c| all.get(c).copied().flatten())
+            .collect();
         rec.error = rec
             .errors
             .iter()
             .map(|e| e.map(|e| e.rel))
             .try_fold(0.0f64, |acc, e| e.map(|e| acc.max(e)));
     }
-    let richardson = richardson_in(&runs, &results, ncol, &columns);
+    let richardson = richardson_in(&runs, &results, &measured, &columns);
     let pareto = pareto_front(&runs);
     Ok(Study {
         columns,
@@ -518,7 +524,7 @@ pub fn pareto_front(runs: &[RunRecord]) -> Vec<usize> {
 fn richardson_in(
     runs: &[RunRecord],
     results: &[SimResult],
-    ncol: usize,
+    measured: &[usize],
     columns: &[String],
 ) -> Vec<Richardson> {
     let mut out = Vec::new();
@@ -576,7 +582,7 @@ fn richardson_in(
                 }
             };
             let ratio = level_of(&runs[a]) / level_of(&runs[b]);
-            for (k, name) in columns.iter().enumerate().take(ncol) {
+            for (&k, name) in measured.iter().zip(columns) {
                 let (Some(d1), Some(d2)) = (
                     difference(&results[a], &results[b], k),
                     difference(&results[b], &results[c], k),
@@ -603,7 +609,7 @@ fn richardson_in(
 /// A cheap error estimate for an ordinary run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ErrorEstimate {
-    /// Per probe column.
+    /// Per probe column (energies excluded), in output order.
     pub columns: Vec<ProbeError>,
     /// The order assumed for the step (2 for every Newmark/generalized-α
     /// scheme cmech offers with second-order parameters; 1 otherwise).
@@ -663,9 +669,9 @@ pub fn estimate_error_with(
     let r = sim::run(&fine, &RunOptions::default(), observer)?;
     let p = scheme_order(&m.sim.scheme);
     let factor = 2f64.powf(p) / (2f64.powf(p) - 1.0);
-    let ncol = probe_columns(base).min(probe_columns(&r));
-    let mut columns = Vec::with_capacity(ncol);
-    for c in 0..ncol {
+    let measured = probe_columns(base);
+    let mut columns = Vec::with_capacity(measured.len());
+    for c in measured {
         let (abs, at, _) = difference(base, &r, c).unwrap_or((f64::INFINITY, 0.0, 0.0));
         let peak = base
             .rows
@@ -736,8 +742,8 @@ fn csv_quote(s: &str) -> String {
 /// The study as a plain-text table (what `cmech study` prints).
 pub fn to_table(s: &Study) -> String {
     let mut out = format!(
-        "{:>10} {:>5} {:>4} {:>10} {:>10} {:>7} {:>6} {:>11}  {}\n",
-        "dt [s]", "nodes", "seg", "scheme", "wall [s]", "newton", "max/st", "rel error", ""
+        "{:>10} {:>5} {:>5} {:>4} {:>10} {:>10} {:>7} {:>6} {:>11}  {}\n",
+        "dt [s]", "nodes", "used", "seg", "scheme", "wall [s]", "newton", "max/st", "rel error", ""
     );
     for (i, r) in s.runs.iter().enumerate() {
         let st = &r.setting;
@@ -754,9 +760,10 @@ pub fn to_table(s: &Study) -> String {
             ""
         };
         out.push_str(&format!(
-            "{:>10} {:>5} {:>4} {:>10} {:>10.4} {:>7} {:>6} {:>11}  {}\n",
+            "{:>10} {:>5} {:>5} {:>4} {:>10} {:>10.4} {:>7} {:>6} {:>11}  {}\n",
             fmt_g(st.step),
             st.nodes,
+            r.intervals_used,
             r.segments_used,
             scheme_label(&st.scheme),
             r.wall,
@@ -933,12 +940,12 @@ mod tests {
     }
 
     #[test]
-    fn column_error_is_peak_normalised_and_skips_energy() {
+    fn column_error_is_peak_normalised() {
         // f = sin, g = sin + 0.01 t: max diff 0.01 at t = 1, peak |g| ≈ 0.85
         let a = result(0.01, f64::sin, 100);
         let b = result(0.005, |t| t.sin() + 0.01 * t, 200);
         let e = column_errors(&a, &b);
-        assert_eq!(e.len(), 1);
+        assert_eq!(e.len(), 2);
         let e = e[0].unwrap();
         assert!((e.abs - 0.01).abs() < 1e-12);
         assert!((e.at - 1.0).abs() < 1e-9);

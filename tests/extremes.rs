@@ -142,7 +142,11 @@ fn rod_from_tiny_to_huge_time_steps() {
             if dt >= 1e-2 {
                 let truth = study::column_errors(&r, &reference)[ky].expect("overlap");
                 let est = study::estimate_error_with(&m, &r, &mut ()).expect("setup");
-                let e = &est.columns[ky];
+                let e = est
+                    .columns
+                    .iter()
+                    .find(|c| c.column == "tip.y")
+                    .expect("tip.y estimated");
                 assert!(e.abs.is_finite(), "{what}: estimate {e:?}");
                 if est.extra_failure.is_none() {
                     assert!(
