@@ -7,7 +7,6 @@
 
 use clap::Args;
 use cmech::study::{self, Ladder, RunRecord};
-use cmech::SourceFile;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -55,22 +54,10 @@ pub(crate) fn execute(args: &StudyArgs) -> ExitCode {
 }
 
 fn study_file(args: &StudyArgs, file: &Path) -> u8 {
-    let text = match std::fs::read_to_string(file) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: cannot read `{}`: {e}", file.display());
-            return 2;
-        }
-    };
-    let src = SourceFile::new(file.display().to_string(), text);
-    // TODO(lead): switch to `crate::cli::FsLoader::for_file(file)` once the
-    // CLI branch (H4) is on main, so material library files resolve.
-    let checked = match cmech::check(&src, &cmech::check::NoLibraries) {
+    // the front end's reader: prints diagnostics (and warnings) itself
+    let checked = match crate::cli::check::load_checked(file) {
         Ok(c) => c,
-        Err(d) => {
-            eprintln!("{:?}", miette::Report::new(d));
-            return 1;
-        }
+        Err(e) => return e.exit_code(),
     };
     let mut m = checked.model;
     if let Some(d) = args.duration {
