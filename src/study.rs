@@ -18,6 +18,9 @@
 //! rel error  = abs error / max_t |g(t)|                  (peak-normalised)
 //! ```
 //!
+//! (the peak floored at 1e-6 of the largest peak among columns of the same
+//! unit, so a column that stays at round-off does not divide by ~0).
+//!
 //! A run's error is the largest relative error over its probe columns (the
 //! energy columns are diagnostics and are not counted).
 //!
@@ -223,10 +226,29 @@ pub struct RunRecord {
 pub struct ColumnError {
     /// `max_t |f − g|` in the column's SI unit.
     pub abs: f64,
-    /// `abs / max_t |g|`.
+    /// `abs / max_t |g|` (see [`scales`] for columns that stay near 0).
     pub rel: f64,
     /// Time of the largest difference \[s\].
     pub at: f64,
+}
+
+/// Per column of `r`, the scale relative errors divide by: the peak
+/// `max_t |g|`, but at least 1e-6 of the largest peak among columns of the
+/// same unit (a column that stays at round-off, like a slider's `y`, would
+/// otherwise give huge meaningless ratios).
+pub fn scales(r: &SimResult) -> Vec<f64> {
+    let peaks: Vec<f64> = (0..r.columns.len())
+        .map(|c| r.rows.iter().map(|row| row[c].abs()).fold(0.0f64, f64::max))
+        .collect();
+    (0..r.columns.len())
+        .map(|c| {
+            let unit_max = (0..r.columns.len())
+                .filter(|&k| r.columns[k].unit == r.columns[c].unit)
+                .map(|k| peaks[k])
+                .fold(0.0f64, f64::max);
+            peaks[c].max(1e-6 * unit_max)
+        })
+        .collect()
 }
 
 /// Richardson estimate along one parameter for one column.
@@ -376,11 +398,12 @@ fn difference(a: &SimResult, b: &SimResult, c: usize) -> Option<(f64, f64, f64)>
 /// value is not finite).
 pub fn column_errors(run: &SimResult, reference: &SimResult) -> Vec<Option<ColumnError>> {
     let n = reference.columns.len().min(run.columns.len());
+    let sc = scales(reference);
     (0..n)
         .map(|c| {
-            difference(run, reference, c).map(|(abs, at, peak)| ColumnError {
+            difference(run, reference, c).map(|(abs, at, _)| ColumnError {
                 abs,
-                rel: if peak > 0.0 { abs / peak } else { abs },
+                rel: if sc[c] > 0.0 { abs / sc[c] } else { abs },
                 at,
             })
         })
@@ -582,6 +605,7 @@ fn richardson_in(
                 }
             };
             let ratio = level_of(&runs[a]) / level_of(&runs[b]);
+            let sc = scales(&results[c]);
             for (&k, name) in measured.iter().zip(columns) {
                 let (Some(d1), Some(d2)) = (
                     difference(&results[a], &results[b], k),
@@ -589,7 +613,8 @@ fn richardson_in(
                 ) else {
                     continue;
                 };
-                let floor = 1e-12 * d2.2;
+                // differences at round-off of the column's scale carry no order
+                let floor = 1e-10 * sc[k];
                 let est = richardson(d1.0, d2.0, ratio, floor);
                 out.push(Richardson {
                     parameter: param,
@@ -631,7 +656,7 @@ pub struct ProbeError {
     /// Estimated `max_t |error|` of the run at `Δt` (SI):
     /// `‖f_Δt − f_Δt/2‖ · 2^p/(2^p − 1)`.
     pub abs: f64,
-    /// `abs / max_t |f|`.
+    /// `abs / max_t |f|` (floored as in [`scales`]).
     pub rel: f64,
     /// Time of the largest difference \[s\].
     pub at: f64,
@@ -670,14 +695,11 @@ pub fn estimate_error_with(
     let p = scheme_order(&m.sim.scheme);
     let factor = 2f64.powf(p) / (2f64.powf(p) - 1.0);
     let measured = probe_columns(base);
+    let sc = scales(base);
     let mut columns = Vec::with_capacity(measured.len());
     for c in measured {
         let (abs, at, _) = difference(base, &r, c).unwrap_or((f64::INFINITY, 0.0, 0.0));
-        let peak = base
-            .rows
-            .iter()
-            .map(|row| row[c].abs())
-            .fold(0.0f64, f64::max);
+        let peak = sc[c];
         let abs = abs * factor;
         columns.push(ProbeError {
             column: base.columns[c].name.clone(),
