@@ -1,0 +1,413 @@
+//! Speed/accuracy benchmarks (release build): the paper's three problems,
+//! sweeps over step and nodes for the rod, each scheme and fidelity, and
+//! the scaling in nodes, steps, links and shooting segments.
+//!
+//! Two modes:
+//! - `cargo bench --bench study` — criterion timings (10 samples, short
+//!   measurement time);
+//! - `CMECH_STUDY_TABLE=1 cargo bench --bench study` — prints the
+//!   BENCHMARKS.md "Speed/accuracy" tables (median wall time of 3 runs,
+//!   Newton iterations, error against a converged run) and skips criterion.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stdout)]
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use cmech::model::{
+    End, Find, Initial, JointKind, LinkId, Mechanism, Probe, ProbeKind, Scheme, Theory,
+};
+use cmech::sim::testing::*;
+use cmech::sim::{run, RunOptions, SimResult};
+use cmech::study;
+use criterion::{BenchmarkId, Criterion};
+
+const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
+const GA9: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
+const GA8: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+const GA6: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.6 };
+
+/// The rod cut into `k` equal links clamped end to end (the same physics
+/// as one link), released from the paper's shape.
+fn rod_chain(k: usize, step: f64, duration: f64, nodes: u32) -> Mechanism {
+    let f = fidelity(Theory::Timoshenko, false, true);
+    let len = 1.11 / k as f64;
+    let links = (0..k)
+        .map(|i| {
+            let mut l = rect_link(
+                &format!("rod{i}"),
+                len,
+                200e9,
+                80e9,
+                7850.0,
+                0.0127,
+                0.0032,
+                f,
+                [len * i as f64, 0.0],
+                0.0,
+            );
+            l.nodes = Some(nodes);
+            l
+        })
+        .collect();
+    let mut joints = vec![joint(
+        "base",
+        clamp_at([0.0, 0.0]),
+        vec![end(0, End::Start)],
+    )];
+    for i in 1..k {
+        joints.push(joint(
+            &format!("weld{i}"),
+            JointKind::Clamp,
+            vec![end(i as u32 - 1, End::End), end(i as u32, End::Start)],
+        ));
+    }
+    let last = (k - 1) as u32;
+    let mut m = mechanism("rod_chain", links, joints, Vec::new());
+    m.probes.push(Probe {
+        name: "tip".into(),
+        kind: ProbeKind::Point {
+            link: LinkId(last),
+            u: 1.0,
+        },
+    });
+    m.initial = Initial::Static {
+        loads: vec![force("F", end(last, End::End), 0.0, 1.0)],
+        find: Some(Find {
+            load: 0,
+            component: cmech::model::LoadComponent::Fy,
+            link: LinkId(last),
+            u: 1.0,
+            coord: cmech::model::Coord::Y,
+            value: 0.4061,
+        }),
+    };
+    m.sim = settings(duration, step, GA9, nodes);
+    m
+}
+
+fn with_fidelity(mut m: Mechanism, theory: Theory, extensible: bool, rotary: bool) -> Mechanism {
+    for l in &mut m.links {
+        l.fidelity = fidelity(theory, extensible, rotary);
+    }
+    m
+}
+
+fn with_segments(mut m: Mechanism, s: u32) -> Mechanism {
+    for l in &mut m.links {
+        l.segments = Some(s);
+    }
+    m
+}
+
+fn timed(m: &Mechanism, repeats: usize) -> (f64, SimResult) {
+    let mut walls = Vec::new();
+    let mut last = None;
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let r = run(m, &RunOptions::default(), &mut ()).expect("setup");
+        walls.push(t0.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    walls.sort_by(f64::total_cmp);
+    (walls[walls.len() / 2], last.expect("one run"))
+}
+
+/// Largest peak-relative error over the probe columns (not energies).
+fn rel_error(r: &SimResult, reference: &SimResult) -> Option<f64> {
+    let errs = study::column_errors(r, reference);
+    let n = r.columns.len().saturating_sub(4);
+    let mut worst: f64 = 0.0;
+    for (c, e) in errs.iter().enumerate().take(n) {
+        if r.columns[c].unit == "J" {
+            continue;
+        }
+        worst = worst.max((*e)?.rel);
+    }
+    Some(worst)
+}
+
+/// `max_t |K + V + D − W − E₀| / max(E₀, max_t(K + V))`.
+fn energy_defect(r: &SimResult) -> f64 {
+    let n = r.columns.len();
+    let (k, v, w, d) = (n - 4, n - 3, n - 2, n - 1);
+    let e0 = r.rows[0][k] + r.rows[0][v];
+    let scale = r
+        .rows
+        .iter()
+        .map(|x| x[k] + x[v])
+        .fold(e0.abs(), f64::max)
+        .max(r.rows.iter().map(|x| x[w].abs()).fold(0.0, f64::max))
+        .max(f64::MIN_POSITIVE);
+    r.rows
+        .iter()
+        .map(|x| (x[k] + x[v] + x[d] - x[w] - e0).abs())
+        .fold(0.0, f64::max)
+        / scale
+}
+
+fn row(label: &str, m: &Mechanism, reference: Option<&SimResult>) -> String {
+    let (wall, r) = timed(m, 3);
+    let (seg, ints) = study::discretisation(m);
+    let err = match (&r.failure, reference) {
+        (Some(f), _) => format!("failed at t = {:.3} s", f.t),
+        (None, Some(rf)) => rel_error(&r, rf).map_or("-".into(), |e| format!("{e:.2e}")),
+        (None, None) => "(reference)".into(),
+    };
+    let steps = r.stats.steps.max(1);
+    format!(
+        "| {label} | {} | {} | {ints} | {seg} | {:.1} | {:.1} | {} | {:.2} | {} | {} |",
+        fmt_dt(m.sim.step),
+        study::scheme_label(&m.sim.scheme),
+        wall * 1e3,
+        wall * 1e6 / steps as f64,
+        r.stats.newton_iterations,
+        r.stats.newton_iterations as f64 / steps as f64,
+        err,
+        if r.failure.is_none() {
+            format!("{:.1e}", energy_defect(&r))
+        } else {
+            "-".into()
+        },
+    )
+}
+
+fn fmt_dt(dt: f64) -> String {
+    format!("{} ms", dt * 1e3)
+}
+
+const HEADER: &str = "| case | Δt | scheme | intervals | segments | wall [ms] | per step [µs] | Newton its | its/step | rel. error | energy defect |\n|---|---|---|--:|--:|--:|--:|--:|--:|--:|--:|";
+
+fn reference(m: &Mechanism, step: f64, nodes: u32) -> SimResult {
+    let mut r = m.clone();
+    r.sim.step = step;
+    r.sim.scheme = GA9;
+    r.sim.nodes = nodes;
+    for l in &mut r.links {
+        if let Some(n) = l.nodes {
+            l.nodes = Some(n.max(nodes));
+        }
+    }
+    let res = run(&r, &RunOptions::default(), &mut ()).expect("setup");
+    assert!(res.failure.is_none(), "reference failed: {:?}", res.failure);
+    res
+}
+
+fn tables() {
+    println!("### Reference runs\n");
+    // --- the paper's three problems at the files' settings
+    let rod = steel_rod(1e-2, 2.0, GA9, 40);
+    let rod_ref = reference(&rod, 1e-2 / 32.0, 80);
+    let rod_ref2 = reference(&rod, 1e-2 / 16.0, 80);
+    println!(
+        "- rod: Δt = 0.3125 ms, 80 intervals, ga(0.90); its own error (against Δt = 0.625 ms, first order): {:.2e}",
+        rel_error(&rod_ref2, &rod_ref).unwrap_or(f64::NAN)
+    );
+    let sc = slider_crank(5e-3, 2.0, TRAP, 40);
+    let sc_ref = reference(&sc, 5e-3 / 16.0, 80);
+    let sc_ref2 = reference(&sc, 5e-3 / 8.0, 80);
+    println!(
+        "- slider-crank: Δt = 0.3125 ms, 80 intervals; its own error (against 0.625 ms, second order, /3): {:.2e}",
+        rel_error(&sc_ref2, &sc_ref).unwrap_or(f64::NAN) / 3.0
+    );
+    let fb = four_bar(5e-3, 1.5, TRAP, 40, Theory::Timoshenko);
+    let fb_ref = reference(&fb, 5e-3 / 16.0, 80);
+    let fb_ref2 = reference(&fb, 5e-3 / 8.0, 80);
+    println!(
+        "- four-bar: Δt = 0.3125 ms, 80 intervals; its own error (against 0.625 ms, second order, /3): {:.2e}\n",
+        rel_error(&fb_ref2, &fb_ref).unwrap_or(f64::NAN) / 3.0
+    );
+
+    println!("### The paper's problems\n\n{HEADER}");
+    for s in [TRAP, GA9, GA8] {
+        let mut m = rod.clone();
+        m.sim.scheme = s;
+        println!("{}", row("rod 2 s, 40 nodes", &m, Some(&rod_ref)));
+    }
+    for s in [TRAP, GA9, GA8] {
+        let mut m = sc.clone();
+        m.sim.scheme = s;
+        println!("{}", row("slider-crank 2 s, 40 nodes", &m, Some(&sc_ref)));
+    }
+    for s in [TRAP, GA9, GA8] {
+        let mut m = fb.clone();
+        m.sim.scheme = s;
+        println!("{}", row("four-bar 1.5 s, 40 nodes", &m, Some(&fb_ref)));
+    }
+
+    println!("\n### Rod: time step × scheme (2 s, 40 nodes)\n\n{HEADER}");
+    for s in [TRAP, GA9, GA8, GA6] {
+        for dt in [2e-2, 1e-2, 5e-3, 2.5e-3, 1.25e-3, 6.25e-4] {
+            let mut m = rod.clone();
+            m.sim.step = dt;
+            m.sim.scheme = s;
+            println!("{}", row("rod", &m, Some(&rod_ref)));
+        }
+    }
+
+    println!("\n### Mechanisms: time step × scheme (40 nodes)\n\n{HEADER}");
+    for (name, base, rf) in [("slider-crank", &sc, &sc_ref), ("four-bar", &fb, &fb_ref)] {
+        for s in [TRAP, GA9, GA8] {
+            for dt in [1e-2, 5e-3, 2.5e-3, 1.25e-3] {
+                let mut m = base.clone();
+                m.sim.step = dt;
+                m.sim.scheme = s;
+                println!("{}", row(name, &m, Some(rf)));
+            }
+        }
+    }
+    println!("\n### Mechanisms: nodes (Δt = 2.5 ms, ga(0.90))\n\n{HEADER}");
+    for (name, base, rf) in [("slider-crank", &sc, &sc_ref), ("four-bar", &fb, &fb_ref)] {
+        for n in [10, 20, 40, 80] {
+            let mut m = base.clone();
+            m.sim.step = 2.5e-3;
+            m.sim.scheme = GA9;
+            m.sim.nodes = n;
+            println!("{}", row(&format!("{name}, {n} nodes"), &m, Some(rf)));
+        }
+    }
+
+    // --- fidelity: what each switched-on effect costs
+    println!("\n### Fidelity (Δt = 5 ms, ga(0.90))\n\n{HEADER}");
+    let rod1 = steel_rod(5e-3, 1.0, GA9, 40);
+    let rod1_ref = reference(&rod1, 5e-3 / 16.0, 80);
+    for (label, th, ext, rot) in [
+        (
+            "rod 1 s: Euler–Bernoulli, inextensible, no rotary inertia",
+            Theory::EulerBernoulli,
+            false,
+            false,
+        ),
+        (
+            "rod 1 s: Euler–Bernoulli, inextensible",
+            Theory::EulerBernoulli,
+            false,
+            true,
+        ),
+        (
+            "rod 1 s: Timoshenko, inextensible (paper)",
+            Theory::Timoshenko,
+            false,
+            true,
+        ),
+        (
+            "rod 1 s: Timoshenko, extensible (full)",
+            Theory::Timoshenko,
+            true,
+            true,
+        ),
+    ] {
+        let m = with_fidelity(rod1.clone(), th, ext, rot);
+        println!("{}", row(label, &m, Some(&rod1_ref)));
+    }
+    for (label, th) in [
+        ("four-bar 1.5 s: crank, rocker rigid", Theory::Rigid),
+        (
+            "four-bar 1.5 s: crank, rocker Euler–Bernoulli",
+            Theory::EulerBernoulli,
+        ),
+        (
+            "four-bar 1.5 s: crank, rocker Timoshenko (paper)",
+            Theory::Timoshenko,
+        ),
+    ] {
+        let m = four_bar(5e-3, 1.5, GA9, 40, th);
+        println!("{}", row(label, &m, Some(&fb_ref)));
+    }
+
+    // --- scaling
+    println!("\n### Scaling: nodes (rod 1 s, Δt = 5 ms, ga(0.90))\n\n{HEADER}");
+    for n in [48, 96, 192, 384] {
+        let mut m = rod1.clone();
+        m.sim.nodes = n;
+        println!("{}", row(&format!("rod, {n} nodes"), &m, Some(&rod1_ref)));
+    }
+    println!("\n### Scaling: steps (rod, Δt = 5 ms, ga(0.90), 40 nodes)\n\n{HEADER}");
+    for d in [0.25, 0.5, 1.0, 2.0] {
+        let m = steel_rod(5e-3, d, GA9, 40);
+        println!("{}", row(&format!("rod {d} s"), &m, None));
+    }
+    println!("\n### Scaling: links (the rod as k clamped links, 40 intervals each, 1 s, Δt = 5 ms)\n\n{HEADER}");
+    for k in [1, 2, 4, 8] {
+        let m = rod_chain(k, 5e-3, 1.0, 40);
+        println!("{}", row(&format!("{k} link(s)"), &m, Some(&rod1_ref)));
+    }
+    println!("\n### Scaling: shooting segments (rod 1 s, Δt = 5 ms, 96 intervals)\n\n{HEADER}");
+    for s in [1, 2, 4, 8] {
+        let mut m = with_segments(rod1.clone(), s);
+        m.sim.nodes = 96;
+        println!("{}", row(&format!("{s} segment(s)"), &m, Some(&rod1_ref)));
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let mut g = c.benchmark_group("paper_defaults");
+    for (name, m) in [
+        ("rod_2s_10ms_ga0.9", steel_rod(1e-2, 2.0, GA9, 40)),
+        (
+            "slider_crank_2s_5ms_ga0.9",
+            slider_crank(5e-3, 2.0, GA9, 40),
+        ),
+        (
+            "four_bar_1.5s_5ms_ga0.9",
+            four_bar(5e-3, 1.5, GA9, 40, Theory::Timoshenko),
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(run(&m, &RunOptions::default(), &mut ())))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("rod_step");
+    for dt in [1e-2, 5e-3, 2.5e-3] {
+        for (sn, s) in [("trap", TRAP), ("ga0.9", GA9)] {
+            let m = steel_rod(dt, 0.5, s, 40);
+            g.bench_with_input(BenchmarkId::new(sn, dt), &m, |b, m| {
+                b.iter(|| black_box(run(m, &RunOptions::default(), &mut ())))
+            });
+        }
+    }
+    g.finish();
+    let mut g = c.benchmark_group("rod_nodes");
+    for n in [48, 96, 192] {
+        let m = steel_rod(5e-3, 0.5, GA9, n);
+        g.bench_with_input(BenchmarkId::from_parameter(n), &m, |b, m| {
+            b.iter(|| black_box(run(m, &RunOptions::default(), &mut ())))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("rod_fidelity");
+    for (name, th, ext, rot) in [
+        ("eb_inext_norot", Theory::EulerBernoulli, false, false),
+        ("eb_inext", Theory::EulerBernoulli, false, true),
+        ("timo_inext", Theory::Timoshenko, false, true),
+        ("timo_ext", Theory::Timoshenko, true, true),
+    ] {
+        let m = with_fidelity(steel_rod(5e-3, 0.5, GA9, 40), th, ext, rot);
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(run(&m, &RunOptions::default(), &mut ())))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("rod_links");
+    for k in [1, 2, 4] {
+        let m = rod_chain(k, 5e-3, 0.5, 40);
+        g.bench_with_input(BenchmarkId::from_parameter(k), &m, |b, m| {
+            b.iter(|| black_box(run(m, &RunOptions::default(), &mut ())))
+        });
+    }
+    g.finish();
+}
+
+fn main() {
+    if std::env::var_os("CMECH_STUDY_TABLE").is_some() {
+        tables();
+        return;
+    }
+    let mut c = Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1))
+        .configure_from_args();
+    benches(&mut c);
+    c.final_summary();
+}
