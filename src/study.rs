@@ -410,6 +410,36 @@ pub fn column_errors(run: &SimResult, reference: &SimResult) -> Vec<Option<Colum
         .collect()
 }
 
+/// Richardson-extrapolated reference on `coarse`'s times: with `fine` at
+/// step `h/r` and `coarse` at step `h`, both with leading error `C hᵖ`,
+/// `g = f_fine + (f_fine − f_coarse)/(rᵖ − 1)` removes that term. Times of
+/// `coarse` beyond `fine`'s end are dropped; other fields are `fine`'s.
+pub fn extrapolate(fine: &SimResult, coarse: &SimResult, ratio: f64, order: f64) -> SimResult {
+    let k = 1.0 / (ratio.powf(order) - 1.0);
+    let n = fine.columns.len().min(coarse.columns.len());
+    let mut times = Vec::new();
+    let mut rows = Vec::new();
+    for (i, &t) in coarse.times.iter().enumerate() {
+        let row: Option<Vec<f64>> = (0..n)
+            .map(|c| interpolate(fine, c, t).map(|f| f + (f - coarse.rows[i][c]) * k))
+            .collect();
+        if let Some(row) = row {
+            times.push(t);
+            rows.push(row);
+        }
+    }
+    SimResult {
+        columns: fine.columns[..n].to_vec(),
+        times,
+        rows,
+        shapes: Vec::new(),
+        found_load: fine.found_load,
+        stats: fine.stats,
+        failure: fine.failure.clone(),
+        interrupted: fine.interrupted,
+    }
+}
+
 /// Observed order and finest-level error from three levels with ratio `r`
 /// and differences `d1 = ‖f₁ − f₂‖`, `d2 = ‖f₂ − f₃‖`. `None` when the
 /// differences do not shrink (not in the asymptotic range) or `d2` is at
@@ -972,6 +1002,20 @@ mod tests {
         assert!((e.abs - 0.01).abs() < 1e-12);
         assert!((e.at - 1.0).abs() < 1e-9);
         assert!((e.rel - 0.01 / (1f64.sin() + 0.01)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn extrapolation_removes_the_leading_term() {
+        // f_h(t) = sin t + 0.3 h cos t (first order in h): from h = 0.02
+        // and 0.01 the first-order extrapolation gives sin t back.
+        let fh = |h: f64| move |t: f64| t.sin() + 0.3 * h * t.cos();
+        let coarse = result(0.02, fh(0.02), 50);
+        let fine = result(0.01, fh(0.01), 100);
+        let g = extrapolate(&fine, &coarse, 2.0, 1.0);
+        assert_eq!(g.times.len(), coarse.times.len());
+        for (t, row) in g.times.iter().zip(&g.rows) {
+            assert!((row[0] - t.sin()).abs() < 1e-9, "{t}: {}", row[0]);
+        }
     }
 
     #[test]

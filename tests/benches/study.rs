@@ -112,18 +112,36 @@ fn timed(m: &Mechanism, repeats: usize) -> (f64, SimResult) {
     (walls[walls.len() / 2], last.expect("one run"))
 }
 
-/// Largest peak-relative error over the probe columns (not energies).
-fn rel_error(r: &SimResult, reference: &SimResult) -> Option<f64> {
+/// Largest peak-relative error over the probe columns (not energies),
+/// with the column's name.
+fn worst_error(r: &SimResult, reference: &SimResult) -> Option<(f64, String)> {
     let errs = study::column_errors(r, reference);
     let n = r.columns.len().saturating_sub(4);
-    let mut worst: f64 = 0.0;
+    let mut worst = (0.0, String::new());
     for (c, e) in errs.iter().enumerate().take(n) {
         if r.columns[c].unit == "J" {
             continue;
         }
-        worst = worst.max((*e)?.rel);
+        let e = (*e)?.rel;
+        if e >= worst.0 {
+            worst = (e, r.columns[c].name.clone());
+        }
     }
     Some(worst)
+}
+
+fn rel_error(r: &SimResult, reference: &SimResult) -> Option<f64> {
+    worst_error(r, reference).map(|w| w.0)
+}
+
+/// Peak-relative error of one column.
+fn col_error(r: &SimResult, reference: &SimResult, name: &str) -> Option<f64> {
+    let c = r.columns.iter().position(|c| c.name == name)?;
+    study::column_errors(r, reference)
+        .get(c)
+        .copied()
+        .flatten()
+        .map(|e| e.rel)
 }
 
 /// `max_t |K + V + D − W − E₀| / max(E₀, max_t(K + V))`.
@@ -150,7 +168,17 @@ fn row(label: &str, m: &Mechanism, reference: Option<&SimResult>) -> String {
     let (seg, ints) = study::discretisation(m);
     let err = match (&r.failure, reference) {
         (Some(f), _) => format!("failed at t = {:.3} s", f.t),
-        (None, Some(rf)) => rel_error(&r, rf).map_or("-".into(), |e| format!("{e:.2e}")),
+        (None, Some(rf)) => worst_error(&r, rf).map_or("-".into(), |(e, c)| {
+            let mut s = format!("{e:.2e} ({c})");
+            for key in KEY_COLUMNS {
+                if *key != c {
+                    if let Some(k) = col_error(&r, rf, key) {
+                        s.push_str(&format!("; {key} {k:.1e}"));
+                    }
+                }
+            }
+            s
+        }),
         (None, None) => "(reference)".into(),
     };
     let steps = r.stats.steps.max(1);
@@ -175,7 +203,10 @@ fn fmt_dt(dt: f64) -> String {
     format!("{} ms", dt * 1e3)
 }
 
-const HEADER: &str = "| case | Δt | scheme | intervals | segments | wall [ms] | per step [µs] | Newton its | its/step | rel. error | energy defect |\n|---|---|---|--:|--:|--:|--:|--:|--:|--:|--:|";
+/// Columns whose error is shown next to the worst one.
+const KEY_COLUMNS: &[&str] = &["tip.y", "slider.x", "crank.angle"];
+
+const HEADER: &str = "| case | Δt | scheme | intervals | segments | wall [ms] | per step [µs] | Newton its | its/step | rel. error: worst (column); others | energy defect |\n|---|---|---|--:|--:|--:|--:|--:|--:|--:|--:|";
 
 fn reference(m: &Mechanism, step: f64, nodes: u32) -> SimResult {
     let mut r = m.clone();
@@ -188,7 +219,16 @@ fn reference(m: &Mechanism, step: f64, nodes: u32) -> SimResult {
         }
     }
     let res = run(&r, &RunOptions::default(), &mut ()).expect("setup");
-    assert!(res.failure.is_none(), "reference failed: {:?}", res.failure);
+    if let Some(f) = &res.failure {
+        // errors are then measured over the times the reference reached
+        println!(
+            "- note: the {} reference (Δt = {} ms) stopped at t = {:.3} s: {}",
+            m.name,
+            step * 1e3,
+            f.t,
+            f.reason
+        );
+    }
     res
 }
 
@@ -196,11 +236,19 @@ fn tables() {
     println!("### Reference runs\n");
     // --- the paper's three problems at the files' settings
     let rod = steel_rod(1e-2, 2.0, GA9, 40);
-    let rod_ref = reference(&rod, 1e-2 / 32.0, 80);
-    let rod_ref2 = reference(&rod, 1e-2 / 16.0, 80);
+    // the released rod converges at first order (the release lag): the
+    // reference is the first-order Richardson extrapolation of 0.3125 and
+    // 0.625 ms; its error is estimated against the one from 0.625/1.25 ms
+    let r32 = reference(&rod, 1e-2 / 32.0, 80);
+    let r16 = reference(&rod, 1e-2 / 16.0, 80);
+    let r8 = reference(&rod, 1e-2 / 8.0, 80);
+    let rod_ref = study::extrapolate(&r32, &r16, 2.0, 1.0);
+    let rod_ref_coarse = study::extrapolate(&r16, &r8, 2.0, 1.0);
     println!(
-        "- rod: Δt = 0.3125 ms, 80 intervals, ga(0.90); its own error (against Δt = 0.625 ms, first order): {:.2e}",
-        rel_error(&rod_ref2, &rod_ref).unwrap_or(f64::NAN)
+        "- rod: first-order Richardson extrapolation of Δt = 0.3125 and 0.625 ms (80 intervals, ga(0.90)); \
+         plain 0.3125 ms run against it: {:.2e}; the extrapolation from 0.625/1.25 ms against it: {:.2e} (its own error is about a quarter of that)",
+        rel_error(&r32, &rod_ref).unwrap_or(f64::NAN),
+        rel_error(&rod_ref_coarse, &rod_ref).unwrap_or(f64::NAN)
     );
     let sc = slider_crank(5e-3, 2.0, TRAP, 40);
     let sc_ref = reference(&sc, 5e-3 / 16.0, 80);
@@ -269,7 +317,12 @@ fn tables() {
     // --- fidelity: what each switched-on effect costs
     println!("\n### Fidelity (Δt = 5 ms, ga(0.90))\n\n{HEADER}");
     let rod1 = steel_rod(5e-3, 1.0, GA9, 40);
-    let rod1_ref = reference(&rod1, 5e-3 / 16.0, 80);
+    let rod1_ref = study::extrapolate(
+        &reference(&rod1, 5e-3 / 16.0, 80),
+        &reference(&rod1, 5e-3 / 8.0, 80),
+        2.0,
+        1.0,
+    );
     for (label, th, ext, rot) in [
         (
             "rod 1 s: Euler–Bernoulli, inextensible, no rotary inertia",
