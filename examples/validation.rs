@@ -242,7 +242,11 @@ fn plot(title: &str, xl: &str, yl: &str, series: &[Series], log: (bool, bool)) -
         if se.dots {
             for p in &pts {
                 let (x, y) = p.split_once(',').unwrap_or(("0", "0"));
-                let _ = writeln!(o, "<circle cx=\"{x}\" cy=\"{y}\" r=\"3.5\" fill=\"{}\"/>", se.color);
+                let _ = writeln!(
+                    o,
+                    "<circle cx=\"{x}\" cy=\"{y}\" r=\"3.5\" fill=\"{}\"/>",
+                    se.color
+                );
             }
         } else if pts.len() > 1 {
             let _ = writeln!(
@@ -268,7 +272,9 @@ fn plot(title: &str, xl: &str, yl: &str, series: &[Series], log: (bool, bool)) -
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 // ------------------------------------------------------------ models
@@ -305,7 +311,11 @@ fn preload(mut m: Mechanism, loads: Vec<Load>) -> Mechanism {
 
 fn tip(r: &SimResult) -> (f64, f64, f64) {
     let row = &r.rows[0];
-    (row[col(r, "tip.x")], row[col(r, "tip.y")], row[col(r, "a.angle")])
+    (
+        row[col(r, "tip.x")],
+        row[col(r, "tip.y")],
+        row[col(r, "a.angle")],
+    )
 }
 
 /// Crossing times of `y` through its mean, downward.
@@ -335,7 +345,10 @@ fn forced_rod(step: f64, duration: f64, nodes: u32) -> Mechanism {
     let shape = Expr::Pow(
         b(Expr::Sub(
             b(Expr::Num(1.0)),
-            b(Expr::Call(Func::Cos, b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))))),
+            b(Expr::Call(
+                Func::Cos,
+                b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))),
+            )),
         )),
         b(Expr::Num(2.0)),
     );
@@ -364,7 +377,7 @@ fn main() {
     let dir = Path::new("docs/validation");
     std::fs::create_dir_all(dir).expect("create docs/validation");
     let mut md = String::new();
-    let mut write_svg = |name: &str, body: String| {
+    let write_svg = |name: &str, body: String| {
         std::fs::write(dir.join(name), body).expect("write svg");
     };
     md.push_str(
@@ -377,7 +390,9 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
     md.push_str("## Elastica: cantilever under a vertical tip load\n\n");
     md.push_str("Euler–Bernoulli, inextensible, 200 RK4 intervals, load continuation; exact: Bisshopp & Drucker (1945) elliptic integrals. Errors in units of L.\n\n| α = PL²/EI | x/L | y/L | tip angle [rad] | max error | |\n|--:|--:|--:|--:|--:|---|\n");
     let mut shapes = Vec::new();
-    let colors = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2"];
+    let colors = [
+        "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+    ];
     for (i, alpha) in [0.5, 1.0, 2.0, 5.0, 10.0, 20.0].into_iter().enumerate() {
         let m = bar(Theory::EulerBernoulli, false, false, 0.005, 200);
         let p = alpha * m.links[0].ei();
@@ -386,7 +401,11 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
         let (x, y, a) = tip(&r);
         let (xe, ye, ae) = elastica(alpha);
         let e = (x - xe).abs().max((y - ye).abs()).max((a - ae).abs());
-        let _ = writeln!(md, "| {alpha} | {x:.7} | {y:.7} | {a:.7} | {e:.1e} | {} |", pass(e < 1e-6));
+        let _ = writeln!(
+            md,
+            "| {alpha} | {x:.7} | {y:.7} | {a:.7} | {e:.1e} | {} |",
+            pass(e < 1e-6)
+        );
         if let Some(f) = r.shapes.first() {
             shapes.push(s(
                 &format!("α = {alpha}"),
@@ -396,7 +415,10 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
             ));
         }
     }
-    write_svg("elastica.svg", plot("Elastica shapes", "x [m]", "y [m]", &shapes, (false, false)));
+    write_svg(
+        "elastica.svg",
+        plot("Elastica shapes", "x [m]", "y [m]", &shapes, (false, false)),
+    );
     md.push_str("\n![elastica shapes](validation/elastica.svg)\n\n");
 
     // ---------------------------------------------------------- arc
@@ -422,7 +444,12 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
                 .abs()
                 .max((y - (1.0 - kl.cos()) / kl).abs())
                 .max((a - kl).abs());
-            let _ = writeln!(md, "| {:.4} (= {turns}·2π) | {fname} | {e:.1e} | {} |", kl, pass(e < 1e-9));
+            let _ = writeln!(
+                md,
+                "| {:.4} (= {turns}·2π) | {fname} | {e:.1e} | {} |",
+                kl,
+                pass(e < 1e-9)
+            );
             if th == Theory::EulerBernoulli {
                 if let Some(f) = r.shapes.first() {
                     arcs.push(s(
@@ -435,7 +462,16 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
             }
         }
     }
-    write_svg("arc.svg", plot("Roll-up under a tip moment", "x [m]", "y [m]", &arcs, (false, false)));
+    write_svg(
+        "arc.svg",
+        plot(
+            "Roll-up under a tip moment",
+            "x [m]",
+            "y [m]",
+            &arcs,
+            (false, false),
+        ),
+    );
     md.push_str("\n![arcs](validation/arc.svg)\n\n");
 
     // ---------------------------------------------------------- Timoshenko
@@ -461,11 +497,17 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
 
     // ---------------------------------------------------------- axial
     md.push_str("\n## Axial bar\n\nExtensible, end force P = 1e-3·EA: δ = PL/EA.\n\n| theory | δ / (PL/EA) − 1 | |\n|---|--:|---|\n");
-    for (name, th) in [("Euler–Bernoulli", Theory::EulerBernoulli), ("Timoshenko", Theory::Timoshenko)] {
+    for (name, th) in [
+        ("Euler–Bernoulli", Theory::EulerBernoulli),
+        ("Timoshenko", Theory::Timoshenko),
+    ] {
         let m = bar(th, true, false, 0.01, 10);
         let ea = m.links[0].ea();
         let p = 1e-3 * ea;
-        let (x, _, _) = tip(&go(&preload(m, vec![force("P", end(0, End::End), p, 0.0)]), false));
+        let (x, _, _) = tip(&go(
+            &preload(m, vec![force("P", end(0, End::End), p, 0.0)]),
+            false,
+        ));
         let e = (x - 1.0) / (p / ea) - 1.0;
         let _ = writeln!(md, "| {name} | {e:.1e} | {} |", pass(e.abs() < 1e-9));
     }
@@ -483,14 +525,21 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
         let r = go(&m, false);
         let per = period(&r.times, &series(&r, "tip.y"));
         let d = per / t1 - 1.0;
-        let _ = writeln!(md, "| {per:.6} | {t1:.6} | {d:.2e} | {} |", pass(d.abs() < 1e-3));
+        let _ = writeln!(
+            md,
+            "| {per:.6} | {t1:.6} | {d:.2e} | {} |",
+            pass(d.abs() < 1e-3)
+        );
     }
 
     // ---------------------------------------------------------- paper rod
     md.push_str("\n## The paper's steel rod (Table 1)\n\nTimoshenko, inextensible, released from the shape where a vertical tip force puts the tip at y = 0.4061 m. The paper: period ≈ 0.49 s simulated, 0.485 s measured.\n\n| scheme | Δt | period [s] | vs 0.49 s (paper, simulated) | vs 0.485 s (measured) | energy defect |\n|---|--:|--:|--:|--:|--:|\n");
     let mut rod_plots = Vec::new();
-    for (i, (sch, dt)) in [(TRAP, 1e-2), (GA9, 1e-2), (GA9, 1e-3)].into_iter().enumerate() {
-        let m = steel_rod(dt, if sch == TRAP { 0.85 } else { 2.0 }, sch, 40);
+    for (i, (sch, dt)) in [(TRAP, 1e-2), (GA9, 1e-2), (GA9, 1e-3)]
+        .into_iter()
+        .enumerate()
+    {
+        let m = steel_rod(dt, if sch == TRAP { 0.5 } else { 2.0 }, sch, 40);
         let r = go(&m, false);
         let y = series(&r, "tip.y");
         let per = period(&r.times, &y);
@@ -502,9 +551,10 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
             dt * 1e3,
             (per / 0.49 - 1.0) * 100.0,
             (per / 0.485 - 1.0) * 100.0,
-            r.failure
-                .as_ref()
-                .map_or(String::new(), |f| format!(" (stopped at {:.2} s: {})", f.t, f.reason))
+            r.failure.as_ref().map_or(String::new(), |f| format!(
+                " (stopped at {:.2} s: {})",
+                f.t, f.reason
+            ))
         );
         rod_plots.push(s(
             &format!("{} {} ms", study::scheme_label(&sch), dt * 1e3),
@@ -515,12 +565,28 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
     }
     let m = steel_rod(1e-2, 0.0, GA9, 40);
     let l = &m.links[0];
-    let t_eb = std::f64::consts::TAU / (1.875_104f64.powi(2) * (l.ei() / (l.rho_a() * l.length.powi(4))).sqrt());
+    let t_eb = std::f64::consts::TAU
+        / (1.875_104f64.powi(2) * (l.ei() / (l.rho_a() * l.length.powi(4))).sqrt());
     let _ = writeln!(
         md,
-        "\nThe small-amplitude Euler–Bernoulli period of this rod is {t_eb:.4} s; the large release amplitude (tip at 0.37 L) lengthens it. The trapezoidal run is shown only up to 0.85 s (physics.md trap 2: its step-to-step oscillation grows later at 10 ms). The gap to the paper's 0.49 s is about the paper's 1.0177 m initial tip x, which a purely vertical tip force cannot reproduce (cmech's found shape has x = 1.0164 m).\n"
+        "\nThe small-amplitude Euler–Bernoulli period of this rod (T₁ = 2π/(1.875104² √(EI/ρAL⁴))) is {t_eb:.4} s: \
+cmech's large-amplitude period is within 0.2 % of it, so the release amplitude (tip at 0.37 L) barely changes the period. \
+The paper's 0.49 s (simulated) and 0.485 s (measured) are 3.8 % and 2.7 % longer. Since T ∝ L², the measurement corresponds \
+to an effective length of {:.3} m instead of 1.11 m, e.g. compliance of the experimental clamp; the paper's initial tip \
+x = 1.0177 m (a vertical tip force gives 1.0164 m) also suggests slightly different data. The trapezoidal run is \
+shown for 0.5 s only: at 10 ms its step-to-step oscillation grows later (physics.md, trap 2; BENCHMARKS.md).\n",
+        1.11 * (0.485 / t_eb).sqrt()
     );
-    write_svg("rod_tip.svg", plot("Steel rod: tip y", "t [s]", "tip y [m]", &rod_plots, (false, false)));
+    write_svg(
+        "rod_tip.svg",
+        plot(
+            "Steel rod: tip y",
+            "t [s]",
+            "tip y [m]",
+            &rod_plots,
+            (false, false),
+        ),
+    );
     md.push_str("![rod tip](validation/rod_tip.svg)\n\n");
 
     // ---------------------------------------------------------- four-bar energy
@@ -550,11 +616,26 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
             }
         }
         let kmax = k.iter().copied().fold(0.0, f64::max);
+        let kmin_text = if kmin.is_finite() {
+            format!("{:.2e} of max K", kmin / kmax.max(f64::MIN_POSITIVE))
+        } else {
+            "not reached (run stopped)".into()
+        };
+        let tmin_text = if kmin.is_finite() {
+            format!("{tmin:.3}")
+        } else {
+            "-".into()
+        };
         let _ = writeln!(
             md,
-            "| work input [J] | max |K + V − W| / W | K minimum after 0.6 s | at t [s] (paper: ≈ 0.95 s) |\n|--:|--:|--:|--:|\n| {wmax:.3} | {bal:.1e} | {:.2e} of max K | {tmin:.3} |{}\n",
-            kmin / kmax.max(f64::MIN_POSITIVE),
-            r.failure.as_ref().map_or(String::new(), |f| format!(" (stopped at {:.2} s: {})", f.t, f.reason))
+            "| work input [J] | max \\|K + V − W\\| / W | K minimum after 0.6 s | at t [s] (paper: ≈ 0.95 s) | |\n|--:|--:|--:|--:|---|\n| {wmax:.3} | {bal:.1e} | {kmin_text} | {tmin_text} | {} |\n",
+            match &r.failure {
+                Some(f) => format!(
+                    "**FAIL**: the run stopped at t = {:.3} s: {}",
+                    f.t, f.reason
+                ),
+                None => pass(bal < 1e-2 && (tmin - 0.95).abs() < 0.1).to_string(),
+            }
         );
         let t = &r.times;
         write_svg(
@@ -564,12 +645,30 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
                 "t [s]",
                 "energy [J]",
                 &[
-                    s("kinetic K", t.iter().copied().zip(k.clone()).collect(), colors[0], false),
-                    s("strain V", t.iter().copied().zip(v.clone()).collect(), colors[1], false),
-                    s("work W", t.iter().copied().zip(w.clone()).collect(), colors[2], false),
+                    s(
+                        "kinetic K",
+                        t.iter().copied().zip(k.clone()).collect(),
+                        colors[0],
+                        false,
+                    ),
+                    s(
+                        "strain V",
+                        t.iter().copied().zip(v.clone()).collect(),
+                        colors[1],
+                        false,
+                    ),
+                    s(
+                        "work W",
+                        t.iter().copied().zip(w.clone()).collect(),
+                        colors[2],
+                        false,
+                    ),
                     s(
                         "K + V",
-                        t.iter().zip(k.iter().zip(&v)).map(|(&t, (k, v))| (t, k + v)).collect(),
+                        t.iter()
+                            .zip(k.iter().zip(&v))
+                            .map(|(&t, (k, v))| (t, k + v))
+                            .collect(),
                         colors[3],
                         false,
                     ),
@@ -586,7 +685,10 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
     {
         // temporal: smooth forcing, fixed grid
         let tipy = |dt: f64| go(&forced_rod(dt, 0.3, 160), false);
-        let rs: Vec<SimResult> = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4].iter().map(|&d| tipy(d)).collect();
+        let rs: Vec<SimResult> = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
+            .iter()
+            .map(|&d| tipy(d))
+            .collect();
         let ky = col(&rs[0], "tip.y");
         let d: Vec<f64> = rs
             .windows(2)
@@ -596,13 +698,20 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
         let _ = writeln!(md, "| time, smoothly forced rod (160 intervals, ga(0.90)) | Δt = 2, 1, 0.5 ms | {:.2e} | {:.2e} | {p:.2} | 2 |", d[2], d[3]);
         conv.push(s(
             "time: forced rod",
-            [8e-3, 4e-3, 2e-3, 1e-3].iter().copied().zip(d.clone()).collect(),
+            [8e-3, 4e-3, 2e-3, 1e-3]
+                .iter()
+                .copied()
+                .zip(d.clone())
+                .collect(),
             colors[0],
             true,
         ));
         // temporal: the released rod (the release lag)
         let rel = |dt: f64| go(&steel_rod(dt, 0.3, GA9, 160), false);
-        let rs: Vec<SimResult> = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4].iter().map(|&d| rel(d)).collect();
+        let rs: Vec<SimResult> = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
+            .iter()
+            .map(|&d| rel(d))
+            .collect();
         let ky = col(&rs[0], "tip.y");
         let d: Vec<f64> = rs
             .windows(2)
