@@ -1,11 +1,13 @@
 //! Physics oracles for one link: exact static solutions, vibration periods,
 //! convergence orders, energy behaviour, the paper's rod.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use cmech::model::{End, Initial, JointId, Load, Mechanism, Profile, Scheme, Theory};
 use cmech::sim::testing::*;
 use cmech::sim::{run, RunOptions, SimResult};
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
+const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
 
 fn solve(m: &Mechanism) -> SimResult {
     let r = run(m, &RunOptions::default(), &mut ()).expect("setup");
@@ -54,7 +56,11 @@ fn tip_state(m: &Mechanism) -> (f64, f64, f64) {
     });
     let r = solve(&m);
     let row = &r.rows[0];
-    (row[col(&r, "tip.x")], row[col(&r, "tip.y")], row[col(&r, "a.angle")])
+    (
+        row[col(&r, "tip.x")],
+        row[col(&r, "tip.y")],
+        row[col(&r, "a.angle")],
+    )
 }
 
 /// Gauss–Legendre on `[a, b]` with `n` panels of 5 points (smooth integrands).
@@ -167,7 +173,10 @@ fn thick_cantilever_bending_plus_shear() {
     eb.links[0].fidelity.theory = Theory::EulerBernoulli;
     let (_, y, _) = tip_state(&eb);
     let exact = p / (3.0 * ei);
-    assert!((y / exact - 1.0).abs() < 1e-6, "euler-bernoulli {y} vs {exact}");
+    assert!(
+        (y / exact - 1.0).abs() < 1e-6,
+        "euler-bernoulli {y} vs {exact}"
+    );
 }
 
 #[test]
@@ -259,9 +268,9 @@ fn eb_period(m: &Mechanism) -> f64 {
 #[test]
 fn first_period_matches_euler_bernoulli() {
     // Shear and rotary inertia off, small amplitude (tip ≈ 1e-4 L): the
-    // period is 2π/(β₁² √(EI/ρAL⁴)), β₁L = 1.875104. Trapezoidal rule at
-    // Δt = T/240: period elongation (ωΔt)²/12 ≈ 6e-5.
-    let m0 = gravity_rod(Theory::EulerBernoulli, false, 40, 0.002, 3.0, TRAP);
+    // period is 2π/(β₁² √(EI/ρAL⁴)), β₁L = 1.875104. Generalized-α
+    // (ρ∞ = 0.9) at Δt = T/236: period error O((ωΔt)²) ≈ 1e-4.
+    let m0 = gravity_rod(Theory::EulerBernoulli, false, 40, 0.002, 3.0, GA);
     let r = solve(&m0);
     let p = period(&crossings(&r.times, &series(&r, "tip.y")));
     let exact = eb_period(&m0);
@@ -277,7 +286,11 @@ fn trapezoidal_conserves_energy_small_amplitude() {
     // intervals, 1.7e-6 at 80; 120 intervals.
     let m = forced_rod(0.005, 0.005, 4.8, TRAP, 120);
     let r = solve(&m);
-    let (k, v, w) = (series(&r, "energy.kinetic"), series(&r, "energy.strain"), series(&r, "energy.work"));
+    let (k, v, w) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+    );
     let scale = w.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     let drift = (0..k.len()).fold(0.0f64, |a, i| a.max((k[i] + v[i] - w[i]).abs()));
     assert!(scale > 0.0);
@@ -288,7 +301,7 @@ fn trapezoidal_conserves_energy_small_amplitude() {
 fn generalized_alpha_loss_is_reported_and_bounded() {
     // The paper's rod released from its tip-loaded shape at Δt = 10 ms with
     // ρ∞ = 0.8: the numerical loss E₀ + W − D − (K + V) is positive, grows,
-    // and stays below 3 % of E₀ over 2 s (measured ≈ 1.5 %).
+    // and stays below 3 % of E₀ over 2 s (measured 0.49 %).
     let m = steel_rod(0.01, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.8 }, 40);
     let r = solve(&m);
     let (k, v, w, d) = (
@@ -320,7 +333,10 @@ fn spatial_convergence_is_fourth_order() {
     // measured 20.6, 18.7, 17.4 for 12 → 96: the ratio approaches 16
     let (e1, e2, e3) = (err(24), err(48), err(96));
     for r in [e1 / e2, e2 / e3] {
-        assert!((r / 16.0 - 1.0).abs() < 0.2, "ratio {r} ({e1:e} {e2:e} {e3:e})");
+        assert!(
+            (r / 16.0 - 1.0).abs() < 0.2,
+            "ratio {r} ({e1:e} {e2:e} {e3:e})"
+        );
     }
 }
 
@@ -334,7 +350,10 @@ fn forced_rod(f0: f64, dt: f64, duration: f64, scheme: Scheme, nodes: u32) -> Me
     let shape = Expr::Pow(
         b(Expr::Sub(
             b(Expr::Num(1.0)),
-            b(Expr::Call(Func::Cos, b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))))),
+            b(Expr::Call(
+                Func::Cos,
+                b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))),
+            )),
         )),
         b(Expr::Num(2.0)),
     );
@@ -378,7 +397,10 @@ fn multiple_shooting_at_small_steps() {
         let mut m = forced_rod(2.0, dt, 0.02, TRAP, 320);
         m.links[0].segments = segments;
         let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
-        (r.failure.is_none(), r.rows.last().map(|row| row[1]).unwrap_or(f64::NAN))
+        (
+            r.failure.is_none(),
+            r.rows.last().map(|row| row[1]).unwrap_or(f64::NAN),
+        )
     };
     let (ok, _) = y(1e-4, Some(1));
     assert!(!ok, "single shooting should fail at Δt = 1e-4 s");
@@ -387,7 +409,11 @@ fn multiple_shooting_at_small_steps() {
     let (ok, c) = y(1e-4, None);
     assert!(ok);
     let est = (a - b) * 4.0 / 3.0 * (1.0 - 0.01);
-    assert!(((a - c) / est - 1.0).abs() < 0.1, "{a} {b} {c}: {} vs {est}", a - c);
+    assert!(
+        ((a - c) / est - 1.0).abs() < 0.1,
+        "{a} {b} {c}: {} vs {est}",
+        a - c
+    );
 }
 
 #[test]
@@ -404,7 +430,10 @@ fn paper_rod_found_shape_and_period() {
     assert!((p - 7.187).abs() < 2e-3, "found load {p}");
     let x0 = series(&r, "tip.x")[0];
     let y0 = series(&r, "tip.y")[0];
-    assert!((y0 - 0.4061).abs() < 1e-9 && (x0 - 1.0177).abs() < 2e-3, "{x0} {y0}");
+    assert!(
+        (y0 - 0.4061).abs() < 1e-9 && (x0 - 1.0177).abs() < 2e-3,
+        "{x0} {y0}"
+    );
     let per = period(&crossings(&r.times, &series(&r, "tip.y")));
     let eb = eb_period(&m);
     assert!((per / eb - 1.0).abs() < 0.01, "period {per} vs {eb}");
@@ -420,10 +449,19 @@ fn trapezoidal_runs_the_papers_cycle_at_10ms() {
     // Newton fails near t ≈ 0.9 s) while generalized-α runs the full 2 s.
     let m = steel_rod(0.01, 0.5, TRAP, 40);
     let r = solve(&m);
-    let (k, v, w) = (series(&r, "energy.kinetic"), series(&r, "energy.strain"), series(&r, "energy.work"));
+    let (k, v, w) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+    );
     let e0 = v[0];
     for i in 0..k.len() {
-        assert!((k[i] + v[i] - w[i] - e0).abs() < 0.02 * e0, "step {i}: {} {} {} {e0}", k[i], v[i], w[i]);
+        assert!(
+            (k[i] + v[i] - w[i] - e0).abs() < 0.02 * e0,
+            "step {i}: {} {} {} {e0}",
+            k[i],
+            v[i],
+            w[i]
+        );
     }
 }
-

@@ -152,6 +152,7 @@ fn dup(s: &mut Sink, map: &HashMap<String, Span>, kind: &str, name: &ast::Ident)
             name: name.name.clone(),
             at: name.span,
             first: *first,
+            help: Some("rename one of them".into()),
         });
         true
     } else {
@@ -303,6 +304,7 @@ impl Ck<'_> {
                             name: "initial".into(),
                             at: init.span(),
                             first,
+                            help: Some("remove one of them".into()),
                         });
                         continue;
                     }
@@ -320,6 +322,7 @@ impl Ck<'_> {
                             name: "simulate".into(),
                             at: *keyword,
                             first,
+                            help: Some("remove one of them".into()),
                         });
                         continue;
                     }
@@ -349,6 +352,7 @@ impl Ck<'_> {
                             name: "gravity".into(),
                             at: *span,
                             first,
+                            help: Some("remove one of them".into()),
                         });
                         continue;
                     }
@@ -515,6 +519,53 @@ impl Ck<'_> {
         self.libraries.insert(name.name.clone(), (specs, name.span));
     }
 
+    /// A built-in material whose name resembles or contains `name`.
+    fn builtin_like(&mut self, name: &str) -> Option<String> {
+        let specs = self.builtin_specs()?;
+        let names: Vec<&str> = specs.iter().map(|m| m.name.as_str()).collect();
+        if let Some(c) = suggest::closest(name, names.iter().copied()) {
+            return Some(format!("library.{c}"));
+        }
+        let lower = name.to_lowercase();
+        if lower.len() < 3 {
+            return None;
+        }
+        let mut hits: Vec<&str> = names
+            .iter()
+            .copied()
+            .filter(|n| {
+                n.contains(lower.as_str())
+                    || n.split('_')
+                        .any(|seg| suggest::closest(&lower, [seg]).is_some())
+            })
+            .collect();
+        hits.sort_by_key(|n| n.len());
+        hits.truncate(3);
+        (!hits.is_empty()).then(|| {
+            hits.iter()
+                .map(|h| format!("library.{h}"))
+                .collect::<Vec<_>>()
+                .join("`, `")
+        })
+    }
+
+    /// The built-in library, loaded once.
+    fn builtin_specs(&mut self) -> Option<Vec<MaterialSpec>> {
+        if self.builtin.is_none() {
+            let b = match materials::builtin() {
+                Ok(v) => Some(v),
+                Err(e) => {
+                    self.s.err(MechError::Internal {
+                        message: format!("built-in material library: {}", e.message),
+                    });
+                    None
+                }
+            };
+            self.builtin = Some(b);
+        }
+        self.builtin.clone().flatten()
+    }
+
     /// Look a material up by path: `name` (declared) or `lib.name`.
     fn lookup_material(&mut self, path: &ast::Path) -> Option<(f64, f64, f64, f64)> {
         let names: Vec<&ast::Ident> = path
@@ -526,39 +577,34 @@ impl Ck<'_> {
             })
             .collect();
         match names.as_slice() {
-            [one] => match self.used_material(&one.name) {
-                Some((Some(m), _)) => Some((m.e, m.g, m.e / (2.0 * m.g) - 1.0, m.rho)),
-                Some((None, _)) => None,
-                None => {
-                    let mut cands: Vec<&str> = self.materials.keys().map(String::as_str).collect();
-                    cands.sort_unstable();
-                    let help = suggest::help(&one.name, &cands, "material").map(|h| {
-                        format!("{h} (library materials are written `library.structural_steel`)")
-                    });
-                    self.s.err(MechError::UnknownName {
-                        kind: "material".into(),
-                        name: one.name.clone(),
-                        at: one.span,
-                        help,
-                    });
-                    None
+            [one] => {
+                match self.used_material(&one.name) {
+                    Some((Some(m), _)) => Some((m.e, m.g, m.e / (2.0 * m.g) - 1.0, m.rho)),
+                    Some((None, _)) => None,
+                    None => {
+                        let lib_match = self.builtin_like(&one.name);
+                        let mut cands: Vec<&str> =
+                            self.materials.keys().map(String::as_str).collect();
+                        cands.sort_unstable();
+                        let help = match (suggest::closest(&one.name, cands.iter().copied()), lib_match) {
+                        (None, Some(l)) => Some(format!("did you mean `{l}` from the built-in library?")),
+                        _ => suggest::help(&one.name, &cands, "material").map(|h| {
+                            format!("{h} (library materials are written `library.structural_steel`)")
+                        }),
+                    };
+                        self.s.err(MechError::UnknownName {
+                            kind: "material".into(),
+                            name: one.name.clone(),
+                            at: one.span,
+                            help,
+                        });
+                        None
+                    }
                 }
-            },
+            }
             [lib, mat] => {
                 let specs = if lib.name == "library" {
-                    if self.builtin.is_none() {
-                        let b = match materials::builtin() {
-                            Ok(v) => Some(v),
-                            Err(e) => {
-                                self.s.err(MechError::Internal {
-                                    message: format!("built-in material library: {}", e.message),
-                                });
-                                None
-                            }
-                        };
-                        self.builtin = Some(b);
-                    }
-                    self.builtin.clone().flatten()
+                    self.builtin_specs()
                 } else {
                     match self.libraries.get(&lib.name) {
                         Some((specs, _)) => specs.clone(),
@@ -619,10 +665,18 @@ impl Ck<'_> {
             None => None,
         };
         let m = self.s.props(props, MATERIAL_KEYS, "a material");
-        let e = m.get("E").map(|v| self.s.val_qty(v, Dim::PRESSURE));
-        let g = m.get("G").map(|v| self.s.val_qty(v, Dim::PRESSURE));
-        let nu = m.get("nu").map(|v| self.s.val_qty(v, Dim::DIMENSIONLESS));
-        let rho = m.get("rho").map(|v| self.s.val_qty(v, Dim::DENSITY));
+        let e = m
+            .get("E")
+            .map(|v| self.s.named_qty(v, Dim::PRESSURE, "Young's modulus"));
+        let g = m
+            .get("G")
+            .map(|v| self.s.named_qty(v, Dim::PRESSURE, "the shear modulus"));
+        let nu = m
+            .get("nu")
+            .map(|v| self.s.named_qty(v, Dim::DIMENSIONLESS, "Poisson's ratio"));
+        let rho = m
+            .get("rho")
+            .map(|v| self.s.named_qty(v, Dim::DENSITY, "the density"));
         let mut ok = true;
         for (key, val, what) in [
             ("E", &e, "Young's modulus"),
@@ -991,7 +1045,9 @@ impl Ck<'_> {
         let damping = match m.get("damping") {
             None => Some(0.0),
             Some(v) => {
-                let d = self.s.val_qty(v, Dim::FREQUENCY);
+                let d = self
+                    .s
+                    .named_qty(v, Dim::FREQUENCY, "mass-proportional damping");
                 if let Some(x) = d {
                     if x < 0.0 {
                         self.s.out_of_range(
@@ -1268,6 +1324,7 @@ impl Ck<'_> {
                     name: key.into(),
                     at: o.span(),
                     first: *first,
+                    help: Some("remove one of them".into()),
                 });
                 continue;
             }
@@ -1342,7 +1399,28 @@ impl Ck<'_> {
                             at: p,
                             rotation: Profile::Constant(0.0),
                         }),
-                        Some(Some(r)) => Some(JointKind::GroundClamp { at: p, rotation: r }),
+                        Some(Some(r)) => {
+                            let phi0 = r.eval(0.0);
+                            if phi0.abs() > 1e-12 {
+                                if let Some(s) =
+                                    opts.iter().find(|o| matches!(o, GroundOpt::Rotation(..)))
+                                {
+                                    self.s.warns.push(MechError::Suspicious {
+                                        message: format!(
+                                            "the prescribed rotation starts at φ(0) = {} deg, not 0",
+                                            num(phi0.to_degrees())
+                                        ),
+                                        at: s.span(),
+                                        label: "the clamp jumps at t = 0".into(),
+                                        help: Some(
+                                            "φ(t) is added to the assembled angle; start it at 0 and put the initial angle in `angle`"
+                                                .into(),
+                                        ),
+                                    });
+                                }
+                            }
+                            Some(JointKind::GroundClamp { at: p, rotation: r })
+                        }
                         Some(None) => None,
                     },
                     _ => None,

@@ -29,6 +29,9 @@
 //! (`k L ε_mach`) and accuracy (the stiff source makes RK4's error scale with
 //! `(λ Δu)⁴` instead of `Δu⁴`). Nodes still report absolute `x, y`.
 
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
+
 /// Number of state components.
 pub const NQ: usize = 6;
 /// Index of `ψ` in a [`State`].
@@ -103,25 +106,32 @@ pub struct Strain {
     pub dgamma: [f64; 3],
     /// `∂ε/∂(ψ, h, v)` (total, through `γ` too).
     pub deps: [f64; 3],
+    /// `sin θ`, `θ = ψ + γ`.
+    pub sin_t: f64,
+    /// `cos θ`.
+    pub cos_t: f64,
 }
 
 /// Largest `|F|/κGA` (and `|F|/EA`) accepted before the shear relation is
 /// declared overloaded.
-const OVERLOAD: f64 = 0.5;
+const OVERLOAD: f64 = 0.8;
 
 impl Section {
     /// Shear angle and axial strain from `(ψ, h, v)`, with their derivatives
     /// (implicit function theorem on `κGA γ = (1+ε(θ)) Q(θ)`).
     pub fn strain(&self, psi: f64, h: f64, v: f64) -> Result<Strain, BeamError> {
         if self.rigid {
+            let (sin_t, cos_t) = psi.sin_cos();
             return Ok(Strain {
                 gamma: 0.0,
                 eps: 0.0,
                 dgamma: [0.0; 3],
                 deps: [0.0; 3],
+                sin_t,
+                cos_t,
             });
         }
-        let f = h.hypot(v);
+        let f = (h * h + v * v).sqrt();
         if !f.is_finite() || !psi.is_finite() {
             return Err(BeamError::NonFinite);
         }
@@ -147,6 +157,8 @@ impl Section {
                     eps: n * inv_ea,
                     dgamma: [0.0; 3],
                     deps: [q * inv_ea, c * inv_ea, s * inv_ea],
+                    sin_t: s,
+                    cos_t: c,
                 })
             }
             Some(kga) => {
@@ -156,8 +168,10 @@ impl Section {
                         stiffness: kga,
                     });
                 }
-                let gamma = solve_shear(psi, h, v, kga, inv_ea, f);
-                let (s, c) = (psi + gamma).sin_cos();
+                let (s0, c0) = psi.sin_cos();
+                let gamma = solve_shear(s0, c0, h, v, kga, inv_ea, f);
+                let (sg, cg) = small_sin_cos(gamma);
+                let (s, c) = (s0 * cg + c0 * sg, c0 * cg - s0 * sg);
                 let n = h * c + v * s;
                 let q = v * c - h * s;
                 let e = 1.0 + n * inv_ea;
@@ -177,6 +191,8 @@ impl Section {
                     eps: n * inv_ea,
                     dgamma,
                     deps,
+                    sin_t: s,
+                    cos_t: c,
                 })
             }
         }
@@ -191,12 +207,15 @@ impl Section {
 
     fn rhs_with(&self, q: &State, k: [f64; 2], b: Pt, st: &Strain) -> State {
         let l = self.length;
-        let th = q[PSI] + st.gamma;
-        let (s, c) = th.sin_cos();
+        let (s, c) = (st.sin_t, st.cos_t);
         let e1 = 1.0 + st.eps;
         let qq = q[V] * c - q[H] * s;
         [
-            if self.rigid { 0.0 } else { l * q[MOM] / self.ei },
+            if self.rigid {
+                0.0
+            } else {
+                l * q[MOM] / self.ei
+            },
             l * (-e1 * qq + k[1] * q[PSI] - b[2]),
             l * (k[0] * q[X] - b[0]),
             l * (k[0] * q[Y] - b[1]),
@@ -208,7 +227,7 @@ impl Section {
     /// Tangent `(x', y') = L(1+ε)(cos θ, sin θ)` of the centre line in `u`.
     pub fn slope(&self, q: &State) -> Result<[f64; 2], BeamError> {
         let st = self.strain(q[PSI], q[H], q[V])?;
-        let (s, c) = (q[PSI] + st.gamma).sin_cos();
+        let (s, c) = (st.sin_t, st.cos_t);
         let l = self.length * (1.0 + st.eps);
         Ok([l * c, l * s])
     }
@@ -225,8 +244,7 @@ impl Section {
         let st = self.strain(q[PSI], q[H], q[V])?;
         let f = self.rhs_with(q, k, b, &st);
         let l = self.length;
-        let th = q[PSI] + st.gamma;
-        let (s, c) = th.sin_cos();
+        let (s, c) = (st.sin_t, st.cos_t);
         let e1 = 1.0 + st.eps;
         let n = q[H] * c + q[V] * s;
         let qq = q[V] * c - q[H] * s;
@@ -250,13 +268,15 @@ impl Section {
 
 /// Root of `κGA γ − (1 + N(θ)/EA) Q(θ) = 0`, `θ = ψ + γ`, by Newton
 /// safeguarded with bisection inside the bracket `|γ| ≤ (1+|F|/EA)|F|/κGA`.
-fn solve_shear(psi: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
+fn solve_shear(s0: f64, c0: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
     let bound = (1.0 + f * inv_ea) * f / kga;
     if bound == 0.0 {
         return 0.0;
     }
+    // sin/cos of ψ + γ from those of ψ (one trig call per point)
     let g = |gamma: f64| {
-        let (s, c) = (psi + gamma).sin_cos();
+        let (sg, cg) = small_sin_cos(gamma);
+        let (s, c) = (s0 * cg + c0 * sg, c0 * cg - s0 * sg);
         let n = h * c + v * s;
         let q = v * c - h * s;
         let e = 1.0 + n * inv_ea;
@@ -276,46 +296,74 @@ fn solve_shear(psi: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) -> f64 {
             lo = x;
         }
         let mut next = x - gx / dg;
-        if !(dg > 0.0) || !(next > lo && next < hi) {
+        if dg.is_nan() || dg <= 0.0 || next.is_nan() || next <= lo || next >= hi {
             next = 0.5 * (lo + hi);
         }
         let step = (next - x).abs();
+        let newton = next != 0.5 * (lo + hi);
         x = next;
-        if step <= 1e-16 * (bound + x.abs()) || hi - lo <= 4.0 * f64::EPSILON * bound {
+        // a Newton step this small leaves an error ~ step²/bound (quadratic
+        // convergence, g'' ~ g'/bound): below roundoff, stop without another
+        // evaluation
+        if (newton && step <= 1e-8 * bound) || hi - lo <= 4.0 * f64::EPSILON * bound {
             break;
         }
     }
     x
 }
 
-/// Source terms at one RK4 evaluation point: `(b_x, b_y, b_ψ, r'_x, r'_y)`
-/// (force densities \[N/m\], moment density \[N\], reference slopes \[m\]).
+/// `(sin γ, cos γ)`, by Taylor series for the small shear angles of
+/// practice (|γ| < 1e-2: truncation below 1e-18), else the library call.
+fn small_sin_cos(g: f64) -> (f64, f64) {
+    if g.abs() < 1e-2 {
+        let g2 = g * g;
+        (
+            g * (1.0 - g2 / 6.0 * (1.0 - g2 / 20.0 * (1.0 - g2 / 42.0))),
+            1.0 - g2 / 2.0 * (1.0 - g2 / 12.0 * (1.0 - g2 / 30.0)),
+        )
+    } else {
+        g.sin_cos()
+    }
+}
+
+/// Source terms at one RK4 stage: `(b_x, b_y, b_ψ, r'_x, r'_y)` (force
+/// densities \[N/m\], moment density \[N\], reference slopes \[m\]).
 pub type Pt = [f64; 5];
 
-/// Per-link inertia coefficients `(k_xy, k_ψ)`, the history sources and the
-/// reference field at every grid point (nodes and midpoints).
+/// RK4 stages per interval; every stage is an evaluation point with its own
+/// time history (stages 2 and 3 share `u` but not their state).
+pub const STAGES: usize = 4;
+
+/// Per-link inertia coefficients `(k_xy, k_ψ)`, the stage sources and the
+/// reference position at the nodes.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Forcing {
     /// `(ρA c, ρI c)`: force (moment) density per unit displacement
     /// (rotation) \[N/m², N\].
     pub k: [f64; 2],
-    /// Sources at grid points `0, ½, 1, …` (length `2n+1` for `n` intervals).
+    /// Sources per stage: `STAGES · n` entries for `n` intervals.
     pub b: Vec<Pt>,
-    /// Reference position `r = (r_x, r_y)` \[m\] at the grid points.
+    /// Reference position `r = (r_x, r_y)` \[m\] at the `n + 1` nodes.
     pub r: Vec<[f64; 2]>,
 }
 
-/// Values computed at one node by an integration.
+/// Values computed at one node by an integration, and the stages of the
+/// interval that starts there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Node {
-    /// State.
+    /// State (absolute `x, y`).
     pub q: State,
-    /// `q'` (the ODE right-hand side).
+    /// `q'` (the ODE right-hand side, absolute slopes).
     pub f: State,
     /// `∂q/∂q_start` of the segment the node belongs to.
     pub phi: Sens,
     /// `∂q'/∂q_start`.
     pub dphi: Sens,
+    /// Stage states of the following interval, in displacement form
+    /// (`x, y` are `ξ = x − r`).
+    pub sq: [State; STAGES],
+    /// Absolute slopes `(x', y')` at the stages.
+    pub ss: [[f64; 2]; STAGES],
 }
 
 impl Default for Node {
@@ -325,6 +373,8 @@ impl Default for Node {
             f: [0.0; NQ],
             phi: [[0.0; NQ]; NQ],
             dphi: [[0.0; NQ]; NQ],
+            sq: [[0.0; NQ]; STAGES],
+            ss: [[0.0; 2]; STAGES],
         }
     }
 }
@@ -349,8 +399,8 @@ fn axpy_s(q: &Sens, a: f64, k: &Sens) -> Sens {
 
 /// Integrate one segment by classical RK4 with `n` intervals of size `du`
 /// from `q0` (absolute), writing node data into `nodes[0..=n]` (node 0 is
-/// the start), with sources `b` and reference `r` for the segment's points
-/// `0..=2n`. With `sens`, the sensitivities `∂q/∂q0` are the exact
+/// the start), with stage sources `b` (`STAGES · n`) and node references `r`
+/// (`n + 1`). With `sens`, the sensitivities `∂q/∂q0` are the exact
 /// derivative of the discrete map.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate(
@@ -367,80 +417,84 @@ pub fn integrate(
     let mut q = *q0;
     q[X] -= r[0][0];
     q[Y] -= r[0][1];
-    // absolute node data from the displacement form
-    let abs = |q: &State, f: &State, p: usize| {
+    let abs = |q: &State, f: &State, node: usize, pt: &Pt| {
         let mut qa = *q;
-        qa[X] += r[p][0];
-        qa[Y] += r[p][1];
+        qa[X] += r[node][0];
+        qa[Y] += r[node][1];
         let mut fa = *f;
-        fa[X] += b[p][3];
-        fa[Y] += b[p][4];
+        fa[X] += pt[3];
+        fa[Y] += pt[4];
         (qa, fa)
     };
+    let slope = |f: &State, pt: &Pt| [f[X] + pt[3], f[Y] + pt[4]];
     let mut phi = IDENTITY;
     let mut d1 = [[0.0; NQ]; NQ];
     let mut d2 = d1;
     let mut d3 = d1;
     let mut d4 = d1;
     for j in 0..n {
-        let (b0, bm, b1) = (b[2 * j], b[2 * j + 1], b[2 * j + 2]);
+        let st = &b[STAGES * j..STAGES * (j + 1)];
+        let (k1, k2, k3, k4, q2, q3, q4);
         if sens {
-            let k1 = sec.rhs_tangent(&q, k, b0, &phi, &mut d1)?;
-            let (qa, fa) = abs(&q, &k1, 2 * j);
-            nodes[j] = Node {
-                q: qa,
-                f: fa,
-                phi,
-                dphi: d1,
-            };
-            let q2 = axpy(&q, 0.5 * du, &k1);
+            k1 = sec.rhs_tangent(&q, k, st[0], &phi, &mut d1)?;
+            q2 = axpy(&q, 0.5 * du, &k1);
             let p2 = axpy_s(&phi, 0.5 * du, &d1);
-            let k2 = sec.rhs_tangent(&q2, k, bm, &p2, &mut d2)?;
-            let q3 = axpy(&q, 0.5 * du, &k2);
+            k2 = sec.rhs_tangent(&q2, k, st[1], &p2, &mut d2)?;
+            q3 = axpy(&q, 0.5 * du, &k2);
             let p3 = axpy_s(&phi, 0.5 * du, &d2);
-            let k3 = sec.rhs_tangent(&q3, k, bm, &p3, &mut d3)?;
-            let q4 = axpy(&q, du, &k3);
+            k3 = sec.rhs_tangent(&q3, k, st[2], &p3, &mut d3)?;
+            q4 = axpy(&q, du, &k3);
             let p4 = axpy_s(&phi, du, &d3);
-            let k4 = sec.rhs_tangent(&q4, k, b1, &p4, &mut d4)?;
-            for i in 0..NQ {
-                q[i] += du / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-            }
+            k4 = sec.rhs_tangent(&q4, k, st[3], &p4, &mut d4)?;
+        } else {
+            k1 = sec.rhs(&q, k, st[0])?;
+            q2 = axpy(&q, 0.5 * du, &k1);
+            k2 = sec.rhs(&q2, k, st[1])?;
+            q3 = axpy(&q, 0.5 * du, &k2);
+            k3 = sec.rhs(&q3, k, st[2])?;
+            q4 = axpy(&q, du, &k3);
+            k4 = sec.rhs(&q4, k, st[3])?;
+        }
+        let (qa, fa) = abs(&q, &k1, j, &st[0]);
+        let node = &mut nodes[j];
+        node.q = qa;
+        node.f = fa;
+        node.sq = [q, q2, q3, q4];
+        node.ss = [
+            slope(&k1, &st[0]),
+            slope(&k2, &st[1]),
+            slope(&k3, &st[2]),
+            slope(&k4, &st[3]),
+        ];
+        if sens {
+            node.phi = phi;
+            node.dphi = d1;
             for c in 0..NQ {
                 for i in 0..NQ {
                     phi[c][i] += du / 6.0 * (d1[c][i] + 2.0 * (d2[c][i] + d3[c][i]) + d4[c][i]);
                 }
             }
-        } else {
-            let k1 = sec.rhs(&q, k, b0)?;
-            let (qa, fa) = abs(&q, &k1, 2 * j);
-            nodes[j].q = qa;
-            nodes[j].f = fa;
-            let k2 = sec.rhs(&axpy(&q, 0.5 * du, &k1), k, bm)?;
-            let k3 = sec.rhs(&axpy(&q, 0.5 * du, &k2), k, bm)?;
-            let k4 = sec.rhs(&axpy(&q, du, &k3), k, b1)?;
-            for i in 0..NQ {
-                q[i] += du / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-            }
+        }
+        for i in 0..NQ {
+            q[i] += du / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
         }
         if !q.iter().all(|x| x.is_finite()) {
             return Err(BeamError::NonFinite);
         }
     }
-    let bl = b[2 * n];
-    if sens {
-        let f = sec.rhs_tangent(&q, k, bl, &phi, &mut d1)?;
-        let (qa, fa) = abs(&q, &f, 2 * n);
-        nodes[n] = Node {
-            q: qa,
-            f: fa,
-            phi,
-            dphi: d1,
-        };
+    // the last node: slopes referred to the last interval's stage 4
+    let bl = b[STAGES * n - 1];
+    let f = if sens {
+        sec.rhs_tangent(&q, k, bl, &phi, &mut d1)?
     } else {
-        let f = sec.rhs(&q, k, bl)?;
-        let (qa, fa) = abs(&q, &f, 2 * n);
-        nodes[n].q = qa;
-        nodes[n].f = fa;
+        sec.rhs(&q, k, bl)?
+    };
+    let (qa, fa) = abs(&q, &f, n, &bl);
+    nodes[n].q = qa;
+    nodes[n].f = fa;
+    if sens {
+        nodes[n].phi = phi;
+        nodes[n].dphi = d1;
     }
     Ok(())
 }
@@ -513,7 +567,7 @@ mod tests {
     fn overload_is_reported() {
         let sec = timo();
         assert!(matches!(
-            sec.strain(0.0, 0.0, 60.0),
+            sec.strain(0.0, 0.0, 70.0),
             Err(BeamError::Overload { .. })
         ));
     }
@@ -524,10 +578,7 @@ mod tests {
     fn rk4_sensitivities_match_central_differences() {
         for sec in [
             timo(),
-            Section {
-                ea: None,
-                ..timo()
-            },
+            Section { ea: None, ..timo() },
             Section {
                 kga: None,
                 ea: None,
@@ -539,15 +590,15 @@ mod tests {
             },
         ] {
             let n = 8;
-            let b: Vec<Pt> = (0..=2 * n)
+            let b: Vec<Pt> = (0..STAGES * n)
                 .map(|i| {
-                    let u = i as f64 / (2 * n) as f64;
+                    let u = i as f64 / (STAGES * n) as f64;
                     [3.0 * u, -2.0 + u * u, 0.5 * u, 0.9, 0.1 * u]
                 })
                 .collect();
-            let r: Vec<[f64; 2]> = (0..=2 * n)
+            let r: Vec<[f64; 2]> = (0..=n)
                 .map(|i| {
-                    let u = i as f64 / (2 * n) as f64;
+                    let u = i as f64 / n as f64;
                     [0.9 * u, 0.05 * u * u]
                 })
                 .collect();

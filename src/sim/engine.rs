@@ -2,18 +2,59 @@
 //! target finding, Newmark/generalized-α steps, energies and probes.
 //!
 //! Stage: sim. Fixed pipeline per step: forcing from history → predictor →
-//! Newton on the shooting problem → field recovery on the grid → history
-//! update → energies → probes.
+//! Newton on the shooting problem → field recovery → history update →
+//! energies → probes.
 //!
-//! Initial accelerations (physics.md trap 1): the history at `t = 0` pairs
-//! each field with the internal force density `X₀` of the `t = 0` fields and
-//! the acceleration `z̈₀ = X₀/ρ + g`. For a shape in static equilibrium
-//! `X₀ = −ρg`, so `z̈₀ = 0` in the interior (and `ψ̈₀ = 0`: the paper's
-//! eq. 14 keeps `EI ψ''/ρI` but drops the balancing shear term). For an
-//! inextensible or rigid link the axial force is a multiplier: its jump at
-//! the release is not represented in `z̈₀`; the scheme absorbs it in the
-//! first step (the pair `(X₀, z̈₀)` stays consistent, so no spurious
-//! constant acceleration error is carried on).
+//! ## Where the history lives
+//! Every RK4 stage of every interval is an evaluation slot with a Newmark
+//! history of `x, y, ψ` and of the slopes `x', y'`. What a slot records is
+//! a [`Recovery`] choice. The default records the node values and the cubic
+//! Hermite midpoint (4th order) shared by stages 2 and 3: stable, with an
+//! energy error from the interpolation error times the inertia
+//! `ρA c ∝ 1/Δt²` that the automatic node count keeps small. Recording each
+//! stage's own state reproduces an unchanged state exactly (energy kept to
+//! 8e-8 where the default gives 6.5e-5), but makes the twin slots at one
+//! `u` independent degrees of freedom whose difference was measured to grow
+//! at small steps — so it is not the default. The stages integrate the
+//! displacement from the scheme's reference position (see
+//! [`crate::numerics::beam`]). Energies use the RK4 weights on the slots.
+//!
+//! ## Initial accelerations (physics.md trap 1)
+//! The history at `t = 0` pairs each field with the internal force density
+//! `X₀` of the `t = 0` fields and `z̈₀ = X₀/ρ + g`. For a shape in static
+//! equilibrium `X₀ = −ρg`, so `z̈₀ = 0` in the interior (and `ψ̈₀ = 0`: the
+//! paper's eq. 14 keeps `EI ψ''/ρI` but drops the balancing shear term).
+//! Ends held at a fixed ground point get `z̈₀ = 0`. For an inextensible or
+//! rigid link the axial force is a multiplier: its jump at the release is not
+//! in `z̈₀`; the scheme absorbs it in the first step (the pair `(X₀, z̈₀)`
+//! stays consistent). A released preload goes from its static value at
+//! `t = 0` to zero at `t = Δt`; its work over that step, `½ P₀·Δr`, is
+//! counted in `energy.work`, the discrete counterpart of the release.
+//!
+//! ## The trapezoidal rule on the paper's rod (physics.md trap 2)
+//! Measured: with `(½, ½)` at Δt = 10 ms the rod runs its first cycle (what
+//! the paper's Fig. 3 shows) with `K + V` within 1.1 % and then a growing
+//! step-to-step oscillation makes Newton fail near t ≈ 0.9 s. The same
+//! happens from a smooth start (tip force ramped as `(1 − cos 4πt)²`) at
+//! large amplitude, with or without shear, rotary inertia or extensibility,
+//! and for any Δt from 1 to 10 ms, while at small amplitude energy is kept
+//! to 1e-7: it is the rule's lack of energy conservation for the
+//! geometrically nonlinear internal forces with stiff (axial, shear)
+//! components it does not damp (Simo & Tarnow 1992; Kuhl & Crisfield 1999),
+//! not the release. The paper's single cycle does not reach it. A little
+//! high-frequency dissipation cures it: generalized-α with ρ∞ ≤ 0.9 runs the
+//! 2 s at 10 ms (loss 0.44–0.49 % of E₀); ρ∞ = 0.95 still fails at 1.2 s.
+//! The trapezoidal rule also shows a weak instability of the space–time
+//! discretisation at small steps (Δt ≤ 2.5 ms for the rod, after ~1000
+//! steps); generalized-α is the robust choice.
+//!
+//! ## Reference
+//! Simo, J. C., Tarnow, N. (1992), ZAMP 43, 757–792.
+//! Kuhl, D., Crisfield, M. A. (1999), IJNME 45, 569–599.
+//! Chung, J., Hulbert, G. M. (1993), J. Appl. Mech. 60, 371–375.
+
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
 
 use super::{Column, SetupError, ShapeFrame, SimStats};
 use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind};
@@ -22,8 +63,29 @@ use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termin
 use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
 use crate::shooting::{Context, Layout, Problem, Workspace};
 
-/// History of `(x, y, ψ)` at every grid point of one link.
-type LinkHist = Vec<[PointHistory; 3]>;
+/// What the time history records at the RK4 evaluation points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Recovery {
+    /// Each stage's own state: exact reproduction of an unchanged state
+    /// (the trapezoidal rule then keeps a small-amplitude rod's energy to
+    /// 8e-8 at Δt = 5 ms), but stages 2/3 and 4/1 at the same `u` become
+    /// twin degrees of freedom whose difference grows: measured unstable at
+    /// Δt ≤ 2.5 ms (rod, trapezoidal) and ≤ 1 ms (generalized-α 0.9).
+    /// Kept for study; not the default.
+    Stages,
+    /// The node values and the cubic Hermite midpoint (4th order) shared by
+    /// the stages at the same `u` (default): stable; the interpolation
+    /// error, multiplied by the inertia `ρA c ∝ 1/Δt²`, shows as an energy
+    /// error that the automatic node count (`λ·Δu ≤ ¼`) keeps near 1e-4
+    /// (rod, 0.5–5 ms).
+    Hermite,
+}
+
+/// Largest number of step halvings tried after a failed Newton solve.
+pub const MAX_HALVINGS: u32 = 3;
+
+/// History at one RK4 stage of one link: `x, y, ψ, x', y'`.
+type StageHist = [PointHistory; 5];
 
 /// Energies at one time \[J\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -49,12 +111,20 @@ pub struct Engine<'m> {
     lin: Linear,
     params: SchemeParams,
     dt: f64,
-    hist: Vec<LinkHist>,
-    /// History of the slopes `(x', y')` at the grid points.
-    dhist: Vec<Vec<[PointHistory; 2]>>,
+    /// Size of the last accepted (sub)step \[s\].
+    last_dt: f64,
+    /// What the history records at the stage slots.
+    pub recovery: Recovery,
+    /// Per link, the history of every RK4 stage (`STAGES` per interval).
+    hist: Vec<Vec<StageHist>>,
+    /// Per link, the history of `x, y` at the nodes (reference positions).
+    nhist: Vec<Vec<[PointHistory; 2]>>,
     /// Unknowns of the last converged step and the one before.
     z: Vec<f64>,
     z_prev: Option<Vec<f64>>,
+    z_prev2: Option<Vec<f64>>,
+    /// The last two accepted steps had the same size.
+    same_steps: bool,
     /// Time of the last converged state.
     pub t: f64,
     /// Energies now.
@@ -85,8 +155,7 @@ impl<'m> Engine<'m> {
     /// Compile `m` and set up the grid.
     pub fn new(m: &'m Mechanism) -> Result<Self, SetupError> {
         let s = &m.sim;
-        if !(s.step.is_finite() && s.step > 0.0) || !(s.duration.is_finite() && s.duration >= 0.0)
-        {
+        if !(s.step.is_finite() && s.step > 0.0 && s.duration.is_finite() && s.duration >= 0.0) {
             return Err(SetupError {
                 message: "the time step and duration must be positive and finite".into(),
                 origins: vec![Origin::Simulate],
@@ -106,16 +175,16 @@ impl<'m> Engine<'m> {
         let hist = lay
             .links
             .iter()
-            .map(|p| vec![[PointHistory::default(); 3]; 2 * p.intervals() + 1])
+            .map(|p| vec![[PointHistory::default(); 5]; beam::STAGES * p.intervals()])
             .collect();
         let z = lay.straight(m);
-        let dhist = lay
+        let nhist = lay
             .links
             .iter()
-            .map(|p| vec![[PointHistory::default(); 2]; 2 * p.intervals() + 1])
+            .map(|p| vec![[PointHistory::default(); 2]; p.intervals() + 1])
             .collect();
         Ok(Engine {
-            dhist,
+            nhist,
             m,
             lay,
             ws,
@@ -123,9 +192,13 @@ impl<'m> Engine<'m> {
             lin,
             params,
             dt: s.step,
+            last_dt: s.step,
+            recovery: Recovery::Hermite,
             hist,
             z,
             z_prev: None,
+            z_prev2: None,
+            same_steps: false,
             t: 0.0,
             energy: Energies::default(),
             stats: SimStats::default(),
@@ -138,8 +211,8 @@ impl<'m> Engine<'m> {
     }
 
     fn settings(&self) -> NewtonSettings {
-        // Positions carry ~eps·L absolute error, which the inertia terms
-        // k·x (k = ρA c) turn into a scaled residual floor ≈ λ⁴·eps.
+        // Roundoff floor of the scaled residual: the inertia terms k·ξ
+        // (k = ρA c ∝ λ⁴) amplify the last bits of the states.
         let c = self.params.step(self.dt, 0.0).c();
         let lam = self
             .m
@@ -167,6 +240,22 @@ impl<'m> Engine<'m> {
             .map(|e| (e.name.clone(), e.origin))
     }
 
+    /// Name and origin of unknown `i` (the static layout's extra unknown
+    /// is the found load).
+    pub fn unknown_entry(&self, i: usize) -> Option<(String, Origin)> {
+        match self.lay.unknowns.get(i) {
+            Some(e) => Some((e.name.clone(), e.origin)),
+            None => Some(("initial: found load".into(), Origin::Initial)),
+        }
+    }
+
+    /// Name and origin of residual `i` of the static layout (the dynamic
+    /// one plus the target).
+    pub fn static_residual_entry(&self, i: usize) -> Option<(String, Origin)> {
+        self.residual_entry(i)
+            .or_else(|| Some(("initial: target".into(), Origin::Initial)))
+    }
+
     /// Solve the initial state (straight, or static equilibrium), set the
     /// history and the energies.
     pub fn initialize(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
@@ -191,8 +280,17 @@ impl<'m> Engine<'m> {
             let rep = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
             self.count(&rep);
             if rep.termination != Termination::Converged {
-                let e = lay.residuals.get(rep.worst).map(|e| (e.name.clone(), e.origin));
-                return Err((SolveFailure { report: rep, lambda: None }, e));
+                let e = lay
+                    .residuals
+                    .get(rep.worst)
+                    .map(|e| (e.name.clone(), e.origin));
+                return Err((
+                    SolveFailure {
+                        report: rep,
+                        lambda: None,
+                    },
+                    e,
+                ));
             }
             self.z = z;
             self.ws = ws;
@@ -214,7 +312,13 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
             let f = &mut ws.forcing[lp];
             f.k = [0.0, 0.0];
             for b in f.b.iter_mut() {
-                *b = [l.rho_a() * g[0] * lambda, l.rho_a() * g[1] * lambda, 0.0, 0.0, 0.0];
+                *b = [
+                    l.rho_a() * g[0] * lambda,
+                    l.rho_a() * g[1] * lambda,
+                    0.0,
+                    0.0,
+                    0.0,
+                ];
             }
             for r in f.r.iter_mut() {
                 *r = [0.0, 0.0];
@@ -224,7 +328,6 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
 }
 
 impl<'m> Engine<'m> {
-
     fn statics(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
         let c = self.params.step(self.dt, 0.0).c();
         let slay = match Layout::new(self.m, c, true) {
@@ -315,8 +418,14 @@ impl<'m> Engine<'m> {
                 }
                 dl = (dl * 2.0).min(1.0);
             } else {
-                if first || dl < 1e-4 || matches!(rep.termination, Termination::Singular { .. }) && dl < 1e-2 {
-                    let e = slay.residuals.get(rep.worst).map(|e| (e.name.clone(), e.origin));
+                if first
+                    || dl < 1e-4
+                    || matches!(rep.termination, Termination::Singular { .. }) && dl < 1e-2
+                {
+                    let e = slay
+                        .residuals
+                        .get(rep.worst)
+                        .map(|e| (e.name.clone(), e.origin));
                     return Err((
                         SolveFailure {
                             report: rep,
@@ -363,67 +472,104 @@ impl<'m> Engine<'m> {
         Ok(())
     }
 
-    /// State at grid point `p` (`0..=2n`) of link plan `lp` from the
-    /// current integration.
-    fn grid_state(&self, lp: usize, p: usize) -> State {
-        let plan = &self.lay.links[lp];
-        if p % 2 == 0 {
-            self.ws.node(&self.lay, lp, p / 2).q
-        } else {
-            let a = self.ws.node(&self.lay, lp, p / 2);
-            let b = self.ws.node(&self.lay, lp, p / 2 + 1);
-            beam::hermite(a, b, plan.du(), 0.5)
+    /// Stage `(state in displacement form, absolute slope)` at slot `p`
+    /// (`STAGES·j + s`) of link plan `lp`.
+    fn stage(&self, lp: usize, p: usize) -> (State, [f64; 2]) {
+        let nd = self.ws.node(&self.lay, lp, p / beam::STAGES);
+        (nd.sq[p % beam::STAGES], nd.ss[p % beam::STAGES])
+    }
+
+    /// Absolute state and slope at slot `p` as the history records it: the
+    /// stage itself ([`Recovery::Stages`]) or the node / Hermite midpoint
+    /// at the slot's `u` ([`Recovery::Hermite`]). With `r` the slot's
+    /// reference (stage form only).
+    fn slot(&self, lp: usize, p: usize, r: [f64; 2]) -> (State, [f64; 2]) {
+        match self.recovery {
+            Recovery::Stages => {
+                let (mut q, sl) = self.stage(lp, p);
+                q[X] += r[0];
+                q[Y] += r[1];
+                (q, sl)
+            }
+            Recovery::Hermite => {
+                let j = p / beam::STAGES;
+                let nd = |i| self.ws.node(&self.lay, lp, i);
+                match p % beam::STAGES {
+                    0 => (nd(j).q, [nd(j).f[X], nd(j).f[Y]]),
+                    3 => (nd(j + 1).q, [nd(j + 1).f[X], nd(j + 1).f[Y]]),
+                    _ => {
+                        let plan = &self.lay.links[lp];
+                        let q = beam::hermite(nd(j), nd(j + 1), plan.du(), 0.5);
+                        let sl = plan.section.slope(&q).unwrap_or([0.0, 0.0]);
+                        (q, sl)
+                    }
+                }
+            }
         }
     }
 
-    /// `(x', y')` at grid point `p`: node slopes, or the slope of the
-    /// Hermite midpoint state.
-    fn grid_slope(&self, lp: usize, p: usize) -> [f64; 2] {
-        if p % 2 == 0 {
-            let f = self.ws.node(&self.lay, lp, p / 2).f;
-            [f[X], f[Y]]
-        } else {
-            let q = self.grid_state(lp, p);
-            self.lay.links[lp].section.slope(&q).unwrap_or([0.0, 0.0])
-        }
+    /// RK4 quadrature weights of the stage slots over a link of length
+    /// `len`: `Δs (1, 2, 2, 1)/6` per interval.
+    fn stage_weights(&self, lp: usize) -> Vec<f64> {
+        let p = &self.lay.links[lp];
+        let ds = p.section.length * p.du();
+        (0..beam::STAGES * p.intervals())
+            .map(|i| ds * [1.0, 2.0, 2.0, 1.0][i % beam::STAGES] / 6.0)
+            .collect()
     }
 
     fn init_history(&mut self) {
-        for lp in 0..self.lay.links.len() {
-            for p in 0..self.dhist[lp].len() {
-                let s = self.grid_slope(lp, p);
-                self.dhist[lp][p] = [
-                    PointHistory {
-                        z: s[0],
-                        ..PointHistory::default()
-                    },
-                    PointHistory {
-                        z: s[1],
-                        ..PointHistory::default()
-                    },
-                ];
-            }
-        }
         let g = self.m.gravity;
         let released = matches!(self.m.initial, Initial::Static { .. });
         for lp in 0..self.lay.links.len() {
             let l = &self.m.links[self.lay.links[lp].link.index()];
+            // X₀ of the t = 0 fields: −ρg in equilibrium, 0 straight;
+            // z̈₀ = X₀/ρ + g.
+            let xa = |k: usize| if released { -l.rho_a() * g[k] } else { 0.0 };
+            let at = |z: f64, a: f64, x: f64| PointHistory { z, v: 0.0, a, x };
             for p in 0..self.hist[lp].len() {
-                let q = self.grid_state(lp, p);
-                let mut h = [PointHistory::default(); 3];
-                for (k, (comp, gk)) in [(X, g[0]), (Y, g[1]), (PSI, 0.0)].into_iter().enumerate() {
-                    let rho = if k < 2 { l.rho_a() } else { l.rho_i() };
-                    // X₀ of the t = 0 fields: −ρg in equilibrium, 0 straight
-                    let x0 = if released && k < 2 { -rho * gk } else { 0.0 };
-                    let a0 = if k < 2 { x0 / rho + gk } else { 0.0 };
-                    h[k] = PointHistory {
-                        z: q[comp],
-                        v: 0.0,
-                        a: a0,
-                        x: x0,
-                    };
+                // the initial integration had r = 0: stage states are absolute
+                let (q, sl) = self.slot(lp, p, [0.0, 0.0]);
+                let aa = |k: usize| xa(k) / l.rho_a() + g[k];
+                self.hist[lp][p] = [
+                    at(q[X], aa(0), xa(0)),
+                    at(q[Y], aa(1), xa(1)),
+                    at(q[PSI], 0.0, 0.0),
+                    at(sl[0], 0.0, 0.0),
+                    at(sl[1], 0.0, 0.0),
+                ];
+            }
+            for i in 0..self.nhist[lp].len() {
+                let q = self.ws.node(&self.lay, lp, i).q;
+                let aa = |k: usize| xa(k) / l.rho_a() + g[k];
+                self.nhist[lp][i] = [at(q[X], aa(0), xa(0)), at(q[Y], aa(1), xa(1))];
+            }
+        }
+        // Ends held at a fixed ground point cannot accelerate: z̈₀ = 0 there
+        // (X₀ = −ρg), else a start under gravity carries an inconsistent
+        // boundary acceleration that the trapezoidal rule never damps.
+        for j in &self.m.joints {
+            if !matches!(
+                j.kind,
+                JointKind::GroundRevolute { .. } | JointKind::GroundClamp { .. }
+            ) {
+                continue;
+            }
+            for e in &j.ends {
+                let lp = e.link.index();
+                let l = &self.m.links[lp];
+                let (node, slot) = if e.end == End::Start {
+                    (0, 0)
+                } else {
+                    (self.nhist[lp].len() - 1, self.hist[lp].len() - 1)
+                };
+                for k in 0..2 {
+                    let x0 = -l.rho_a() * g[k];
+                    self.nhist[lp][node][k].a = 0.0;
+                    self.nhist[lp][node][k].x = x0;
+                    self.hist[lp][slot][k].a = 0.0;
+                    self.hist[lp][slot][k].x = x0;
                 }
-                self.hist[lp][p] = h;
             }
         }
         self.energy = Energies {
@@ -468,34 +614,81 @@ impl<'m> Engine<'m> {
             let l = &self.m.links[self.lay.links[lp].link.index()];
             let sc = self.coeffs(lp);
             let c = sc.c();
-            let (ra, ri) = (l.rho_a(), if l.fidelity.rotary_inertia { l.rho_i() } else { 0.0 });
+            let (ra, ri) = (
+                l.rho_a(),
+                if l.fidelity.rotary_inertia {
+                    l.rho_i()
+                } else {
+                    0.0
+                },
+            );
             let f = &mut self.ws.forcing[lp];
             f.k = [ra * c, ri * c];
-            // X = ρA(c z − d) − x_term = k (z − d/c) − x_term: reference
-            // r = d/c and its slope r' from the slope history (linear).
+            // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
+            // reference r = d/c; the stages integrate ξ = x − r with the
+            // reference slope r' from the slope history (linear in u).
             for (p, h) in self.hist[lp].iter().enumerate() {
-                let dh = &self.dhist[lp][p];
-                f.r[p] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
                 f.b[p] = [
                     sc.x_term(&h[0]),
                     sc.x_term(&h[1]),
                     ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
-                    sc.history(&dh[0], 0.0) / c,
-                    sc.history(&dh[1], 0.0) / c,
+                    sc.history(&h[3], 0.0) / c,
+                    sc.history(&h[4], 0.0) / c,
                 ];
+            }
+            for (i, h) in self.nhist[lp].iter().enumerate() {
+                f.r[i] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
             }
         }
     }
 
-    /// Advance one step to `t + Δt`.
+    /// Advance one output step to `t + Δt`. A step whose Newton solve fails
+    /// is retried as two half steps, recursively up to [`MAX_HALVINGS`]
+    /// times (the Newmark history allows any step sequence), so output stays
+    /// on the requested grid.
     pub fn step(&mut self) -> Result<NewtonReport, NewtonReport> {
-        let t1 = self.t + self.dt;
+        let t_end = self.t + self.dt;
+        let dt = self.dt;
+        let r = self.advance(dt, 0);
+        self.dt = dt;
+        if r.is_ok() {
+            self.t = t_end;
+            self.stats.steps += 1;
+        }
+        r
+    }
+
+    fn advance(&mut self, dt: f64, depth: u32) -> Result<NewtonReport, NewtonReport> {
+        match self.solve_step(dt) {
+            Ok(r) => Ok(r),
+            Err(e) if depth >= MAX_HALVINGS => Err(e),
+            Err(_) => {
+                self.advance(0.5 * dt, depth + 1)?;
+                self.advance(0.5 * dt, depth + 1)
+            }
+        }
+    }
+
+    fn solve_step(&mut self, dt: f64) -> Result<NewtonReport, NewtonReport> {
+        self.dt = dt;
+        let t1 = self.t + dt;
         self.set_dynamic_forcing();
         let mut z = self.z.clone();
-        if let Some(zp) = &self.z_prev {
-            for i in 0..z.len() {
-                z[i] = 2.0 * self.z[i] - zp[i];
+        let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
+        match (&self.z_prev, &self.z_prev2) {
+            (Some(zp), Some(zq)) if same => {
+                // quadratic extrapolation from three equal steps
+                for i in 0..z.len() {
+                    z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
+                }
             }
+            (Some(zp), _) => {
+                let w = dt / self.last_dt;
+                for i in 0..z.len() {
+                    z[i] = self.z[i] + w * (self.z[i] - zp[i]);
+                }
+            }
+            _ => {}
         }
         let settings = self.settings();
         let mut prob = Problem {
@@ -523,10 +716,12 @@ impl<'m> Engine<'m> {
             return Err(rep);
         }
         // fields are in ws (the accepted point was the last evaluation)
+        self.same_steps = (dt / self.last_dt - 1.0).abs() < 1e-12;
+        self.z_prev2 = self.z_prev.take();
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
+        self.last_dt = dt;
         self.update_history();
         self.t = t1;
-        self.stats.steps += 1;
         Ok(rep)
     }
 
@@ -542,44 +737,64 @@ impl<'m> Engine<'m> {
             let plan = &self.lay.links[lp];
             let l = &self.m.links[plan.link.index()];
             let k = self.ws.forcing[lp].k;
-            let w = simpson(2 * plan.intervals(), l.length);
+            let w = self.stage_weights(lp);
             let rot = l.fidelity.rotary_inertia;
+            let c = sc.c();
             for p in 0..self.hist[lp].len() {
-                let q = self.grid_state(lp, p);
                 let b = self.ws.forcing[lp].b[p];
-                let r = self.ws.forcing[lp].r[p];
                 let h = self.hist[lp][p];
+                let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+                let (q, sl) = self.slot(lp, p, r);
                 let mut nh = h;
-                for (kk, comp) in [X, Y, PSI].into_iter().enumerate() {
-                    let z = q[comp];
-                    let (v, a) = sc.update(&h[kk], z);
-                    let x = if kk < 2 {
-                        k[0] * (z - r[kk]) - b[kk]
-                    } else {
-                        k[1] * z - b[kk]
-                    };
-                    nh[kk] = PointHistory { z, v, a, x };
-                }
-                let slope = self.grid_slope(lp, p);
-                let dh = self.dhist[lp][p];
                 for kk in 0..2 {
-                    let (v, a) = sc.update(&dh[kk], slope[kk]);
-                    self.dhist[lp][p][kk] = PointHistory {
-                        z: slope[kk],
+                    // absolute position; displacement from the reference
+                    let z = q[X + kk];
+                    let xi = z - r[kk];
+                    let (v, a) = sc.update(&h[kk], z);
+                    nh[kk] = PointHistory {
+                        z,
+                        v,
+                        a,
+                        x: k[0] * xi - b[kk],
+                    };
+                }
+                let (v, a) = sc.update(&h[2], q[PSI]);
+                nh[2] = PointHistory {
+                    z: q[PSI],
+                    v,
+                    a,
+                    x: k[1] * q[PSI] - b[2],
+                };
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&h[3 + kk], sl[kk]);
+                    nh[3 + kk] = PointHistory {
+                        z: sl[kk],
                         v,
                         a,
                         x: 0.0,
                     };
                 }
-                grav_work += w[p]
-                    * l.rho_a()
-                    * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                grav_work +=
+                    w[p] * l.rho_a() * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
                 let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
                 let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
                 let ke = l.rho_a() * vv + l.rho_i() * rv;
                 kin += w[p] * 0.5 * ke;
                 rate += w[p] * l.damping * ke;
                 self.hist[lp][p] = nh;
+            }
+            for i in 0..self.nhist[lp].len() {
+                let q = self.ws.node(&self.lay, lp, i).q;
+                let h = self.nhist[lp][i];
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&h[kk], q[X + kk]);
+                    self.nhist[lp][i][kk] = PointHistory {
+                        z: q[X + kk],
+                        v,
+                        a,
+                        x: 0.0,
+                    };
+                }
             }
         }
         // work of loads (trapezoidal in time of load · displacement)
@@ -627,9 +842,9 @@ impl<'m> Engine<'m> {
             if plan.section.rigid {
                 continue;
             }
-            let w = simpson(2 * plan.intervals(), plan.section.length);
+            let w = self.stage_weights(lp);
             for (p, wp) in w.iter().enumerate() {
-                let q = self.grid_state(lp, p);
+                let (q, _) = self.slot(lp, p, [0.0, 0.0]);
                 let mut d = q[MOM] * q[MOM] / plan.section.ei;
                 if let Ok(st) = plan.section.strain(q[PSI], q[H], q[V]) {
                     if let Some(kga) = plan.section.kga {
@@ -752,6 +967,9 @@ impl<'m> Engine<'m> {
     pub fn row(&self) -> Vec<f64> {
         let mut r = Vec::new();
         for p in &self.m.probes {
+            if is_energy_dup(p) {
+                continue;
+            }
             self.probe(&p.kind, &mut r);
         }
         r.extend([
@@ -797,6 +1015,9 @@ impl<'m> Engine<'m> {
 pub fn columns(m: &Mechanism) -> Vec<Column> {
     let mut c = Vec::new();
     for p in &m.probes {
+        if is_energy_dup(p) {
+            continue;
+        }
         let units: &[&'static str] = match p.kind {
             ProbeKind::Point { .. } => &["m", "m"],
             ProbeKind::Angle { .. } => &["rad"],
@@ -822,20 +1043,8 @@ pub fn columns(m: &Mechanism) -> Vec<Column> {
     c
 }
 
-/// Simpson weights for `n` (even) half-intervals over a length `len`.
-fn simpson(n: usize, len: f64) -> Vec<f64> {
-    let h = len / n as f64;
-    (0..=n)
-        .map(|i| {
-            let w = if i == 0 || i == n {
-                1.0
-            } else if i % 2 == 1 {
-                4.0
-            } else {
-                2.0
-            };
-            w * h / 3.0
-        })
-        .collect()
+/// An energy probe named `energy` would repeat the trailing `energy.*`
+/// columns exactly: it adds none.
+fn is_energy_dup(p: &crate::model::Probe) -> bool {
+    p.kind == ProbeKind::Energy && p.name == "energy"
 }
-

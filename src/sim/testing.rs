@@ -3,9 +3,9 @@
 //! API; the paper's three reference problems are built here in code.
 
 use crate::model::{
-    End, Fidelity, Find, Initial, Joint, JointId, JointKind, Link, LinkEnd, LinkId, Load,
-    LoadComponent, Mechanism, Piece, Placement, Probe, ProbeKind, Profile, Scheme, SimSettings,
-    SliderAngle, Theory, Expr, Coord,
+    Coord, End, Expr, Fidelity, Find, Initial, Joint, JointId, JointKind, Link, LinkEnd, LinkId,
+    Load, LoadComponent, Mechanism, Piece, Placement, Probe, ProbeKind, Profile, Scheme,
+    SimSettings, SliderAngle, Theory,
 };
 
 /// A link with a rectangular `width × thickness` section of an isotropic
@@ -147,7 +147,11 @@ pub fn cantilever(link: Link) -> Mechanism {
     let mut m = mechanism(
         "cantilever",
         vec![link],
-        vec![joint("base", clamp_at([0.0, 0.0]), vec![end(0, End::Start)])],
+        vec![joint(
+            "base",
+            clamp_at([0.0, 0.0]),
+            vec![end(0, End::Start)],
+        )],
         Vec::new(),
     );
     m.probes.push(Probe {
@@ -235,7 +239,11 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
                 JointKind::GroundRevolute { at: [0.0, 0.0] },
                 vec![end(0, End::Start)],
             ),
-            joint("C", JointKind::Pin, vec![end(0, End::End), end(1, End::Start)]),
+            joint(
+                "C",
+                JointKind::Pin,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
             joint(
                 "S",
                 JointKind::GroundSlider {
@@ -279,9 +287,18 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
 }
 
 /// The paper's four-bar (Table 5) in the configuration of `docs/physics.md`;
-/// `stiff` chooses the theory of the crank and rocker (the paper's steel
-/// links), the coupler is Euler–Bernoulli... Timoshenko, inextensible.
-pub fn four_bar(step: f64, duration: f64, scheme: Scheme, nodes: u32, stiff: Theory) -> Mechanism {
+/// `stiff` is the theory of the steel crank and rocker, `coupler` that of
+/// the soft, extensible coupler. (With `Timoshenko` the coupler's shear
+/// stiffness κGA ≈ 9e4 N is overloaded, |F| > 0.8 κGA, near t ≈ 1.08 s:
+/// use `EulerBernoulli` for the full 1.5 s.)
+pub fn four_bar(
+    step: f64,
+    duration: f64,
+    scheme: Scheme,
+    nodes: u32,
+    stiff: Theory,
+    coupler: Theory,
+) -> Mechanism {
     let a = 1.257e-3;
     let i = 1.257e-7;
     let rho = 7847.0;
@@ -289,10 +306,30 @@ pub fn four_bar(step: f64, duration: f64, scheme: Scheme, nodes: u32, stiff: The
     let coupler_angle = py.atan2(0.25);
     let rocker_angle = (-py).atan2(0.25);
     let fs = fidelity(stiff, false, true);
-    let fc = fidelity(Theory::Timoshenko, true, true);
+    let fc = fidelity(coupler, true, true);
     let crank = table_link("crank", 0.5, 2.1e11, rho, a, i, fs, [0.0, 0.0], 0.0);
-    let coupler = table_link("coupler", 1.0, 2.1e8, rho, a, i, fc, [0.5, 0.0], coupler_angle);
-    let rocker = table_link("rocker", 1.0, 2.1e11, rho, a, i, fs, [0.75, py], rocker_angle);
+    let coupler = table_link(
+        "coupler",
+        1.0,
+        2.1e8,
+        rho,
+        a,
+        i,
+        fc,
+        [0.5, 0.0],
+        coupler_angle,
+    );
+    let rocker = table_link(
+        "rocker",
+        1.0,
+        2.1e11,
+        rho,
+        a,
+        i,
+        fs,
+        [0.75, py],
+        rocker_angle,
+    );
     let torque = pw(vec![
         (0.0, 0.2, lin(0.0, 500.0, 0.0)),
         (0.2, 0.4, Expr::Num(100.0)),
@@ -308,8 +345,16 @@ pub fn four_bar(step: f64, duration: f64, scheme: Scheme, nodes: u32, stiff: The
                 JointKind::GroundRevolute { at: [0.0, 0.0] },
                 vec![end(0, End::Start)],
             ),
-            joint("B", JointKind::Pin, vec![end(0, End::End), end(1, End::Start)]),
-            joint("P", JointKind::Pin, vec![end(1, End::End), end(2, End::Start)]),
+            joint(
+                "B",
+                JointKind::Pin,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
+            joint(
+                "P",
+                JointKind::Pin,
+                vec![end(1, End::End), end(2, End::Start)],
+            ),
             joint(
                 "D",
                 JointKind::GroundRevolute { at: [1.0, 0.0] },
