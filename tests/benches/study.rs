@@ -257,7 +257,14 @@ fn tables() {
         "- slider-crank: Δt = 0.3125 ms, 80 intervals; its own error (against 0.625 ms, second order, /3): {:.2e}",
         rel_error(&sc_ref2, &sc_ref).unwrap_or(f64::NAN) / 3.0
     );
-    let fb = four_bar(5e-3, 1.5, TRAP, 40, Theory::Timoshenko);
+    let fb = four_bar(
+        5e-3,
+        1.5,
+        TRAP,
+        40,
+        Theory::Timoshenko,
+        Theory::EulerBernoulli,
+    );
     let fb_ref = reference(&fb, 5e-3 / 16.0, 80);
     let fb_ref2 = reference(&fb, 5e-3 / 8.0, 80);
     println!(
@@ -363,9 +370,25 @@ fn tables() {
             Theory::Timoshenko,
         ),
     ] {
-        let m = four_bar(5e-3, 1.5, GA9, 40, th);
-        println!("{}", row(label, &m, Some(&fb_ref)));
+        let m = four_bar(5e-3, 1.5, GA9, 40, th, Theory::EulerBernoulli);
+        println!(
+            "{}",
+            row(
+                &format!("{label}; coupler EB extensible"),
+                &m,
+                Some(&fb_ref)
+            )
+        );
     }
+    let m = four_bar(5e-3, 1.5, GA9, 40, Theory::Timoshenko, Theory::Timoshenko);
+    println!(
+        "{}",
+        row(
+            "four-bar 1.5 s: all Timoshenko (coupler extensible)",
+            &m,
+            Some(&fb_ref)
+        )
+    );
 
     // --- scaling
     println!("\n### Scaling: nodes (rod 1 s, Δt = 5 ms, ga(0.90))\n\n{HEADER}");
@@ -402,7 +425,14 @@ fn benches(c: &mut Criterion) {
         ),
         (
             "four_bar_1.5s_5ms_ga0.9",
-            four_bar(5e-3, 1.5, GA9, 40, Theory::Timoshenko),
+            four_bar(
+                5e-3,
+                1.5,
+                GA9,
+                40,
+                Theory::Timoshenko,
+                Theory::EulerBernoulli,
+            ),
         ),
     ] {
         g.bench_function(name, |b| {
