@@ -109,7 +109,9 @@ impl Setting {
 /// Short name of a scheme: `trap`, `newmark(γ,2β)`, `ga(ρ∞)`.
 pub fn scheme_label(s: &Scheme) -> String {
     match *s {
-        Scheme::Newmark { a1, a2 } if (a1 - 0.5).abs() < 1e-12 && (a2 - 0.5).abs() < 1e-12 => "trap".into(),
+        Scheme::Newmark { a1, a2 } if (a1 - 0.5).abs() < 1e-12 && (a2 - 0.5).abs() < 1e-12 => {
+            "trap".into()
+        }
         Scheme::Newmark { a1, a2 } => format!("newmark({a1},{a2})"),
         Scheme::GeneralizedAlpha { rho_inf } => format!("ga({rho_inf:.2})"),
     }
