@@ -1,9 +1,11 @@
 //! One integration-test binary; each area is a module.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 mod diagnostics;
 mod extremes;
 mod frontend_props;
 mod mechanisms;
 mod physics;
+mod readme;
 mod sparse;
 mod study;
 mod units;
