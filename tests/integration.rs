@@ -2,9 +2,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 mod cli;
 mod diagnostics;
+mod extremes;
 mod frontend_props;
 mod mechanisms;
 mod physics;
 mod readme;
 mod sparse;
+mod study;
 mod units;
