@@ -416,3 +416,50 @@ fn ctrl_c_writes_what_exists_and_exits_130() {
     assert!(t_end < 1000.0, "stopped early, at t = {t_end}");
     assert_eq!(s["t_end_s"].as_f64().unwrap().to_bits(), t_end.to_bits());
 }
+
+#[test]
+fn every_shipped_mechanism_runs_briefly_with_valid_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut names: Vec<PathBuf> = std::fs::read_dir(mechanism(""))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mech"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 3, "{names:?}");
+    for file in names {
+        let stem = file.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = dir.path().join(&stem);
+        let o = run(&[file.to_str().unwrap(), "--duration", "0.02"], &out);
+        assert_eq!(o.status.code(), Some(0), "{stem}: {}", text(&o.stderr));
+        let s = read_json(&out.join("summary.json"));
+        let (header, rows) = read_csv(&out.join("timeseries.csv"));
+        let steps = s["steps"].as_u64().unwrap() as usize;
+        assert!(steps >= 1, "{stem}");
+        assert_eq!(rows.len(), steps + 1, "{stem}");
+        // Unique column names, and the summary lists each with its unit.
+        let mut sorted = header.clone();
+        sorted.sort();
+        sorted.dedup();
+        assert_eq!(sorted.len(), header.len(), "{stem}: {header:?}");
+        assert_eq!(s["columns"].as_array().unwrap().len(), header.len());
+        // Every probe of the file has a plot (`probe name = ...` lines).
+        let src = std::fs::read_to_string(&file).unwrap();
+        for line in src.lines() {
+            if let Some(rest) = line.trim_start().strip_prefix("probe ") {
+                let name = rest.split('=').next().unwrap().trim();
+                if name == "energy" {
+                    continue; // the energy columns are plotted in energy.svg
+                }
+                assert_svg(&out.join(format!("probe_{name}.svg")));
+                assert!(
+                    header.iter().any(|h| h.starts_with(&format!("{name}."))),
+                    "{stem}: {name} in {header:?}"
+                );
+            }
+        }
+        for f in ["energy.svg", "snapshots.svg", "motion.svg"] {
+            assert_svg(&out.join(f));
+        }
+    }
+}
