@@ -428,7 +428,6 @@ fn eb_bar(nodes: u32, fid: cmech::model::Fidelity) -> Mechanism {
 }
 
 #[test]
-#[ignore = "solver regression (reported to the lead): since solver 8c3731d/b0f4a39, α = 15 converges to a wrong equilibrium branch (tip x = −0.349 L instead of 0.365 L)"]
 fn elastica_up_to_alpha_20() {
     // Beyond the physics tests' α ≤ 10: the tip turns past 80°, load
     // continuation must find the branch. 200 RK4 intervals; tolerance

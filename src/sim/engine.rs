@@ -327,6 +327,18 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
     }
 }
 
+/// Largest change of any scaled unknown (lengths by `L`, forces by
+/// `EI/L²`, moments by `EI/L`, angles in rad) accepted in one load increment
+/// of the static continuation. Larger jumps are retried with half the
+/// increment, so the continuation follows one equilibrium branch (without it
+/// a tip load of PL²/EI = 15 applied at once converges to a folded-back
+/// branch).
+const MAX_STATIC_CHANGE: f64 = 1.0;
+
+/// Smallest load increment below which a large change is accepted anyway
+/// (a genuine snap under load).
+const MIN_STATIC_INCREMENT: f64 = 1e-3;
+
 impl<'m> Engine<'m> {
     fn statics(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
         let c = self.params.step(self.dt, 0.0).c();
@@ -405,7 +417,18 @@ impl<'m> Engine<'m> {
             };
             let rep = newton::solve(&mut prob, &mut lin, &pattern, &mut guess, &settings);
             self.count(&rep);
-            if rep.termination == Termination::Converged {
+            // A converged increment that moves the (scaled) unknowns by
+            // more than MAX_STATIC_CHANGE may have jumped to another
+            // equilibrium branch: take a smaller increment instead.
+            let change = guess
+                .iter()
+                .zip(&z)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let jumped = !first && change > MAX_STATIC_CHANGE && dl > MIN_STATIC_INCREMENT;
+            if rep.termination == Termination::Converged && jumped {
+                dl *= 0.5;
+            } else if rep.termination == Termination::Converged {
                 lam = target;
                 z = guess;
                 hist.push((lam, z.clone()));
