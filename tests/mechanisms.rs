@@ -470,3 +470,24 @@ fn shapes_and_interruption() {
     let slider = series(&r, "slider.x")[10];
     assert!((tip[0] - slider).abs() < 1e-12);
 }
+
+#[test]
+fn step_times_are_multiples_of_the_step_and_end_on_the_duration() {
+    // t_k = k·Δt exactly (never an accumulated sum, which drifts by ~1e-16
+    // per step: 0.89 would print as 0.8900000000000006), and the last step
+    // is shortened to land on a duration that is not a multiple of Δt.
+    let (dt, duration) = (5e-3, 0.1234);
+    let m = slider_crank(dt, duration, GA, 10);
+    let r = solve(&m);
+    let n = r.times.len() - 1;
+    assert_eq!(n, 25);
+    for (k, t) in r.times.iter().enumerate().take(n) {
+        assert_eq!(*t, k as f64 * dt, "step {k}");
+    }
+    assert_eq!(r.times[n], duration);
+    // a multiple of Δt ends exactly on it too
+    let r = solve(&slider_crank(1e-2, 0.3, GA, 10));
+    assert_eq!(r.times.len(), 31);
+    assert_eq!(*r.times.last().unwrap(), 0.3);
+    assert_eq!(r.times[29], 29.0 * 1e-2);
+}

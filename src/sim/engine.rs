@@ -125,8 +125,10 @@ pub struct Engine<'m> {
     z_prev2: Option<Vec<f64>>,
     /// The last two accepted steps had the same size.
     same_steps: bool,
-    /// Time of the last converged state.
+    /// Time of the last converged state \[s\].
     pub t: f64,
+    /// Output steps completed (`t = k·Δt` between sub-steps).
+    k: usize,
     /// Energies now.
     pub energy: Energies,
     /// Counters.
@@ -200,6 +202,7 @@ impl<'m> Engine<'m> {
             z_prev2: None,
             same_steps: false,
             t: 0.0,
+            k: 0,
             energy: Energies::default(),
             stats: SimStats::default(),
             found_load: None,
@@ -642,36 +645,68 @@ impl<'m> Engine<'m> {
         }
     }
 
-    /// Advance one output step to `t + Δt`. A step whose Newton solve fails
-    /// is retried as two half steps, recursively up to [`MAX_HALVINGS`]
-    /// times (the Newmark history allows any step sequence), so output stays
-    /// on the requested grid.
+    /// Time of output step `k` \[s\]: `k·Δt`, and exactly the duration for
+    /// the last step (shortened when the duration is not a multiple of Δt).
+    /// Never an accumulated sum.
+    pub fn step_time(&self, k: usize) -> f64 {
+        let s = &self.m.sim;
+        let t = k as f64 * s.step;
+        if k >= self.total_steps() {
+            s.duration
+        } else {
+            t.min(s.duration)
+        }
+    }
+
+    /// Number of output steps to the duration (a remainder below 1e-9 Δt
+    /// is absorbed into the last step).
+    pub fn total_steps(&self) -> usize {
+        let s = &self.m.sim;
+        (s.duration / s.step - 1e-9).ceil().max(0.0) as usize
+    }
+
+    /// Advance one output step, from step `k` to `k + 1` (see
+    /// [`Engine::step_time`]). A step whose Newton solve fails is retried as
+    /// two half steps, recursively up to [`MAX_HALVINGS`] times (the Newmark
+    /// history allows any step sequence), so output stays on the requested
+    /// grid.
     pub fn step(&mut self) -> Result<NewtonReport, NewtonReport> {
-        let t_end = self.t + self.dt;
-        let dt = self.dt;
-        let r = self.advance(dt, 0);
-        self.dt = dt;
+        let t_end = self.step_time(self.k + 1);
+        let t0 = self.t;
+        let nominal = self.dt;
+        let r = self.advance(t0, t_end, 0);
+        self.dt = nominal;
         if r.is_ok() {
             self.t = t_end;
+            self.k += 1;
             self.stats.steps += 1;
         }
         r
     }
 
-    fn advance(&mut self, dt: f64, depth: u32) -> Result<NewtonReport, NewtonReport> {
-        match self.solve_step(dt) {
+    /// Time the next output step aims at \[s\].
+    pub fn next_time(&self) -> f64 {
+        self.step_time(self.k + 1)
+    }
+
+    /// From `t0` (the current time) to `t1`, halving on failure; the
+    /// sub-step ends are `t0 + (t1 − t0)/2`, so the halves meet exactly.
+    fn advance(&mut self, t0: f64, t1: f64, depth: u32) -> Result<NewtonReport, NewtonReport> {
+        match self.solve_step(t1) {
             Ok(r) => Ok(r),
             Err(e) if depth >= MAX_HALVINGS => Err(e),
             Err(_) => {
-                self.advance(0.5 * dt, depth + 1)?;
-                self.advance(0.5 * dt, depth + 1)
+                let mid = t0 + 0.5 * (t1 - t0);
+                self.advance(t0, mid, depth + 1)?;
+                self.advance(mid, t1, depth + 1)
             }
         }
     }
 
-    fn solve_step(&mut self, dt: f64) -> Result<NewtonReport, NewtonReport> {
+    /// One Newton-solved step from `self.t` to `t1`.
+    fn solve_step(&mut self, t1: f64) -> Result<NewtonReport, NewtonReport> {
+        let dt = t1 - self.t;
         self.dt = dt;
-        let t1 = self.t + dt;
         self.set_dynamic_forcing();
         let mut z = self.z.clone();
         let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
@@ -720,12 +755,12 @@ impl<'m> Engine<'m> {
         self.z_prev2 = self.z_prev.take();
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
         self.last_dt = dt;
-        self.update_history();
+        self.update_history(t1);
         self.t = t1;
         Ok(rep)
     }
 
-    fn update_history(&mut self) {
+    fn update_history(&mut self, t1: f64) {
         let old_load_pos = std::mem::take(&mut self.load_pos);
         let old_clamp = std::mem::take(&mut self.clamp_state);
         let g = self.m.gravity;
@@ -799,7 +834,6 @@ impl<'m> Engine<'m> {
         }
         // work of loads (trapezoidal in time of load · displacement)
         let t0 = self.t;
-        let t1 = self.t + self.dt;
         let new_pos = self.load_positions();
         let mut work = 0.0;
         for (i, load) in self.m.loads.iter().enumerate() {

@@ -187,7 +187,7 @@ pub fn run(
     if opts.shapes_every.is_some() {
         res.shapes.push(eng.shape());
     }
-    let total = (mech.sim.duration / mech.sim.step - 1e-9).ceil().max(0.0) as usize;
+    let total = eng.total_steps();
     for step in 1..=total {
         match eng.step() {
             Ok(_) => {
@@ -223,7 +223,7 @@ pub fn run(
                         .map_or((None, None), |(n, o)| (Some(n), Some(o))),
                 };
                 res.failure = Some(SimFailure {
-                    t: eng.t + mech.sim.step,
+                    t: eng.next_time(),
                     step,
                     reason: describe(&rep.termination),
                     iterations: rep.iterations,
