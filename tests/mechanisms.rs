@@ -472,6 +472,7 @@ fn shapes_and_interruption() {
 }
 
 #[test]
+#[allow(clippy::float_cmp)] // exact equality is the point
 fn step_times_are_multiples_of_the_step_and_end_on_the_duration() {
     // t_k = k·Δt exactly (never an accumulated sum, which drifts by ~1e-16
     // per step: 0.89 would print as 0.8900000000000006), and the last step
