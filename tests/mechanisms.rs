@@ -432,14 +432,17 @@ fn redundant_axial_constraint_is_reported_as_singular() {
 
 #[test]
 fn failure_keeps_rows_and_names_the_link() {
-    // The trapezoidal rule on the paper's four-bar at 5 ms fails at the
-    // coupler's snap-through (t ≈ 0.36 s): the rows so far are returned
-    // with the time, the step and the declaration involved.
+    // The trapezoidal rule on the paper's four-bar at 5 ms passes the
+    // coupler's snap-through (t ≈ 0.35 s) and then fails (measured at
+    // t = 1.335 s: the rule's lack of energy conservation for the
+    // nonlinear internal forces, see `sim::engine`): the rows so far are
+    // returned with the time, the step and the declaration involved.
     let m = four_bar(5e-3, 1.5, TRAP, 20, Theory::Rigid, Theory::EulerBernoulli);
     let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
     let f = r.failure.expect("expected to fail");
-    assert!(f.t > 0.3 && f.t < 0.5, "{}", f.t);
+    assert!(f.t > 0.3 && f.t < 1.5, "{}", f.t);
     assert_eq!(r.rows.len(), f.step);
+    assert!((f.t - f.step as f64 * 5e-3).abs() < 1e-12, "{}", f.t);
     assert!(f.origin.is_some(), "{f:?}");
     assert!(!f.hint.is_empty());
 }
@@ -491,4 +494,53 @@ fn step_times_are_multiples_of_the_step_and_end_on_the_duration() {
     assert_eq!(r.times.len(), 31);
     assert_eq!(*r.times.last().unwrap(), 0.3);
     assert_eq!(r.times[29], 29.0 * 1e-2);
+}
+
+/// The shipped `mechanisms/four_bar.mech` (Timoshenko, inextensible links),
+/// with its step replaced by `step` and generalized-α (ρ∞ = 0.8).
+fn shipped_four_bar(step: f64) -> Mechanism {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
+    let text = std::fs::read_to_string(path).unwrap();
+    let src = cmech::SourceFile::new("four_bar.mech", text.as_str());
+    let Ok(checked) = cmech::check::check(&src, &cmech::check::NoLibraries) else {
+        panic!("four_bar.mech should check clean")
+    };
+    let mut m = checked.model;
+    m.sim.step = step;
+    m.sim.scheme = GA;
+    m
+}
+
+#[test]
+fn shipped_four_bar_runs_through_the_snap_through_at_5_ms() {
+    // The coupler snaps through near t ≈ 0.35 s. With segments sized for
+    // the step itself (λ ≈ 5 per segment) Newton stalled there at 5 ms and
+    // step halving could not help (the halves' growth λ ∝ Δt^{-1/2} made
+    // the same segments too long: overload at the first evaluation); with
+    // segments sized for Δt/4 it converges in ≤ 5 iterations throughout.
+    // Energy: generalized-α only loses energy, 0 ≤ W − (K + V) (−1e-4 for
+    // roundoff of the energy sums) and ≤ 3 % of max W at every step
+    // (measured 1.7 %, 0.15 % at the end); the input work agrees with the
+    // 2 ms run to 1 % (measured 0.1 %: the coupler's response changes the
+    // crank rotation under the torque only through the step's error).
+    let r = solve(&shipped_four_bar(5e-3));
+    assert_eq!(r.times.len(), 301);
+    let (k, v, w) = (
+        series(&r, "energy.kinetic"),
+        series(&r, "energy.strain"),
+        series(&r, "energy.work"),
+    );
+    let wmax = w.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    assert!(wmax > 150.0, "input work {wmax}");
+    for i in 0..k.len() {
+        let loss = (w[i] - k[i] - v[i]) / wmax;
+        assert!((-1e-4..=0.03).contains(&loss), "step {i}: loss {loss}");
+    }
+    assert!(r.stats.max_newton_per_step <= 10, "{:?}", r.stats);
+    let fine = solve(&shipped_four_bar(2e-3));
+    let (a, b) = (
+        *w.last().unwrap(),
+        *series(&fine, "energy.work").last().unwrap(),
+    );
+    assert!((a - b).abs() < 1e-2 * b, "W {a} vs {b} at 2 ms");
 }

@@ -206,6 +206,18 @@ impl Layout {
     /// \[1/s²\] (chooses segment counts) with the target search when
     /// `with_find`.
     pub fn new(m: &Mechanism, c: f64, with_find: bool) -> Result<Layout, LayoutError> {
+        Layout::with_segment_c(m, c, c, with_find)
+    }
+
+    /// As [`Layout::new`], with the automatic segment counts chosen for the
+    /// inertia coefficient `c_seg` ≥ `c` (the finest sub-step the step
+    /// halving may reach) and the node counts for `c`.
+    pub fn with_segment_c(
+        m: &Mechanism,
+        c: f64,
+        c_seg: f64,
+        with_find: bool,
+    ) -> Result<Layout, LayoutError> {
         let mut b = Builder {
             m,
             lay: Layout {
@@ -223,7 +235,7 @@ impl Layout {
             },
             with_find,
         };
-        b.plans(c)?;
+        b.plans(c, c_seg.max(c))?;
         b.unknowns();
         b.continuity();
         b.ends()?;
@@ -361,7 +373,7 @@ struct Builder<'a> {
 }
 
 impl Builder<'_> {
-    fn plans(&mut self, c: f64) -> Result<(), LayoutError> {
+    fn plans(&mut self, c: f64, c_seg: f64) -> Result<(), LayoutError> {
         let mut first = 0;
         for (i, l) in self.m.links.iter().enumerate() {
             let bad = |what: &str| LayoutError {
@@ -393,7 +405,7 @@ impl Builder<'_> {
             let lam = growth(l, c);
             let segments = match l.segments {
                 Some(s) if s > 0 => s as usize,
-                _ => ((lam / LAMBDA_MAX).ceil() as usize).max(1),
+                _ => ((growth(l, c_seg) / LAMBDA_MAX).ceil() as usize).max(1),
             };
             // RK4 resolves the boundary layers of width L/λ only with
             // λ·Δu ≲ 1/2: the global node count is a minimum.

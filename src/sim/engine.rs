@@ -84,6 +84,20 @@ pub enum Recovery {
 /// Largest number of step halvings tried after a failed Newton solve.
 pub const MAX_HALVINGS: u32 = 3;
 
+/// Halvings of Δt the automatic segment counts are sized for: the layout's
+/// segments keep `λ ≤ LAMBDA_MAX` per segment at `Δt / 2^SEGMENT_HALVINGS`
+/// (λ ∝ Δt^{-1/2} for bending), because the segment count is fixed for the
+/// run while a halved step raises λ. Measured on the paper's four-bar at
+/// 5 ms (generalized-α 0.8): sized for Δt itself (λ ≈ 5 per coupler
+/// segment) Newton stalls at the coupler's snap-through (t ≈ 0.345 s,
+/// 30 iterations at ‖r‖ ≈ 2e-3) and the half steps fail at their first
+/// evaluation (the predictor's error, amplified by e^λ along a segment,
+/// gives coupler forces beyond κGA); sized for Δt/2 or Δt/4 the full
+/// 1.5 s runs, with at most 13 and 5 Newton iterations per step. Δt/4 costs
+/// no time (rod, slider-crank, four-bar at 2 ms: within ±3 %); Δt/8 pushes
+/// the four-bar at 2 ms past [`crate::numerics::newton::DENSE_MAX`] (×1.8).
+pub const SEGMENT_HALVINGS: u32 = 2;
+
 /// History at one RK4 stage of one link: `x, y, ψ, x', y'`.
 type StageHist = [PointHistory; 5];
 
@@ -166,10 +180,12 @@ impl<'m> Engine<'m> {
         }
         let params = SchemeParams::from_scheme(&s.scheme);
         let c = params.step(s.step, 0.0).c();
-        let lay = Layout::new(m, c, false).map_err(|e| SetupError {
-            message: e.message,
-            origins: e.origins,
-            hint: "check that every link end is held or free as intended".into(),
+        let lay = Layout::with_segment_c(m, c, segment_c(&params, s.step), false).map_err(|e| {
+            SetupError {
+                message: e.message,
+                origins: e.origins,
+                hint: "check that every link end is held or free as intended".into(),
+            }
         })?;
         let ws = Workspace::new(&lay);
         let pattern = lay.pattern();
@@ -307,6 +323,14 @@ impl<'m> Engine<'m> {
     }
 }
 
+/// Inertia coefficient the automatic segment counts are chosen for: that
+/// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
+fn segment_c(params: &SchemeParams, dt: f64) -> f64 {
+    params
+        .step(dt * 0.5f64.powi(SEGMENT_HALVINGS as i32), 0.0)
+        .c()
+}
+
 fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) {
     {
         let g = m.gravity;
@@ -333,7 +357,7 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
 impl<'m> Engine<'m> {
     fn statics(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
         let c = self.params.step(self.dt, 0.0).c();
-        let slay = match Layout::new(self.m, c, true) {
+        let slay = match Layout::with_segment_c(self.m, c, segment_c(&self.params, self.dt), true) {
             Ok(l) => l,
             Err(e) => {
                 return Err((

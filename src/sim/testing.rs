@@ -289,8 +289,8 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
 /// The paper's four-bar (Table 5) in the configuration of `docs/physics.md`;
 /// `stiff` is the theory of the steel crank and rocker, `coupler` that of
 /// the soft, extensible coupler. The coupler snaps through near
-/// t ≈ 0.35 s: steps of 5 ms do not resolve it (every scheme fails there),
-/// 2 ms do with generalized-α.
+/// t ≈ 0.35 s; generalized-α (ρ∞ = 0.8) runs through it at 5 ms (with the
+/// segment counts of [`crate::sim::engine::SEGMENT_HALVINGS`]).
 pub fn four_bar(
     step: f64,
     duration: f64,
