@@ -176,18 +176,15 @@ impl Section {
                     });
                 }
                 let (s0, c0) = psi.sin_cos();
-                let gamma = solve_shear(s0, c0, h, v, kga, inv_ea, f);
-                let (sg, cg) = small_sin_cos(gamma);
-                let (s, c) = (s0 * cg + c0 * sg, c0 * cg - s0 * sg);
-                let n = h * c + v * s;
-                let q = v * c - h * s;
+                let (gamma, s, c, n, q) = shear_root(s0, c0, h, v, kga, inv_ea, f);
                 let e = 1.0 + n * inv_ea;
                 // g = κGA γ − e Q
                 let g_gamma = kga - q * q * inv_ea + e * n;
                 let g_psi = g_gamma - kga;
                 let g_h = -c * inv_ea * q + e * s;
                 let g_v = -s * inv_ea * q - e * c;
-                let dgamma = [-g_psi / g_gamma, -g_h / g_gamma, -g_v / g_gamma];
+                let inv_g = -1.0 / g_gamma;
+                let dgamma = [g_psi * inv_g, g_h * inv_g, g_v * inv_g];
                 let deps = [
                     q * inv_ea * (1.0 + dgamma[0]),
                     (c + q * dgamma[1]) * inv_ea,
@@ -271,6 +268,59 @@ impl Section {
         }
         Ok(f)
     }
+}
+
+/// Largest Newton correction of [`shear_root`] taken as converged \[rad\]:
+/// the error left is `|g''/2g'| δ²` with `g'' = Q (e + 3N/EA)`, and
+/// `|g''/g'| ≤ 20 (1 + 4F/EA) F/κGA ≤ 84` under the overload guards, so
+/// at most 4.2e-17 rad — below the roundoff of `θ = ψ + γ`.
+const SHEAR_CORRECTION_MAX: f64 = 1e-9;
+
+/// Shear angle `γ` with `sin θ`, `cos θ`, `N(θ)`, `Q(θ)` at `θ = ψ + γ`.
+///
+/// The root of `g(γ) = κGA γ − (1 + N/EA) Q` is linearised at `γ = 0`
+/// (closed form, no trig: `N`, `Q` rotate with `γ` as `N = N₀ cos γ +
+/// Q₀ sin γ`, `Q = Q₀ cos γ − N₀ sin γ`) and corrected by one Newton step;
+/// when that correction is below [`SHEAR_CORRECTION_MAX`] the result is
+/// converged (quadratic convergence) and the final rotation by the
+/// correction is exact to `δ² ≤ 1e-18`. Otherwise (large shear) the
+/// bracketed iteration [`solve_shear`] decides.
+fn shear_root(
+    s0: f64,
+    c0: f64,
+    h: f64,
+    v: f64,
+    kga: f64,
+    inv_ea: f64,
+    f: f64,
+) -> (f64, f64, f64, f64, f64) {
+    let n0 = h * c0 + v * s0;
+    let q0 = v * c0 - h * s0;
+    let e0 = 1.0 + n0 * inv_ea;
+    let g1 = e0 * q0 / (kga - q0 * q0 * inv_ea + e0 * n0);
+    let bound = (1.0 + f * inv_ea) * f / kga;
+    if g1.abs() < 1e-2 && g1.abs() <= bound {
+        let (sg, cg) = small_sin_cos(g1);
+        let n1 = n0 * cg + q0 * sg;
+        let q1 = q0 * cg - n0 * sg;
+        let e1 = 1.0 + n1 * inv_ea;
+        let d = kga - q1 * q1 * inv_ea + e1 * n1;
+        let delta = (e1 * q1 - kga * g1) / d;
+        if delta.abs() <= SHEAR_CORRECTION_MAX && d > 0.0 {
+            let (sg, cg) = (sg + delta * cg, cg - delta * sg);
+            return (
+                g1 + delta,
+                s0 * cg + c0 * sg,
+                c0 * cg - s0 * sg,
+                n1 + delta * q1,
+                q1 - delta * n1,
+            );
+        }
+    }
+    let gamma = solve_shear(s0, c0, h, v, kga, inv_ea, f);
+    let (sg, cg) = small_sin_cos(gamma);
+    let (s, c) = (s0 * cg + c0 * sg, c0 * cg - s0 * sg);
+    (gamma, s, c, h * c + v * s, v * c - h * s)
 }
 
 /// Root of `κGA γ − (1 + N(θ)/EA) Q(θ) = 0`, `θ = ψ + γ`, by Newton
@@ -541,6 +591,32 @@ mod tests {
             ea: Some(500.0),
             kga: Some(80.0),
             rigid: false,
+        }
+    }
+
+    #[test]
+    fn closed_form_shear_root_matches_the_bracketed_iteration() {
+        // small shear (γ ≈ 1e-7 … 1e-3: the closed form plus one correction)
+        // and large (γ ≈ 0.1: the bracketed fallback); both must satisfy
+        // g(γ) = 0 to roundoff and return sin/cos/N/Q at θ = ψ + γ
+        let (kga, inv_ea) = (8.0e4, 1.0 / 2.0e5);
+        for (psi, h, v) in [
+            (0.3, 1e-3, 8e-3),
+            (-2.1, 0.5, -3.0),
+            (1.2, -60.0, 45.0),
+            (2.9, 4.0e3, 7.0e3),
+        ] {
+            let (s0, c0) = f64::sin_cos(psi);
+            let f = f64::hypot(h, v);
+            let (g, s, c, n, q) = shear_root(s0, c0, h, v, kga, inv_ea, f);
+            let gb = solve_shear(s0, c0, h, v, kga, inv_ea, f);
+            assert!((g - gb).abs() <= 1e-15 * (1.0 + gb.abs()), "{g} vs {gb}");
+            let th = psi + g;
+            assert!((s - th.sin()).abs() < 1e-15 && (c - th.cos()).abs() < 1e-15);
+            let (ne, qe) = (h * c + v * s, v * c - h * s);
+            assert!((n - ne).abs() <= 1e-15 * f && (q - qe).abs() <= 1e-15 * f);
+            let r = kga * g - (1.0 + n * inv_ea) * q;
+            assert!(r.abs() <= 1e-14 * f, "residual {r}");
         }
     }
 
