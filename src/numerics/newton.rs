@@ -73,6 +73,13 @@ pub struct NewtonSettings {
     pub floor: f64,
 }
 
+/// A full Newton step is evaluated without the Jacobian when quadratic
+/// convergence, with the constant `C = ‖r_k‖/‖r_{k−1}‖²` of the last step,
+/// predicts `‖r_{k+1}‖ ≤ PREDICT_MARGIN · tol`. Measured on the slider-crank
+/// (trapezoidal, 5 ms): residuals 5e-3 → 1e-7 → 3e-13 (tol 1e-10), the
+/// prediction for the third evaluation ≈ 1e-17.
+pub const PREDICT_MARGIN: f64 = 1e-2;
+
 /// Dense LU with partial pivoting, column-major `n × n`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DenseLu {
@@ -261,7 +268,11 @@ pub fn solve(
     // Measured: a residual-only evaluation (no sensitivities) costs ~2/3 of
     // a full one, too little for chord steps to pay (the rod: 35 ms full
     // Newton vs 48 ms with chord steps), so every trial carries the
-    // Jacobian.
+    // Jacobian — except a full step that quadratic convergence predicts to
+    // land below the tolerance (see `PREDICT_MARGIN`): its Jacobian would
+    // never be used, and is evaluated afterwards if the prediction fails.
+    let mut jac_valid = true;
+    let mut prev_norm = f64::NAN;
     for it in 0..=settings.max_iterations {
         let (norm, _) = inf_norm(&r);
         if !norm.is_finite() {
@@ -278,6 +289,17 @@ pub fn solve(
         if it == settings.max_iterations {
             return report(it, &r, evaluations, Termination::MaxIterations);
         }
+        if !jac_valid {
+            evaluations += 1;
+            if let Err(e) = sys.eval(z, &mut r, Some(&mut jac)) {
+                return report(it, &r, evaluations, Termination::EvalFailed(e));
+            }
+            jac_valid = true;
+        }
+        // quadratic convergence ‖r_{k+1}‖ ≈ C ‖r_k‖², C from the last step
+        let predicted = norm / (prev_norm * prev_norm) * norm * norm;
+        let skip_jac = predicted <= PREDICT_MARGIN * settings.tol && norm < prev_norm;
+        prev_norm = norm;
         if let Err(e) = lin.factor(n, pattern, &jac) {
             let term = match e {
                 LinearError::Singular { row, col } => Termination::Singular { row, col },
@@ -308,12 +330,14 @@ pub fn solve(
             zt[i] = z[i] + dz[i];
         }
         evaluations += 1;
-        if sys.eval(&zt, &mut rt, Some(&mut jt)).is_ok() {
+        let jt_opt = if skip_jac { None } else { Some(&mut jt[..]) };
+        if sys.eval(&zt, &mut rt, jt_opt).is_ok() {
             let ft = half_sq(&rt);
             if ft.is_finite() && ft <= (1.0 - 2e-4) * f0 {
                 z.copy_from_slice(&zt);
                 std::mem::swap(&mut r, &mut rt);
                 std::mem::swap(&mut jac, &mut jt);
+                jac_valid = !skip_jac;
                 continue;
             }
         }

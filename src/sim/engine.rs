@@ -323,6 +323,28 @@ impl<'m> Engine<'m> {
     }
 }
 
+/// Strain-energy density ×2 at state `q` (`M²/EI + κGA γ² + EA ε²`,
+/// \[J/m\]; 0 for a rigid link) and the centre-line slope `(x', y')` in `u`
+/// (zero where the strains cannot be evaluated).
+fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) {
+    if sec.rigid {
+        return (0.0, sec.slope(q).unwrap_or([0.0, 0.0]));
+    }
+    let mut d = q[MOM] * q[MOM] / sec.ei;
+    let mut sl = [0.0, 0.0];
+    if let Ok(st) = sec.strain(q[PSI], q[H], q[V]) {
+        if let Some(kga) = sec.kga {
+            d += kga * st.gamma * st.gamma;
+        }
+        if let Some(ea) = sec.ea {
+            d += ea * st.eps * st.eps;
+        }
+        let l = sec.length * (1.0 + st.eps);
+        sl = [l * st.cos_t, l * st.sin_t];
+    }
+    (d, sl)
+}
+
 /// Inertia coefficient the automatic segment counts are chosen for: that
 /// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
 fn segment_c(params: &SchemeParams, dt: f64) -> f64 {
@@ -791,6 +813,7 @@ impl<'m> Engine<'m> {
         let mut grav_work = 0.0;
         let mut rate = 0.0;
         let mut kin = 0.0;
+        let mut strain = 0.0;
         for lp in 0..self.lay.links.len() {
             let sc = self.coeffs(lp);
             let plan = &self.lay.links[lp];
@@ -799,11 +822,46 @@ impl<'m> Engine<'m> {
             let w = self.stage_weights(lp);
             let rot = l.fidelity.rotary_inertia;
             let c = sc.c();
+            let hermite = self.recovery == Recovery::Hermite;
+            // strain-energy densities at the nodes (Hermite slots 0 and 3)
+            let node_dens: Vec<f64> = if hermite {
+                (0..=plan.intervals())
+                    .map(|i| energy_density(&plan.section, &self.ws.node(&self.lay, lp, i).q).0)
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            // the Hermite midpoint shared by slots 1 and 2 of an interval
+            let mut mid = ([0.0; beam::NQ], [0.0; 2], 0.0);
             for p in 0..self.hist[lp].len() {
                 let b = self.ws.forcing[lp].b[p];
                 let h = self.hist[lp][p];
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
-                let (q, sl) = self.slot(lp, p, r);
+                let j = p / beam::STAGES;
+                let (q, sl) = if !hermite {
+                    let (q, sl) = self.slot(lp, p, r);
+                    strain += w[p] * 0.5 * energy_density(&plan.section, &q).0;
+                    (q, sl)
+                } else {
+                    let dens = match p % beam::STAGES {
+                        0 => node_dens[j],
+                        3 => node_dens[j + 1],
+                        s => {
+                            if s == 1 {
+                                let nd = |i| self.ws.node(&self.lay, lp, i);
+                                let q = beam::hermite(nd(j), nd(j + 1), plan.du(), 0.5);
+                                let (d, sl) = energy_density(&plan.section, &q);
+                                mid = (q, sl, d);
+                            }
+                            mid.2
+                        }
+                    };
+                    strain += w[p] * 0.5 * dens;
+                    match p % beam::STAGES {
+                        1 | 2 => (mid.0, mid.1),
+                        _ => self.slot(lp, p, r),
+                    }
+                };
                 let mut nh = h;
                 for kk in 0..2 {
                     // absolute position; displacement from the reference
@@ -890,9 +948,10 @@ impl<'m> Engine<'m> {
         self.energy.dissipated += 0.5 * self.dt * (self.dissipation_rate + rate);
         self.dissipation_rate = rate;
         self.energy.kinetic = kin;
-        self.energy.strain = self.strain_energy();
+        self.energy.strain = strain;
     }
 
+    /// Strain energy \[J\] from the slots (RK4 weights).
     fn strain_energy(&self) -> f64 {
         let mut e = 0.0;
         for lp in 0..self.lay.links.len() {
@@ -903,15 +962,7 @@ impl<'m> Engine<'m> {
             let w = self.stage_weights(lp);
             for (p, wp) in w.iter().enumerate() {
                 let (q, _) = self.slot(lp, p, [0.0, 0.0]);
-                let mut d = q[MOM] * q[MOM] / plan.section.ei;
-                if let Ok(st) = plan.section.strain(q[PSI], q[H], q[V]) {
-                    if let Some(kga) = plan.section.kga {
-                        d += kga * st.gamma * st.gamma;
-                    }
-                    if let Some(ea) = plan.section.ea {
-                        d += ea * st.eps * st.eps;
-                    }
-                }
+                let d = energy_density(&plan.section, &q).0;
                 e += wp * 0.5 * d;
             }
         }
