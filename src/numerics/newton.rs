@@ -124,14 +124,17 @@ impl DenseLu {
                 }
             }
             let piv = a[k * n + k];
-            for i in k + 1..n {
-                a[k * n + i] /= piv;
+            let (left, right) = a.split_at_mut((k + 1) * n);
+            let col_k = &mut left[k * n + k + 1..];
+            for x in col_k.iter_mut() {
+                *x /= piv;
             }
-            for c in k + 1..n {
-                let akc = a[c * n + k];
+            // rank-one update of the trailing columns (slices: vectorised)
+            for col_c in right.chunks_exact_mut(n) {
+                let akc = col_c[k];
                 if akc != 0.0 {
-                    for i in k + 1..n {
-                        a[c * n + i] -= a[k * n + i] * akc;
+                    for (x, l) in col_c[k + 1..].iter_mut().zip(col_k.iter()) {
+                        *x -= l * akc;
                     }
                 }
             }
