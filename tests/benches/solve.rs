@@ -59,6 +59,21 @@ fn chain(k: usize) -> cmech::model::Mechanism {
     m
 }
 
+/// The shipped `mechanisms/four_bar.mech` (three Timoshenko links, 40
+/// nodes) at step `dt`.
+fn shipped_four_bar(dt: f64) -> cmech::model::Mechanism {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
+    let text = std::fs::read_to_string(path).expect("four_bar.mech");
+    let src = cmech::SourceFile::new("four_bar.mech", text.as_str());
+    let Ok(checked) = cmech::check::check(&src, &cmech::check::NoLibraries) else {
+        panic!("four_bar.mech should check clean")
+    };
+    let mut m = checked.model;
+    m.sim.step = dt;
+    m.sim.scheme = GA;
+    m
+}
+
 fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("solve");
     g.sample_size(10).measurement_time(Duration::from_secs(4));
@@ -78,9 +93,17 @@ fn benches(c: &mut Criterion) {
     g.bench_function("slider_crank 2s dt=5ms trapezoidal 20 nodes", |b| {
         b.iter(|| simulate(black_box(&sc20)))
     });
+    let fb5 = four_bar(5e-3, 1.5, GA, 20, Theory::Rigid, Theory::EulerBernoulli);
+    g.bench_function("four_bar 1.5s dt=5ms gen-alpha", |b| {
+        b.iter(|| simulate(black_box(&fb5)))
+    });
     let fb = four_bar(2e-3, 1.5, GA, 20, Theory::Rigid, Theory::EulerBernoulli);
     g.bench_function("four_bar 1.5s dt=2ms gen-alpha", |b| {
         b.iter(|| simulate(black_box(&fb)))
+    });
+    let shipped = shipped_four_bar(5e-3);
+    g.bench_function("four_bar.mech 1.5s dt=5ms gen-alpha", |b| {
+        b.iter(|| simulate(black_box(&shipped)))
     });
     for k in [2usize, 8, 32] {
         let m = chain(k);
