@@ -84,6 +84,20 @@ pub enum Recovery {
 /// Largest number of step halvings tried after a failed Newton solve.
 pub const MAX_HALVINGS: u32 = 3;
 
+/// Halvings of Δt the automatic segment counts are sized for: the layout's
+/// segments keep `λ ≤ LAMBDA_MAX` per segment at `Δt / 2^SEGMENT_HALVINGS`
+/// (λ ∝ Δt^{-1/2} for bending), because the segment count is fixed for the
+/// run while a halved step raises λ. Measured on the paper's four-bar at
+/// 5 ms (generalized-α 0.8): sized for Δt itself (λ ≈ 5 per coupler
+/// segment) Newton stalls at the coupler's snap-through (t ≈ 0.345 s,
+/// 30 iterations at ‖r‖ ≈ 2e-3) and the half steps fail at their first
+/// evaluation (the predictor's error, amplified by e^λ along a segment,
+/// gives coupler forces beyond κGA); sized for Δt/2 or Δt/4 the full
+/// 1.5 s runs, with at most 13 and 5 Newton iterations per step. Δt/4 costs
+/// no time (rod, slider-crank, four-bar at 2 ms: within ±3 %); Δt/8 pushes
+/// the four-bar at 2 ms past [`crate::numerics::newton::DENSE_MAX`] (×1.8).
+pub const SEGMENT_HALVINGS: u32 = 2;
+
 /// History at one RK4 stage of one link: `x, y, ψ, x', y'`.
 type StageHist = [PointHistory; 5];
 
@@ -125,8 +139,10 @@ pub struct Engine<'m> {
     z_prev2: Option<Vec<f64>>,
     /// The last two accepted steps had the same size.
     same_steps: bool,
-    /// Time of the last converged state.
+    /// Time of the last converged state \[s\].
     pub t: f64,
+    /// Output steps completed (`t = k·Δt` between sub-steps).
+    k: usize,
     /// Energies now.
     pub energy: Energies,
     /// Counters.
@@ -164,10 +180,12 @@ impl<'m> Engine<'m> {
         }
         let params = SchemeParams::from_scheme(&s.scheme);
         let c = params.step(s.step, 0.0).c();
-        let lay = Layout::new(m, c, false).map_err(|e| SetupError {
-            message: e.message,
-            origins: e.origins,
-            hint: "check that every link end is held or free as intended".into(),
+        let lay = Layout::with_segment_c(m, c, segment_c(&params, s.step), false).map_err(|e| {
+            SetupError {
+                message: e.message,
+                origins: e.origins,
+                hint: "check that every link end is held or free as intended".into(),
+            }
         })?;
         let ws = Workspace::new(&lay);
         let pattern = lay.pattern();
@@ -200,6 +218,7 @@ impl<'m> Engine<'m> {
             z_prev2: None,
             same_steps: false,
             t: 0.0,
+            k: 0,
             energy: Energies::default(),
             stats: SimStats::default(),
             found_load: None,
@@ -304,6 +323,36 @@ impl<'m> Engine<'m> {
     }
 }
 
+/// Strain-energy density ×2 at state `q` (`M²/EI + κGA γ² + EA ε²`,
+/// \[J/m\]; 0 for a rigid link) and the centre-line slope `(x', y')` in `u`
+/// (zero where the strains cannot be evaluated).
+fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) {
+    if sec.rigid {
+        return (0.0, sec.slope(q).unwrap_or([0.0, 0.0]));
+    }
+    let mut d = q[MOM] * q[MOM] / sec.ei;
+    let mut sl = [0.0, 0.0];
+    if let Ok(st) = sec.strain(q[PSI], q[H], q[V]) {
+        if let Some(kga) = sec.kga {
+            d += kga * st.gamma * st.gamma;
+        }
+        if let Some(ea) = sec.ea {
+            d += ea * st.eps * st.eps;
+        }
+        let l = sec.length * (1.0 + st.eps);
+        sl = [l * st.cos_t, l * st.sin_t];
+    }
+    (d, sl)
+}
+
+/// Inertia coefficient the automatic segment counts are chosen for: that
+/// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
+fn segment_c(params: &SchemeParams, dt: f64) -> f64 {
+    params
+        .step(dt * 0.5f64.powi(SEGMENT_HALVINGS as i32), 0.0)
+        .c()
+}
+
 fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) {
     {
         let g = m.gravity;
@@ -342,7 +391,7 @@ const MIN_STATIC_INCREMENT: f64 = 1e-3;
 impl<'m> Engine<'m> {
     fn statics(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
         let c = self.params.step(self.dt, 0.0).c();
-        let slay = match Layout::new(self.m, c, true) {
+        let slay = match Layout::with_segment_c(self.m, c, segment_c(&self.params, self.dt), true) {
             Ok(l) => l,
             Err(e) => {
                 return Err((
@@ -665,36 +714,68 @@ impl<'m> Engine<'m> {
         }
     }
 
-    /// Advance one output step to `t + Δt`. A step whose Newton solve fails
-    /// is retried as two half steps, recursively up to [`MAX_HALVINGS`]
-    /// times (the Newmark history allows any step sequence), so output stays
-    /// on the requested grid.
+    /// Time of output step `k` \[s\]: `k·Δt`, and exactly the duration for
+    /// the last step (shortened when the duration is not a multiple of Δt).
+    /// Never an accumulated sum.
+    pub fn step_time(&self, k: usize) -> f64 {
+        let s = &self.m.sim;
+        let t = k as f64 * s.step;
+        if k >= self.total_steps() {
+            s.duration
+        } else {
+            t.min(s.duration)
+        }
+    }
+
+    /// Number of output steps to the duration (a remainder below 1e-9 Δt
+    /// is absorbed into the last step).
+    pub fn total_steps(&self) -> usize {
+        let s = &self.m.sim;
+        (s.duration / s.step - 1e-9).ceil().max(0.0) as usize
+    }
+
+    /// Advance one output step, from step `k` to `k + 1` (see
+    /// [`Engine::step_time`]). A step whose Newton solve fails is retried as
+    /// two half steps, recursively up to [`MAX_HALVINGS`] times (the Newmark
+    /// history allows any step sequence), so output stays on the requested
+    /// grid.
     pub fn step(&mut self) -> Result<NewtonReport, NewtonReport> {
-        let t_end = self.t + self.dt;
-        let dt = self.dt;
-        let r = self.advance(dt, 0);
-        self.dt = dt;
+        let t_end = self.step_time(self.k + 1);
+        let t0 = self.t;
+        let nominal = self.dt;
+        let r = self.advance(t0, t_end, 0);
+        self.dt = nominal;
         if r.is_ok() {
             self.t = t_end;
+            self.k += 1;
             self.stats.steps += 1;
         }
         r
     }
 
-    fn advance(&mut self, dt: f64, depth: u32) -> Result<NewtonReport, NewtonReport> {
-        match self.solve_step(dt) {
+    /// Time the next output step aims at \[s\].
+    pub fn next_time(&self) -> f64 {
+        self.step_time(self.k + 1)
+    }
+
+    /// From `t0` (the current time) to `t1`, halving on failure; the
+    /// sub-step ends are `t0 + (t1 − t0)/2`, so the halves meet exactly.
+    fn advance(&mut self, t0: f64, t1: f64, depth: u32) -> Result<NewtonReport, NewtonReport> {
+        match self.solve_step(t1) {
             Ok(r) => Ok(r),
             Err(e) if depth >= MAX_HALVINGS => Err(e),
             Err(_) => {
-                self.advance(0.5 * dt, depth + 1)?;
-                self.advance(0.5 * dt, depth + 1)
+                let mid = t0 + 0.5 * (t1 - t0);
+                self.advance(t0, mid, depth + 1)?;
+                self.advance(mid, t1, depth + 1)
             }
         }
     }
 
-    fn solve_step(&mut self, dt: f64) -> Result<NewtonReport, NewtonReport> {
+    /// One Newton-solved step from `self.t` to `t1`.
+    fn solve_step(&mut self, t1: f64) -> Result<NewtonReport, NewtonReport> {
+        let dt = t1 - self.t;
         self.dt = dt;
-        let t1 = self.t + dt;
         self.set_dynamic_forcing();
         let mut z = self.z.clone();
         let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
@@ -743,18 +824,19 @@ impl<'m> Engine<'m> {
         self.z_prev2 = self.z_prev.take();
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
         self.last_dt = dt;
-        self.update_history();
+        self.update_history(t1);
         self.t = t1;
         Ok(rep)
     }
 
-    fn update_history(&mut self) {
+    fn update_history(&mut self, t1: f64) {
         let old_load_pos = std::mem::take(&mut self.load_pos);
         let old_clamp = std::mem::take(&mut self.clamp_state);
         let g = self.m.gravity;
         let mut grav_work = 0.0;
         let mut rate = 0.0;
         let mut kin = 0.0;
+        let mut strain = 0.0;
         for lp in 0..self.lay.links.len() {
             let sc = self.coeffs(lp);
             let plan = &self.lay.links[lp];
@@ -763,11 +845,46 @@ impl<'m> Engine<'m> {
             let w = self.stage_weights(lp);
             let rot = l.fidelity.rotary_inertia;
             let c = sc.c();
+            let hermite = self.recovery == Recovery::Hermite;
+            // strain-energy densities at the nodes (Hermite slots 0 and 3)
+            let node_dens: Vec<f64> = if hermite {
+                (0..=plan.intervals())
+                    .map(|i| energy_density(&plan.section, &self.ws.node(&self.lay, lp, i).q).0)
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            // the Hermite midpoint shared by slots 1 and 2 of an interval
+            let mut mid = ([0.0; beam::NQ], [0.0; 2], 0.0);
             for p in 0..self.hist[lp].len() {
                 let b = self.ws.forcing[lp].b[p];
                 let h = self.hist[lp][p];
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
-                let (q, sl) = self.slot(lp, p, r);
+                let j = p / beam::STAGES;
+                let (q, sl) = if !hermite {
+                    let (q, sl) = self.slot(lp, p, r);
+                    strain += w[p] * 0.5 * energy_density(&plan.section, &q).0;
+                    (q, sl)
+                } else {
+                    let dens = match p % beam::STAGES {
+                        0 => node_dens[j],
+                        3 => node_dens[j + 1],
+                        s => {
+                            if s == 1 {
+                                let nd = |i| self.ws.node(&self.lay, lp, i);
+                                let q = beam::hermite(nd(j), nd(j + 1), plan.du(), 0.5);
+                                let (d, sl) = energy_density(&plan.section, &q);
+                                mid = (q, sl, d);
+                            }
+                            mid.2
+                        }
+                    };
+                    strain += w[p] * 0.5 * dens;
+                    match p % beam::STAGES {
+                        1 | 2 => (mid.0, mid.1),
+                        _ => self.slot(lp, p, r),
+                    }
+                };
                 let mut nh = h;
                 for kk in 0..2 {
                     // absolute position; displacement from the reference
@@ -822,7 +939,6 @@ impl<'m> Engine<'m> {
         }
         // work of loads (trapezoidal in time of load · displacement)
         let t0 = self.t;
-        let t1 = self.t + self.dt;
         let new_pos = self.load_positions();
         let mut work = 0.0;
         for (i, load) in self.m.loads.iter().enumerate() {
@@ -855,9 +971,10 @@ impl<'m> Engine<'m> {
         self.energy.dissipated += 0.5 * self.dt * (self.dissipation_rate + rate);
         self.dissipation_rate = rate;
         self.energy.kinetic = kin;
-        self.energy.strain = self.strain_energy();
+        self.energy.strain = strain;
     }
 
+    /// Strain energy \[J\] from the slots (RK4 weights).
     fn strain_energy(&self) -> f64 {
         let mut e = 0.0;
         for lp in 0..self.lay.links.len() {
@@ -868,15 +985,7 @@ impl<'m> Engine<'m> {
             let w = self.stage_weights(lp);
             for (p, wp) in w.iter().enumerate() {
                 let (q, _) = self.slot(lp, p, [0.0, 0.0]);
-                let mut d = q[MOM] * q[MOM] / plan.section.ei;
-                if let Ok(st) = plan.section.strain(q[PSI], q[H], q[V]) {
-                    if let Some(kga) = plan.section.kga {
-                        d += kga * st.gamma * st.gamma;
-                    }
-                    if let Some(ea) = plan.section.ea {
-                        d += ea * st.eps * st.eps;
-                    }
-                }
+                let d = energy_density(&plan.section, &q).0;
                 e += wp * 0.5 * d;
             }
         }
