@@ -544,3 +544,26 @@ fn shipped_four_bar_runs_through_the_snap_through_at_5_ms() {
     );
     assert!((a - b).abs() < 1e-2 * b, "W {a} vs {b} at 2 ms");
 }
+
+#[test]
+fn shipped_four_bar_kinetic_energy_vanishes_near_0_95_s_as_in_the_paper() {
+    // Lan & Lee, Fig. 13 and its text: "the total kinetic energy is
+    // converted to potential energy at t = 0.95 s". After the torque ends
+    // (0.6 s) the kinetic energy's minimum must fall within ±0.05 s of
+    // 0.95 s and be nearly all of the energy converted (below 1 % of the
+    // peak kinetic energy; measured 0.29 % at 0.965 s with Δt = 5 ms).
+    let r = solve(&shipped_four_bar(5e-3));
+    let k = series(&r, "energy.kinetic");
+    let kmax = k.iter().fold(0.0f64, |a, &x| a.max(x));
+    let (i_min, k_min) = r
+        .times
+        .iter()
+        .zip(&k)
+        .enumerate()
+        .filter(|(_, (t, _))| (0.7..1.4).contains(*t))
+        .map(|(i, (_, &kk))| (i, kk))
+        .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+    let t_min = r.times[i_min];
+    assert!((t_min - 0.95).abs() <= 0.05, "K minimum at t = {t_min} s");
+    assert!(k_min < 1e-2 * kmax, "K minimum {k_min} J of peak {kmax} J");
+}
