@@ -347,7 +347,7 @@ fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) {
 
 /// Inertia coefficient the automatic segment counts are chosen for: that
 /// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
-fn segment_c(params: &SchemeParams, dt: f64) -> f64 {
+pub fn segment_c(params: &SchemeParams, dt: f64) -> f64 {
     params
         .step(dt * 0.5f64.powi(SEGMENT_HALVINGS as i32), 0.0)
         .c()
