@@ -162,7 +162,9 @@ fn end_name(m: &Mechanism, e: LinkEnd) -> String {
 /// Δt = 1e-4 s (λ ≈ 72 over the link, gen-α 0.8, 0.02 s): 6 segments
 /// (λ ≈ 12 each) fail in the first step, 8 (≈ 9) run with up to 8 Newton
 /// iterations, 13 (≈ 5.5, the default) and 19 (≈ 3.8) with 7–9; 6 keeps a
-/// margin.
+/// margin. The simulation sizes segments for this bound at a quarter of
+/// the time step (`sim::engine::SEGMENT_HALVINGS`), so that step halving
+/// keeps working; `cmech compile` shows the count for the step itself.
 pub const LAMBDA_MAX: f64 = 6.0;
 
 /// RK4 intervals per unit of `λ` when the node count is chosen
