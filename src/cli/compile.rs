@@ -134,13 +134,14 @@ fn compile_one(path: &Path, format: Format) -> Result<String, u8> {
     let checked = load_checked(path).map_err(|e| e.exit_code())?;
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let m = &checked.model;
-    let c = SchemeParams::from_scheme(&m.sim.scheme)
-        .step(m.sim.step, 0.0)
-        .c();
+    let params = SchemeParams::from_scheme(&m.sim.scheme);
+    let c = params.step(m.sim.step, 0.0).c();
+    // segments sized as the run sizes them (for the finest halved sub-step)
+    let c_seg = cmech::sim::engine::segment_c(&params, m.sim.step);
     // the static layout when a target is searched: the dynamic one plus the
     // found load and the target residual
     let with_find = matches!(m.initial, Initial::Static { find: Some(_), .. });
-    let lay = match Layout::new(m, c, with_find) {
+    let lay = match Layout::with_segment_c(m, c, c_seg, with_find) {
         Ok(l) => l,
         Err(e) => {
             let names: Vec<String> = e.origins.iter().map(|o| declaration(m, *o)).collect();
