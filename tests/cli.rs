@@ -463,3 +463,60 @@ fn every_shipped_mechanism_runs_briefly_with_valid_outputs() {
         }
     }
 }
+
+#[test]
+fn estimate_error_writes_estimates_that_track_the_true_error() {
+    // Slider-crank, 0.6 s (the torque ramp and plateau) at 10 ms: the
+    // estimate from one extra run at 5 ms must be within a factor 3 of
+    // the true max-over-time error against a 1.25 ms run (for a second-
+    // order scheme in its asymptotic range the ratio is near 1).
+    let dir = tempfile::tempdir().unwrap();
+    let sc = mechanism("slider_crank.mech");
+    let args = |dt: &'static str| {
+        [
+            sc.to_str().unwrap().to_string(),
+            "--duration".into(),
+            "0.6".into(),
+            "--dt".into(),
+            dt.into(),
+        ]
+    };
+    let a = args("0.01");
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let mut with_estimate = a.clone();
+    with_estimate.push("--estimate-error");
+    let o = run(&with_estimate, dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("crank.angle"),
+        "{}",
+        text(&o.stderr)
+    );
+    let est = read_json(&dir.path().join("error_estimate.json"));
+    assert_eq!(est["order"].as_f64(), Some(2.0));
+    let cols = est["columns"].as_array().unwrap();
+    let estimate = cols
+        .iter()
+        .find(|c| c["column"] == "crank.angle")
+        .and_then(|c| c["abs"].as_f64())
+        .unwrap();
+
+    let fine_dir = tempfile::tempdir().unwrap();
+    let f = args("0.00125");
+    let f: Vec<&str> = f.iter().map(String::as_str).collect();
+    let o = run(&f, fine_dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let (h, coarse) = read_csv(&dir.path().join("timeseries.csv"));
+    let (_, fine) = read_csv(&fine_dir.path().join("timeseries.csv"));
+    let k = h.iter().position(|c| c == "crank.angle").unwrap();
+    let truth = coarse
+        .iter()
+        .enumerate()
+        .map(|(i, row)| (row[k] - fine[8 * i][k]).abs())
+        .fold(0.0f64, f64::max);
+    let ratio = estimate / truth;
+    assert!(
+        (1.0 / 3.0..=3.0).contains(&ratio),
+        "estimate {estimate:.3e} vs true error {truth:.3e}"
+    );
+}

@@ -68,6 +68,12 @@ pub(crate) struct RunArgs {
     /// Also write every static plot as PNG.
     #[arg(long)]
     pub(crate) png: bool,
+
+    /// Estimate each probe's time-discretisation error with one extra run at
+    /// half the step (Richardson with the scheme's order); writes
+    /// `error_estimate.json` and prints the estimates
+    #[arg(long)]
+    pub(crate) estimate_error: bool,
     /// Format of the run summary.
     #[arg(long, value_enum, default_value_t = SummaryFormat::Json)]
     pub(crate) summary_format: SummaryFormat,
@@ -628,6 +634,58 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         );
         return ExitCode::from(130);
     }
+    if args.estimate_error {
+        return estimate_error(&mech, &res, &dir, stop);
+    }
+    ExitCode::SUCCESS
+}
+
+/// `--estimate-error`: one extra run at Δt/2, `error_estimate.json`, and a
+/// line per probe column on stderr.
+fn estimate_error(
+    mech: &Mechanism,
+    res: &SimResult,
+    dir: &Path,
+    stop: Arc<AtomicBool>,
+) -> ExitCode {
+    let mut progress = Progress::new(stop);
+    let outcome = cmech::study::estimate_error_with(mech, res, &mut progress);
+    progress.finish();
+    let est = match outcome {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("error: the half-step run for the error estimate could not start: {e}");
+            return ExitCode::from(3);
+        }
+    };
+    let path = dir.join("error_estimate.json");
+    let written = std::fs::File::create(&path)
+        .map_err(|e| e.to_string())
+        .and_then(|f| {
+            serde_json::to_writer_pretty(std::io::BufWriter::new(f), &est)
+                .map_err(|e| e.to_string())
+        });
+    if let Err(e) = written {
+        eprintln!("error: cannot write `{}`: {e}", path.display());
+        return ExitCode::from(2);
+    }
+    eprintln!(
+        "estimated time-discretisation error (order {}, from a run at Δt/2):",
+        est.order
+    );
+    for c in &est.columns {
+        eprintln!(
+            "  {:<24} {:>10.3e} {:<4} ({:.2e} of its peak, largest at t = {} s)",
+            c.column,
+            c.abs,
+            c.unit,
+            c.rel,
+            secs(c.at)
+        );
+    }
+    if let Some(f) = &est.extra_failure {
+        eprintln!("  note: the half-step run stopped early ({f}); the estimate covers the times it reached");
+    }
     ExitCode::SUCCESS
 }
 
@@ -815,6 +873,7 @@ mod tests {
             max_iterations: Some(5),
             shapes_every: None,
             png: false,
+            estimate_error: false,
             summary_format: SummaryFormat::Json,
         };
         let o = apply_overrides(&mut m, &args);
