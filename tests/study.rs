@@ -158,3 +158,38 @@ fn cheap_error_estimate_matches_the_true_error() {
     assert!(e > 0.5 * t && e < 2.0 * t, "estimate {e} vs true {t}");
     assert!((est.order - 2.0).abs() < 1e-12);
 }
+
+#[test]
+fn cmech_study_cli_writes_table_csv_and_svg() {
+    // The subcommand end to end on the shipped rod, shortened: exit 0, the
+    // table on stdout, `study.csv` with a header and one row per run (the
+    // quick ladder has 5), and a Pareto SVG.
+    let dir = std::env::temp_dir().join(format!("cmech-study-{}", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cmech"))
+        .args([
+            "study",
+            "mechanisms/steel_rod.mech",
+            "--quick",
+            "--duration",
+            "0.05",
+            "-o",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("run cmech");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("reference") && stdout.contains("rel error"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(dir.join("study.csv")).expect("study.csv");
+    assert_eq!(csv.lines().count(), 6, "{csv}");
+    let svg = std::fs::read_to_string(dir.join("study_pareto.svg")).expect("svg");
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
