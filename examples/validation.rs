@@ -19,7 +19,6 @@ use std::path::Path;
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA9: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
-const GA8: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
 
 fn go(m: &Mechanism, shapes: bool) -> SimResult {
     let opts = RunOptions {
@@ -591,9 +590,14 @@ shown for 0.7 s only: at 10 ms its step-to-step oscillation grows later (physics
     md.push_str("![rod tip](validation/rod_tip.svg)\n\n");
 
     // ---------------------------------------------------------- four-bar energy
-    md.push_str("## The paper's four-bar: energy balance (Fig. 13)\n\nCrank torque M(t) (0–0.6 s), no gravity: K + V must equal the work input W (no damping; generalized-α's numerical loss shows as K + V < W). Steel crank and rocker rigid, the soft coupler Euler–Bernoulli extensible (with flexible crank/rocker or a Timoshenko coupler, and at Δt ≥ 2.5 ms, the runs stop on an overloaded coupler; see BENCHMARKS.md, Speed/accuracy). Δt = 1 ms, generalized-α (ρ∞ = 0.8), 40 intervals.\n\n");
+    md.push_str("## The paper's four-bar: energy balance (Fig. 13)\n\nThe shipped `mechanisms/four_bar.mech` as it is: Table 5's values, three Timoshenko inextensible links without rotary inertia (the paper's eq. 18), crank torque M(t) (0–0.6 s), no gravity, Δt = 5 ms, generalized-α (ρ∞ = 0.8), 40 intervals. K + V must equal the work input W (no damping; generalized-α's numerical loss shows as K + V < W). The soft coupler snaps through near t = 0.35 s.\n\n");
     {
-        let m = four_bar(1e-3, 1.5, GA8, 40, Theory::Rigid, Theory::EulerBernoulli);
+        let text = include_str!("../mechanisms/four_bar.mech");
+        let src = cmech::SourceFile::new("four_bar.mech", text);
+        let m = match cmech::check(&src, &cmech::check::NoLibraries) {
+            Ok(c) => c.model,
+            Err(e) => panic!("mechanisms/four_bar.mech does not check: {e}"),
+        };
         let r = go(&m, false);
         let (k, v, w) = (
             series(&r, "energy.kinetic"),
