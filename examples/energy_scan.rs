@@ -15,7 +15,7 @@
 //! radius is `exp(g / (2 · steps per period))`).
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
-use cmech::model::{End, Initial, Mechanism, Scheme, Theory};
+use cmech::model::{End, Initial, JointKind, Mechanism, Scheme, Theory};
 use cmech::sim::engine::{Engine, Recovery};
 use cmech::sim::testing::*;
 
@@ -106,7 +106,78 @@ fn case(scheme: Scheme, nodes: u32, spp: f64, periods: f64, rec: Recovery) {
     );
 }
 
+/// The stepped cantilever of `tests/extremes.rs` (root 0.5 m, tip 0.5 m
+/// with `ratio` × the root's stiffness, 20 × 10 mm steel, Euler–Bernoulli),
+/// released from a small tip load; 10 ms with generalized-α 0.9.
+fn stepped_case(ratio: f64, nodes: u32, dt: f64, rec: Recovery) {
+    let f = fidelity(Theory::EulerBernoulli, false, false);
+    let link = |name: &str, k: f64, x: f64| {
+        let mut l = rect_link(
+            name,
+            0.5,
+            200e9 * k,
+            80e9 * k,
+            7850.0,
+            0.02,
+            0.01,
+            f,
+            [x, 0.0],
+            0.0,
+        );
+        l.nodes = Some(nodes);
+        l
+    };
+    let mut m = mechanism(
+        "stepped",
+        vec![link("root", 1.0, 0.0), link("tip", ratio, 0.5)],
+        vec![
+            joint("base", clamp_at([0.0, 0.0]), vec![end(0, End::Start)]),
+            joint(
+                "weld",
+                JointKind::Clamp,
+                vec![end(0, End::End), end(1, End::Start)],
+            ),
+        ],
+        Vec::new(),
+    );
+    // tip deflection 1e-5 m (unit-load method)
+    let flex = (1.0 - 0.125) / (3.0 * m.links[0].ei()) + 0.125 / (3.0 * m.links[1].ei());
+    m.initial = Initial::Static {
+        loads: vec![force("P", end(1, End::End), 0.0, 1e-5 / flex)],
+        find: None,
+    };
+    m.sim = settings(0.01, dt, GA, 20);
+    let c = cmech::numerics::scheme::SchemeParams::from_scheme(&GA)
+        .step(dt, 0.0)
+        .c();
+    let lam: Vec<f64> = m
+        .links
+        .iter()
+        .map(|l| cmech::shooting::growth(l, c) / nodes as f64)
+        .collect();
+    let (e, fail) = defects(&m, rec);
+    let gain = e.iter().copied().fold(f64::MIN, f64::max);
+    println!(
+        "| {rec:?} | {ratio:e} | {nodes} | {dt:e} | {:.2} / {:.2} | {gain:.2e} | {} |",
+        lam[0],
+        lam[1],
+        fail.map_or("-".to_string(), |t| format!("{t:.4} s"))
+    );
+}
+
 fn main() {
+    println!("| recovery | EI tip/root | intervals per link | Δt | λΔu root / tip | max gain | failed at |");
+    println!("|---|---|---|---|---|---|---|");
+    for rec in [Recovery::Hermite, Recovery::Stages] {
+        for ratio in [1e4, 1.0, 1e-4] {
+            for nodes in [20, 40, 80] {
+                for dt in [2e-4, 5e-5] {
+                    stepped_case(ratio, nodes, dt, rec);
+                }
+            }
+        }
+    }
+    println!();
     println!("| scheme | recovery | intervals | steps/period | λΔu | max gain | end | g (ln/period) | failed at |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for rec in [Recovery::Hermite, Recovery::Stages] {
