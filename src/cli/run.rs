@@ -499,6 +499,10 @@ fn write_all(
 }
 
 /// Run the subcommand.
+/// An energy gain above this fraction of the energy scale (see
+/// `cmech::output::Energies::balance_gain`) is reported as a warning.
+const ENERGY_GAIN_WARNING: f64 = 1e-2;
+
 pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     // Installed first, so that Ctrl-C at any point is ours to handle.
     let stop = Arc::new(AtomicBool::new(false));
@@ -622,6 +626,16 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         secs(t_end),
     );
 
+    if let Some(gain) =
+        cmech::output::energy_balance_gain(&res).filter(|g| *g > ENERGY_GAIN_WARNING)
+    {
+        eprintln!(
+            "warning: the energy balance rose by {gain:.2e} of the energy scale: \
+             energy was created numerically, so the motion is not trustworthy; \
+             try more nodes, a smaller step, or generalized_alpha(rho_inf = 0.8) \
+             (docs/energy-growth.md)"
+        );
+    }
     if let Some(f) = &res.failure {
         report(failure_report(f, &mech, &src, failure_span, t_end, &dir));
         return ExitCode::from(3);

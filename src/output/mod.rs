@@ -130,6 +130,30 @@ impl Energies {
         let den = (k0 + v0).max(wmax);
         (den.is_finite() && den > 0.0).then(|| num / den)
     }
+
+    /// The largest energy *gain*, max over t of
+    /// (K + V − W + D) − (K₀ + V₀ − W₀ + D₀), on the scale of
+    /// [`Energies::balance_error`]; 0 when the balance never rises. No scheme
+    /// cmech offers creates energy in a resolved run, so a gain is the sign
+    /// of a numerical instability, not of dissipation.
+    pub fn balance_gain(&self) -> Option<f64> {
+        let b = self.balance();
+        let b0 = *b.first()?;
+        let gain = b.iter().map(|x| x - b0).fold(0.0, f64::max);
+        let err = self.balance_error()?;
+        let num = b.iter().map(|x| (x - b0).abs()).fold(0.0, f64::max);
+        // same denominator as balance_error: err = num / den
+        if num > 0.0 {
+            Some(gain * err / num)
+        } else {
+            Some(0.0)
+        }
+    }
+}
+
+/// [`Energies::balance_gain`] of `res`, if it has energy columns.
+pub fn energy_balance_gain(res: &SimResult) -> Option<f64> {
+    Energies::of(res)?.balance_gain()
 }
 
 /// [`Energies::balance_error`] of `res`, if it has energy columns.
@@ -348,6 +372,27 @@ pub(crate) mod tests {
             },
             probes: vec![],
         }
+    }
+
+    #[test]
+    fn energy_gain_is_only_the_rising_part() {
+        // K + V − W + D: 1.0, 0.9 (loss), 1.05 (gain 0.05), on the scale
+        // max(K₀ + V₀ = 1, max |W| = 0) = 1.
+        let e = Energies {
+            kinetic: vec![0.0, 0.4, 0.55],
+            strain: vec![1.0, 0.5, 0.5],
+            work: vec![0.0, 0.0, 0.0],
+            dissipated: vec![0.0, 0.0, 0.0],
+        };
+        approx::assert_abs_diff_eq!(e.balance_error().unwrap(), 0.1, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(e.balance_gain().unwrap(), 0.05, epsilon = 1e-12);
+        let lossy = Energies {
+            kinetic: vec![0.0, 0.4],
+            strain: vec![1.0, 0.5],
+            work: vec![0.0, 0.0],
+            dissipated: vec![0.0, 0.0],
+        };
+        approx::assert_abs_diff_eq!(lossy.balance_gain().unwrap(), 0.0, epsilon = 1e-15);
     }
 
     #[test]

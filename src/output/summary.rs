@@ -2,7 +2,7 @@
 //! to trust it.
 
 use crate::model::{Scheme, SimSettings};
-use crate::output::energy_balance_error;
+use crate::output::{energy_balance_error, energy_balance_gain};
 use crate::sim::SimResult;
 use serde::Serialize;
 use std::io::{self, Write};
@@ -173,6 +173,9 @@ pub struct Summary {
     /// max over t of |K + V − K₀ − V₀ − W + D| / max(K₀ + V₀, max |W|);
     /// `null` when undefined (no energies, or nothing to compare against).
     pub energy_balance_error: Option<f64>,
+    /// The largest energy *gain* on the same scale (0 when the balance only
+    /// falls): energy created numerically, a sign of instability.
+    pub energy_balance_gain: Option<f64>,
     /// Columns of `timeseries.csv`, `t` first.
     pub columns: Vec<ColumnSummary>,
     /// Load component found by the initial target search.
@@ -225,6 +228,7 @@ impl Summary {
             residual_evaluations: res.stats.residual_evaluations,
             wall_time_s,
             energy_balance_error: energy_balance_error(res),
+            energy_balance_gain: energy_balance_gain(res),
             columns,
             found_load: res.found_load,
             failure: res.failure.as_ref().map(|f| FailureSummary {
