@@ -38,57 +38,6 @@ fn series(r: &SimResult, name: &str) -> Vec<f64> {
 
 // ------------------------------------------------------------ exact
 
-fn integrate(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
-    let x = [
-        0.0,
-        -0.538_469_310_105_683,
-        0.538_469_310_105_683,
-        -0.906_179_845_938_664,
-        0.906_179_845_938_664,
-    ];
-    let w = [
-        0.568_888_888_888_889,
-        0.478_628_670_499_366,
-        0.478_628_670_499_366,
-        0.236_926_885_056_189,
-        0.236_926_885_056_189,
-    ];
-    let h = (b - a) / n as f64;
-    let mut s = 0.0;
-    for i in 0..n {
-        let c = a + (i as f64 + 0.5) * h;
-        for k in 0..5 {
-            s += w[k] * f(c + 0.5 * h * x[k]) * 0.5 * h;
-        }
-    }
-    s
-}
-
-/// Bisshopp & Drucker (1945) elastica: (x/L, y/L, tip angle) for α = PL²/EI.
-fn elastica(alpha: f64) -> (f64, f64, f64) {
-    let parts = |phi0: f64| {
-        let k2 = 0.5 * (1.0 + phi0.sin());
-        let phi1 = (1.0 / (2.0 * k2).sqrt()).asin();
-        let hp = std::f64::consts::FRAC_PI_2;
-        let f = integrate(|p| 1.0 / (1.0 - k2 * p.sin().powi(2)).sqrt(), phi1, hp, 400);
-        let e = integrate(|p| (1.0 - k2 * p.sin().powi(2)).sqrt(), phi1, hp, 400);
-        (f, e)
-    };
-    let (mut lo, mut hi) = (1e-12, std::f64::consts::FRAC_PI_2 - 1e-12);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if parts(mid).0 < alpha.sqrt() {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let phi0 = 0.5 * (lo + hi);
-    let (f, e) = parts(phi0);
-    let p = alpha.sqrt();
-    ((2.0 * phi0.sin() / alpha).sqrt(), (f - 2.0 * e) / p, phi0)
-}
-
 // ------------------------------------------------------------ svg
 
 struct Series {
