@@ -265,7 +265,6 @@ fn stiffness_ratio_1e4_between_joined_links() {
 }
 
 #[test]
-#[ignore = "solver defect (reported to the lead): a soft root with a 1e4× stiffer tip gains energy steadily (1e-3 in 10 ms at 0.2 ms steps, 100 % at 0.05 ms)"]
 fn stiffness_ratio_1e4_released_keeps_its_energy() {
     // The stepped cantilever above, released from the tip-loaded shape:
     // 10 ms (a fifth of the first period) at Δt = 0.2 ms and 0.05 ms. The
@@ -537,11 +536,11 @@ fn two_hundred_periods_trapezoidal() {
 }
 
 #[test]
-#[ignore = "solver defect (reported to the lead): generalized-α gains 2 % energy in 40 periods on an 8-interval strip"]
 fn coarse_grid_never_gains_energy() {
-    // 8 intervals over the strip (the solver's growth rule asks for 10 at
-    // this step): coarse, but generalized-α must still not create energy;
-    // 40 periods.
+    // The strip asks for 8 intervals, coarser than the step's boundary
+    // layers (λ·Δu > ¼): the solver raises it to its 4λ floor (8 intervals
+    // as written gained 2 % in 40 periods, docs/energy-growth.md), and
+    // generalized-α must then not create energy over 40 periods.
     let (m, _) = strip(GA, 40.0, 20.0);
     let r = go(&m);
     assert_finite("ga coarse", &r);

@@ -268,7 +268,9 @@ fn spatial_convergence_is_fourth_order() {
     // ~16× less per halving of the grid.
     let (_, ye, _) = elastica(5.0);
     let err = |n: u32| {
-        let mut m = bar(Theory::EulerBernoulli, false, 0.005, n);
+        // a static problem: the 1 s step only keeps the dynamic node floor
+        // (4λ, λ ∝ Δt^-1/2) below the coarsest grid measured here
+        let mut m = bar(Theory::EulerBernoulli, false, 1.0, n);
         m.sim.newton_tol = 1e-13;
         let p = 5.0 * m.links[0].ei();
         let (_, y, _) = tip_state(&with_preload(m, vec![force("P", end(0, End::End), 0.0, p)]));

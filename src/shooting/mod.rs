@@ -412,8 +412,11 @@ impl Builder<'_> {
             // RK4 resolves the boundary layers of width L/λ only with
             // λ·Δu ≲ 1/2: the global node count is a minimum.
             let nodes = match l.nodes {
-                Some(n) if n > 0 => n as usize,
+                Some(n) if n > 0 && rigid => n as usize,
                 _ if rigid => 1,
+                // a link's own count is a floor too: coarser than λ·Δu ≈ ¼
+                // the stepping creates energy (docs/energy-growth.md)
+                Some(n) if n > 0 => (n as usize).max((NODES_PER_LAMBDA * lam).ceil() as usize),
                 _ => {
                     (self.m.sim.nodes.max(1) as usize).max((NODES_PER_LAMBDA * lam).ceil() as usize)
                 }
