@@ -8,8 +8,7 @@
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
 use cmech::model::{
-    End, Expr, Func, Initial, JointId, LinkId, Load, Mechanism, Probe, ProbeKind, Profile, Scheme,
-    Theory,
+    End, Initial, JointId, LinkId, Load, Mechanism, Probe, ProbeKind, Profile, Scheme, Theory,
 };
 use cmech::sim::testing::*;
 use cmech::sim::{run, RunOptions, SimResult};
@@ -288,29 +287,10 @@ fn period(t: &[f64], y: &[f64]) -> f64 {
     (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64
 }
 
-fn forced_rod(step: f64, duration: f64, nodes: u32) -> Mechanism {
-    let b = |e: Expr| Box::new(e);
-    let w = 4.0 * std::f64::consts::PI;
-    let shape = Expr::Pow(
-        b(Expr::Sub(
-            b(Expr::Num(1.0)),
-            b(Expr::Call(
-                Func::Cos,
-                b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))),
-            )),
-        )),
-        b(Expr::Num(2.0)),
-    );
-    let mut m = steel_rod(step, duration, GA9, nodes);
-    m.initial = Initial::Straight;
-    m.links[0].nodes = Some(nodes);
+/// The smoothly forced rod of `physics` with 4 fixed segments, generalized-α 0.9.
+fn forced_rod_4seg(step: f64, duration: f64, nodes: u32) -> Mechanism {
+    let mut m = forced_rod(0.5, step, duration, GA9, nodes);
     m.links[0].segments = Some(4);
-    m.loads.push(Load::Force {
-        name: "F".into(),
-        on: end(0, End::End),
-        fx: Profile::Constant(0.0),
-        fy: Profile::Expr(Expr::Mul(b(Expr::Num(0.5)), b(shape))),
-    });
     m
 }
 
@@ -646,7 +626,7 @@ shown for 0.7 s only: at 10 ms its step-to-step oscillation grows later (physics
     let mut conv = Vec::new();
     {
         // temporal: smooth forcing, fixed grid
-        let tipy = |dt: f64| go(&forced_rod(dt, 0.3, 160), false);
+        let tipy = |dt: f64| go(&forced_rod_4seg(dt, 0.3, 160), false);
         let rs: Vec<SimResult> = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
             .iter()
             .map(|&d| tipy(d))

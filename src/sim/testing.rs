@@ -443,3 +443,32 @@ pub fn elastica(alpha: f64) -> (f64, f64, f64) {
     let p = alpha.sqrt();
     ((2.0 * phi0.sin() / alpha).sqrt(), (f - 2.0 * e) / p, phi0)
 }
+
+/// The rod, straight at rest, driven by a smooth tip force
+/// `F₀ (1 − cos 4πt)²` (zero with three derivatives at t = 0: a smooth
+/// solution, so the time schemes show their order).
+pub fn forced_rod(f0: f64, dt: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mechanism {
+    use crate::model::{Expr, Func};
+    let b = |e: Expr| Box::new(e);
+    let w = 4.0 * std::f64::consts::PI;
+    let shape = Expr::Pow(
+        b(Expr::Sub(
+            b(Expr::Num(1.0)),
+            b(Expr::Call(
+                Func::Cos,
+                b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))),
+            )),
+        )),
+        b(Expr::Num(2.0)),
+    );
+    let mut m = steel_rod(dt, duration, scheme, nodes);
+    m.initial = Initial::Straight;
+    m.links[0].nodes = Some(nodes);
+    m.loads.push(Load::Force {
+        name: "F".into(),
+        on: end(0, End::End),
+        fx: Profile::Constant(0.0),
+        fy: Profile::Expr(Expr::Mul(b(Expr::Num(f0)), b(shape))),
+    });
+    m
+}
