@@ -2,7 +2,7 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use cmech::model::{
-    End, Expr, Func, Initial, JointKind, Link, LinkId, Load, Mechanism, Probe, ProbeKind, Profile,
+    End, Expr, Initial, JointKind, Link, LinkId, Load, Mechanism, Probe, ProbeKind, Profile,
     Scheme, Theory,
 };
 use cmech::sim::testing::*;
@@ -51,17 +51,7 @@ fn steel(name: &str, length: f64, theory: Theory, start: [f64; 2], angle: f64) -
 
 fn smooth_tip_force(on: cmech::model::LinkEnd, f0: f64) -> Load {
     let b = |e: Expr| Box::new(e);
-    let w = 4.0 * std::f64::consts::PI;
-    let shape = Expr::Pow(
-        b(Expr::Sub(
-            b(Expr::Num(1.0)),
-            b(Expr::Call(
-                Func::Cos,
-                b(Expr::Mul(b(Expr::Num(w)), b(Expr::T))),
-            )),
-        )),
-        b(Expr::Num(2.0)),
-    );
+    let shape = smooth_pulse();
     Load::Force {
         name: "F".into(),
         on,

@@ -444,14 +444,14 @@ pub fn elastica(alpha: f64) -> (f64, f64, f64) {
     ((2.0 * phi0.sin() / alpha).sqrt(), (f - 2.0 * e) / p, phi0)
 }
 
-/// The rod, straight at rest, driven by a smooth tip force
-/// `F₀ (1 − cos 4πt)²` (zero with three derivatives at t = 0: a smooth
-/// solution, so the time schemes show their order).
-pub fn forced_rod(f0: f64, dt: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mechanism {
+/// `(1 − cos 4πt)²`: rises from 0 with three vanishing derivatives at
+/// t = 0, so a load shaped by it starts smoothly (the time schemes then show
+/// their order).
+pub fn smooth_pulse() -> crate::model::Expr {
     use crate::model::{Expr, Func};
     let b = |e: Expr| Box::new(e);
     let w = 4.0 * std::f64::consts::PI;
-    let shape = Expr::Pow(
+    Expr::Pow(
         b(Expr::Sub(
             b(Expr::Num(1.0)),
             b(Expr::Call(
@@ -460,7 +460,16 @@ pub fn forced_rod(f0: f64, dt: f64, duration: f64, scheme: Scheme, nodes: u32) -
             )),
         )),
         b(Expr::Num(2.0)),
-    );
+    )
+}
+
+/// The rod, straight at rest, driven by a smooth tip force
+/// `F₀ (1 − cos 4πt)²` (zero with three derivatives at t = 0: a smooth
+/// solution, so the time schemes show their order).
+pub fn forced_rod(f0: f64, dt: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mechanism {
+    use crate::model::Expr;
+    let b = |e: Expr| Box::new(e);
+    let shape = smooth_pulse();
     let mut m = steel_rod(dt, duration, scheme, nodes);
     m.initial = Initial::Straight;
     m.links[0].nodes = Some(nodes);
