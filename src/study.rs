@@ -327,11 +327,11 @@ fn probe_columns(r: &SimResult) -> Vec<usize> {
 /// step, summed over links (as the engine chooses them; `(0, 0)` if the
 /// layout cannot be built).
 pub fn discretisation(m: &Mechanism) -> (usize, usize) {
-    let p = crate::numerics::scheme::SchemeParams::from_scheme(&m.sim.scheme);
-    let c = p.step(m.sim.step, 0.0).c();
-    crate::shooting::Layout::new(m, c, false).map_or((0, 0), |l| {
-        (l.segments(), l.links.iter().map(|p| p.intervals()).sum())
-    })
+    let g = crate::sim::grid(m);
+    (
+        g.iter().map(|l| l.segments).sum(),
+        g.iter().map(|l| l.intervals).sum(),
+    )
 }
 
 /// Value of column `c` of `r` at time `t` by cubic Lagrange interpolation

@@ -1,7 +1,7 @@
 //! `summary.json` / `summary.yaml`: what was run, how it went, and how far
 //! to trust it.
 
-use crate::model::{Scheme, SimSettings};
+use crate::model::Scheme;
 use crate::output::{energy_balance_error, energy_balance_gain};
 use crate::sim::SimResult;
 use serde::Serialize;
@@ -57,8 +57,12 @@ pub struct SettingsSummary {
     pub scheme: SchemeSummary,
     /// Spatial intervals per link (the default for links without their own).
     pub nodes: u32,
-    /// Per link, the intervals used: `[name, nodes]`.
+    /// Per link, the intervals asked for: `[name, nodes]`.
     pub link_nodes: Vec<(String, u32)>,
+    /// Per link, the grid the steps were solved on: the intervals asked for
+    /// raised to the solver's floor for this step, and the shooting
+    /// segments.
+    pub grid: Vec<crate::sim::LinkGrid>,
     /// Newton tolerance on the scaled residual (∞-norm).
     pub newton_tol: f64,
     /// Newton iteration limit per step.
@@ -67,7 +71,8 @@ pub struct SettingsSummary {
 
 impl SettingsSummary {
     /// From the model's settings and links.
-    pub fn new(sim: &SimSettings, links: &[crate::model::Link]) -> Self {
+    pub fn new(mechanism: &crate::model::Mechanism) -> Self {
+        let (sim, links) = (&mechanism.sim, &mechanism.links);
         SettingsSummary {
             duration_s: sim.duration,
             step_s: sim.step,
@@ -77,6 +82,7 @@ impl SettingsSummary {
                 .iter()
                 .map(|l| (l.name.clone(), l.nodes.unwrap_or(sim.nodes)))
                 .collect(),
+            grid: crate::sim::grid(mechanism),
             newton_tol: sim.newton_tol,
             max_iterations: sim.max_iterations,
         }
@@ -217,7 +223,7 @@ impl Summary {
             mechanism: mechanism.name.clone(),
             source: source.into(),
             status,
-            settings: SettingsSummary::new(&mechanism.sim, &mechanism.links),
+            settings: SettingsSummary::new(mechanism),
             overrides,
             steps: res.stats.steps,
             t_end_s: res.times.last().copied(),

@@ -125,6 +125,41 @@ pub struct SetupError {
     pub hint: String,
 }
 
+/// The spatial grid one link is solved on in the time steps.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct LinkGrid {
+    /// Link name.
+    pub link: String,
+    /// RK4 intervals along the link: the requested count raised to the
+    /// solver's floor of 4 per unit of the step's growth rate λ
+    /// ([`crate::shooting::NODES_PER_LAMBDA`]).
+    pub intervals: usize,
+    /// Shooting segments the link is split into.
+    pub segments: usize,
+}
+
+/// The grids the time steps of `mech` use, per link in model order (empty
+/// when the mechanism cannot be compiled; [`run`] reports why).
+pub fn grid(mech: &crate::model::Mechanism) -> Vec<LinkGrid> {
+    let params = crate::numerics::scheme::SchemeParams::from_scheme(&mech.sim.scheme);
+    let c = params.step(mech.sim.step, 0.0).c();
+    let c_seg = engine::segment_c(&params, mech.sim.step);
+    let Ok(lay) = crate::shooting::Layout::with_segment_c(mech, c, c_seg, false) else {
+        return Vec::new();
+    };
+    let mut out: Vec<LinkGrid> = lay
+        .links
+        .iter()
+        .map(|p| LinkGrid {
+            link: p.name.clone(),
+            intervals: p.intervals(),
+            segments: p.segments,
+        })
+        .collect();
+    out.sort_by_key(|g| mech.links.iter().position(|l| l.name == g.link));
+    out
+}
+
 /// Simulate `mech`: initial state, then every time step until the duration,
 /// a failure, or an observer's `Break`.
 ///
