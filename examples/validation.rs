@@ -519,7 +519,7 @@ shown for 0.7 s only: at 10 ms its step-to-step oscillation grows later (physics
     md.push_str("![rod tip](validation/rod_tip.svg)\n\n");
 
     // ---------------------------------------------------------- four-bar energy
-    md.push_str("## The paper's four-bar: energy balance (Fig. 13)\n\nThe shipped `mechanisms/four_bar.mech` as it is: Table 5's values, three Timoshenko inextensible links without rotary inertia (the paper's eq. 18), crank torque M(t) (0–0.6 s), no gravity, Δt = 5 ms, generalized-α (ρ∞ = 0.8), 40 intervals. K + V must equal the work input W (no damping; generalized-α's numerical loss shows as K + V < W). The soft coupler snaps through near t = 0.35 s.\n\n");
+    md.push_str("## The paper's four-bar: energy balance (Fig. 13)\n\nThe shipped `mechanisms/four_bar.mech` as it is: Table 5's values, the soft coupler Timoshenko inextensible without rotary inertia (the paper's eq. 18) on 66 intervals (the 4λ floor at 5 ms), the steel crank and rocker rigid (1000× stiffer; as Timoshenko links they move the crank angle by < 4e-3 rad up to 0.9 s, a quarter of the step's error), crank torque M(t) (0–0.6 s), no gravity, Δt = 5 ms, generalized-α (ρ∞ = 0.8). K + V must equal the work input W (no damping; generalized-α's numerical loss shows as K + V < W). The soft coupler snaps through near t = 0.35 s.\n\n");
     {
         let text = include_str!("../mechanisms/four_bar.mech");
         let src = cmech::SourceFile::new("four_bar.mech", text);

@@ -486,7 +486,8 @@ fn step_times_are_multiples_of_the_step_and_end_on_the_duration() {
     assert_eq!(r.times[29], 29.0 * 1e-2);
 }
 
-/// The shipped `mechanisms/four_bar.mech` (Timoshenko, inextensible links),
+/// The shipped `mechanisms/four_bar.mech` (Timoshenko inextensible coupler,
+/// rigid crank and rocker),
 /// with its step replaced by `step` and generalized-α (ρ∞ = 0.8).
 fn shipped_four_bar(step: f64) -> Mechanism {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
@@ -556,4 +557,33 @@ fn shipped_four_bar_kinetic_energy_vanishes_near_0_95_s_as_in_the_paper() {
     let t_min = r.times[i_min];
     assert!((t_min - 0.95).abs() <= 0.05, "K minimum at t = {t_min} s");
     assert!(k_min < 1e-2 * kmax, "K minimum {k_min} J of peak {kmax} J");
+}
+
+#[test]
+fn shipped_four_bar_rigid_crank_and_rocker_match_flexible_ones() {
+    // The shipped file models the steel crank and rocker (E = 2.1e11 Pa,
+    // 1000× the coupler's) as rigid. As the paper's Timoshenko links they
+    // must move the crank angle by less than the 5 ms step's own error
+    // before the near-stop at t ≈ 0.95 s, where the motion becomes
+    // sensitive: measured 3.8e-3 rad up to 0.9 s, against 1.7e-2 rad
+    // between the 5 ms and 1 ms runs. Asserted: ≤ 6e-3 rad up to 0.9 s.
+    let rigid = shipped_four_bar(5e-3);
+    let mut flexible = rigid.clone();
+    for l in flexible.links.iter_mut().filter(|l| l.name != "coupler") {
+        assert_eq!(l.fidelity.theory, Theory::Rigid, "{}", l.name);
+        l.fidelity.theory = Theory::Timoshenko; // the paper's eq. (18)
+        l.fidelity.extensible = false;
+        l.fidelity.rotary_inertia = false;
+    }
+    let (a, b) = (solve(&rigid), solve(&flexible));
+    assert!(a.failure.is_none() && b.failure.is_none());
+    let (ca, cb) = (series(&a, "crank.angle"), series(&b, "crank.angle"));
+    let mut worst = 0.0f64;
+    for (i, &t) in a.times.iter().enumerate() {
+        if t <= 0.9 + 1e-9 {
+            worst = worst.max((ca[i] - cb[i]).abs());
+        }
+    }
+    assert!(worst <= 6e-3, "crank angles differ by {worst:.3e} rad");
+    assert!(worst > 0.0, "the flexible links must make some difference");
 }
