@@ -373,11 +373,19 @@ fn solve_shear(s0: f64, c0: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) 
 /// `(sin γ, cos γ)`, by Taylor series for the small shear angles of
 /// practice (|γ| < 1e-2: truncation below 1e-18), else the library call.
 fn small_sin_cos(g: f64) -> (f64, f64) {
+    // reciprocals as constants: the compiler keeps a division by a literal
+    // (it is not exact), and six of them showed as the hottest lines of
+    // the shear relation (4 % of the slider-crank's run time)
+    const S3: f64 = 1.0 / 6.0;
+    const S5: f64 = 1.0 / 20.0;
+    const S7: f64 = 1.0 / 42.0;
+    const C4: f64 = 1.0 / 12.0;
+    const C6: f64 = 1.0 / 30.0;
     if g.abs() < 1e-2 {
         let g2 = g * g;
         (
-            g * (1.0 - g2 / 6.0 * (1.0 - g2 / 20.0 * (1.0 - g2 / 42.0))),
-            1.0 - g2 / 2.0 * (1.0 - g2 / 12.0 * (1.0 - g2 / 30.0)),
+            g * (1.0 - g2 * S3 * (1.0 - g2 * S5 * (1.0 - g2 * S7))),
+            1.0 - g2 * 0.5 * (1.0 - g2 * C4 * (1.0 - g2 * C6)),
         )
     } else {
         g.sin_cos()
