@@ -3,6 +3,7 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use cmech::model::{End, Initial, JointId, Load, Mechanism, Profile, Scheme, Theory};
+use cmech::sim::engine::{Engine, Start};
 use cmech::sim::testing::*;
 use cmech::sim::{run, RunOptions, SimResult};
 
@@ -380,5 +381,137 @@ fn trapezoidal_runs_the_papers_cycle_at_10ms() {
             v[i],
             w[i]
         );
+    }
+}
+
+/// Tip `y` at every output step of `m` (t = 0 first), the engine driven
+/// directly so the start can be chosen.
+fn tip_series(m: &Mechanism, start: Start) -> Vec<f64> {
+    let mut eng = Engine::new(m).expect("setup");
+    eng.start = start;
+    assert!(eng.initialize().is_ok(), "initial state");
+    let tip = |eng: &Engine| eng.end_state(end(0, End::End))[cmech::numerics::beam::Y];
+    let mut y = vec![tip(&eng)];
+    for k in 0..eng.total_steps() {
+        assert!(eng.step().is_ok(), "step {k} failed");
+        y.push(tip(&eng));
+    }
+    y
+}
+
+/// `∫ w y dt / ∫ w dt` over the run with the smooth window
+/// `w = sin⁴(πt/T)` (trapezoidal sum: `w`, `w'` vanish at both ends).
+fn windowed_mean(y: &[f64]) -> f64 {
+    let n = (y.len() - 1) as f64;
+    let (mut s, mut ws) = (0.0, 0.0);
+    for (i, v) in y.iter().enumerate() {
+        let w = (std::f64::consts::PI * i as f64 / n).sin().powi(4);
+        s += w * v;
+        ws += w;
+    }
+    s / ws
+}
+
+/// Observed order from three values at Δt, Δt/2, Δt/4.
+fn observed_order(a: f64, b: f64, c: f64) -> f64 {
+    ((a - b) / (b - c)).abs().log2()
+}
+
+#[test]
+fn released_rod_converges_at_the_schemes_order() {
+    // Issues 3 and 6: the paper's rod released from its point-loaded
+    // static shape. At a fixed time no start shows a clean order: the
+    // release puts a tip amplitude ∝ ω⁻² in every mode while the phase
+    // error grows as ω³Δt²t, so the error at a fixed time is dominated by
+    // the highest, marginally resolved mode and jumps about with Δt (the
+    // same on a linear 40-mode model with the exact, delta-carrying start;
+    // module doc of sim::engine). A smooth functional of the history
+    // filters those modes: the mean of tip.y under the window sin⁴(πt/T),
+    // T = 1 s. With the default start (first step by Newmark (½, 1)) its
+    // differences over Δt = 10, 5, 2.5 ms shrink at order 2 (measured
+    // 2.01 for generalized-α ρ∞ = 0.8, 2.01 for the trapezoidal rule over
+    // 0.5 s); the old start (the load dropping over the first step) gives
+    // 1.33, the first order of its impulse error ≈ α_f P₀ Δt. 160 fixed
+    // intervals keep the spatial error out of the differences.
+    let ga = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+    let w = |dt: f64, t: f64, s: Scheme, start: Start| {
+        windowed_mean(&tip_series(&steel_rod(dt, t, s, 160), start))
+    };
+    let order = |t: f64, s: Scheme, start: Start| {
+        observed_order(
+            w(0.01, t, s, start),
+            w(0.005, t, s, start),
+            w(0.0025, t, s, start),
+        )
+    };
+    let p = order(1.0, ga, Start::Release);
+    assert!((1.8..2.3).contains(&p), "generalized-α: order {p}");
+    let p = order(0.5, TRAP, Start::Release);
+    assert!((1.8..2.3).contains(&p), "trapezoidal: order {p}");
+    let p = order(1.0, ga, Start::Jump);
+    assert!(p < 1.5, "old start: order {p}");
+}
+
+#[test]
+fn release_does_no_work_and_its_first_step_loss_shrinks() {
+    // An instantaneous release does no work: energy.work stays 0 (no
+    // dynamic load, no gravity). The first step, Newmark (½, 1), removes
+    // the energy of the modes it cannot resolve (ω ≳ 1/Δt; the tip-load
+    // shape's modal energy there ∝ Δt^1.5): measured K + V − E₀ =
+    // −4.08e-3, −1.49e-3, −5.22e-4 E₀ after the first step at 10, 5,
+    // 2.5 ms (generalized-α 0.8, 40 nodes).
+    let loss = |dt: f64| {
+        let r = solve(&steel_rod(
+            dt,
+            dt,
+            Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+            40,
+        ));
+        let (k, v, w) = (
+            series(&r, "energy.kinetic"),
+            series(&r, "energy.strain"),
+            series(&r, "energy.work"),
+        );
+        assert!(w.iter().all(|w| w.abs() < 1e-300), "work {w:?}");
+        (v[0] - k[1] - v[1]) / v[0]
+    };
+    let (a, b, c) = (loss(0.01), loss(0.005), loss(0.0025));
+    assert!(a > 0.0 && a < 6e-3, "{a}");
+    for (x, y) in [(a, b), (b, c)] {
+        let r = x / y;
+        assert!((2.4..3.4).contains(&r), "loss ratio {r} ({a} {b} {c})");
+    }
+}
+
+#[test]
+fn start_is_unchanged_without_a_released_preload() {
+    // Straight at rest under a smooth tip force, and a static start under
+    // gravity alone: nothing is released, so every start gives the
+    // scheme's own steps, bit for bit.
+    let ga = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+    let mut g = steel_rod(0.005, 0.1, ga, 40);
+    g.initial = Initial::Static {
+        loads: Vec::new(),
+        find: None,
+    };
+    g.gravity = [0.0, -9.81];
+    for m in [forced_rod(0.5, 0.005, 0.1, ga, 40), g] {
+        let rows = |start: Start| {
+            let mut eng = Engine::new(&m).expect("setup");
+            eng.start = start;
+            assert!(eng.initialize().is_ok());
+            let mut rows = vec![eng.row()];
+            for _ in 0..eng.total_steps() {
+                assert!(eng.step().is_ok());
+                rows.push(eng.row());
+            }
+            rows.concat()
+                .iter()
+                .map(|x| x.to_bits())
+                .collect::<Vec<_>>()
+        };
+        let a = rows(Start::Release);
+        assert_eq!(a, rows(Start::Jump), "{}", m.name);
+        assert_eq!(a, rows(Start::Graded(2)), "{}", m.name);
     }
 }

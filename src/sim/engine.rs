@@ -27,9 +27,58 @@
 //! Ends held at a fixed ground point get `z̈₀ = 0`. For an inextensible or
 //! rigid link the axial force is a multiplier: its jump at the release is not
 //! in `z̈₀`; the scheme absorbs it in the first step (the pair `(X₀, z̈₀)`
-//! stays consistent). A released preload goes from its static value at
-//! `t = 0` to zero at `t = Δt`; its work over that step, `½ P₀·Δr`, is
-//! counted in `energy.work`, the discrete counterpart of the release.
+//! stays consistent).
+//!
+//! ## Releasing a preload (issues 3, 6)
+//! An `initial static` start whose loads vanish at `t = 0⁺` has no smooth
+//! post-release acceleration: the end load's jump makes it a delta at the
+//! loaded end, which the stage-point history cannot hold. The history above
+//! is the *pre*-release pair (consistent with the load `P₀` at `t = 0`), so
+//! the scheme's own first step sees a load going from `P₀` to 0 over Δt
+//! ([`Start::Jump`]): its force averaging (`α_f X₀`, or `a₀ = 0` in
+//! Newmark's kinematics) adds an impulse ≈ `α_f P₀ Δt` (`½ P₀ Δt` for the
+//! trapezoidal rule), an O(Δt) error in every mode. The default
+//! ([`Start::Release`]) takes the first step by Newmark `(β, γ) = (½, 1)`,
+//! whose update uses neither `a₀` nor `X₀`, with the load at `t₁` (zero);
+//! its accelerations `a₁` balance `X₁`, a consistent pair from which the
+//! scheme continues. Its local error is `O(ω⁴Δt³)` in the velocity of a
+//! resolved mode (the exact `ȧ₀` of each mode is 0), so the released rod
+//! converges at the scheme's order. Measured, the rod (generalized-α 0.8,
+//! 160 intervals): the mean of `tip.y` under the window `sin⁴(πt/1 s)`
+//! converges at order 2.01–2.03 over Δt = 10 … 0.625 ms (the old start:
+//! 1.33 falling to 1.12); at a fixed time the error is `tip.y(1 s)` − 0.29275 m =
+//! 3.0e-3 (10 ms), 2.0e-3 (2.5 ms), 4e-4 (0.8 ms) against 1.5e-2, 6.9e-3,
+//! ≥ 1.2e-3 (0.3125 ms) with the old start. A fixed time shows no clean
+//! order with any start: the release puts a tip amplitude ∝ ω⁻² in every
+//! mode and the phase error grows like ω³Δt²t, so the error is led by the
+//! highest marginally resolved mode (a 40-mode linear model shows the same
+//! with the exact start below; `examples/release_start.rs`).
+//!
+//! Alternatives measured (`examples/release_start.rs`): (a) graded start-up
+//! sub-steps `Δt/2^k, Δt/2^k, …, Δt/2` ([`Start::Graded`]) only shrink the
+//! impulse by `2^k`: still first order (windowed-mean orders 1.8 falling
+//! to 1.25 at k = 2), and `k > SEGMENT_HALVINGS` leaves the layout's
+//! segment sizing (k = 4 measured erratic).
+//! (b) The exact start carries the delta as an end term: with the delta
+//! weight `A = −P₀` of `ρ z̈₀`, zero displacement and the scheme's
+//! recursion `Aₙ₊₁ = −Vₙ/(βΔt) − (1/(2β) − 1)Aₙ`,
+//! `Vₙ₊₁ = Vₙ + Δt((1−γ)Aₙ + γAₙ₊₁)` and
+//! `(1−α_f)Xₙ₊₁ + α_f Xₙ = (1−α_m)Aₙ₊₁ + α_m Aₙ` (`X₀ = −P₀`), the
+//! smooth fields see the extra end load `−Xₙ`. It is the ω → ∞ limit of the scheme (eigenvalues −ρ∞): for the
+//! trapezoidal rule an end load ±P₀ alternating forever; it leaves a
+//! velocity delta `V₁ = Δt A (1 − γ/(2β))`, zero only for `γ = 2β`
+//! (Newmark's trapezoidal rule; generalized-α: `(γ−½)²/(γ+½)²`, 1 % at
+//! ρ∞ = 0.8). On the linear modal model it gives the same errors as the
+//! `(½, 1)` step to within 2 % (windowed mean: 6.39e-4 vs 6.49e-4 at 10 ms),
+//! and it needs an end-load input in the shooting residuals: not taken.
+//!
+//! Energy: the release is instantaneous and does no work (`energy.work`
+//! gains nothing from it). The `(½, 1)` step keeps no energy in the modes
+//! it cannot resolve (`ωΔt ≳ 1`; their share of `E₀` ∝ Δt^1.5 for a tip
+//! load): measured `K + V` after the first step `E₀ (1 − 4.1e-3)` at
+//! 10 ms, `(1 − 1.5e-4)` at 1 ms — the scheme's numerical loss, like
+//! generalized-α's. The old start booked the same energy as the negative
+//! work `½ P₀ Δr` of a load ramped down over the first step.
 //!
 //! ## The trapezoidal rule on the paper's rod (physics.md trap 2)
 //! Measured: with `(½, ½)` at Δt = 10 ms the rod runs its first cycle (what
@@ -81,6 +130,29 @@ pub enum Recovery {
     Hermite,
 }
 
+/// How the time loop leaves a released preload (an `initial static` start
+/// whose static loads drop to zero at `t = 0⁺`). Starts that release
+/// nothing (straight, or static under gravity or the dynamic loads alone)
+/// always take the scheme's own steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Start {
+    /// The scheme's own first step, the load going from `P₀` at 0 to 0 at
+    /// Δt: the force averaging (`α_f X₀`, or `a₀ = 0` in Newmark's
+    /// kinematics) applies an extra impulse ≈ `α_f P₀ Δt` (`½ P₀ Δt` for
+    /// the trapezoidal rule): first order. Kept for study.
+    Jump,
+    /// [`Start::Jump`] over a first step cut into `Δt/2^k, Δt/2^k,
+    /// Δt/2^(k−1), …, Δt/2`: the impulse error shrinks by `2^k`, the order
+    /// stays one. Kept for study; `k ≤` [`SEGMENT_HALVINGS`] keeps the
+    /// sub-steps within the layout's segment sizing.
+    Graded(u32),
+    /// The first step by Newmark `(β, γ) = (½, 1)` (default): its update
+    /// `z₁ = z₀ + Δt v₀ + ½Δt² a₁`, `v₁ = v₀ + Δt a₁` uses neither `a₀` nor
+    /// `X₀`, so the post-release acceleration (a delta at the loaded end)
+    /// is never needed; the load is zero at `t₁`. See the module doc.
+    Release,
+}
+
 /// Largest number of step halvings tried after a failed Newton solve.
 pub const MAX_HALVINGS: u32 = 3;
 
@@ -129,6 +201,10 @@ pub struct Engine<'m> {
     last_dt: f64,
     /// What the history records at the stage slots.
     pub recovery: Recovery,
+    /// How a released preload starts (read by [`Engine::initialize`]).
+    pub start: Start,
+    /// The next step is the first after a released preload.
+    start_pending: bool,
     /// Per link, the history of every RK4 stage (`STAGES` per interval).
     hist: Vec<Vec<StageHist>>,
     /// Per link, the history of `x, y` at the nodes (reference positions).
@@ -212,6 +288,8 @@ impl<'m> Engine<'m> {
             dt: s.step,
             last_dt: s.step,
             recovery: Recovery::Hermite,
+            start: Start::Release,
+            start_pending: false,
             hist,
             z,
             z_prev: None,
@@ -673,6 +751,19 @@ impl<'m> Engine<'m> {
                 self.released.push((l.clone(), v, pos));
             }
         }
+        // A preload is released when any of its values is nonzero.
+        self.start_pending = self
+            .released
+            .iter()
+            .any(|(_, v, _)| v.iter().any(|x| *x != 0.0));
+        if self.start_pending && self.start == Start::Release {
+            // the (½, 1) step sees the load at t₁ only: the instantaneous
+            // release does no work (module doc)
+            self.released.clear();
+        }
+        if self.start == Start::Jump {
+            self.start_pending = false;
+        }
     }
 
     fn coeffs(&self, lp: usize) -> StepCoefficients {
@@ -743,7 +834,11 @@ impl<'m> Engine<'m> {
         let t_end = self.step_time(self.k + 1);
         let t0 = self.t;
         let nominal = self.dt;
-        let r = self.advance(t0, t_end, 0);
+        let r = if self.start_pending {
+            self.start_up(t0, t_end)
+        } else {
+            self.advance(t0, t_end, 0)
+        };
         self.dt = nominal;
         if r.is_ok() {
             self.t = t_end;
@@ -756,6 +851,59 @@ impl<'m> Engine<'m> {
     /// Time the next output step aims at \[s\].
     pub fn next_time(&self) -> f64 {
         self.step_time(self.k + 1)
+    }
+
+    /// The first output step after a released preload (see [`Start`]).
+    fn start_up(&mut self, t0: f64, t1: f64) -> Result<NewtonReport, NewtonReport> {
+        match self.start {
+            Start::Jump => self.advance(t0, t1, 0),
+            Start::Graded(k) => self.graded(t0, t1, k),
+            Start::Release => self.release_step(t0, t1, 0),
+        }
+    }
+
+    /// From `t0` to `t1` in sub-steps `h/2^k, h/2^k, h/2^(k−1), …, h/2`
+    /// (`h = t1 − t0`).
+    fn graded(&mut self, t0: f64, t1: f64, k: u32) -> Result<NewtonReport, NewtonReport> {
+        let h = t1 - t0;
+        self.start_pending = false;
+        let mut r = self.advance(t0, t0 + h * 0.5f64.powi(k as i32), 0)?;
+        for j in (1..=k).rev() {
+            let t = if j == 1 {
+                t1
+            } else {
+                t0 + h * (1.0 - 0.5f64.powi(j as i32 - 1))
+            };
+            r = self.advance(self.t, t, 0)?;
+        }
+        Ok(r)
+    }
+
+    /// The first (sub)step after a released preload by Newmark `(½, 1)`,
+    /// halving on failure (the halves after the first take the scheme's own
+    /// steps).
+    fn release_step(&mut self, t0: f64, t1: f64, depth: u32) -> Result<NewtonReport, NewtonReport> {
+        let params = self.params;
+        self.params = SchemeParams {
+            alpha_m: 0.0,
+            alpha_f: 0.0,
+            beta: 0.5,
+            gamma: 1.0,
+        };
+        let r = self.solve_step(t1);
+        self.params = params;
+        match r {
+            Ok(r) => {
+                self.start_pending = false;
+                Ok(r)
+            }
+            Err(e) if depth >= MAX_HALVINGS => Err(e),
+            Err(_) => {
+                let mid = t0 + 0.5 * (t1 - t0);
+                self.release_step(t0, mid, depth + 1)?;
+                self.advance(mid, t1, depth + 1)
+            }
+        }
     }
 
     /// From `t0` (the current time) to `t1`, halving on failure; the
