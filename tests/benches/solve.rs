@@ -85,6 +85,14 @@ fn benches(c: &mut Criterion) {
     g.bench_function("steel_rod 2s dt=10ms gen-alpha 20 nodes", |b| {
         b.iter(|| simulate(black_box(&rod20)))
     });
+    // The cheapest settings measured to keep tip.y(1 s) within 1e-3 m of a
+    // converged run (issue 3): Δt = 0.8 ms (the node floor 4λ gives 108
+    // intervals), ρ∞ = 0.8, released with the default start.
+    let rod_1mm = steel_rod(8e-4, 2.0, GA, 40);
+    g.bench_function(
+        "steel_rod 2s dt=0.8ms gen-alpha (tip.y(1s) within 1e-3 m)",
+        |b| b.iter(|| simulate(black_box(&rod_1mm))),
+    );
     let sc = slider_crank(5e-3, 2.0, TRAP, 40);
     g.bench_function("slider_crank 2s dt=5ms trapezoidal", |b| {
         b.iter(|| simulate(black_box(&sc)))
