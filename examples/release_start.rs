@@ -254,6 +254,56 @@ fn window(y: &[f64], dt: f64) -> f64 {
     s / ws
 }
 
+/// Relative energy change of the modal model over the first step.
+fn modal_energy_step1(scheme: Scheme, dt: f64, start: &str) -> f64 {
+    let (l, ei, ra): (f64, f64, f64) = (
+        1.11,
+        200e9 * 0.0127 * 0.0032f64.powi(3) / 12.0,
+        7850.0 * 0.0127 * 0.0032,
+    );
+    let p0 = 7.1871;
+    let phi2 = 4.0 / (ra * l);
+    let sp = SchemeParams::from_scheme(&scheme);
+    let (mut e0, mut e1) = (0.0, 0.0);
+    for i in 0..400 {
+        let bl = match i {
+            0 => 1.875_104_068_711_96,
+            1 => 4.694_091_132_974_17,
+            2 => 7.854_757_438_237_61,
+            _ => (2.0 * i as f64 + 1.0) * std::f64::consts::FRAC_PI_2,
+        };
+        let w: f64 = bl * bl * (ei / (ra * l.powi(4))).sqrt();
+        let w2 = w * w;
+        let q0 = phi2 * p0 / w2;
+        let mut h = PointHistory {
+            z: q0,
+            v: 0.0,
+            a: 0.0,
+            x: 0.0,
+        };
+        let p = match start {
+            "release" => SchemeParams {
+                alpha_m: 0.0,
+                alpha_f: 0.0,
+                beta: 0.5,
+                gamma: 1.0,
+            },
+            "impulse" => {
+                h.a = -w2 * q0;
+                h.x = -w2 * q0;
+                sp
+            }
+            _ => sp,
+        };
+        let c = p.step(dt, 0.0);
+        let z = (c.history(&h, 0.0) + c.x_term(&h)) / (c.c() + w2);
+        let (v, _) = c.update(&h, z);
+        e0 += w2 * q0 * q0;
+        e1 += v * v + w2 * z * z;
+    }
+    e1 / e0 - 1.0
+}
+
 fn modal_exact(t_end: f64) -> f64 {
     let (l, ei, ra): (f64, f64, f64) = (
         1.11,
@@ -341,6 +391,18 @@ fn main() {
             rod_window_study(scheme, t_end, nodes, finest);
         }
         Some("modal-window") => modal_window_study(),
+        Some("modal-energy") => {
+            for dt in [0.02, 0.01, 0.005, 0.0025, 0.00125, 0.001] {
+                let e: Vec<String> = ["jump", "impulse", "release"]
+                    .iter()
+                    .map(|s| format!("{s} {:.3e}", modal_energy_step1(GA, dt, s)))
+                    .collect();
+                println!(
+                    "dt {dt}: (E1 - E0)/E0 (400 modes, gen-alpha 0.8): {}",
+                    e.join(", ")
+                );
+            }
+        }
         Some("cost") => {
             let dt: f64 = args[1].parse().unwrap();
             let nodes: u32 = args[2].parse().unwrap();

@@ -246,7 +246,8 @@ fn trapezoidal_conserves_energy_small_amplitude() {
 fn generalized_alpha_loss_is_reported_and_bounded() {
     // The paper's rod released from its tip-loaded shape at Δt = 10 ms with
     // ρ∞ = 0.8: the numerical loss E₀ + W − D − (K + V) is positive, grows,
-    // and stays below 3 % of E₀ over 2 s (measured 0.49 %).
+    // and stays below 3 % of E₀ over 2 s (measured 0.83 %, 0.41 % of it in
+    // the release step: see release_does_no_work_and_its_first_step_loss_shrinks).
     let m = steel_rod(0.01, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.8 }, 40);
     let r = solve(&m);
     let (k, v, w, d) = (
@@ -361,7 +362,7 @@ fn paper_rod_found_shape_and_period() {
 fn trapezoidal_runs_the_papers_cycle_at_10ms() {
     // physics.md trap 2: with (½, ½) at Δt = 10 ms the rod's first cycle
     // (what the paper's Fig. 3 shows) runs, energy within 2 % (measured
-    // 1.1 %); later the
+    // 1.36 %, 0.41 % of it in the release step); later the
     // rule's non-conservation for the geometrically nonlinear, stiff
     // (inextensible) link lets a step-to-step oscillation grow (measured:
     // Newton fails near t ≈ 0.9 s) while generalized-α runs the full 2 s.

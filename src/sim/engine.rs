@@ -76,9 +76,12 @@
 //! gains nothing from it). The `(½, 1)` step keeps no energy in the modes
 //! it cannot resolve (`ωΔt ≳ 1`; their share of `E₀` ∝ Δt^1.5 for a tip
 //! load): measured `K + V` after the first step `E₀ (1 − 4.1e-3)` at
-//! 10 ms, `(1 − 1.5e-4)` at 1 ms — the scheme's numerical loss, like
-//! generalized-α's. The old start booked the same energy as the negative
-//! work `½ P₀ Δr` of a load ramped down over the first step.
+//! 10 ms, `(1 − 1.5e-4)` at 1 ms (the 400-mode linear model: 4.7e-3,
+//! 1.5e-4) — the scheme's numerical loss, like generalized-α's. The old
+//! start booked the same energy as the negative work `½ P₀ Δr` of a load
+//! ramped down over the first step (the modes it cannot resolve unload
+//! quasi-statically there too); over 2 s at 10 ms the rod's loss is now
+//! 0.83 % of `E₀` (generalized-α 0.8; was 0.49 %).
 //!
 //! ## The trapezoidal rule on the paper's rod (physics.md trap 2)
 //! Measured: with `(½, ½)` at Δt = 10 ms the rod runs its first cycle (what
