@@ -412,7 +412,10 @@ fn main() {
                 1.0,
                 Scheme::GeneralizedAlpha { rho_inf: rho },
                 nodes,
-                Start::Release,
+                match std::env::var("START").as_deref() {
+                    Ok("jump") => Start::Jump,
+                    _ => Start::Release,
+                },
             );
             println!("dt {dt} nodes {nodes} ({n} intervals) rho {rho}: y(1) {y:.7}, {wall:.3} s");
         }

@@ -430,9 +430,10 @@ fn released_rod_converges_at_the_schemes_order() {
     // filters those modes: the mean of tip.y under the window sin⁴(πt/T),
     // T = 1 s. With the default start (first step by Newmark (½, 1)) its
     // differences over Δt = 10, 5, 2.5 ms shrink at order 2 (measured
-    // 2.01 for generalized-α ρ∞ = 0.8, 2.01 for the trapezoidal rule over
+    // 2.03 for generalized-α ρ∞ = 0.8, 2.01 for the trapezoidal rule over
     // 0.5 s); the old start (the load dropping over the first step) gives
-    // 1.33, the first order of its impulse error ≈ α_f P₀ Δt. 160 fixed
+    // 1.26 (0.78 trapezoidal), the first order of its impulse error
+    // ≈ α_f P₀ Δt. 160 fixed
     // intervals keep the spatial error out of the differences.
     let ga = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
     let w = |dt: f64, t: f64, s: Scheme, start: Start| {

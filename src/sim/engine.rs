@@ -45,8 +45,8 @@
 //! resolved mode (the exact `ȧ₀` of each mode is 0), so the released rod
 //! converges at the scheme's order. Measured, the rod (generalized-α 0.8,
 //! 160 intervals): the mean of `tip.y` under the window `sin⁴(πt/1 s)`
-//! converges at order 2.01–2.03 over Δt = 10 … 0.625 ms (the old start:
-//! 1.33 falling to 1.12); at a fixed time the error is `tip.y(1 s)` − 0.29275 m =
+//! converges at order 2.01–2.03 over Δt = 20 … 1.25 ms (2.5 on to
+//! 0.625 ms, differences of 5e-6 m; the old start: 1.33 falling to 1.12); at a fixed time the error is `tip.y(1 s)` − 0.29275 m =
 //! 3.0e-3 (10 ms), 2.0e-3 (2.5 ms), 4e-4 (0.8 ms) against 1.5e-2, 6.9e-3,
 //! ≥ 1.2e-3 (0.3125 ms) with the old start. A fixed time shows no clean
 //! order with any start: the release puts a tip amplitude ∝ ω⁻² in every
