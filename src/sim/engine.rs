@@ -46,13 +46,18 @@
 //! converges at the scheme's order. Measured, the rod (generalized-α 0.8,
 //! 160 intervals): the mean of `tip.y` under the window `sin⁴(πt/1 s)`
 //! converges at order 2.01–2.03 over Δt = 20 … 1.25 ms (2.5 on to
-//! 0.625 ms, differences of 5e-6 m; the old start: 1.33 falling to 1.12); at a fixed time the error is `tip.y(1 s)` − 0.29275 m =
-//! 3.0e-3 (10 ms), 2.0e-3 (2.5 ms), 4e-4 (0.8 ms) against 1.5e-2, 6.9e-3,
-//! ≥ 1.2e-3 (0.3125 ms) with the old start. A fixed time shows no clean
-//! order with any start: the release puts a tip amplitude ∝ ω⁻² in every
-//! mode and the phase error grows like ω³Δt²t, so the error is led by the
-//! highest marginally resolved mode (a 40-mode linear model shows the same
-//! with the exact start below; `examples/release_start.rs`).
+//! 0.625 ms, differences of 5e-6 m; the old start: 1.33 falling to
+//! 1.12). At a fixed time, against `tip.y(1 s)` = 0.29295 ± 3e-4 m
+//! (Δt = 0.4 … 0.156 ms, ~480 intervals), the error is 3.2e-3 (10 ms),
+//! 1.8e-3 (2.5 ms), 9e-4 (1 ms), 2e-4 (0.8 ms), against 1.5e-2, 6.7e-3,
+//! 1.1e-3 (0.625 ms), 1e-3 (0.3125 ms) with the old start (40 nodes and
+//! the node floor). A fixed time shows no clean order with any start: the
+//! release puts a tip amplitude ∝ ω⁻² in every mode and the phase error
+//! grows like ω³Δt²t, so the error is led by the highest marginally
+//! resolved mode (a 40-mode linear model shows the same with the exact
+//! start below; `examples/release_start.rs`). For 1e-3 m in `tip.y(1 s)`
+//! modes 2 (ω = 83 rad/s, 2.5 % of the amplitude) and 3 (233 rad/s,
+//! 0.3 %) must be in phase: Δt ≲ 1 ms.
 //!
 //! Alternatives measured (`examples/release_start.rs`): (a) graded start-up
 //! sub-steps `Δt/2^k, Δt/2^k, …, Δt/2` ([`Start::Graded`]) only shrink the

@@ -86,12 +86,20 @@ fn benches(c: &mut Criterion) {
         b.iter(|| simulate(black_box(&rod20)))
     });
     // The cheapest settings measured to keep tip.y(1 s) within 1e-3 m of a
-    // converged run (issue 3): Δt = 0.8 ms (the node floor 4λ gives 108
-    // intervals), ρ∞ = 0.8, released with the default start.
-    let rod_1mm = steel_rod(8e-4, 2.0, GA, 40);
+    // converged run (issue 3; reference 0.29295 ± 3e-4 m from Δt = 0.4 …
+    // 0.156 ms at ~480 intervals), released with the default start:
+    // Δt = 1 ms, ρ∞ = 0.9 (error 7.9e-4 m; the node floor 4λ gives 96
+    // intervals) is the marginal one, Δt = 0.8 ms, ρ∞ = 0.8 (2.1e-4 m,
+    // 108 intervals) the safe one.
+    let rod_1ms = steel_rod(1e-3, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.9 }, 40);
+    g.bench_function(
+        "steel_rod 2s dt=1ms gen-alpha 0.9 (tip.y(1s) within 1e-3 m)",
+        |b| b.iter(|| simulate(black_box(&rod_1ms))),
+    );
+    let rod_08ms = steel_rod(8e-4, 2.0, GA, 40);
     g.bench_function(
         "steel_rod 2s dt=0.8ms gen-alpha (tip.y(1s) within 1e-3 m)",
-        |b| b.iter(|| simulate(black_box(&rod_1mm))),
+        |b| b.iter(|| simulate(black_box(&rod_08ms))),
     );
     let sc = slider_crank(5e-3, 2.0, TRAP, 40);
     g.bench_function("slider_crank 2s dt=5ms trapezoidal", |b| {
