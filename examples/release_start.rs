@@ -391,6 +391,40 @@ fn main() {
             rod_window_study(scheme, t_end, nodes, finest);
         }
         Some("modal-window") => modal_window_study(),
+        Some("defect") => {
+            // the energy defect of tests/extremes.rs (largest loss of
+            // K + V + D − W against E₀, per the largest energy scale)
+            for (dt, dur) in [(1e-5, 2e-4), (1e-4, 5e-3), (1e-3, 0.05), (1e-2, 1.0)] {
+                for scheme in [TRAP, Scheme::GeneralizedAlpha { rho_inf: 0.9 }] {
+                    for (name, start) in [("jump", Start::Jump), ("release", Start::Release)] {
+                        let m = steel_rod(dt, dur, scheme, 40);
+                        let mut eng = Engine::new(&m).expect("setup");
+                        eng.start = start;
+                        eng.initialize().map_err(|e| e.0).expect("statics");
+                        let e0 = eng.energy.strain;
+                        let (mut scale, mut bal) = (e0, vec![0.0]);
+                        let mut failed = false;
+                        for _ in 0..eng.total_steps() {
+                            if eng.step().is_err() {
+                                failed = true;
+                                break;
+                            }
+                            let e = eng.energy;
+                            scale = scale.max(e.kinetic + e.strain).max(e.work.abs());
+                            bal.push(e.kinetic + e.strain + e.dissipated - e.work - e0);
+                        }
+                        let loss = bal.iter().fold(0.0f64, |a, b| a.max(-b / scale));
+                        let x = std::f64::consts::TAU / 0.49 * dt;
+                        println!(
+                            "dt {dt} {scheme:?} {name}: loss {loss:.3e} (0.2x²+1e-5 = {:.2e}, 0.5x²+1e-5 = {:.2e}){}",
+                            0.2 * x * x + 1e-5,
+                            0.5 * x * x + 1e-5,
+                            if failed { " failed" } else { "" }
+                        );
+                    }
+                }
+            }
+        }
         Some("modal-energy") => {
             for dt in [0.02, 0.01, 0.005, 0.0025, 0.00125, 0.001] {
                 let e: Vec<String> = ["jump", "impulse", "release"]
