@@ -100,7 +100,12 @@ fn rod_from_tiny_to_huge_time_steps() {
     //
     // Right answer: the energy balance holds to a second-order bound
     // 0.2 (ωΔt)² + 1e-5 (measured: 6e-7 at 1e-5 s, 2e-5 at 1e-3 s,
-    // 1.8e-3 at 1e-2 s); for Δt ≥ 0.01 s, where the answer is coarse, the
+    // 1.8e-3 at 1e-2 s), plus, for the loss only, what the release step
+    // takes from the modes the step cannot resolve: the first step after a
+    // released preload (Newmark (½, 1), `sim::engine`, "Releasing a
+    // preload") damps them, 0.10 (ωΔt)^1.5 E₀ by a 400-mode linear model
+    // (measured 1.5e-4 at 1 ms, 4.1e-3 at 10 ms); bounded with 0.15 (ωΔt)^1.5.
+    // For Δt ≥ 0.01 s, where the answer is coarse, the
     // run's own error estimate (`study::estimate_error_with`) must not
     // claim more than 3× better than the true error against a converged
     // run (Δt = 1 ms), so a coarse answer is never presented as a good one.
@@ -132,11 +137,13 @@ fn rod_from_tiny_to_huge_time_steps() {
             if dt <= 1e-2 {
                 let bound = 0.2 * x * x + 1e-5;
                 assert!(gain <= bound, "{what}: energy gain {gain:.3e}");
-                let loss_bound = if scheme == TRAP {
-                    bound
-                } else {
-                    0.5 * x * x + 1e-5
-                };
+                let release = 0.15 * x.powf(1.5);
+                let loss_bound = release
+                    + if scheme == TRAP {
+                        bound
+                    } else {
+                        0.5 * x * x + 1e-5
+                    };
                 assert!(loss <= loss_bound, "{what}: energy loss {loss:.3e}");
             }
             if dt >= 1e-2 {
