@@ -701,10 +701,15 @@ shown for 0.7 s only: at 10 ms its step-to-step oscillation grows later (physics
     );
     md.push_str(
         "\n![convergence](validation/convergence.svg)\n\n\
-**Note on the released rod.** A rod released from a loaded shape converges only at first order in Δt: \
-the preload is present at t = 0 and gone at t = Δt, so the scheme in effect removes it over one step \
-(a half-step lag, error ≈ ωΔt/2 of the amplitude). With smooth forcing the schemes show their second order. \
-This sets the step needed for a given accuracy on the paper's rod (see BENCHMARKS.md, Speed/accuracy).\n",
+**Note on the released rod.** The release is a jump: at t = 0⁺ the acceleration is concentrated at the \
+loaded end, which no field on the grid can hold. Started like any other step the schemes remove the load \
+over one step (a half-step lag, error ≈ ωΔt/2 of every mode's amplitude: first order). cmech takes the \
+first step after a release with Newmark (β, γ) = (½, 1), which needs neither the initial acceleration nor \
+the initial force density: a smooth time average of the rod's `tip.y` then converges at order 2.0 (it was \
+1.3), and the tip at a fixed time is 2–7× closer to the converged value. Pointwise the error stays erratic: \
+the release gives each mode a tip amplitude ∝ ω⁻², the phase error grows like ω³Δt², so the barely \
+resolved mode leads (a 40-mode linear model with the exact start does the same). `cargo run --release \
+--example release_start` measures the starts (see BENCHMARKS.md).\n",
     );
 
     std::fs::write("docs/validation.md", md).expect("write docs/validation.md");
