@@ -112,6 +112,19 @@ pub struct Link {
     /// Shooting segments; `None` lets the solver choose from the growth
     /// estimate in `docs/physics.md`.
     pub segments: Option<u32>,
+    /// Extreme-fibre distance `c` \[m\]: the largest distance of the
+    /// section from its neutral axis in the plane of bending (circle `d/2`,
+    /// rectangle `thickness/2`, tube `outer/2`). Outer-fibre normal stress
+    /// is `|N|/A + |M| c/I`. `None` for an explicit section written without
+    /// `c`: its stresses are unknown (a `stress` probe is then an error).
+    #[serde(default)]
+    pub fibre_distance: Option<f64>,
+    /// Peak-to-mean ratio of the shear stress over the section,
+    /// `τ_max / (|Q|/A)` \[-\] (elementary Jourawski theory: rectangle 3/2,
+    /// circle 4/3, tube `4/3 (D² + Dd + d²)/(D² + d²)`). `None` for an
+    /// explicit section written without `shear_peak`.
+    #[serde(default)]
+    pub shear_peak: Option<f64>,
 }
 
 impl Link {
@@ -551,6 +564,15 @@ pub enum ProbeKind {
     MidDeflection(LinkId),
     /// Energies \[`kinetic`, `strain`, `work`, `dissipated`\] (J).
     Energy,
+    /// Largest stresses along a link at one time \[`max`, `at`, `shear`\]:
+    /// `max` (Pa) is the outer-fibre normal stress `|N|/A + |M| c/I`
+    /// maximised over the link's grid nodes and the Hermite midpoints
+    /// between them (resolution `Δu/2`), `at` (-) the `u ∈ [0, 1]` where it
+    /// occurs (the smallest such `u` on ties), `shear` (Pa) the largest
+    /// `shear_peak · |Q|/A` over the same points. `N`, `Q`, `M` as in
+    /// `docs/physics.md`. Needs [`Link::fibre_distance`] and
+    /// [`Link::shear_peak`] (the checker makes sure).
+    Stress(LinkId),
 }
 
 impl ProbeKind {
@@ -564,6 +586,7 @@ impl ProbeKind {
             ProbeKind::JointReaction(_) => &["fx", "fy", "m"],
             ProbeKind::MidDeflection(_) => &["deflection"],
             ProbeKind::Energy => &["kinetic", "strain", "work", "dissipated"],
+            ProbeKind::Stress(_) => &["max", "at", "shear"],
         }
     }
 }

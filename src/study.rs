@@ -439,6 +439,7 @@ pub fn extrapolate(fine: &SimResult, coarse: &SimResult, ratio: f64, order: f64)
         stats: fine.stats,
         failure: fine.failure.clone(),
         interrupted: fine.interrupted,
+        peak_stress: Vec::new(),
     }
 }
 
@@ -979,6 +980,7 @@ mod tests {
             stats: SimStats::default(),
             failure: None,
             interrupted: false,
+            peak_stress: Vec::new(),
         }
     }
 

@@ -150,25 +150,50 @@ fn steel_rod_run_writes_the_contract_files() {
     let eb = s["energy_balance_error"].as_f64().unwrap();
     assert!((0.0..0.01).contains(&eb), "energy balance error {eb}");
 
-    // shapes.csv: t,link,i,x,y; t = 0 and the last step are included.
+    // shapes.csv: t,link,i,x,y,psi,M,N,Q; t = 0 and the last step are
+    // included.
     let shapes = std::fs::read_to_string(out.join("shapes.csv")).unwrap();
     let mut lines = shapes.lines();
-    assert_eq!(lines.next(), Some("t,link,i,x,y"));
+    assert_eq!(lines.next(), Some("t,link,i,x,y,psi,M,N,Q"));
     let mut times = Vec::new();
+    let mut first = Vec::new();
     for l in lines {
         let c: Vec<&str> = l.split(',').collect();
-        assert_eq!(c.len(), 5);
+        assert_eq!(c.len(), 9);
         assert_eq!(c[1], "rod");
         let t: f64 = c[0].parse().unwrap();
         let _: usize = c[2].parse().unwrap();
-        let _: f64 = c[3].parse().unwrap();
-        let _: f64 = c[4].parse().unwrap();
+        let v: Vec<f64> = c[3..].iter().map(|x| x.parse().unwrap()).collect();
+        if t == 0.0 {
+            first.push(v);
+        }
         if times.last() != Some(&t) {
             times.push(t);
         }
     }
     assert_eq!(times.first(), Some(&0.0));
     assert!((times.last().unwrap() - 0.05).abs() < 1e-12);
+    // At t = 0 the rod rests in equilibrium under the found vertical tip
+    // force P: F ≡ (0, P), so M(s) = P (x_tip − x(s)) exactly (RK4 keeps
+    // M + P x), to Newton's tolerance 1e-10 EI/L (EI/L = 6.25 N·m).
+    let p = s["found_load"].as_f64().unwrap();
+    let x_tip = first.last().unwrap()[0];
+    for v in &first {
+        let hand = p * (x_tip - v[0]);
+        assert!((v[3] - hand).abs() < 1e-9 * 6.25, "M {} vs {hand}", v[3]);
+    }
+    // Peak stress of the run, at the clamp: at least the t = 0 value
+    // P x_tip c/I (c = 1.6 mm, I = 12.7 mm · (3.2 mm)³/12; N(0)/A adds
+    // 2e-9 of it). Released, the higher modes of the loaded shape drift out
+    // of phase and the root stress overshoots (measured 16 % at 0.04 s).
+    let pk = &s["peak_stress"][0];
+    assert_eq!(pk["link"], "rod");
+    let i = 0.0127 * 0.0032f64.powi(3) / 12.0;
+    let at_rest = p * x_tip * 0.0016 / i;
+    let pa = pk["pa"].as_f64().unwrap();
+    assert!(pa >= at_rest * (1.0 - 1e-9), "{pa} vs {at_rest} at t = 0");
+    assert!(pa < 1.5 * at_rest, "{pa} vs {at_rest} at t = 0");
+    assert_eq!(pk["u"], 0.0);
 
     for f in ["probe_tip.svg", "energy.svg", "snapshots.svg"] {
         assert_svg(&out.join(f));

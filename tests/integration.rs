@@ -8,5 +8,6 @@ mod mechanisms;
 mod physics;
 mod readme;
 mod sparse;
+mod stress;
 mod study;
 mod units;

@@ -31,6 +31,12 @@ struct Sec {
     a: f64,
     i: f64,
     kappa: f64,
+    /// Extreme-fibre distance `c` \[m\] (`None`: explicit without `c`).
+    c: Option<f64>,
+    /// `τ_max / (Q/A)` (`None`: explicit without `shear_peak`).
+    shear_peak: Option<f64>,
+    /// The shape call, for diagnostics about the section.
+    at: Span,
 }
 
 /// A link as checked so far.
@@ -42,6 +48,9 @@ pub(crate) struct LinkInfo {
     pub(crate) link: Option<Link>,
     /// `angle = ...` written on the link.
     pub(crate) angle: Option<(f64, Span)>,
+    /// Where the link's section shape is written (its own or the named
+    /// section's declaration).
+    pub(crate) section_at: Option<Span>,
 }
 
 /// A joint as checked so far.
@@ -63,6 +72,19 @@ pub(crate) const KAPPA_RECT: f64 = 5.0 / 6.0;
 /// Shear factor of a solid circle: 9/10 (Timoshenko; Cowper 1966 gives
 /// 6(1+ν)/(7+6ν) ≈ 0.886 at ν = 0.3).
 pub(crate) const KAPPA_CIRCLE: f64 = 0.9;
+
+/// Peak-to-mean shear stress `τ_max/(Q/A)` of a rectangle (Jourawski).
+pub(crate) const SHEAR_PEAK_RECT: f64 = 1.5;
+/// Peak-to-mean shear stress of a solid circle (Jourawski, at the neutral
+/// axis; the elasticity solution at ν = 0.3 gives 1.38).
+pub(crate) const SHEAR_PEAK_CIRCLE: f64 = 4.0 / 3.0;
+
+/// Peak-to-mean shear stress of a tube with `m = inner/outer` (Jourawski
+/// at the neutral axis): `4/3 (1 + m + m²)/(1 + m²)`, from 4/3 (solid) to 2
+/// (thin wall).
+pub(crate) fn shear_peak_tube(m: f64) -> f64 {
+    4.0 / 3.0 * (1.0 + m + m * m) / (1.0 + m * m)
+}
 
 /// Shear factor of a tube with `m = inner/outer`, Cowper (1966) eq. for a
 /// hollow circle at ν = 0.3:
@@ -209,6 +231,7 @@ impl Ck<'_> {
                         name_span: name.span,
                         link: None,
                         angle: None,
+                        section_at: None,
                     });
                 }
                 Item::Joint { name, span, .. } | Item::Ground { name, span, .. } => {
@@ -854,6 +877,8 @@ impl Ck<'_> {
                 ("A", &["area"]),
                 ("I", &["second_moment"]),
                 ("kappa", &["shear_factor"]),
+                ("c", &["fibre_distance"]),
+                ("shear_peak", &[]),
             ],
             _ => {
                 self.s.err(MechError::UnknownName {
@@ -886,6 +911,19 @@ impl Ck<'_> {
             Some(v) => Some(self.s.positive(v, Dim::DIMENSIONLESS, "the shear factor")),
             None => None,
         };
+        // explicit only (other shapes reject the keys): stresses need them
+        let fibre = a.get("c").map(|v| {
+            self.s
+                .positive(v, Dim::LENGTH, "the extreme-fibre distance")
+        });
+        let shear_peak = a.get("shear_peak").map(|v| {
+            self.s
+                .positive(v, Dim::DIMENSIONLESS, "the peak shear ratio")
+        });
+        if matches!(fibre, Some(None)) || matches!(shear_peak, Some(None)) {
+            return None;
+        }
+        let (fibre, shear_peak) = (fibre.flatten(), shear_peak.flatten());
         let sec = match name {
             "rect" => {
                 let w = get(self, "width", Dim::LENGTH, "the width");
@@ -895,6 +933,9 @@ impl Ck<'_> {
                     a: w * t,
                     i: w * t.powi(3) / 12.0,
                     kappa: KAPPA_RECT,
+                    c: Some(0.5 * t),
+                    shear_peak: Some(SHEAR_PEAK_RECT),
+                    at: c.span,
                 }
             }
             "circle" => {
@@ -903,6 +944,9 @@ impl Ck<'_> {
                     a: std::f64::consts::PI * d * d / 4.0,
                     i: std::f64::consts::PI * d.powi(4) / 64.0,
                     kappa: KAPPA_CIRCLE,
+                    c: Some(0.5 * d),
+                    shear_peak: Some(SHEAR_PEAK_CIRCLE),
+                    at: c.span,
                 }
             }
             "tube" => {
@@ -924,6 +968,9 @@ impl Ck<'_> {
                     a: std::f64::consts::PI * (o * o - i * i) / 4.0,
                     i: std::f64::consts::PI * (o.powi(4) - i.powi(4)) / 64.0,
                     kappa: kappa_tube(i / o),
+                    c: Some(0.5 * o),
+                    shear_peak: Some(shear_peak_tube(i / o)),
+                    at: c.span,
                 }
             }
             _ => {
@@ -936,6 +983,9 @@ impl Ck<'_> {
                     a: ar?,
                     i: i?,
                     kappa: 1.0,
+                    c: fibre,
+                    shear_peak,
+                    at: c.span,
                 }
             }
         };
@@ -1073,6 +1123,7 @@ impl Ck<'_> {
             Some(v) => self.s.int(v, 1, "`segments`").map(Some),
         };
         self.links[idx].angle = angle;
+        self.links[idx].section_at = sec.map(|s| s.at);
         let (
             Some(length),
             Some(mat),
@@ -1111,6 +1162,8 @@ impl Ck<'_> {
             },
             nodes,
             segments,
+            fibre_distance: sec.c,
+            shear_peak: sec.shear_peak,
         });
     }
 
@@ -2027,6 +2080,7 @@ impl Ck<'_> {
             "reaction",
             "deflection",
             "energy",
+            "stress",
         ];
         let kind = what.name.name.as_str();
         if !KINDS.contains(&kind) {
@@ -2098,9 +2152,53 @@ impl Ck<'_> {
                     return None;
                 };
                 let l = self.link_id(id, true)?;
+                if kind == "stress" {
+                    self.stress_section(l, p.span)?;
+                    return Some(ProbeKind::Stress(LinkId(l as u32)));
+                }
                 Some(ProbeKind::MidDeflection(LinkId(l as u32)))
             }
         }
+    }
+
+    /// A `stress` probe on link `l` needs the section's fibre distance and
+    /// peak shear ratio; an explicit section may lack them. `None` (with a
+    /// diagnostic) when it does; a link that failed to check passes (its
+    /// own errors are reported).
+    fn stress_section(&mut self, l: usize, probe_at: Span) -> Option<()> {
+        let info = &self.links[l];
+        let Some(link) = &info.link else {
+            return Some(());
+        };
+        let missing = match (link.fibre_distance, link.shear_peak) {
+            (Some(_), Some(_)) => return Some(()),
+            (None, _) => "c",
+            (Some(_), None) => "shear_peak",
+        };
+        let both = link.fibre_distance.is_none() && link.shear_peak.is_none();
+        let at = info.section_at.unwrap_or(probe_at);
+        let help = format!(
+            "probe `stress({0})` needs {1}: add {2} to this section, e.g. \
+             `explicit(A = 1.27e-5 m^2, I = 1.08e-12 m^4, kappa = 0.85, c = 0.5 mm, shear_peak = 1.5)` \
+             (`c`: largest distance from the neutral axis in the plane of bending; \
+             `shear_peak`: τ_max/(Q/A), 3/2 for a rectangle, 4/3 for a circle)",
+            info.name,
+            if both {
+                "the extreme-fibre distance and the peak shear ratio"
+            } else if missing == "c" {
+                "the extreme-fibre distance"
+            } else {
+                "the peak shear ratio"
+            },
+            if both {
+                "`c = …` and `shear_peak = …`".to_string()
+            } else {
+                format!("`{missing} = …`")
+            },
+        );
+        let owner = format!("the section of link `{}`", info.name);
+        self.s.missing(&owner, missing, at, Some(help));
+        None
     }
 }
 
@@ -2117,6 +2215,7 @@ fn probe_example(kind: &str) -> String {
         "angle" => "write e.g. `angle(crank.start)`".into(),
         "end_force" | "end_moment" => format!("write e.g. `{kind}(rod.start)`"),
         "reaction" => "write e.g. `reaction(base)` with a joint name".into(),
+        "stress" => "write e.g. `stress(beam)` with a link name".into(),
         _ => "write e.g. `deflection(coupler)` with a link name".into(),
     }
 }

@@ -802,6 +802,7 @@ mod tests {
         let frame = |t: f64, y: f64| ShapeFrame {
             t,
             links: vec![vec![[0.0, 0.0], [0.5, y / 2.0], [1.0, y]]],
+            resultants: Vec::new(),
         };
         SimResult {
             columns: cols
@@ -835,6 +836,7 @@ mod tests {
                 hint: "try a smaller step".into(),
             }),
             interrupted: false,
+            peak_stress: Vec::new(),
         }
     }
 

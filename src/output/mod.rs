@@ -185,6 +185,8 @@ fn quantity(unit: &str) -> &'static str {
         "N" => "force",
         "N*m" => "moment",
         "J" => "energy",
+        "Pa" => "stress",
+        "-" => "dimensionless",
         _ => "value",
     }
 }
@@ -313,6 +315,7 @@ pub(crate) mod tests {
                 links: vec![(0..5)
                     .map(|j| [j as f64 * 0.25, j as f64 * 0.1 * (1.0 - i as f64 / 4.0)])
                     .collect()],
+                resultants: Vec::new(),
             })
             .collect();
         SimResult {
@@ -329,6 +332,7 @@ pub(crate) mod tests {
             },
             failure: None,
             interrupted: false,
+            peak_stress: Vec::new(),
         }
     }
 
@@ -357,6 +361,8 @@ pub(crate) mod tests {
                 },
                 nodes: None,
                 segments: None,
+                fibre_distance: None,
+                shear_peak: None,
             }],
             joints: vec![],
             loads: vec![],

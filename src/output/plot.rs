@@ -1232,6 +1232,7 @@ mod tests {
                         link.clone(),
                         link.iter().map(|p| [p[0] + 1.0, p[1]]).collect(),
                     ],
+                    resultants: Vec::new(),
                 }
             })
             .collect()

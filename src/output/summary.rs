@@ -186,6 +186,11 @@ pub struct Summary {
     pub columns: Vec<ColumnSummary>,
     /// Load component found by the initial target search.
     pub found_load: Option<f64>,
+    /// Per link with a known fibre distance, its largest outer-fibre normal
+    /// stress `|N|/A + |M| c/I` over the recorded times: `{link, pa, t, u}`
+    /// (Pa, s, position `u ∈ [0, 1]` along the link). Compare `pa` with the
+    /// material's limit.
+    pub peak_stress: Vec<crate::sim::PeakStress>,
     /// Set when the solver failed.
     pub failure: Option<FailureSummary>,
     /// Files written next to this summary.
@@ -237,6 +242,7 @@ impl Summary {
             energy_balance_gain: energy_balance_gain(res),
             columns,
             found_load: res.found_load,
+            peak_stress: res.peak_stress.clone(),
             failure: res.failure.as_ref().map(|f| FailureSummary {
                 t: f.t,
                 step: f.step,
@@ -291,8 +297,35 @@ mod tests {
         assert_eq!(v["columns"][1]["unit"], "m");
         assert_eq!(v["cmech_version"], env!("CARGO_PKG_VERSION"));
         assert!(v["failure"].is_null());
+        assert_eq!(v["peak_stress"], serde_json::json!([]));
         let e = v["energy_balance_error"].as_f64().unwrap();
         assert!(e > 0.0 && e < 1.0);
+    }
+
+    #[test]
+    fn peak_stress_per_link() {
+        let mut res = synthetic();
+        res.peak_stress = vec![crate::sim::PeakStress {
+            link: "rod".into(),
+            pa: 2.5e8,
+            t: 0.03,
+            u: 0.0,
+        }];
+        let s = Summary::new(
+            &res,
+            &mechanism(),
+            "rod.mech",
+            Overrides::default(),
+            0.1,
+            None,
+        );
+        let mut buf = Vec::new();
+        write_json(&mut buf, &s).unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&buf).unwrap();
+        assert_eq!(
+            v["peak_stress"],
+            serde_json::json!([{"link": "rod", "pa": 2.5e8, "t": 0.03, "u": 0.0}])
+        );
     }
 
     #[test]

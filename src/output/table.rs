@@ -1,5 +1,5 @@
 //! CSV tables: `timeseries.csv` (`t,<columns…>`) and `shapes.csv`
-//! (`t,link,i,x,y`). Numbers are SI, written in Rust's shortest round-trip
+//! (`t,link,i,x,y,psi,M,N,Q`). Numbers are SI, written in Rust's shortest round-trip
 //! form (`{:?}`: `0.1`, `1.0`, `1e-12`), so reading them back gives the same
 //! `f64`.
 
@@ -42,19 +42,38 @@ pub fn write_timeseries(w: &mut impl Write, res: &SimResult) -> io::Result<()> {
     Ok(())
 }
 
-/// Write the recorded shapes: header `t,link,i,x,y`; `link` is the link's
-/// name (`link_names[k]` for the k-th link of a frame, else its index), `i`
-/// the point index from the link's start (0) to its end.
+/// Header of `shapes.csv`.
+pub const SHAPES_HEADER: &str = "t,link,i,x,y,psi,M,N,Q";
+
+/// Write the recorded shapes: header [`SHAPES_HEADER`]; `link` is the
+/// link's name (`link_names[k]` for the k-th link of a frame, else its
+/// index), `i` the node index from the link's start (0) to its end, `x, y`
+/// the centre line \[m\], then the internal resultants of
+/// [`crate::sim::ShapeFrame::resultants`]: section angle `psi` \[rad\],
+/// bending moment `M` \[N·m\] (what the part beyond the node exerts on the
+/// part before it, counter-clockwise positive), axial force `N` \[N\]
+/// (positive in tension) and shear force `Q` \[N\] (along the left normal
+/// of the tangent). Resultants a frame lacks are left empty.
 pub fn write_shapes(w: &mut impl Write, res: &SimResult, link_names: &[String]) -> io::Result<()> {
-    writeln!(w, "t,link,i,x,y")?;
+    writeln!(w, "{SHAPES_HEADER}")?;
     for frame in &res.shapes {
         let t = num(frame.t);
         for (k, pts) in frame.links.iter().enumerate() {
             let name = link_names
                 .get(k)
                 .map_or_else(|| k.to_string(), |n| field(n));
+            let forces = frame.resultants.get(k);
             for (i, p) in pts.iter().enumerate() {
-                writeln!(w, "{t},{name},{i},{},{}", num(p[0]), num(p[1]))?;
+                write!(w, "{t},{name},{i},{},{}", num(p[0]), num(p[1]))?;
+                match forces.and_then(|f| f.get(i)) {
+                    Some(r) => {
+                        for x in r {
+                            write!(w, ",{}", num(*x))?;
+                        }
+                        writeln!(w)?;
+                    }
+                    None => writeln!(w, ",,,,")?,
+                }
             }
         }
     }
@@ -106,12 +125,30 @@ mod tests {
         write_shapes(&mut buf, &res, &["rod".to_string()]).unwrap();
         let text = String::from_utf8(buf).unwrap();
         let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines[0], "t,link,i,x,y");
+        assert_eq!(lines[0], "t,link,i,x,y,psi,M,N,Q");
         let points: usize = res.shapes.iter().map(|f| f.links[0].len()).sum();
         assert_eq!(lines.len(), 1 + points);
-        assert_eq!(lines[1], "0.0,rod,0,0.0,0.0");
+        // the synthetic frames carry no resultants: those cells stay empty
+        assert_eq!(lines[1], "0.0,rod,0,0.0,0.0,,,,");
         let cells: Vec<&str> = lines[2].split(',').collect();
         assert_eq!(cells[1], "rod");
         assert_eq!(cells[2], "1");
+    }
+
+    #[test]
+    fn shapes_rows_carry_the_resultants() {
+        let mut res = synthetic();
+        for f in &mut res.shapes {
+            f.resultants = vec![(0..f.links[0].len())
+                .map(|i| [0.1 * i as f64, -2.5, 1e-12, 3.0])
+                .collect()];
+        }
+        let mut buf = Vec::new();
+        write_shapes(&mut buf, &res, &["rod".to_string()]).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[1], "0.0,rod,0,0.0,0.0,0.0,-2.5,1e-12,3.0");
+        assert!(lines[2].ends_with(",0.1,-2.5,1e-12,3.0"), "{}", lines[2]);
+        assert!(lines.iter().all(|l| l.split(',').count() == 9));
     }
 }

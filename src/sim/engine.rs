@@ -1092,6 +1092,7 @@ impl<'m> Engine<'m> {
                 self.energy.work,
                 self.energy.dissipated,
             ]),
+            ProbeKind::Stress(l) => self.stress_probe(l.index(), out),
         }
     }
 
@@ -1113,13 +1114,15 @@ impl<'m> Engine<'m> {
         r
     }
 
-    /// Centre lines at the nodes.
+    /// Centre lines at the nodes, with the internal resultants
+    /// `[ψ, M, N, Q]` there (see [`ShapeFrame::resultants`]).
     pub fn shape(&self) -> ShapeFrame {
+        let nodes = |lp: usize| 0..=self.lay.links[lp].intervals();
         ShapeFrame {
             t: self.t,
             links: (0..self.lay.links.len())
                 .map(|lp| {
-                    (0..=self.lay.links[lp].intervals())
+                    nodes(lp)
                         .map(|i| {
                             let q = self.ws.node(&self.lay, lp, i).q;
                             [q[X], q[Y]]
@@ -1127,6 +1130,64 @@ impl<'m> Engine<'m> {
                         .collect()
                 })
                 .collect(),
+            resultants: (0..self.lay.links.len())
+                .map(|lp| {
+                    let sec = &self.lay.links[lp].section;
+                    nodes(lp)
+                        .map(|i| resultants(sec, &self.ws.node(&self.lay, lp, i).q))
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
+    /// The largest stresses along link `lp` now (see
+    /// [`ProbeKind::Stress`]): sought at the grid nodes and at the cubic
+    /// Hermite midpoint of every interval (the same interpolant the history
+    /// and [`Engine::probe`] use), so at a resolution of `Δu/2`. `None` when
+    /// the link has no fibre distance or does not exist.
+    pub fn link_stress(&self, lp: usize) -> Option<LinkStress> {
+        let l = self.m.links.get(lp)?;
+        let plan = self.lay.links.get(lp)?;
+        let c = l.fibre_distance?;
+        let (a, i2) = (l.area, l.second_moment);
+        let tau = l.shear_peak.unwrap_or(f64::NAN);
+        let n = plan.intervals();
+        let du = plan.du();
+        let mut best = LinkStress {
+            max: f64::NEG_INFINITY,
+            at: 0.0,
+            shear: 0.0,
+        };
+        let mut visit = |q: &State, u: f64| {
+            let [_, m, nn, qq] = resultants(&plan.section, q);
+            let sigma = nn.abs() / a + m.abs() * c / i2;
+            if sigma > best.max {
+                best.max = sigma;
+                best.at = u;
+            }
+            best.shear = best.shear.max(tau * qq.abs() / a);
+        };
+        for j in 0..=n {
+            let nd = self.ws.node(&self.lay, lp, j);
+            visit(&nd.q, j as f64 * du);
+            if j < n {
+                let q = beam::hermite(nd, self.ws.node(&self.lay, lp, j + 1), du, 0.5);
+                visit(&q, (j as f64 + 0.5) * du);
+            }
+        }
+        if tau.is_nan() {
+            best.shear = f64::NAN;
+        }
+        Some(best)
+    }
+
+    /// Components `max, at, shear` of a stress probe on link `lp` (NaN if
+    /// the link has no fibre distance: the checker rejects that).
+    fn stress_probe(&self, lp: usize, out: &mut Vec<f64>) {
+        match self.link_stress(lp) {
+            Some(s) => out.extend([s.max, s.at, s.shear]),
+            None => out.extend([f64::NAN; 3]),
         }
     }
 
@@ -1158,6 +1219,7 @@ pub fn columns(m: &Mechanism) -> Vec<Column> {
             ProbeKind::JointReaction(_) => &["N", "N", "N*m"],
             ProbeKind::MidDeflection(_) => &["m"],
             ProbeKind::Energy => &["J", "J", "J", "J"],
+            ProbeKind::Stress(_) => &["Pa", "-", "Pa"],
         };
         for (comp, unit) in p.kind.components().iter().zip(units) {
             c.push(Column {
@@ -1179,4 +1241,28 @@ pub fn columns(m: &Mechanism) -> Vec<Column> {
 /// columns exactly: it adds none.
 fn is_energy_dup(p: &crate::model::Probe) -> bool {
     p.kind == ProbeKind::Energy && p.name == "energy"
+}
+
+/// The largest stresses along a link at one time (see
+/// [`ProbeKind::Stress`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkStress {
+    /// Outer-fibre normal stress `|N|/A + |M| c/I` \[Pa\], maximised over `u`.
+    pub max: f64,
+    /// Where the maximum is, `u ∈ [0, 1]` (the smallest `u` on ties).
+    pub at: f64,
+    /// Largest `shear_peak · |Q|/A` \[Pa\] (NaN without a shear factor).
+    pub shear: f64,
+}
+
+/// Internal resultants `[ψ, M, N, Q]` (rad, N·m, N, N) at state `q`:
+/// `N = h cos θ + v sin θ`, `Q = v cos θ − h sin θ` with the tangent angle
+/// `θ = ψ + γ` of the link's shear relation (`θ = ψ` for shear-rigid and
+/// rigid links, and wherever that relation cannot be evaluated).
+pub fn resultants(sec: &beam::Section, q: &State) -> [f64; 4] {
+    let (s, c) = match sec.strain(q[PSI], q[H], q[V]) {
+        Ok(st) => (st.sin_t, st.cos_t),
+        Err(_) => q[PSI].sin_cos(),
+    };
+    [q[PSI], q[MOM], q[H] * c + q[V] * s, q[V] * c - q[H] * s]
 }

@@ -21,7 +21,7 @@ pub mod testing;
 pub struct Column {
     /// `<probe>.<component>` or `energy.<kind>`.
     pub name: String,
-    /// SI unit symbol: `m`, `rad`, `N`, `N*m`, `J`.
+    /// SI unit symbol: `m`, `rad`, `N`, `N*m`, `J`, `Pa`, `-`.
     pub unit: &'static str,
 }
 
@@ -33,6 +33,29 @@ pub struct ShapeFrame {
     /// Per link (in [`crate::model::Mechanism::links`] order), points `(x, y)` \[m\] from
     /// start to end.
     pub links: Vec<Vec<[f64; 2]>>,
+    /// Per link, at the same points, the internal resultants
+    /// `[ψ, M, N, Q]` (rad, N·m, N, N), in the conventions of
+    /// `docs/physics.md`: `F = (h, v)` and `M` are what the part beyond the
+    /// point exerts on the part before it (M counter-clockwise positive);
+    /// `N = F·t` along the tangent `t = (cos θ, sin θ)`, `θ = ψ + γ`
+    /// (positive in tension), `Q = F·n` along the left normal
+    /// `n = (−sin θ, cos θ)`. May be empty (frames built without them).
+    pub resultants: Vec<Vec<[f64; 4]>>,
+}
+
+/// The largest outer-fibre normal stress `|N|/A + |M| c/I` of one link over
+/// a run (see [`crate::model::ProbeKind::Stress`] for where along the link
+/// it is sought).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PeakStress {
+    /// Link name.
+    pub link: String,
+    /// The stress \[Pa\].
+    pub pa: f64,
+    /// When \[s\] (the first recorded time on ties).
+    pub t: f64,
+    /// Where, `u ∈ [0, 1]` \[-\].
+    pub u: f64,
 }
 
 /// Counters of the work done.
@@ -92,6 +115,9 @@ pub struct SimResult {
     pub failure: Option<SimFailure>,
     /// Set when an observer asked to stop (e.g. Ctrl-C).
     pub interrupted: bool,
+    /// Per link with a known fibre distance (model order), its largest
+    /// normal stress over the recorded times.
+    pub peak_stress: Vec<PeakStress>,
 }
 
 /// Run-time options that are not part of the model.
@@ -180,7 +206,9 @@ pub fn run(
         stats: SimStats::default(),
         failure: None,
         interrupted: false,
+        peak_stress: Vec::new(),
     };
+    let mut peaks = PeakTracker::new(mech);
     if let Err((f, worst)) = eng.initialize() {
         res.stats = eng.stats;
         let (worst_residual, origin) = match f.report.termination {
@@ -219,6 +247,7 @@ pub fn run(
     res.found_load = eng.found_load;
     res.times.push(0.0);
     res.rows.push(eng.row());
+    peaks.record(&eng);
     if opts.shapes_every.is_some() {
         res.shapes.push(eng.shape());
     }
@@ -228,6 +257,7 @@ pub fn run(
             Ok(_) => {
                 res.times.push(eng.t);
                 res.rows.push(eng.row());
+                peaks.record(&eng);
                 if let Some(k) = opts.shapes_every {
                     if k > 0 && (step % k == 0 || step == total) {
                         res.shapes.push(eng.shape());
@@ -272,7 +302,57 @@ pub fn run(
         }
     }
     res.stats = eng.stats;
+    res.peak_stress = peaks.finish();
     Ok(res)
+}
+
+/// Running maximum of each link's normal stress over the recorded times.
+struct PeakTracker {
+    /// Per link with a fibre distance: its index and the peak so far
+    /// (`pa = −∞` before the first record).
+    links: Vec<(usize, PeakStress)>,
+}
+
+impl PeakTracker {
+    fn new(mech: &crate::model::Mechanism) -> Self {
+        PeakTracker {
+            links: mech
+                .links
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| l.fibre_distance.is_some())
+                .map(|(i, l)| {
+                    let none = PeakStress {
+                        link: l.name.clone(),
+                        pa: f64::NEG_INFINITY,
+                        t: 0.0,
+                        u: 0.0,
+                    };
+                    (i, none)
+                })
+                .collect(),
+        }
+    }
+
+    fn record(&mut self, eng: &engine::Engine<'_>) {
+        for (lp, best) in &mut self.links {
+            if let Some(s) = eng.link_stress(*lp) {
+                if s.max.is_finite() && s.max > best.pa {
+                    best.pa = s.max;
+                    best.t = eng.t;
+                    best.u = s.at;
+                }
+            }
+        }
+    }
+
+    fn finish(self) -> Vec<PeakStress> {
+        self.links
+            .into_iter()
+            .map(|(_, p)| p)
+            .filter(|p| p.pa.is_finite())
+            .collect()
+    }
 }
 
 /// The link named in an evaluation error (``link `name`: …``).

@@ -9,7 +9,8 @@ use crate::model::{
 };
 
 /// A link with a rectangular `width × thickness` section of an isotropic
-/// material (`κ = 5/6`), placed from `start` at `angle`.
+/// material (`κ = 5/6`, bending in the thickness: `c = thickness/2`, peak
+/// shear `3/2 · Q/A`), placed from `start` at `angle`.
 #[allow(clippy::too_many_arguments)]
 pub fn rect_link(
     name: &str,
@@ -37,10 +38,13 @@ pub fn rect_link(
         placement: Placement { start, angle },
         nodes: None,
         segments: None,
+        fibre_distance: Some(0.5 * thickness),
+        shear_peak: Some(1.5),
     }
 }
 
-/// A link with a given area and second moment (paper tables).
+/// A link with a given area and second moment (paper tables); no
+/// fibre distance, so no stresses.
 #[allow(clippy::too_many_arguments)]
 pub fn table_link(
     name: &str,
@@ -67,6 +71,8 @@ pub fn table_link(
         placement: Placement { start, angle },
         nodes: None,
         segments: None,
+        fibre_distance: None,
+        shear_peak: None,
     }
 }
 

@@ -1,0 +1,367 @@
+//! Stresses and internal resultants against exact static solutions: the
+//! `stress` probe, `shapes.csv`'s `psi,M,N,Q` columns, the per-link peak of
+//! the run summary, and the front end's fibre distances.
+// Exact equalities where they are the point: `at` on a grid node, a zero
+// load, the peak being one recorded value.
+#![allow(clippy::float_cmp)]
+
+use cmech::check::NoLibraries;
+use cmech::model::{
+    End, Initial, JointId, Link, LinkId, Load, Mechanism, Probe, ProbeKind, Profile, Theory,
+};
+use cmech::sim::testing::*;
+use cmech::sim::{run, RunOptions, SimResult};
+use cmech::SourceFile;
+
+/// L = 1 m cantilever clamped at the origin, rectangle 20 mm × `thickness`
+/// (c = thickness/2), steel, with a `s = stress(bar)` probe.
+fn bar(theory: Theory, extensible: bool, thickness: f64, nodes: u32) -> Mechanism {
+    let mut l = rect_link(
+        "bar",
+        1.0,
+        200e9,
+        80e9,
+        7850.0,
+        0.02,
+        thickness,
+        fidelity(theory, extensible, false),
+        [0.0, 0.0],
+        0.0,
+    );
+    l.nodes = Some(nodes);
+    let mut m = cantilever(l);
+    m.probes.push(Probe {
+        name: "s".into(),
+        kind: ProbeKind::Stress(LinkId(0)),
+    });
+    m
+}
+
+/// The static state under `loads` (duration 0: the t = 0 row only), with
+/// shapes recorded, on the requested grid.
+fn statics(mut m: Mechanism, loads: Vec<Load>) -> SimResult {
+    m.initial = Initial::Static { loads, find: None };
+    // no time step is taken; a long one keeps the grid as requested (the
+    // solver raises the node count to 4λ of the step)
+    m.sim.step = 1.0;
+    let r = run(
+        &m,
+        &RunOptions {
+            shapes_every: Some(1),
+        },
+        &mut (),
+    )
+    .expect("setup");
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    assert_eq!(r.rows.len(), 1);
+    r
+}
+
+fn value(r: &SimResult, name: &str) -> f64 {
+    let k = r
+        .columns
+        .iter()
+        .position(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    r.rows[0][k]
+}
+
+fn section(l: &Link) -> (f64, f64, f64) {
+    (l.area, l.second_moment, l.fibre_distance.unwrap())
+}
+
+#[test]
+fn stress_columns_and_units() {
+    let r = statics(bar(Theory::EulerBernoulli, false, 0.005, 8), Vec::new());
+    let cols: Vec<(&str, &str)> = r
+        .columns
+        .iter()
+        .map(|c| (c.name.as_str(), c.unit))
+        .collect();
+    assert!(cols.contains(&("s.max", "Pa")));
+    assert!(cols.contains(&("s.at", "-")));
+    assert!(cols.contains(&("s.shear", "Pa")));
+    // unloaded: no stress anywhere
+    assert_eq!(value(&r, "s.max"), 0.0);
+    assert_eq!(value(&r, "s.shear"), 0.0);
+}
+
+#[test]
+fn tip_force_root_stress_is_plc_over_i() {
+    // Linear theory: M(s) = P(L − s), σ_max = PLc/I at the clamp (u = 0),
+    // τ_max = 3/2 P/A. PL²/EI = 1e-4: the geometric nonlinearity shortens
+    // the lever arm x_tip by ~(PL²/EI)² ≈ 1e-8 relative, so 1e-6 is safe.
+    // Exact for the nonlinear statics (no distributed load): F ≡ (0, P)
+    // and M' = −P x' along the link, which RK4 keeps exactly (a linear
+    // invariant of the same stages), so M(0) = P x_tip to roundoff.
+    for theory in [Theory::EulerBernoulli, Theory::Timoshenko] {
+        let m = bar(theory, false, 0.005, 40);
+        let (a, i, c) = section(&m.links[0]);
+        let p = 1e-4 * m.links[0].ei();
+        let r = statics(m, vec![force("P", end(0, End::End), 0.0, p)]);
+        let (max, at, shear) = (value(&r, "s.max"), value(&r, "s.at"), value(&r, "s.shear"));
+        let linear = p * 1.0 * c / i;
+        assert!(
+            (max / linear - 1.0).abs() < 1e-6,
+            "{theory:?}: {max} vs {linear}"
+        );
+        assert_eq!(at, 0.0, "{theory:?}: peak at the clamp");
+        let x_tip = value(&r, "tip.x");
+        // Timoshenko: θ(0) = γ(0) ≈ P/κGA, so N(0)/A = P sin γ/A ≈ 2e-10 σ
+        let exact = p * x_tip * c / i;
+        assert!(
+            (max / exact - 1.0).abs() < 1e-9,
+            "{theory:?}: {max} vs {exact}"
+        );
+        // |Q| = P |cos θ| ≤ P, equal at the clamp (θ = γ(0) ≈ 3e-9 rad)
+        let tau = 1.5 * p / a;
+        assert!(
+            (shear / tau - 1.0).abs() < 1e-12,
+            "{theory:?}: {shear} vs {tau}"
+        );
+    }
+}
+
+#[test]
+fn large_deflection_root_stress_is_p_x_tip_c_over_i() {
+    // The elastica at PL²/EI = 2 (tip rotation ≈ 0.9 rad): the lever arm
+    // x_tip is 18 % shorter than L, so linear theory would be 22 % high;
+    // σ_max = P x_tip c/I exactly (EB, inextensible: N(0) = P sin 0 = 0).
+    let m = bar(Theory::EulerBernoulli, false, 0.005, 120);
+    let (_, i, c) = section(&m.links[0]);
+    let p = 2.0 * m.links[0].ei();
+    let r = statics(m, vec![force("P", end(0, End::End), 0.0, p)]);
+    let (x_tip, _, _) = elastica(2.0);
+    assert!((value(&r, "tip.x") - x_tip).abs() < 1e-6);
+    // to Newton's tolerance: the free-end condition M(1) = 0 holds to
+    // 1e-10 EI/L, i.e. 6e-11 of M(0) ≈ 1.6 EI/L
+    let exact = p * value(&r, "tip.x") * c / i;
+    let max = value(&r, "s.max");
+    assert!((max / exact - 1.0).abs() < 1e-9, "{max} vs {exact}");
+    assert!((max / (p * x_tip * c / i) - 1.0).abs() < 1e-6);
+    assert_eq!(value(&r, "s.at"), 0.0);
+}
+
+#[test]
+fn tip_moment_stress_is_uniform() {
+    // Pure bending (the circular arc, exact at any rotation): F ≡ 0 and
+    // M ≡ M₀, so σ = |M₀| c/I at every point and no shear. κL = −0.5 rad
+    // (negative, clockwise: |M| is what counts).
+    for theory in [Theory::EulerBernoulli, Theory::Timoshenko] {
+        let m = bar(theory, false, 0.005, 40);
+        let (_, i, c) = section(&m.links[0]);
+        let m0 = -0.5 * m.links[0].ei();
+        let torque = Load::Torque {
+            name: "M".into(),
+            joint: JointId(0),
+            on: end(0, End::End),
+            reaction: None,
+            value: Profile::Constant(m0),
+        };
+        let r = statics(m, vec![torque]);
+        let sigma = m0.abs() * c / i;
+        let max = value(&r, "s.max");
+        assert!(
+            (max / sigma - 1.0).abs() < 1e-9,
+            "{theory:?}: {max} vs {sigma}"
+        );
+        assert!(value(&r, "s.shear") < 1e-9 * sigma, "{theory:?}");
+        // every node carries M₀, no axial or shear force
+        let res = &r.shapes[0].resultants[0];
+        assert_eq!(res.len(), 41);
+        for (k, [_, mm, n, q]) in res.iter().enumerate() {
+            assert!((mm / m0 - 1.0).abs() < 1e-9, "{theory:?} node {k}: M {mm}");
+            assert!(n.abs() < 1e-9 * m0.abs() && q.abs() < 1e-9 * m0.abs());
+        }
+        // ψ grows linearly to κL at the tip (the arc)
+        let psi_tip = res[40][0];
+        assert!((psi_tip + 0.5).abs() < 1e-9, "{theory:?}: ψ(1) {psi_tip}");
+    }
+}
+
+#[test]
+fn axial_bar_stress_is_p_over_a() {
+    // Tension P = 1e-3 EA along the axis: N ≡ P, M ≡ 0, σ = P/A everywhere.
+    for theory in [Theory::EulerBernoulli, Theory::Timoshenko] {
+        let m = bar(theory, true, 0.01, 10);
+        let (a, _, _) = section(&m.links[0]);
+        let p = 1e-3 * m.links[0].ea();
+        let r = statics(m, vec![force("P", end(0, End::End), p, 0.0)]);
+        let max = value(&r, "s.max");
+        assert!((max / (p / a) - 1.0).abs() < 1e-12, "{theory:?}: {max}");
+        assert!(value(&r, "s.shear").abs() < 1e-12 * p / a);
+        for [psi, mm, n, q] in &r.shapes[0].resultants[0] {
+            assert!((n / p - 1.0).abs() < 1e-12);
+            assert!(psi.abs() < 1e-15 && mm.abs() < 1e-12 && q.abs() < 1e-12 * p);
+        }
+    }
+}
+
+#[test]
+fn shapes_csv_header_and_root_moment() {
+    // shapes.csv of the tip-loaded cantilever at t = 0: the clamp row
+    // (i = 0) has M = P·L (linear theory, PL²/EI = 1e-4: 1e-6), N ≈ 0 and
+    // Q = P; the tip row has M = 0.
+    let m = bar(Theory::EulerBernoulli, false, 0.005, 20);
+    let r_ei = m.links[0].ei();
+    let p = 1e-4 * r_ei;
+    let r = statics(m, vec![force("P", end(0, End::End), 0.0, p)]);
+    let mut buf = Vec::new();
+    cmech::output::table::write_shapes(&mut buf, &r, &["bar".to_string()]).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t,link,i,x,y,psi,M,N,Q");
+    assert_eq!(lines.len(), 1 + 21);
+    let cells = |l: &str| -> Vec<f64> {
+        l.split(',')
+            .enumerate()
+            .filter(|(k, _)| *k != 1)
+            .map(|(_, v)| v.parse().unwrap())
+            .collect()
+    };
+    let root = cells(lines[1]);
+    // t, i, x, y, psi, M, N, Q
+    assert_eq!(&root[..4], &[0.0, 0.0, 0.0, 0.0]);
+    assert!(
+        (root[5] / p - 1.0).abs() < 1e-6,
+        "M(0) = {} vs PL = {p}",
+        root[5]
+    );
+    assert!(root[6].abs() < 1e-12 * p, "N(0) = {}", root[6]);
+    assert!((root[7] / p - 1.0).abs() < 1e-12, "Q(0) = {}", root[7]);
+    let tip = cells(lines[21]);
+    assert_eq!(tip[1], 20.0);
+    // the free-end condition, to Newton's tolerance 1e-10 EI/L
+    let ei = r_ei;
+    assert!(tip[5].abs() < 1e-10 * ei, "M(1) = {}", tip[5]);
+    // half-way: M = P L/2
+    let mid = cells(lines[11]);
+    assert!((mid[5] / (0.5 * p) - 1.0).abs() < 1e-6, "M(½) = {}", mid[5]);
+}
+
+#[test]
+fn peak_stress_is_the_largest_probe_value_over_the_run() {
+    // A tip force switched on at t = 0 on the straight cantilever: the root
+    // stress overshoots its static value (dynamic amplification). The
+    // run's peak must be the largest `s.max` of any recorded row, at that
+    // row's time and `u`.
+    let mut m = bar(Theory::EulerBernoulli, false, 0.005, 20);
+    let p = 1e-3 * m.links[0].ei();
+    m.loads.push(force("P", end(0, End::End), 0.0, p));
+    // first period 0.245 s (1.875² √(EI/ρAL⁴)/2π = 4.08 Hz): the root
+    // stress peaks near half of it
+    m.sim.duration = 0.2;
+    m.sim.step = 5e-3;
+    let r = run(&m, &RunOptions::default(), &mut ()).expect("setup");
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let k = |n: &str| r.columns.iter().position(|c| c.name == n).unwrap();
+    let (kmax, kat) = (k("s.max"), k("s.at"));
+    let (best, row) = r
+        .rows
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1[kmax].total_cmp(&b.1[kmax]))
+        .map(|(i, row)| (i, row.clone()))
+        .unwrap();
+    assert_eq!(r.peak_stress.len(), 1);
+    let pk = &r.peak_stress[0];
+    assert_eq!(pk.link, "bar");
+    assert_eq!(pk.pa, row[kmax]);
+    assert_eq!(pk.t, r.times[best]);
+    assert_eq!(pk.u, row[kat]);
+    // At the clamp, near half the first period (T₁/2 = 0.1225 s), about
+    // twice the static root stress P L c/I: a suddenly applied load doubles
+    // each mode's static share; the higher modes' shares add to the first's
+    // at the root (measured 2.34 at t = 0.125 s).
+    let (_, i, c) = section(&m.links[0]);
+    let st = p * c / i;
+    assert_eq!(pk.u, 0.0);
+    assert!((pk.t - 0.1225).abs() <= 2.0 * m.sim.step, "t = {}", pk.t);
+    assert!(
+        pk.pa > 1.8 * st && pk.pa < 3.0 * st,
+        "{} vs static {st}",
+        pk.pa
+    );
+}
+
+fn check(text: &str) -> Result<cmech::check::Checked, cmech::diag::Diagnostics> {
+    cmech::check(&SourceFile::new("s.mech", text), &NoLibraries)
+}
+
+const HEAD: &str = "mechanism s
+material steel { E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }
+ground base = clamp at (0 m, 0 m) angle 0 deg holds beam.start
+simulate { duration = 1 s; step = 1 ms }
+probe s = stress(beam)
+";
+
+#[test]
+fn sections_give_fibre_distance_and_shear_peak() {
+    for (sec, c, tau) in [
+        // bending in the thickness: c = t/2, τ_max = 3/2 Q/A
+        ("rect(width = 10 mm, thickness = 2 mm)", 1e-3, 1.5),
+        // c = d/2, τ_max = 4/3 Q/A (Jourawski)
+        ("circle(d = 10 mm)", 5e-3, 4.0 / 3.0),
+        // c = D/2, τ_max = 4/3 (1 + m + m²)/(1 + m²) Q/A; m = 1/2: 28/15
+        ("tube(outer = 20 mm, inner = 10 mm)", 10e-3, 28.0 / 15.0),
+        (
+            "explicit(A = 2e-5 m^2, I = 6.7e-12 m^4, kappa = 0.85, c = 1 mm, shear_peak = 1.5)",
+            1e-3,
+            1.5,
+        ),
+    ] {
+        let text =
+            format!("{HEAD}link beam {{ length = 1 m; material = steel; section = {sec} }}\n");
+        let c_ok = check(&text).unwrap_or_else(|d| panic!("{sec}: {d:?}"));
+        let l = &c_ok.model.links[0];
+        assert!((l.fibre_distance.unwrap() / c - 1.0).abs() < 1e-15, "{sec}");
+        assert!((l.shear_peak.unwrap() / tau - 1.0).abs() < 1e-15, "{sec}");
+        assert_eq!(c_ok.model.probes[0].kind, ProbeKind::Stress(LinkId(0)));
+    }
+}
+
+#[test]
+fn stress_on_an_explicit_section_without_fibre_distance_is_an_error() {
+    let missing = |sec: &str| -> String {
+        let text =
+            format!("{HEAD}link beam {{ length = 1 m; material = steel; section = {sec} }}\n");
+        let d = check(&text).expect_err("an error");
+        assert_eq!(d.items.len(), 1, "{d:?}");
+        match &d.items[0] {
+            cmech::diag::MechError::MissingProperty {
+                owner,
+                property,
+                help,
+                ..
+            } => {
+                assert_eq!(owner, "the section of link `beam`");
+                assert!(help.as_ref().unwrap().contains("stress(beam)"));
+                property.clone()
+            }
+            e => panic!("{e:?}"),
+        }
+    };
+    assert_eq!(
+        missing("explicit(A = 2e-5 m^2, I = 6.7e-12 m^4, kappa = 0.85)"),
+        "c"
+    );
+    assert_eq!(
+        missing("explicit(A = 2e-5 m^2, I = 6.7e-12 m^4, kappa = 0.85, c = 1 mm)"),
+        "shear_peak"
+    );
+    // without a stress probe the explicit section needs neither
+    let text = format!(
+        "{}link beam {{ length = 1 m; material = steel; section = explicit(A = 2e-5 m^2, I = 6.7e-12 m^4, kappa = 0.85) }}\n",
+        HEAD.replace("probe s = stress(beam)\n", "")
+    );
+    let ok = check(&text).unwrap_or_else(|d| panic!("{d:?}"));
+    assert_eq!(ok.model.links[0].fibre_distance, None);
+    // a misspelled kind gets "did you mean `stress`"
+    let text = format!(
+        "{}link beam {{ length = 1 m; material = steel; section = rect(width = 10 mm, thickness = 1 mm) }}\n",
+        HEAD.replace("stress(beam)", "stres(beam)")
+    );
+    let d = check(&text).expect_err("an error");
+    let help = format!("{:?}", d.items[0]);
+    assert!(help.contains("stress"), "{help}");
+}
