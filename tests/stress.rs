@@ -365,3 +365,67 @@ fn stress_on_an_explicit_section_without_fibre_distance_is_an_error() {
     let help = format!("{:?}", d.items[0]);
     assert!(help.contains("stress"), "{help}");
 }
+
+#[test]
+fn parallel_flexure_blade_stress_matches_guided_beam_theory() {
+    // The shipped stage under a small static side force F = 20 mN (δ/L ≈
+    // 2e-3): each guided blade carries F/2 of shear and end moments F L/4
+    // (linear theory), and the overturning moment F L/2 left over by the
+    // blade ends is an axial couple ±N over the blade spacing d = 50 mm,
+    // N = F L/(2d) = F. So σ_max = F L c/(4I) + F/A at a blade end. The
+    // axial forces change the blades' bending (P-δ), one up and one down:
+    // the 2e-3 tolerance covers it (measured ±7.2e-4).
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/mechanisms/parallel_flexure.mech"
+    ))
+    .unwrap();
+    let mut m = cmech::check(
+        &SourceFile::new("parallel_flexure.mech", text),
+        &NoLibraries,
+    )
+    .unwrap_or_else(|d| panic!("{d:?}"))
+    .model;
+    let f = 0.02;
+    let Load::Force { name, on, .. } = m.loads[0].clone() else {
+        panic!("the push is a force")
+    };
+    m.loads.clear();
+    m.initial = Initial::Static {
+        loads: vec![Load::Force {
+            name,
+            on,
+            fx: Profile::Constant(f),
+            fy: Profile::Constant(0.0),
+        }],
+        find: None,
+    };
+    m.sim.duration = 0.0;
+    m.probes.push(Probe {
+        name: "r".into(),
+        kind: ProbeKind::Stress(LinkId(1)),
+    });
+    let r = run(&m, &RunOptions::default(), &mut ()).expect("setup");
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let blade = &m.links[0];
+    let (a, i, c) = section(blade);
+    // c = 0.15 mm, I = 10 mm · (0.3 mm)³/12, L = 100 mm
+    assert!((c - 0.15e-3).abs() < 1e-18 && (i / 2.25e-14 - 1.0).abs() < 1e-12);
+    let hand = f * 0.1 * c / (4.0 * i) + f / a;
+    for p in ["bending", "r"] {
+        let max = value(&r, &format!("{p}.max"));
+        assert!((max / hand - 1.0).abs() < 2e-3, "{p}: {max} vs {hand}");
+        let at = value(&r, &format!("{p}.at"));
+        assert!(at == 0.0 || at == 1.0, "{p}: at a blade end, not {at}");
+    }
+    // the P-δ moments are opposite in the compressed and the stretched blade
+    // (measured +7.2e-4 and −7.2e-4): their mean is the linear value to
+    // O((δ/L)²)
+    let mean = 0.5 * (value(&r, "bending.max") + value(&r, "r.max"));
+    assert!((mean / hand - 1.0).abs() < 1e-4, "{mean} vs {hand}");
+    // the peak of the run (one row) is each blade's stress; the rigid stage
+    // is listed too
+    let names: Vec<&str> = r.peak_stress.iter().map(|p| p.link.as_str()).collect();
+    assert_eq!(names, ["left", "right", "stage"]);
+    assert_eq!(r.peak_stress[0].pa, value(&r, "bending.max"));
+}
