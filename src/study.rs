@@ -317,10 +317,14 @@ pub enum StudyError {
 
 /// Indices of the columns whose errors are measured: every probe column
 /// except energies (the run's four `energy.*` columns come last and are
-/// diagnostics, as are `energy` probes, unit `J`).
+/// diagnostics, as are `energy` probes, unit `J`) and dimensionless ones
+/// (unit `-`: a stress probe's `at`, where along the link the peak is, jumps
+/// between grid points and is no smooth function of time).
 fn probe_columns(r: &SimResult) -> Vec<usize> {
     let n = r.columns.len().saturating_sub(4);
-    (0..n).filter(|&c| r.columns[c].unit != "J").collect()
+    (0..n)
+        .filter(|&c| !matches!(r.columns[c].unit, "J" | "-"))
+        .collect()
 }
 
 /// Shooting segments and RK4 intervals the solver uses for `m` at its
@@ -1006,6 +1010,26 @@ mod tests {
         assert!((e.abs - 0.01).abs() < 1e-12);
         assert!((e.at - 1.0).abs() < 1e-9);
         assert!((e.rel - 0.01 / (1f64.sin() + 0.01)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn measured_columns_skip_energies_and_peak_locations() {
+        let mut r = result(0.1, f64::sin, 3);
+        let col = |name: &str, unit| Column {
+            name: name.into(),
+            unit,
+        };
+        r.columns = vec![
+            col("s.max", "Pa"),
+            col("s.at", "-"),
+            col("s.shear", "Pa"),
+            col("e.kinetic", "J"),
+            col("energy.kinetic", "J"),
+            col("energy.strain", "J"),
+            col("energy.work", "J"),
+            col("energy.dissipated", "J"),
+        ];
+        assert_eq!(probe_columns(&r), [0, 2]);
     }
 
     #[test]
