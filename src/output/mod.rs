@@ -510,4 +510,30 @@ pub(crate) mod tests {
             ]
         );
     }
+
+    #[test]
+    fn stress_probe_chart_has_a_stress_and_a_position_panel() {
+        let mut res = synthetic();
+        for (k, (name, unit)) in [("s.max", "Pa"), ("s.at", "-"), ("s.shear", "Pa")]
+            .into_iter()
+            .enumerate()
+        {
+            res.columns.insert(
+                2 + k,
+                Column {
+                    name: name.into(),
+                    unit,
+                },
+            );
+            for r in &mut res.rows {
+                r.insert(2 + k, 1e8);
+            }
+        }
+        let charts = probe_charts(&res);
+        let (name, chart) = &charts[1];
+        assert_eq!(name, "s");
+        let labels: Vec<&str> = chart.panels.iter().map(|p| p.y_label.as_str()).collect();
+        assert_eq!(labels, ["stress [Pa]", "dimensionless [-]"]);
+        assert_eq!(chart.panels[0].series.len(), 2);
+    }
 }
