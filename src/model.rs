@@ -566,10 +566,12 @@ pub enum ProbeKind {
     Energy,
     /// Largest stresses along a link at one time \[`max`, `at`, `shear`\]:
     /// `max` (Pa) is the outer-fibre normal stress `|N|/A + |M| c/I`
-    /// maximised over the link's grid nodes and the Hermite midpoints
-    /// between them (resolution `Δu/2`), `at` (-) the `u ∈ [0, 1]` where it
-    /// occurs (the smallest such `u` on ties), `shear` (Pa) the largest
-    /// `shear_peak · |Q|/A` over the same points. `N`, `Q`, `M` as in
+    /// maximised along the link's cubic Hermite interpolant: at the grid
+    /// nodes, the interval midpoints and the extrema of the interpolated
+    /// `M` inside each interval (so an interior moment peak is found, not
+    /// sampled); `at` (-) the `u ∈ [0, 1]` where it occurs (the smallest
+    /// such `u` on ties), `shear` (Pa) the largest `shear_peak · |Q|/A` over
+    /// the same points. `N`, `Q`, `M` as in
     /// `docs/physics.md`. Needs [`Link::fibre_distance`] and
     /// [`Link::shear_peak`] (the checker makes sure).
     Stress(LinkId),

@@ -38,9 +38,12 @@ fn bar(theory: Theory, extensible: bool, thickness: f64, nodes: u32) -> Mechanis
 }
 
 /// The static state under `loads` (duration 0: the t = 0 row only), with
-/// shapes recorded, on the requested grid.
+/// shapes recorded, on the requested grid, with Newton's scaled tolerance
+/// tightened to 1e-13: end forces hold to 1e-13 EI/L², moments to
+/// 1e-13 EI/L, which is what bounds the tests below at small loads.
 fn statics(mut m: Mechanism, loads: Vec<Load>) -> SimResult {
     m.initial = Initial::Static { loads, find: None };
+    m.sim.newton_tol = 1e-13;
     // no time step is taken; a long one keeps the grid as requested (the
     // solver raises the node count to 4λ of the step)
     m.sim.step = 1.0;
@@ -93,7 +96,8 @@ fn tip_force_root_stress_is_plc_over_i() {
     // the lever arm x_tip by ~(PL²/EI)² ≈ 1e-8 relative, so 1e-6 is safe.
     // Exact for the nonlinear statics (no distributed load): F ≡ (0, P)
     // and M' = −P x' along the link, which RK4 keeps exactly (a linear
-    // invariant of the same stages), so M(0) = P x_tip to roundoff.
+    // invariant of the same stages), so M(0) = P x_tip to Newton's
+    // tolerance: 1e-13 EI/L on M(1), 1e-9 of M(0) = 1e-4 EI/L.
     for theory in [Theory::EulerBernoulli, Theory::Timoshenko] {
         let m = bar(theory, false, 0.005, 40);
         let (a, i, c) = section(&m.links[0]);
@@ -110,13 +114,14 @@ fn tip_force_root_stress_is_plc_over_i() {
         // Timoshenko: θ(0) = γ(0) ≈ P/κGA, so N(0)/A = P sin γ/A ≈ 2e-10 σ
         let exact = p * x_tip * c / i;
         assert!(
-            (max / exact - 1.0).abs() < 1e-9,
+            (max / exact - 1.0).abs() < 1e-8,
             "{theory:?}: {max} vs {exact}"
         );
-        // |Q| = P |cos θ| ≤ P, equal at the clamp (θ = γ(0) ≈ 3e-9 rad)
+        // |Q| = P |cos θ| ≤ P, equal at the clamp (θ = γ(0) ≈ 3e-9 rad); the
+        // tip force balance holds to 1e-13 EI/L² = 1e-9 P
         let tau = 1.5 * p / a;
         assert!(
-            (shear / tau - 1.0).abs() < 1e-12,
+            (shear / tau - 1.0).abs() < 1e-8,
             "{theory:?}: {shear} vs {tau}"
         );
     }
@@ -134,7 +139,7 @@ fn large_deflection_root_stress_is_p_x_tip_c_over_i() {
     let (x_tip, _, _) = elastica(2.0);
     assert!((value(&r, "tip.x") - x_tip).abs() < 1e-6);
     // to Newton's tolerance: the free-end condition M(1) = 0 holds to
-    // 1e-10 EI/L, i.e. 6e-11 of M(0) ≈ 1.6 EI/L
+    // 1e-13 EI/L, i.e. 6e-14 of M(0) ≈ 1.6 EI/L
     let exact = p * value(&r, "tip.x") * c / i;
     let max = value(&r, "s.max");
     assert!((max / exact - 1.0).abs() < 1e-9, "{max} vs {exact}");
@@ -228,12 +233,11 @@ fn shapes_csv_header_and_root_moment() {
         root[5]
     );
     assert!(root[6].abs() < 1e-12 * p, "N(0) = {}", root[6]);
-    assert!((root[7] / p - 1.0).abs() < 1e-12, "Q(0) = {}", root[7]);
+    assert!((root[7] / p - 1.0).abs() < 1e-8, "Q(0) = {}", root[7]);
     let tip = cells(lines[21]);
     assert_eq!(tip[1], 20.0);
-    // the free-end condition, to Newton's tolerance 1e-10 EI/L
-    let ei = r_ei;
-    assert!(tip[5].abs() < 1e-10 * ei, "M(1) = {}", tip[5]);
+    // the free-end condition, to Newton's tolerance 1e-13 EI/L
+    assert!(tip[5].abs() < 1e-13 * r_ei, "M(1) = {}", tip[5]);
     // half-way: M = P L/2
     let mid = cells(lines[11]);
     assert!((mid[5] / (0.5 * p) - 1.0).abs() < 1e-6, "M(½) = {}", mid[5]);
@@ -428,4 +432,84 @@ fn parallel_flexure_blade_stress_matches_guided_beam_theory() {
     let names: Vec<&str> = r.peak_stress.iter().map(|p| p.link.as_str()).collect();
     assert_eq!(names, ["left", "right", "stage"]);
     assert_eq!(r.peak_stress[0].pa, value(&r, "bending.max"));
+}
+
+#[test]
+fn interior_peak_between_grid_points_is_found() {
+    // A beam pinned at the origin, its end on a frictionless slider along x,
+    // under a uniform load q (gravity) and an end moment M₁ = q L²/80:
+    // M(s) = q s (L − s)/2 + M₁ s/L, largest at s* = L/2 + M₁/(qL) =
+    // 0.5125 L, a quarter interval from the nearest node (u = 0.5) and the
+    // nearest midpoint (0.525) of the 20-interval grid: sampling there
+    // would miss q (L/80)²/2 = 6e-4 of the peak. M is quadratic in s, which
+    // RK4 and the Hermite cubic reproduce exactly, so the extremum of the
+    // interpolant is the exact peak; q is small (mid-span deflection 2.4e-6
+    // L: geometric nonlinearity ~1e-11), and the end moment holds to Newton's
+    // 1e-13 EI/L = 4e-9 M*: hence 1e-8.
+    use cmech::model::{JointKind, SliderAngle};
+    let mut l = rect_link(
+        "beam",
+        1.0,
+        200e9,
+        80e9,
+        7850.0,
+        0.02,
+        0.005,
+        fidelity(Theory::EulerBernoulli, false, false),
+        [0.0, 0.0],
+        0.0,
+    );
+    l.nodes = Some(20);
+    let (a, i, c) = section(&l);
+    let g = 9.81e-3;
+    let q = l.rho_a() * g;
+    let m1 = q / 80.0;
+    let mut m = mechanism(
+        "pinned",
+        vec![l],
+        vec![
+            joint(
+                "O",
+                JointKind::GroundRevolute { at: [0.0, 0.0] },
+                vec![end(0, End::Start)],
+            ),
+            joint(
+                "S",
+                JointKind::GroundSlider {
+                    through: [1.0, 0.0],
+                    direction: 0.0,
+                    angle: SliderAngle::Revolute,
+                },
+                vec![end(0, End::End)],
+            ),
+        ],
+        Vec::new(),
+    );
+    m.gravity = [0.0, -g];
+    m.probes.push(Probe {
+        name: "s".into(),
+        kind: ProbeKind::Stress(LinkId(0)),
+    });
+    let torque = Load::Torque {
+        name: "M1".into(),
+        joint: JointId(1),
+        on: end(0, End::End),
+        reaction: None,
+        value: Profile::Constant(m1),
+    };
+    let r = statics(m, vec![torque]);
+    let s_star = 0.5 + m1 / q;
+    let m_star = q * s_star * (1.0 - s_star) / 2.0 + m1 * s_star;
+    let exact = m_star * c / i;
+    let (max, at) = (value(&r, "s.max"), value(&r, "s.at"));
+    assert!((max / exact - 1.0).abs() < 1e-8, "{max} vs {exact}");
+    assert!((at - s_star).abs() < 1e-6, "at {at} vs {s_star}");
+    // the grid samples alone fall short by ~6e-4
+    let res = &r.shapes[0].resultants[0];
+    let node_max = res.iter().map(|r| r[1].abs()).fold(0.0, f64::max) * c / i;
+    assert!(node_max < exact * (1.0 - 5e-4), "{node_max} vs {exact}");
+    // Q = −dM/ds: q L/2 + M₁/L at the pin, q L/2 − M₁/L at the slider
+    let tau = 1.5 * (q / 2.0 + m1) / a;
+    let shear = value(&r, "s.shear");
+    assert!((shear / tau - 1.0).abs() < 1e-8, "{shear} vs {tau}");
 }

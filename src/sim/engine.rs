@@ -1142,10 +1142,13 @@ impl<'m> Engine<'m> {
     }
 
     /// The largest stresses along link `lp` now (see
-    /// [`ProbeKind::Stress`]): sought at the grid nodes and at the cubic
-    /// Hermite midpoint of every interval (the same interpolant the history
-    /// and [`Engine::probe`] use), so at a resolution of `Δu/2`. `None` when
-    /// the link has no fibre distance or does not exist.
+    /// [`ProbeKind::Stress`]), on the cubic Hermite interpolant between the
+    /// grid nodes (the one the history and [`Engine::probe`] use): sought
+    /// at the nodes, at every interval's midpoint and where the
+    /// interpolated `M` has an extremum inside an interval (the roots of
+    /// its quadratic derivative), so an interior peak of `|M|` is found to
+    /// the interpolant's accuracy, not to the sampling. `None` when the
+    /// link has no fibre distance or does not exist.
     pub fn link_stress(&self, lp: usize) -> Option<LinkStress> {
         let l = self.m.links.get(lp)?;
         let plan = self.lay.links.get(lp)?;
@@ -1172,8 +1175,13 @@ impl<'m> Engine<'m> {
             let nd = self.ws.node(&self.lay, lp, j);
             visit(&nd.q, j as f64 * du);
             if j < n {
-                let q = beam::hermite(nd, self.ws.node(&self.lay, lp, j + 1), du, 0.5);
-                visit(&q, (j as f64 + 0.5) * du);
+                let nb = self.ws.node(&self.lay, lp, j + 1);
+                let mut ts = moment_extrema(nd.q[MOM], nb.q[MOM], du * nd.f[MOM], du * nb.f[MOM]);
+                ts.push(0.5);
+                ts.sort_by(f64::total_cmp);
+                for t in ts {
+                    visit(&beam::hermite(nd, nb, du, t), (j as f64 + t) * du);
+                }
             }
         }
         if tau.is_nan() {
@@ -1265,4 +1273,57 @@ pub fn resultants(sec: &beam::Section, q: &State) -> [f64; 4] {
         Err(_) => q[PSI].sin_cos(),
     };
     [q[PSI], q[MOM], q[H] * c + q[V] * s, q[V] * c - q[H] * s]
+}
+
+/// Where the cubic Hermite interpolant with end values `ma, mb` and end
+/// slopes `da, db` (per unit of `t ∈ [0, 1]`) has its extrema inside the
+/// interval: the roots in `(0, 1)` of its derivative
+/// `6(ma − mb)(t² − t) + da(3t² − 4t + 1) + db(3t² − 2t)`.
+fn moment_extrema(ma: f64, mb: f64, da: f64, db: f64) -> Vec<f64> {
+    let qa = 6.0 * (ma - mb) + 3.0 * (da + db);
+    let qb = -6.0 * (ma - mb) - 4.0 * da - 2.0 * db;
+    let qc = da;
+    let scale = qa.abs().max(qb.abs()).max(qc.abs());
+    let mut roots = Vec::with_capacity(2);
+    if !(scale > 0.0 && scale.is_finite()) {
+        return roots;
+    }
+    if qa.abs() <= 1e-12 * scale {
+        if qb != 0.0 {
+            roots.push(-qc / qb);
+        }
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            // the stable pair: no cancellation in either root
+            let h = -0.5 * (qb + qb.signum() * disc.sqrt());
+            if h != 0.0 {
+                roots.push(qc / h);
+            }
+            roots.push(h / qa);
+        }
+    }
+    roots.retain(|t| *t > 0.0 && *t < 1.0);
+    roots
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moment_extrema_are_the_roots_of_the_cubic_derivative() {
+        // M(t) = t³ − 1.35t² + 0.42t: M' = 3(t − 0.2)(t − 0.7)
+        let r = moment_extrema(0.0, 0.07, 0.42, 0.72);
+        assert_eq!(r.len(), 2);
+        assert!((r[0] - 0.7).abs() < 1e-14 || (r[1] - 0.7).abs() < 1e-14);
+        assert!((r[0] - 0.2).abs() < 1e-14 || (r[1] - 0.2).abs() < 1e-14);
+        // a parabola t(1 − t): one extremum, at ½ (the cubic term vanishes)
+        let r = moment_extrema(0.0, 0.0, 1.0, -1.0);
+        assert_eq!(r.len(), 1);
+        assert!((r[0] - 0.5).abs() < 1e-15);
+        // monotone and constant: none inside
+        assert!(moment_extrema(0.0, 1.0, 1.0, 1.0).is_empty());
+        assert!(moment_extrema(2.0, 2.0, 0.0, 0.0).is_empty());
+    }
 }
