@@ -1176,10 +1176,10 @@ impl<'m> Engine<'m> {
             visit(&nd.q, j as f64 * du);
             if j < n {
                 let nb = self.ws.node(&self.lay, lp, j + 1);
-                let mut ts = moment_extrema(nd.q[MOM], nb.q[MOM], du * nd.f[MOM], du * nb.f[MOM]);
-                ts.push(0.5);
+                let [r0, r1] = moment_extrema(nd.q[MOM], nb.q[MOM], du * nd.f[MOM], du * nb.f[MOM]);
+                let mut ts = [0.5, r0, r1];
                 ts.sort_by(f64::total_cmp);
-                for t in ts {
+                for t in ts.into_iter().filter(|t| !t.is_nan()) {
                     visit(&beam::hermite(nd, nb, du, t), (j as f64 + t) * du);
                 }
             }
@@ -1278,19 +1278,20 @@ pub fn resultants(sec: &beam::Section, q: &State) -> [f64; 4] {
 /// Where the cubic Hermite interpolant with end values `ma, mb` and end
 /// slopes `da, db` (per unit of `t ∈ [0, 1]`) has its extrema inside the
 /// interval: the roots in `(0, 1)` of its derivative
-/// `6(ma − mb)(t² − t) + da(3t² − 4t + 1) + db(3t² − 2t)`.
-fn moment_extrema(ma: f64, mb: f64, da: f64, db: f64) -> Vec<f64> {
+/// `6(ma − mb)(t² − t) + da(3t² − 4t + 1) + db(3t² − 2t)`, NaN where
+/// there is none (no allocation: this runs on every interval every step).
+fn moment_extrema(ma: f64, mb: f64, da: f64, db: f64) -> [f64; 2] {
     let qa = 6.0 * (ma - mb) + 3.0 * (da + db);
     let qb = -6.0 * (ma - mb) - 4.0 * da - 2.0 * db;
     let qc = da;
     let scale = qa.abs().max(qb.abs()).max(qc.abs());
-    let mut roots = Vec::with_capacity(2);
+    let mut roots = [f64::NAN; 2];
     if !(scale > 0.0 && scale.is_finite()) {
         return roots;
     }
     if qa.abs() <= 1e-12 * scale {
         if qb != 0.0 {
-            roots.push(-qc / qb);
+            roots[0] = -qc / qb;
         }
     } else {
         let disc = qb * qb - 4.0 * qa * qc;
@@ -1298,13 +1299,12 @@ fn moment_extrema(ma: f64, mb: f64, da: f64, db: f64) -> Vec<f64> {
             // the stable pair: no cancellation in either root
             let h = -0.5 * (qb + qb.signum() * disc.sqrt());
             if h != 0.0 {
-                roots.push(qc / h);
+                roots[0] = qc / h;
             }
-            roots.push(h / qa);
+            roots[1] = h / qa;
         }
     }
-    roots.retain(|t| *t > 0.0 && *t < 1.0);
-    roots
+    roots.map(|t| if t > 0.0 && t < 1.0 { t } else { f64::NAN })
 }
 
 #[cfg(test)]
@@ -1313,17 +1313,28 @@ mod tests {
 
     #[test]
     fn moment_extrema_are_the_roots_of_the_cubic_derivative() {
+        let found = |r: [f64; 2]| -> Vec<f64> {
+            let mut v: Vec<f64> = r.into_iter().filter(|t| !t.is_nan()).collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
         // M(t) = t³ − 1.35t² + 0.42t: M' = 3(t − 0.2)(t − 0.7)
-        let r = moment_extrema(0.0, 0.07, 0.42, 0.72);
+        let r = found(moment_extrema(0.0, 0.07, 0.42, 0.72));
         assert_eq!(r.len(), 2);
-        assert!((r[0] - 0.7).abs() < 1e-14 || (r[1] - 0.7).abs() < 1e-14);
-        assert!((r[0] - 0.2).abs() < 1e-14 || (r[1] - 0.2).abs() < 1e-14);
+        assert!(
+            (r[0] - 0.2).abs() < 1e-14 && (r[1] - 0.7).abs() < 1e-14,
+            "{r:?}"
+        );
         // a parabola t(1 − t): one extremum, at ½ (the cubic term vanishes)
-        let r = moment_extrema(0.0, 0.0, 1.0, -1.0);
+        let r = found(moment_extrema(0.0, 0.0, 1.0, -1.0));
         assert_eq!(r.len(), 1);
         assert!((r[0] - 0.5).abs() < 1e-15);
+        // one root inside, one outside: M' = 3(t − 0.4)(t − 1.5)
+        let r = found(moment_extrema(0.0, 1.0 - 2.85 + 1.8, 1.8, 3.0 - 5.7 + 1.8));
+        assert_eq!(r.len(), 1);
+        assert!((r[0] - 0.4).abs() < 1e-14, "{r:?}");
         // monotone and constant: none inside
-        assert!(moment_extrema(0.0, 1.0, 1.0, 1.0).is_empty());
-        assert!(moment_extrema(2.0, 2.0, 0.0, 0.0).is_empty());
+        assert!(found(moment_extrema(0.0, 1.0, 1.0, 1.0)).is_empty());
+        assert!(found(moment_extrema(2.0, 2.0, 0.0, 0.0)).is_empty());
     }
 }
