@@ -513,3 +513,38 @@ fn interior_peak_between_grid_points_is_found() {
     let shear = value(&r, "s.shear");
     assert!((shear / tau - 1.0).abs() < 1e-8, "{shear} vs {tau}");
 }
+
+#[test]
+fn features_fixture_stress_probes() {
+    // `tests/fixtures/ok/features.mech`: a positional explicit section with
+    // `c` and `shear_peak`, and a 12/10 mm tube (c = D/2 = 6 mm, peak shear
+    // 4/3 (1 + m + m²)/(1 + m²) at m = 5/6: 4/3 · (91/36)/(61/36) = 364/183).
+    struct Libs;
+    impl cmech::check::LibraryLoader for Libs {
+        fn load(&self, name: &str) -> Result<String, String> {
+            let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/fixtures/ok")
+                .join(name);
+            std::fs::read_to_string(p).map_err(|e| e.to_string())
+        }
+    }
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/ok/features.mech"
+    ))
+    .unwrap();
+    let m = cmech::check(&SourceFile::new("features.mech", text), &Libs)
+        .unwrap_or_else(|d| panic!("{d:?}"))
+        .model;
+    let (a, d) = (&m.links[0], &m.links[3]);
+    assert_eq!(d.fibre_distance, Some(1e-3));
+    assert_eq!(d.shear_peak, Some(1.5));
+    assert!((d.area / 20e-6 - 1.0).abs() < 1e-15 && (d.shear_factor - 0.8).abs() < 1e-15);
+    assert!((a.fibre_distance.unwrap() - 6e-3).abs() < 1e-18);
+    assert!((a.shear_peak.unwrap() / (364.0 / 183.0) - 1.0).abs() < 1e-14);
+    // b's explicit section has no c: stresses unknown, not probed
+    assert_eq!(m.links[1].fibre_distance, None);
+    let kinds: Vec<ProbeKind> = m.probes.iter().map(|p| p.kind).collect();
+    assert!(kinds.contains(&ProbeKind::Stress(LinkId(3))));
+    assert!(kinds.contains(&ProbeKind::Stress(LinkId(0))));
+}
