@@ -282,6 +282,54 @@ fn secs(t: f64) -> String {
     }
 }
 
+/// A stress with an SI prefix and four significant digits: `360.4 MPa`.
+fn pascals(pa: f64) -> String {
+    let (scale, unit) = match pa.abs() {
+        x if x >= 1e9 => (1e9, "GPa"),
+        x if x >= 1e6 => (1e6, "MPa"),
+        x if x >= 1e3 => (1e3, "kPa"),
+        _ => (1.0, "Pa"),
+    };
+    let v = pa / scale;
+    let decimals = if v.abs() >= 100.0 {
+        1
+    } else if v.abs() >= 10.0 {
+        2
+    } else {
+        3
+    };
+    format!("{v:.decimals$} {unit}")
+}
+
+/// One line per link a `stress` probe watches: its peak over the run,
+/// when and where (the full list, every link with a fibre distance, is in
+/// the summary).
+fn peak_stress_lines(res: &cmech::sim::SimResult, mech: &Mechanism) -> Vec<String> {
+    let probed: Vec<&str> = mech
+        .probes
+        .iter()
+        .filter_map(|p| match p.kind {
+            cmech::model::ProbeKind::Stress(l) => {
+                mech.links.get(l.index()).map(|l| l.name.as_str())
+            }
+            _ => None,
+        })
+        .collect();
+    res.peak_stress
+        .iter()
+        .filter(|p| probed.contains(&p.link.as_str()))
+        .map(|p| {
+            format!(
+                "peak stress in `{}`: {} at t = {} s, u = {:.3}",
+                p.link,
+                pascals(p.pa),
+                secs(p.t),
+                p.u
+            )
+        })
+        .collect()
+}
+
 /// 1-based line and column of byte `offset` in `text`.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let mut end = offset.min(text.len());
@@ -625,6 +673,9 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         res.stats.steps,
         secs(t_end),
     );
+    for line in peak_stress_lines(&res, &mech) {
+        eprintln!("{line}");
+    }
 
     if let Some(gain) =
         cmech::output::energy_balance_gain(&res).filter(|g| *g > ENERGY_GAIN_WARNING)
@@ -705,6 +756,35 @@ fn estimate_error(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn stresses_print_with_a_prefix_and_the_probed_links_only() {
+        assert_eq!(super::pascals(360_437_208.2), "360.4 MPa");
+        assert_eq!(super::pascals(1.2e9), "1.200 GPa");
+        assert_eq!(super::pascals(45_600.0), "45.60 kPa");
+        assert_eq!(super::pascals(12.0), "12.00 Pa");
+        let mut m = mechanism();
+        let mut res = result();
+        let peak = |link: &str| cmech::sim::PeakStress {
+            link: link.into(),
+            pa: 2.5e8,
+            t: 0.5,
+            u: 0.0,
+        };
+        res.peak_stress = vec![peak("rod"), peak("other")];
+        assert!(
+            super::peak_stress_lines(&res, &m).is_empty(),
+            "no stress probe"
+        );
+        m.probes.push(cmech::model::Probe {
+            name: "s".into(),
+            kind: cmech::model::ProbeKind::Stress(cmech::model::LinkId(0)),
+        });
+        assert_eq!(
+            super::peak_stress_lines(&res, &m),
+            ["peak stress in `rod`: 250.0 MPa at t = 0.5 s, u = 0.000"]
+        );
+    }
+
     use super::*;
 
     #[test]
