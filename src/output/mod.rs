@@ -185,6 +185,8 @@ fn quantity(unit: &str) -> &'static str {
         "N" => "force",
         "N*m" => "moment",
         "J" => "energy",
+        "Pa" => "stress",
+        "-" => "dimensionless",
         _ => "value",
     }
 }
@@ -313,6 +315,7 @@ pub(crate) mod tests {
                 links: vec![(0..5)
                     .map(|j| [j as f64 * 0.25, j as f64 * 0.1 * (1.0 - i as f64 / 4.0)])
                     .collect()],
+                resultants: Vec::new(),
             })
             .collect();
         SimResult {
@@ -329,6 +332,7 @@ pub(crate) mod tests {
             },
             failure: None,
             interrupted: false,
+            peak_stress: Vec::new(),
         }
     }
 
@@ -357,6 +361,8 @@ pub(crate) mod tests {
                 },
                 nodes: None,
                 segments: None,
+                fibre_distance: None,
+                shear_peak: None,
             }],
             joints: vec![],
             loads: vec![],
@@ -503,5 +509,31 @@ pub(crate) mod tests {
                 "K + V - W + D"
             ]
         );
+    }
+
+    #[test]
+    fn stress_probe_chart_has_a_stress_and_a_position_panel() {
+        let mut res = synthetic();
+        for (k, (name, unit)) in [("s.max", "Pa"), ("s.at", "-"), ("s.shear", "Pa")]
+            .into_iter()
+            .enumerate()
+        {
+            res.columns.insert(
+                2 + k,
+                Column {
+                    name: name.into(),
+                    unit,
+                },
+            );
+            for r in &mut res.rows {
+                r.insert(2 + k, 1e8);
+            }
+        }
+        let charts = probe_charts(&res);
+        let (name, chart) = &charts[1];
+        assert_eq!(name, "s");
+        let labels: Vec<&str> = chart.panels.iter().map(|p| p.y_label.as_str()).collect();
+        assert_eq!(labels, ["stress [Pa]", "dimensionless [-]"]);
+        assert_eq!(chart.panels[0].series.len(), 2);
     }
 }

@@ -1248,6 +1248,7 @@ impl<'m> Engine<'m> {
                 self.energy.work,
                 self.energy.dissipated,
             ]),
+            ProbeKind::Stress(l) => self.stress_probe(l.index(), out),
         }
     }
 
@@ -1269,13 +1270,15 @@ impl<'m> Engine<'m> {
         r
     }
 
-    /// Centre lines at the nodes.
+    /// Centre lines at the nodes, with the internal resultants
+    /// `[ψ, M, N, Q]` there (see [`ShapeFrame::resultants`]).
     pub fn shape(&self) -> ShapeFrame {
+        let nodes = |lp: usize| 0..=self.lay.links[lp].intervals();
         ShapeFrame {
             t: self.t,
             links: (0..self.lay.links.len())
                 .map(|lp| {
-                    (0..=self.lay.links[lp].intervals())
+                    nodes(lp)
                         .map(|i| {
                             let q = self.ws.node(&self.lay, lp, i).q;
                             [q[X], q[Y]]
@@ -1283,6 +1286,72 @@ impl<'m> Engine<'m> {
                         .collect()
                 })
                 .collect(),
+            resultants: (0..self.lay.links.len())
+                .map(|lp| {
+                    let sec = &self.lay.links[lp].section;
+                    nodes(lp)
+                        .map(|i| resultants(sec, &self.ws.node(&self.lay, lp, i).q))
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
+    /// The largest stresses along link `lp` now (see
+    /// [`ProbeKind::Stress`]), on the cubic Hermite interpolant between the
+    /// grid nodes (the one the history and [`Engine::probe`] use): sought
+    /// at the nodes, at every interval's midpoint and where the
+    /// interpolated `M` has an extremum inside an interval (the roots of
+    /// its quadratic derivative), so an interior peak of `|M|` is found to
+    /// the interpolant's accuracy, not to the sampling. `None` when the
+    /// link has no fibre distance or does not exist.
+    pub fn link_stress(&self, lp: usize) -> Option<LinkStress> {
+        let l = self.m.links.get(lp)?;
+        let plan = self.lay.links.get(lp)?;
+        let c = l.fibre_distance?;
+        let (a, i2) = (l.area, l.second_moment);
+        let tau = l.shear_peak.unwrap_or(f64::NAN);
+        let n = plan.intervals();
+        let du = plan.du();
+        let mut best = LinkStress {
+            max: f64::NEG_INFINITY,
+            at: 0.0,
+            shear: 0.0,
+        };
+        let mut visit = |q: &State, u: f64| {
+            let [_, m, nn, qq] = resultants(&plan.section, q);
+            let sigma = nn.abs() / a + m.abs() * c / i2;
+            if sigma > best.max {
+                best.max = sigma;
+                best.at = u;
+            }
+            best.shear = best.shear.max(tau * qq.abs() / a);
+        };
+        for j in 0..=n {
+            let nd = self.ws.node(&self.lay, lp, j);
+            visit(&nd.q, j as f64 * du);
+            if j < n {
+                let nb = self.ws.node(&self.lay, lp, j + 1);
+                let [r0, r1] = moment_extrema(nd.q[MOM], nb.q[MOM], du * nd.f[MOM], du * nb.f[MOM]);
+                let mut ts = [0.5, r0, r1];
+                ts.sort_by(f64::total_cmp);
+                for t in ts.into_iter().filter(|t| !t.is_nan()) {
+                    visit(&beam::hermite(nd, nb, du, t), (j as f64 + t) * du);
+                }
+            }
+        }
+        if tau.is_nan() {
+            best.shear = f64::NAN;
+        }
+        Some(best)
+    }
+
+    /// Components `max, at, shear` of a stress probe on link `lp` (NaN if
+    /// the link has no fibre distance: the checker rejects that).
+    fn stress_probe(&self, lp: usize, out: &mut Vec<f64>) {
+        match self.link_stress(lp) {
+            Some(s) => out.extend([s.max, s.at, s.shear]),
+            None => out.extend([f64::NAN; 3]),
         }
     }
 
@@ -1314,6 +1383,7 @@ pub fn columns(m: &Mechanism) -> Vec<Column> {
             ProbeKind::JointReaction(_) => &["N", "N", "N*m"],
             ProbeKind::MidDeflection(_) => &["m"],
             ProbeKind::Energy => &["J", "J", "J", "J"],
+            ProbeKind::Stress(_) => &["Pa", "-", "Pa"],
         };
         for (comp, unit) in p.kind.components().iter().zip(units) {
             c.push(Column {
@@ -1335,4 +1405,92 @@ pub fn columns(m: &Mechanism) -> Vec<Column> {
 /// columns exactly: it adds none.
 fn is_energy_dup(p: &crate::model::Probe) -> bool {
     p.kind == ProbeKind::Energy && p.name == "energy"
+}
+
+/// The largest stresses along a link at one time (see
+/// [`ProbeKind::Stress`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkStress {
+    /// Outer-fibre normal stress `|N|/A + |M| c/I` \[Pa\], maximised over `u`.
+    pub max: f64,
+    /// Where the maximum is, `u ∈ [0, 1]` (the smallest `u` on ties).
+    pub at: f64,
+    /// Largest `shear_peak · |Q|/A` \[Pa\] (NaN without a shear factor).
+    pub shear: f64,
+}
+
+/// Internal resultants `[ψ, M, N, Q]` (rad, N·m, N, N) at state `q`:
+/// `N = h cos θ + v sin θ`, `Q = v cos θ − h sin θ` with the tangent angle
+/// `θ = ψ + γ` of the link's shear relation (`θ = ψ` for shear-rigid and
+/// rigid links, and wherever that relation cannot be evaluated).
+pub fn resultants(sec: &beam::Section, q: &State) -> [f64; 4] {
+    let (s, c) = match sec.strain(q[PSI], q[H], q[V]) {
+        Ok(st) => (st.sin_t, st.cos_t),
+        Err(_) => q[PSI].sin_cos(),
+    };
+    [q[PSI], q[MOM], q[H] * c + q[V] * s, q[V] * c - q[H] * s]
+}
+
+/// Where the cubic Hermite interpolant with end values `ma, mb` and end
+/// slopes `da, db` (per unit of `t ∈ [0, 1]`) has its extrema inside the
+/// interval: the roots in `(0, 1)` of its derivative
+/// `6(ma − mb)(t² − t) + da(3t² − 4t + 1) + db(3t² − 2t)`, NaN where
+/// there is none (no allocation: this runs on every interval every step).
+fn moment_extrema(ma: f64, mb: f64, da: f64, db: f64) -> [f64; 2] {
+    let qa = 6.0 * (ma - mb) + 3.0 * (da + db);
+    let qb = -6.0 * (ma - mb) - 4.0 * da - 2.0 * db;
+    let qc = da;
+    let scale = qa.abs().max(qb.abs()).max(qc.abs());
+    let mut roots = [f64::NAN; 2];
+    if !(scale > 0.0 && scale.is_finite()) {
+        return roots;
+    }
+    if qa.abs() <= 1e-12 * scale {
+        if qb != 0.0 {
+            roots[0] = -qc / qb;
+        }
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            // the stable pair: no cancellation in either root
+            let h = -0.5 * (qb + qb.signum() * disc.sqrt());
+            if h != 0.0 {
+                roots[0] = qc / h;
+            }
+            roots[1] = h / qa;
+        }
+    }
+    roots.map(|t| if t > 0.0 && t < 1.0 { t } else { f64::NAN })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn moment_extrema_are_the_roots_of_the_cubic_derivative() {
+        let found = |r: [f64; 2]| -> Vec<f64> {
+            let mut v: Vec<f64> = r.into_iter().filter(|t| !t.is_nan()).collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        // M(t) = t³ − 1.35t² + 0.42t: M' = 3(t − 0.2)(t − 0.7)
+        let r = found(moment_extrema(0.0, 0.07, 0.42, 0.72));
+        assert_eq!(r.len(), 2);
+        assert!(
+            (r[0] - 0.2).abs() < 1e-14 && (r[1] - 0.7).abs() < 1e-14,
+            "{r:?}"
+        );
+        // a parabola t(1 − t): one extremum, at ½ (the cubic term vanishes)
+        let r = found(moment_extrema(0.0, 0.0, 1.0, -1.0));
+        assert_eq!(r.len(), 1);
+        assert!((r[0] - 0.5).abs() < 1e-15);
+        // one root inside, one outside: M' = 3(t − 0.4)(t − 1.5)
+        let r = found(moment_extrema(0.0, 1.0 - 2.85 + 1.8, 1.8, 3.0 - 5.7 + 1.8));
+        assert_eq!(r.len(), 1);
+        assert!((r[0] - 0.4).abs() < 1e-14, "{r:?}");
+        // monotone and constant: none inside
+        assert!(found(moment_extrema(0.0, 1.0, 1.0, 1.0)).is_empty());
+        assert!(found(moment_extrema(2.0, 2.0, 0.0, 0.0)).is_empty());
+    }
 }
