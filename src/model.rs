@@ -494,6 +494,11 @@ pub enum Scheme {
         /// `ρ∞`.
         rho_inf: f64,
     },
+    /// Energy–momentum (discrete-gradient) scheme: mean accelerations and
+    /// algorithmic internal forces that make the step conserve
+    /// `K + V − W_in` exactly for the continuum-in-space problem (Simo &
+    /// Tarnow 1992); second order, no numerical dissipation.
+    EnergyMomentum,
 }
 
 /// Simulation and solver settings.

@@ -114,6 +114,7 @@ pub fn scheme_label(s: &Scheme) -> String {
         }
         Scheme::Newmark { a1, a2 } => format!("newmark({a1},{a2})"),
         Scheme::GeneralizedAlpha { rho_inf } => format!("ga({rho_inf:.2})"),
+        Scheme::EnergyMomentum => "em".into(),
     }
 }
 
@@ -697,6 +698,10 @@ pub struct ProbeError {
 /// Temporal order of a scheme: 2 when `γ = ½ + α_f − α_m` (second-order
 /// accurate), else 1.
 pub fn scheme_order(s: &Scheme) -> f64 {
+    if *s == Scheme::EnergyMomentum {
+        // mean-value (midpoint) rule: second order
+        return 2.0;
+    }
     let p = crate::numerics::scheme::SchemeParams::from_scheme(s);
     if (p.gamma - (0.5 + p.alpha_f - p.alpha_m)).abs() < 1e-12 {
         2.0

@@ -1934,6 +1934,9 @@ impl Ck<'_> {
     fn scheme(&mut self, v: &Value) -> Option<Scheme> {
         let ValueKind::Call(c) = &v.kind else {
             if let Some(i) = as_ident(v) {
+                if i.name == "energy_momentum" {
+                    return Some(Scheme::EnergyMomentum);
+                }
                 if i.name == "newmark" || i.name == "generalized_alpha" {
                     self.s.wrong_value(v, "a scheme with its parameters", Some(format!("write `{}(...)` with its parameters, e.g. `newmark(a1 = 1/2, a2 = 1/2)` or `generalized_alpha(rho_inf = 0.8)`", i.name)));
                     return None;
@@ -1943,7 +1946,7 @@ impl Ck<'_> {
                 v,
                 "a scheme",
                 Some(
-                    "write `newmark(a1 = 1/2, a2 = 1/2)` or `generalized_alpha(rho_inf = 0.8)`"
+                    "write `newmark(a1 = 1/2, a2 = 1/2)`, `generalized_alpha(rho_inf = 0.8)` or `energy_momentum`"
                         .into(),
                 ),
             );
@@ -1982,6 +1985,10 @@ impl Ck<'_> {
                 }
                 Some(s)
             }
+            "energy_momentum" => {
+                self.s.args(c, &[], "`energy_momentum`");
+                Some(Scheme::EnergyMomentum)
+            }
             "generalized_alpha" => {
                 let a = self
                     .s
@@ -2009,7 +2016,11 @@ impl Ck<'_> {
                     kind: "scheme".into(),
                     name: other.to_string(),
                     at: c.name.span,
-                    help: suggest::help(other, &["newmark", "generalized_alpha"], "scheme"),
+                    help: suggest::help(
+                        other,
+                        &["newmark", "generalized_alpha", "energy_momentum"],
+                        "scheme",
+                    ),
                 });
                 None
             }

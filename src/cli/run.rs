@@ -56,7 +56,8 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub(crate) nodes: Option<u32>,
     /// Time integration scheme: `newmark:A1,A2` (paper's a1 = γ, a2 = 2β;
-    /// `newmark` alone is 1/2,1/2) or `gen-alpha:RHO` (ρ∞ in [0, 1]).
+    /// `newmark` alone is 1/2,1/2), `gen-alpha:RHO` (ρ∞ in [0, 1]) or
+    /// `energy-momentum` (energy conserving).
     #[arg(long, value_name = "SCHEME", value_parser = parse_scheme)]
     pub(crate) scheme: Option<Scheme>,
     /// Newton iteration limit per step, overriding the file's.
@@ -124,6 +125,7 @@ pub(crate) fn parse_scheme(s: &str) -> Result<Scheme, String> {
     };
     match (name.to_ascii_lowercase().as_str(), params) {
         ("newmark", None) => Ok(Scheme::Newmark { a1: 0.5, a2: 0.5 }),
+        ("energy-momentum" | "energy_momentum" | "em", None) => Ok(Scheme::EnergyMomentum),
         ("newmark", Some(p)) => match *nums(p)?.as_slice() {
             [a1, a2] if a1 > 0.0 && a2 > 0.0 => Ok(Scheme::Newmark { a1, a2 }),
             [_, _] => Err("Newmark's a1 and a2 must be positive".into()),
@@ -138,7 +140,7 @@ pub(crate) fn parse_scheme(s: &str) -> Result<Scheme, String> {
             Err("give ρ∞: `gen-alpha:RHO`, e.g. `gen-alpha:0.8`".into())
         }
         _ => Err(format!(
-            "unknown scheme `{name}`; use `newmark:A1,A2` or `gen-alpha:RHO`"
+            "unknown scheme `{name}`; use `newmark:A1,A2`, `gen-alpha:RHO` or `energy-momentum`"
         )),
     }
 }
@@ -726,6 +728,7 @@ mod tests {
             Ok(Scheme::GeneralizedAlpha { rho_inf: 0.8 })
         );
         assert!(parse_scheme("gen-alpha:1.5").is_err());
+        assert_eq!(parse_scheme("energy-momentum"), Ok(Scheme::EnergyMomentum));
         assert!(parse_scheme("gen-alpha").is_err());
         assert!(parse_scheme("newmark:0.5").is_err());
         assert!(parse_scheme("euler").is_err());

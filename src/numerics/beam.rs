@@ -270,6 +270,289 @@ impl Section {
     }
 }
 
+/// Fields of the previous time step at one evaluation point, as the
+/// energy–momentum scheme needs them (see [`Section::em_strain`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Prev {
+    /// Curvature `κ₀ = ψ_s` \[1/m\].
+    pub kappa: f64,
+    /// Axial strain `ε₀` \[-\].
+    pub eps: f64,
+    /// Tangent angle `θ₀` \[rad\] (continuous in time, not wrapped).
+    pub theta: f64,
+    /// Shear angle `γ₀ = θ₀ − ψ₀` \[rad\].
+    pub gamma: f64,
+}
+
+/// New strains of the energy–momentum step at one point and the
+/// algorithmic shear couple, with derivatives with respect to `(ψ₁, h, v)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmStrain {
+    /// Tangent angle `θ₁` \[rad\].
+    pub theta: f64,
+    /// Axial strain `ε₁` \[-\].
+    pub eps: f64,
+    /// `T = ρ̄ sinc(δ/2) (F·n_m)` \[N\]: the algorithmic `κGA γ̄` (the
+    /// shear force couple in the moment balance, `→ (1+ε)Q` as `δ → 0`).
+    pub couple: f64,
+    /// `∂θ₁/∂(ψ, h, v)`.
+    pub dtheta: [f64; 3],
+    /// `∂ε₁/∂(ψ, h, v)`.
+    pub deps: [f64; 3],
+    /// `∂T/∂(ψ, h, v)`.
+    pub dcouple: [f64; 3],
+    /// `sin θ₁`.
+    pub sin_t: f64,
+    /// `cos θ₁`.
+    pub cos_t: f64,
+}
+
+/// `sin x / x` and its derivative `d/dx`, by Taylor series near 0
+/// (|x| < 0.1: truncation below 3e-18).
+fn sinc(x: f64) -> (f64, f64) {
+    if x.abs() < 0.1 {
+        let x2 = x * x;
+        (
+            1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))),
+            x * (-1.0 / 3.0 + x2 * (1.0 / 30.0 - x2 * (1.0 / 840.0 - x2 / 45360.0))),
+        )
+    } else {
+        let (s, c) = x.sin_cos();
+        (s / x, (x * c - s) / (x * x))
+    }
+}
+
+/// The energy–momentum quantities at a trial `θ₁` (fixed `h, v`):
+/// `(T, ε₁, ρ̄, ∂T/∂(θ₁, h, v), ∂ε₁/∂(θ₁, h, v))`.
+struct EmTrial {
+    t: f64,
+    eps: f64,
+    dt: [f64; 3],
+    de: [f64; 3],
+}
+
+impl Section {
+    fn em_trial(&self, th1: f64, h: f64, v: f64, p: &Prev, inv_ea: f64) -> EmTrial {
+        let delta = th1 - p.theta;
+        let (sm, cm) = (0.5 * (th1 + p.theta)).sin_cos();
+        let (sd, cd) = (0.5 * delta).sin_cos();
+        let (sc, dsc) = sinc(0.5 * delta);
+        let nm = h * cm + v * sm;
+        let qm = v * cm - h * sm;
+        // ρ̄ = 1 + (ε₀ + ε₁)/2 = 1 + cos(δ/2) N_m / EA
+        let rho = 1.0 + cd * nm * inv_ea;
+        let eps = if inv_ea == 0.0 {
+            0.0
+        } else {
+            2.0 * cd * nm * inv_ea - p.eps
+        };
+        let r_th = (-0.5 * sd * nm + 0.5 * cd * qm) * inv_ea;
+        let r_h = cd * cm * inv_ea;
+        let r_v = cd * sm * inv_ea;
+        let t = rho * sc * qm;
+        EmTrial {
+            t,
+            eps,
+            dt: [
+                r_th * sc * qm + rho * 0.5 * dsc * qm - 0.5 * rho * sc * nm,
+                r_h * sc * qm - rho * sc * sm,
+                r_v * sc * qm + rho * sc * cm,
+            ],
+            de: [2.0 * r_th, 2.0 * r_h, 2.0 * r_v],
+        }
+    }
+
+    /// New tangent angle and axial strain of the energy–momentum step from
+    /// `(ψ₁, h, v)` and the previous fields `p`, with the algorithmic shear
+    /// couple `T`: with `δ = θ₁ − θ₀`, `θ_m = (θ₀ + θ₁)/2` and `F·t_m`,
+    /// `F·n_m` the force components along and across the mean direction,
+    /// `ε₁ = 2 cos(δ/2) (F·t_m)/EA − ε₀` (extensible), and `θ₁` the root of
+    /// `κGA (γ₀ + θ₁ − ψ₁)/2 = ρ̄ sinc(δ/2) (F·n_m)` (shearable; `θ₁ = ψ₁`
+    /// shear-rigid or rigid), bracketed in `|γ₁ + γ₀| ≤ 2(1+|F|/EA)|F|/κGA`.
+    /// Then `ΔW = M Δκ + F·Δr_s − T Δψ` exactly for `M = EI κ̄`.
+    pub fn em_strain(&self, psi: f64, h: f64, v: f64, p: &Prev) -> Result<EmStrain, BeamError> {
+        let f = (h * h + v * v).sqrt();
+        if !f.is_finite() || !psi.is_finite() {
+            return Err(BeamError::NonFinite);
+        }
+        let inv_ea = match (self.rigid, self.ea) {
+            (false, Some(ea)) => {
+                if f > OVERLOAD * ea {
+                    return Err(BeamError::Overload {
+                        force: f,
+                        stiffness: ea,
+                    });
+                }
+                1.0 / ea
+            }
+            _ => 0.0,
+        };
+        let (th1, dtheta, tr) = match (self.rigid, self.kga) {
+            (false, Some(kga)) => {
+                let margin = kga - f * f * inv_ea - (1.0 + f * inv_ea) * f;
+                if margin < SHEAR_MARGIN * kga {
+                    return Err(BeamError::Overload {
+                        force: f,
+                        stiffness: kga,
+                    });
+                }
+                let gamma = self.em_shear(psi, h, v, p, kga, inv_ea, f);
+                let th1 = psi + gamma;
+                let tr = self.em_trial(th1, h, v, p, inv_ea);
+                // g = κGA (γ₀ + θ₁ − ψ)/2 − T(θ₁, h, v)
+                let g_th = 0.5 * kga - tr.dt[0];
+                if !(g_th > SHEAR_MARGIN * 0.5 * kga) {
+                    return Err(BeamError::Overload {
+                        force: f,
+                        stiffness: kga,
+                    });
+                }
+                let inv = 1.0 / g_th;
+                (th1, [0.5 * kga * inv, tr.dt[1] * inv, tr.dt[2] * inv], tr)
+            }
+            _ => (psi, [1.0, 0.0, 0.0], self.em_trial(psi, h, v, p, inv_ea)),
+        };
+        let total = |d: &[f64; 3]| {
+            [
+                d[0] * dtheta[0],
+                d[1] + d[0] * dtheta[1],
+                d[2] + d[0] * dtheta[2],
+            ]
+        };
+        let (sin_t, cos_t) = th1.sin_cos();
+        Ok(EmStrain {
+            theta: th1,
+            eps: tr.eps,
+            couple: tr.t,
+            dtheta,
+            deps: total(&tr.de),
+            dcouple: total(&tr.dt),
+            sin_t,
+            cos_t,
+        })
+    }
+
+    /// Root `γ₁ = θ₁ − ψ₁` of the energy–momentum shear relation, by Newton
+    /// safeguarded with bisection in its bracket (as [`solve_shear`]).
+    #[allow(clippy::too_many_arguments)]
+    fn em_shear(&self, psi: f64, h: f64, v: f64, p: &Prev, kga: f64, inv_ea: f64, f: f64) -> f64 {
+        let bound = 2.0 * (1.0 + f * inv_ea) * f / kga;
+        let centre = -p.gamma;
+        if bound == 0.0 {
+            return centre;
+        }
+        let g = |gamma: f64| {
+            let tr = self.em_trial(psi + gamma, h, v, p, inv_ea);
+            (0.5 * kga * (p.gamma + gamma) - tr.t, 0.5 * kga - tr.dt[0])
+        };
+        let (mut lo, mut hi) = (centre - bound, centre + bound);
+        let mut x = p.gamma.clamp(lo, hi);
+        for _ in 0..100 {
+            let (gx, dg) = g(x);
+            if gx == 0.0 {
+                return x;
+            }
+            if gx > 0.0 {
+                hi = x;
+            } else {
+                lo = x;
+            }
+            let mut next = x - gx / dg;
+            let mut newton = true;
+            if dg.is_nan() || dg <= 0.0 || next.is_nan() || next <= lo || next >= hi {
+                next = 0.5 * (lo + hi);
+                newton = false;
+            }
+            let step = (next - x).abs();
+            x = next;
+            if (newton && step <= 1e-9 * bound) || hi - lo <= 4.0 * f64::EPSILON * bound {
+                break;
+            }
+        }
+        x
+    }
+
+    /// Energy–momentum right-hand side at a point with previous fields `p`:
+    /// `ψ' = L(2M/EI − κ₀)`, `M' = L(−T + k_ψ ψ − b_ψ)`, `x' = L(1+ε₁) cos θ₁`,
+    /// `y' = L(1+ε₁) sin θ₁`, `h', v'` as in [`Section::rhs`].
+    pub fn rhs_em(&self, q: &State, k: [f64; 2], b: Pt, p: &Prev) -> Result<State, BeamError> {
+        let st = self.em_strain(q[PSI], q[H], q[V], p)?;
+        Ok(self.rhs_em_with(q, k, b, p, &st))
+    }
+
+    fn rhs_em_with(&self, q: &State, k: [f64; 2], b: Pt, p: &Prev, st: &EmStrain) -> State {
+        let l = self.length;
+        let e1 = 1.0 + st.eps;
+        [
+            if self.rigid {
+                0.0
+            } else {
+                l * (2.0 * q[MOM] / self.ei - p.kappa)
+            },
+            l * (-st.couple + k[1] * q[PSI] - b[2]),
+            l * (k[0] * q[X] - b[0]),
+            l * (k[0] * q[Y] - b[1]),
+            l * e1 * st.cos_t - b[3],
+            l * e1 * st.sin_t - b[4],
+        ]
+    }
+
+    /// [`Section::rhs_em`] and its Jacobian applied to every column of `dq`.
+    pub fn rhs_em_tangent(
+        &self,
+        q: &State,
+        k: [f64; 2],
+        b: Pt,
+        p: &Prev,
+        dq: &Sens,
+        df: &mut Sens,
+    ) -> Result<State, BeamError> {
+        let st = self.em_strain(q[PSI], q[H], q[V], p)?;
+        let f = self.rhs_em_with(q, k, b, p, &st);
+        let l = self.length;
+        let (s, c) = (st.sin_t, st.cos_t);
+        let e1 = 1.0 + st.eps;
+        let ei_inv = if self.rigid { 0.0 } else { 2.0 * l / self.ei };
+        let dot = |d: &[f64; 3], col: &State| d[0] * col[PSI] + d[1] * col[H] + d[2] * col[V];
+        for (col, out) in dq.iter().zip(df.iter_mut()) {
+            let dth = dot(&st.dtheta, col);
+            let de = dot(&st.deps, col);
+            out[PSI] = ei_inv * col[MOM];
+            out[MOM] = l * (-dot(&st.dcouple, col) + k[1] * col[PSI]);
+            out[H] = l * k[0] * col[X];
+            out[V] = l * k[0] * col[Y];
+            out[X] = l * (c * de - e1 * s * dth);
+            out[Y] = l * (s * de + e1 * c * dth);
+        }
+        Ok(f)
+    }
+
+    /// `f(q)` of the scheme in use: [`Section::rhs_em`] with previous
+    /// fields, else [`Section::rhs`].
+    fn eval(&self, q: &State, k: [f64; 2], b: Pt, p: Option<&Prev>) -> Result<State, BeamError> {
+        match p {
+            Some(p) => self.rhs_em(q, k, b, p),
+            None => self.rhs(q, k, b),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn eval_tangent(
+        &self,
+        q: &State,
+        k: [f64; 2],
+        b: Pt,
+        p: Option<&Prev>,
+        dq: &Sens,
+        df: &mut Sens,
+    ) -> Result<State, BeamError> {
+        match p {
+            Some(p) => self.rhs_em_tangent(q, k, b, p, dq, df),
+            None => self.rhs_tangent(q, k, b, dq, df),
+        }
+    }
+}
+
 /// Largest Newton correction of [`shear_root`] taken as converged \[rad\]:
 /// the error left is `|g''/2g'| δ²` with `g'' = Q (e + 3N/EA)`, and
 /// `|g''/g'| ≤ 20 (1 + 4F/EA) F/κGA ≤ 84` under the overload guards, so
@@ -403,6 +686,9 @@ pub struct Forcing {
     pub b: Vec<Pt>,
     /// Reference position `r = (r_x, r_y)` \[m\] at the `n + 1` nodes.
     pub r: Vec<[f64; 2]>,
+    /// Energy–momentum scheme: the previous step's fields per stage
+    /// (`STAGES · n`); empty for the other schemes.
+    pub prev: Vec<Prev>,
 }
 
 /// Values computed at one node by an integration, and the stages of the
@@ -459,7 +745,9 @@ fn axpy_s(q: &Sens, a: f64, k: &Sens) -> Sens {
 /// from `q0` (absolute), writing node data into `nodes[0..=n]` (node 0 is
 /// the start), with stage sources `b` (`STAGES · n`) and node references `r`
 /// (`n + 1`). With `sens`, the sensitivities `∂q/∂q0` are the exact
-/// derivative of the discrete map.
+/// derivative of the discrete map. With `prev` (`STAGES · n` entries) the
+/// energy–momentum right-hand side [`Section::rhs_em`] is used; an empty
+/// `prev` selects [`Section::rhs`].
 #[allow(clippy::too_many_arguments)]
 pub fn integrate(
     sec: &Section,
@@ -468,6 +756,7 @@ pub fn integrate(
     k: [f64; 2],
     b: &[Pt],
     r: &[[f64; 2]],
+    prev: &[Prev],
     sens: bool,
     nodes: &mut [Node],
 ) -> Result<(), BeamError> {
@@ -492,26 +781,27 @@ pub fn integrate(
     let mut d4 = d1;
     for j in 0..n {
         let st = &b[STAGES * j..STAGES * (j + 1)];
+        let pv = |i: usize| prev.get(STAGES * j + i);
         let (k1, k2, k3, k4, q2, q3, q4);
         if sens {
-            k1 = sec.rhs_tangent(&q, k, st[0], &phi, &mut d1)?;
+            k1 = sec.eval_tangent(&q, k, st[0], pv(0), &phi, &mut d1)?;
             q2 = axpy(&q, 0.5 * du, &k1);
             let p2 = axpy_s(&phi, 0.5 * du, &d1);
-            k2 = sec.rhs_tangent(&q2, k, st[1], &p2, &mut d2)?;
+            k2 = sec.eval_tangent(&q2, k, st[1], pv(1), &p2, &mut d2)?;
             q3 = axpy(&q, 0.5 * du, &k2);
             let p3 = axpy_s(&phi, 0.5 * du, &d2);
-            k3 = sec.rhs_tangent(&q3, k, st[2], &p3, &mut d3)?;
+            k3 = sec.eval_tangent(&q3, k, st[2], pv(2), &p3, &mut d3)?;
             q4 = axpy(&q, du, &k3);
             let p4 = axpy_s(&phi, du, &d3);
-            k4 = sec.rhs_tangent(&q4, k, st[3], &p4, &mut d4)?;
+            k4 = sec.eval_tangent(&q4, k, st[3], pv(3), &p4, &mut d4)?;
         } else {
-            k1 = sec.rhs(&q, k, st[0])?;
+            k1 = sec.eval(&q, k, st[0], pv(0))?;
             q2 = axpy(&q, 0.5 * du, &k1);
-            k2 = sec.rhs(&q2, k, st[1])?;
+            k2 = sec.eval(&q2, k, st[1], pv(1))?;
             q3 = axpy(&q, 0.5 * du, &k2);
-            k3 = sec.rhs(&q3, k, st[2])?;
+            k3 = sec.eval(&q3, k, st[2], pv(2))?;
             q4 = axpy(&q, du, &k3);
-            k4 = sec.rhs(&q4, k, st[3])?;
+            k4 = sec.eval(&q4, k, st[3], pv(3))?;
         }
         let (qa, fa) = abs(&q, &k1, j, &st[0]);
         let node = &mut nodes[j];
@@ -542,10 +832,11 @@ pub fn integrate(
     }
     // the last node: slopes referred to the last interval's stage 4
     let bl = b[STAGES * n - 1];
+    let pl = prev.get(STAGES * n - 1);
     let f = if sens {
-        sec.rhs_tangent(&q, k, bl, &phi, &mut d1)?
+        sec.eval_tangent(&q, k, bl, pl, &phi, &mut d1)?
     } else {
-        sec.rhs(&q, k, bl)?
+        sec.eval(&q, k, bl, pl)?
     };
     let (qa, fa) = abs(&q, &f, n, &bl);
     nodes[n].q = qa;
@@ -660,7 +951,7 @@ mod tests {
     /// they agree with central differences of the same map to FD accuracy.
     #[test]
     fn rk4_sensitivities_match_central_differences() {
-        for sec in [
+        for (sec, em) in [
             timo(),
             Section { ea: None, ..timo() },
             Section {
@@ -672,8 +963,28 @@ mod tests {
                 rigid: true,
                 ..timo()
             },
-        ] {
+        ]
+        .into_iter()
+        .flat_map(|s| [(s, false), (s, true)])
+        {
             let n = 8;
+            // with `em`, the energy–momentum right-hand side with varied
+            // previous fields at every stage
+            let prev: Vec<Prev> = if em {
+                (0..STAGES * n)
+                    .map(|i| {
+                        let u = i as f64 / (STAGES * n) as f64;
+                        Prev {
+                            kappa: 0.4 - 0.2 * u,
+                            eps: if sec.ea.is_some() { 2e-3 * u } else { 0.0 },
+                            theta: 0.25 + 0.1 * u,
+                            gamma: if sec.kga.is_some() { 0.01 } else { 0.0 },
+                        }
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
             let b: Vec<Pt> = (0..STAGES * n)
                 .map(|i| {
                     let u = i as f64 / (STAGES * n) as f64;
@@ -690,7 +1001,7 @@ mod tests {
             let q0 = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
             let du = 1.0 / n as f64;
             let mut nodes = vec![Node::default(); n + 1];
-            integrate(&sec, &q0, du, k, &b, &r, true, &mut nodes).unwrap();
+            integrate(&sec, &q0, du, k, &b, &r, &prev, true, &mut nodes).unwrap();
             let phi = nodes[n].phi;
             let dphi = nodes[n].dphi;
             let d = 1e-6;
@@ -701,8 +1012,8 @@ mod tests {
                 m[c] -= d;
                 let mut na = vec![Node::default(); n + 1];
                 let mut nm = vec![Node::default(); n + 1];
-                integrate(&sec, &a, du, k, &b, &r, false, &mut na).unwrap();
-                integrate(&sec, &m, du, k, &b, &r, false, &mut nm).unwrap();
+                integrate(&sec, &a, du, k, &b, &r, &prev, false, &mut na).unwrap();
+                integrate(&sec, &m, du, k, &b, &r, &prev, false, &mut nm).unwrap();
                 for i in 0..NQ {
                     let fd = (na[n].q[i] - nm[n].q[i]) / (2.0 * d);
                     assert!(
@@ -712,6 +1023,63 @@ mod tests {
                     );
                     let fdf = (na[n].f[i] - nm[n].f[i]) / (2.0 * d);
                     assert!((fdf - dphi[c][i]).abs() < 1e-7 * (1.0 + fdf.abs()));
+                }
+            }
+        }
+    }
+
+    /// The discrete-gradient identity of the energy–momentum step at one
+    /// point: `W₁ − W₀ = M Δκ + F·Δr_s − T Δψ` exactly (to roundoff), with
+    /// `W = ½EIκ² + ½EAε² + ½κGAγ²`, `M = EI κ̄`, `r_s = (1+ε)(cos θ, sin θ)`,
+    /// for large rotations over the step and every fidelity.
+    #[test]
+    fn energy_momentum_strains_satisfy_the_discrete_gradient_identity() {
+        for sec in [
+            timo(),
+            Section { ea: None, ..timo() },
+            Section {
+                kga: None,
+                ..timo()
+            },
+            Section {
+                kga: None,
+                ea: None,
+                ..timo()
+            },
+        ] {
+            let ea = sec.ea.unwrap_or(0.0);
+            let kga = sec.kga.unwrap_or(0.0);
+            for (psi1, m, h, v) in [
+                (0.9, 0.7, -6.0, 9.0),
+                (-0.4, -1.1, 3.0, 2.0),
+                (0.3, 0.0, 1e-3, 0.0),
+            ] {
+                // previous fields from the standard relation at ψ₀ = 0.2
+                let psi0 = 0.2;
+                let s0 = sec.strain(psi0, 4.0, -5.0).unwrap();
+                let p = Prev {
+                    kappa: 0.3,
+                    eps: s0.eps,
+                    theta: psi0 + s0.gamma,
+                    gamma: s0.gamma,
+                };
+                let st = sec.em_strain(psi1, h, v, &p).unwrap();
+                let k1 = 2.0 * m / sec.ei - p.kappa;
+                let g1 = st.theta - psi1;
+                let w = |k: f64, e: f64, g: f64| 0.5 * (sec.ei * k * k + ea * e * e + kga * g * g);
+                let dw = w(k1, st.eps, g1) - w(p.kappa, p.eps, p.gamma);
+                let rs = |e: f64, t: f64| [(1.0 + e) * t.cos(), (1.0 + e) * t.sin()];
+                let (a, b) = (rs(p.eps, p.theta), rs(st.eps, st.theta));
+                let work = m * (k1 - p.kappa) + h * (b[0] - a[0]) + v * (b[1] - a[1])
+                    - st.couple * (psi1 - psi0);
+                assert!(
+                    (dw - work).abs() < 1e-13 * (1.0 + dw.abs()),
+                    "{sec:?}: ΔW {dw} vs {work}"
+                );
+                // the couple is the algorithmic κGA γ̄ when shearable
+                if sec.kga.is_some() {
+                    let gb = 0.5 * (p.gamma + g1);
+                    assert!((kga * gb - st.couple).abs() < 1e-12 * (1.0 + st.couple.abs()));
                 }
             }
         }

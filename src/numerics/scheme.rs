@@ -55,6 +55,16 @@ impl SchemeParams {
                 beta: a2 / 2.0,
                 gamma: a1,
             },
+            // mean acceleration ā = (v₁ − v₀)/Δt against the algorithmic
+            // internal forces: (α_m, α_f, β, γ) = (½, 0, ¼, ½) gives
+            // X_{n+1} = ρ (a_n + a_{n+1})/2 = ρ (v_{n+1} − v_n)/Δt with
+            // v_{n+1} = 2(z_{n+1} − z_n)/Δt − v_n (the a_n terms cancel)
+            Scheme::EnergyMomentum => SchemeParams {
+                alpha_m: 0.5,
+                alpha_f: 0.0,
+                beta: 0.25,
+                gamma: 0.5,
+            },
             Scheme::GeneralizedAlpha { rho_inf } => {
                 let r = rho_inf.clamp(0.0, 1.0);
                 let alpha_m = (2.0 * r - 1.0) / (r + 1.0);
@@ -201,6 +211,56 @@ mod tests {
             max_drift = max_drift.max((e - 0.5 * omega * omega).abs() / (0.5 * omega * omega));
         }
         (h.z, h.v, max_drift)
+    }
+
+    /// The energy–momentum parameters: `X_{n+1} = ρ ā` with the mean
+    /// acceleration `ā = (v_{n+1} − v_n)/Δt`, independent of `a_n`, and
+    /// `z_{n+1} − z_n = Δt (v_n + v_{n+1})/2`; a linear oscillator with the
+    /// mean force `−ω² (z_n + z_{n+1})/2` keeps its energy to roundoff.
+    #[test]
+    fn energy_momentum_is_the_mean_acceleration_rule() {
+        let p = SchemeParams::from_scheme(&Scheme::EnergyMomentum);
+        let dt = 0.01;
+        let c = p.step(dt, 0.0);
+        assert!((c.c() - 2.0 / (dt * dt)).abs() < 1e-9 * c.c());
+        let z1 = 0.37;
+        let mut first = None;
+        for a in [0.0, 5.0, -40.0] {
+            let h = PointHistory {
+                z: 0.3,
+                v: 1.2,
+                a,
+                x: 7.0,
+            };
+            // X = ρ(c z − d) − x_term with ρ = 1
+            let x = c.c() * z1 - c.history(&h, 0.0) - c.x_term(&h);
+            let (v1, _) = c.update(&h, z1);
+            assert!((x - (v1 - h.v) / dt).abs() < 1e-9 * x.abs(), "a₀ = {a}");
+            assert!((z1 - h.z - 0.5 * dt * (h.v + v1)).abs() < 1e-15);
+            match first {
+                None => first = Some(x),
+                Some(x0) => assert!((x - x0).abs() < 1e-9 * x0.abs(), "a₀ = {a}"),
+            }
+        }
+        let omega = 2.0;
+        let mut h = PointHistory {
+            z: 1.0,
+            v: 0.0,
+            a: 0.0,
+            x: 0.0,
+        };
+        let c = p.step(0.05, 0.0);
+        let mut drift: f64 = 0.0;
+        for _ in 0..10_000 {
+            // c z − d = −ω² (z + z_n)/2
+            let z =
+                (c.history(&h, 0.0) - 0.5 * omega * omega * h.z) / (c.c() + 0.5 * omega * omega);
+            let (v, a) = c.update(&h, z);
+            h = PointHistory { z, v, a, x: 0.0 };
+            let e = 0.5 * (v * v + omega * omega * z * z);
+            drift = drift.max((e / (0.5 * omega * omega) - 1.0).abs());
+        }
+        assert!(drift < 1e-10, "drift {drift}");
     }
 
     #[test]

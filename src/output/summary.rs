@@ -35,6 +35,8 @@ pub enum SchemeSummary {
         /// `ρ∞`.
         rho_inf: f64,
     },
+    /// The energy–momentum scheme.
+    EnergyMomentum,
 }
 
 impl From<Scheme> for SchemeSummary {
@@ -42,6 +44,7 @@ impl From<Scheme> for SchemeSummary {
         match s {
             Scheme::Newmark { a1, a2 } => SchemeSummary::Newmark { a1, a2 },
             Scheme::GeneralizedAlpha { rho_inf } => SchemeSummary::GenAlpha { rho_inf },
+            Scheme::EnergyMomentum => SchemeSummary::EnergyMomentum,
         }
     }
 }

@@ -110,6 +110,11 @@ enum Rhs {
         straight: f64,
         target: f64,
     },
+    /// The found preload component in dynamics (non-zero only on the
+    /// release step of the energy–momentum scheme, see [`LoadMean`]).
+    Found {
+        coef: f64,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -201,6 +206,22 @@ pub struct Context {
     pub t: f64,
     /// `Some(λ)` in statics (load factor), `None` in dynamics.
     pub lambda: Option<f64>,
+    /// Energy–momentum scheme: applied loads are the mean of their values
+    /// at the step's start and end; `None` for the other schemes (values
+    /// at `t`).
+    pub mean: Option<LoadMean>,
+}
+
+/// Mean loads over one step `[t0, t]` (energy–momentum scheme).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadMean {
+    /// Start of the step \[s\].
+    pub t0: f64,
+    /// 1 on the step that releases a static preload (it goes from its
+    /// static value at `t0` to 0 at `t`: mean ½ P₀), else 0.
+    pub release: f64,
+    /// The found preload component \[N or N·m\] (0 without a target).
+    pub found: f64,
 }
 
 impl Layout {
@@ -312,17 +333,20 @@ impl Layout {
     /// Right-hand side value of a load component in `ctx`.
     fn load_value(&self, preload: bool, index: usize, comp: LoadComponent, ctx: &Context) -> f64 {
         let set = if preload { &self.preload } else { &self.loads };
-        let t = if ctx.lambda.is_some() { 0.0 } else { ctx.t };
-        let v = match (set.get(index), comp) {
+        let at = |t: f64| match (set.get(index), comp) {
             (Some(Load::Force { fx, .. }), LoadComponent::Fx) => fx.eval(t),
             (Some(Load::Force { fy, .. }), LoadComponent::Fy) => fy.eval(t),
             (Some(Load::Torque { value, .. }), LoadComponent::Torque) => value.eval(t),
             _ => 0.0,
         };
-        match ctx.lambda {
-            Some(l) => l * v,
-            None if preload => 0.0,
-            None => v,
+        let v = at(if ctx.lambda.is_some() { 0.0 } else { ctx.t });
+        match (ctx.lambda, ctx.mean) {
+            (Some(l), _) => l * v,
+            (None, None) if preload => 0.0,
+            (None, None) => v,
+            // the preload's static value is its value at t = 0
+            (None, Some(mm)) if preload => 0.5 * mm.release * at(0.0),
+            (None, Some(mm)) => 0.5 * (at(mm.t0) + v),
         }
     }
 
@@ -597,7 +621,9 @@ impl Builder<'_> {
         };
         if found {
             if !self.with_find {
-                // the preload is zero in dynamics; nothing to add
+                // the preload is zero in dynamics except on the release
+                // step of the energy–momentum scheme
+                rhs.push(Rhs::Found { coef });
                 return;
             }
             terms.push(Term {
@@ -1028,6 +1054,7 @@ impl Workspace {
                 k: [0.0; 2],
                 b: vec![[0.0; 5]; beam::STAGES * p.intervals()],
                 r: vec![[0.0; 2]; p.intervals() + 1],
+                prev: Vec::new(),
             })
             .collect();
         Workspace { seg_nodes, forcing }
@@ -1081,6 +1108,11 @@ impl Problem<'_> {
             let ns = p.per_seg;
             let b = &f.b[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns];
             let r = &f.r[s * ns..=(s + 1) * ns];
+            let prev = if f.prev.is_empty() {
+                &f.prev[..]
+            } else {
+                &f.prev[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns]
+            };
             beam::integrate(
                 &p.section,
                 &q0,
@@ -1088,6 +1120,7 @@ impl Problem<'_> {
                 f.k,
                 b,
                 r,
+                prev,
                 sens,
                 &mut self.ws.seg_nodes[g],
             )
@@ -1115,6 +1148,10 @@ impl Problem<'_> {
                 let l = self.ctx.lambda.unwrap_or(1.0);
                 (1.0 - l) * straight + l * target
             }
+            Rhs::Found { coef } => match (self.ctx.lambda, self.ctx.mean) {
+                (None, Some(mm)) => coef * 0.5 * mm.release * mm.found,
+                _ => 0.0,
+            },
         }
     }
 
@@ -1240,8 +1277,29 @@ mod tests {
         m.links[1].fidelity.extensible = true;
         m.links[1].segments = Some(2);
         let lay = Layout::new(&m, 1e4, false).unwrap();
-        let mut ws = Workspace::new(&lay);
+        // the standard right-hand side, then the energy–momentum one with
+        // previous fields at every stage and mean loads
+        for em in [false, true] {
+            jacobian_check(&m, &lay, em);
+        }
+    }
+
+    fn jacobian_check(m: &Mechanism, lay: &Layout, em: bool) {
+        let mut ws = Workspace::new(lay);
         for (lp, f) in ws.forcing.iter_mut().enumerate() {
+            if em {
+                f.prev = (0..f.b.len())
+                    .map(|i| {
+                        let u = i as f64 / f.b.len() as f64;
+                        beam::Prev {
+                            kappa: 0.2 * u,
+                            eps: 0.0,
+                            theta: 1.0 * u,
+                            gamma: 0.0,
+                        }
+                    })
+                    .collect();
+            }
             f.k = [50.0 * (lp as f64 + 1.0), 0.01];
             for (i, b) in f.b.iter_mut().enumerate() {
                 let u = i as f64 * 0.01;
@@ -1252,17 +1310,22 @@ mod tests {
             }
         }
         let n = lay.dim();
-        let mut z = lay.straight(&m);
+        let mut z = lay.straight(m);
         for (i, x) in z.iter_mut().enumerate() {
             *x += 0.01 * ((i * 7919 % 13) as f64 - 6.0) / 6.0;
         }
         let pattern = lay.pattern();
         let mut prob = Problem {
-            lay: &lay,
+            lay,
             ws: &mut ws,
             ctx: Context {
                 t: 0.3,
                 lambda: None,
+                mean: em.then_some(LoadMean {
+                    t0: 0.29,
+                    release: 0.0,
+                    found: 0.0,
+                }),
             },
             evaluations: 0,
         };

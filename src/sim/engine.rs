@@ -57,11 +57,11 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::{Column, SetupError, ShapeFrame, SimStats};
-use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind};
+use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind, Scheme};
 use crate::numerics::beam::{self, State, H, MOM, PSI, V, X, Y};
 use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termination};
 use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
-use crate::shooting::{Context, Layout, Problem, Workspace};
+use crate::shooting::{Context, Layout, LoadMean, Problem, Workspace};
 
 /// What the time history records at the RK4 evaluation points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -285,6 +285,7 @@ impl<'m> Engine<'m> {
             let ctx = Context {
                 t: 0.0,
                 lambda: Some(0.0),
+                mean: None,
             };
             let (lay, mut ws) = (self.lay.clone(), Workspace::new(&self.lay));
             self.set_static_forcing(&lay, &mut ws, 0.0);
@@ -343,6 +344,63 @@ fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) {
         sl = [l * st.cos_t, l * st.sin_t];
     }
     (d, sl)
+}
+
+/// Previous-step fields of the energy–momentum scheme from a state that
+/// satisfies the standard relations (`M = EI ψ_s`, the shear/axial root).
+fn standard_prev(sec: &beam::Section, q: &State) -> beam::Prev {
+    if sec.rigid {
+        return beam::Prev {
+            kappa: 0.0,
+            eps: 0.0,
+            theta: q[PSI],
+            gamma: 0.0,
+        };
+    }
+    let st = sec.strain(q[PSI], q[H], q[V]);
+    let (eps, gamma) = st.map_or((0.0, 0.0), |st| (st.eps, st.gamma));
+    beam::Prev {
+        kappa: q[MOM] / sec.ei,
+        eps,
+        theta: q[PSI] + gamma,
+        gamma,
+    }
+}
+
+/// Energy–momentum scheme: strain-energy density ×2 \[J/m\] of the new
+/// fields at a slot with state `q` (algorithmic `M = EI κ̄`) and previous
+/// fields `p`, and the new fields (`κ₁ = 2M/EI − κ₀`, `ε₁`, `θ₁`,
+/// `γ₁ = θ₁ − ψ₁`).
+fn em_density(sec: &beam::Section, q: &State, p: &beam::Prev) -> (f64, beam::Prev) {
+    let Ok(st) = sec.em_strain(q[PSI], q[H], q[V], p) else {
+        // not reached after a converged step (the same evaluation succeeded)
+        return (energy_density(sec, q).0, standard_prev(sec, q));
+    };
+    let kappa = if sec.rigid {
+        0.0
+    } else {
+        2.0 * q[MOM] / sec.ei - p.kappa
+    };
+    let gamma = st.theta - q[PSI];
+    let mut d = 0.0;
+    if !sec.rigid {
+        d += sec.ei * kappa * kappa;
+        if let Some(kga) = sec.kga {
+            d += kga * gamma * gamma;
+        }
+        if let Some(ea) = sec.ea {
+            d += ea * st.eps * st.eps;
+        }
+    }
+    (
+        d,
+        beam::Prev {
+            kappa,
+            eps: st.eps,
+            theta: st.theta,
+            gamma,
+        },
+    )
 }
 
 /// Inertia coefficient the automatic segment counts are chosen for: that
@@ -461,6 +519,7 @@ impl<'m> Engine<'m> {
                 ctx: Context {
                     t: 0.0,
                     lambda: Some(target),
+                    mean: None,
                 },
                 evaluations: 0,
             };
@@ -523,6 +582,7 @@ impl<'m> Engine<'m> {
             ctx: Context {
                 t: 0.0,
                 lambda: Some(1.0),
+                mean: None,
             },
             evaluations: 0,
         };
@@ -644,6 +704,7 @@ impl<'m> Engine<'m> {
                 }
             }
         }
+        self.init_em();
         self.energy = Energies {
             kinetic: 0.0,
             strain: self.strain_energy(),
@@ -672,6 +733,28 @@ impl<'m> Engine<'m> {
                 let pos = self.load_position(l);
                 self.released.push((l.clone(), v, pos));
             }
+        }
+    }
+
+    /// The energy–momentum scheme is in use.
+    fn em(&self) -> bool {
+        self.m.sim.scheme == Scheme::EnergyMomentum
+    }
+
+    /// Energy–momentum scheme: the previous fields of every stage slot
+    /// from the `t = 0` solution (standard constitutive relations).
+    fn init_em(&mut self) {
+        let em = self.em();
+        for lp in 0..self.lay.links.len() {
+            let prev = if em {
+                let sec = self.lay.links[lp].section;
+                (0..self.hist[lp].len())
+                    .map(|p| standard_prev(&sec, &self.slot(lp, p, [0.0, 0.0]).0))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            self.ws.forcing[lp].prev = prev;
         }
     }
 
@@ -795,12 +878,18 @@ impl<'m> Engine<'m> {
             _ => {}
         }
         let settings = self.settings();
+        let mean = self.em().then(|| LoadMean {
+            t0: self.t,
+            release: if self.released.is_empty() { 0.0 } else { 1.0 },
+            found: self.found_load.unwrap_or(0.0),
+        });
         let mut prob = Problem {
             lay: &self.lay,
             ws: &mut self.ws,
             ctx: Context {
                 t: t1,
                 lambda: None,
+                mean,
             },
             evaluations: 0,
         };
@@ -837,6 +926,7 @@ impl<'m> Engine<'m> {
         let mut rate = 0.0;
         let mut kin = 0.0;
         let mut strain = 0.0;
+        let mut em_loss = 0.0;
         for lp in 0..self.lay.links.len() {
             let sc = self.coeffs(lp);
             let plan = &self.lay.links[lp];
@@ -845,7 +935,8 @@ impl<'m> Engine<'m> {
             let w = self.stage_weights(lp);
             let rot = l.fidelity.rotary_inertia;
             let c = sc.c();
-            let hermite = self.recovery == Recovery::Hermite;
+            let em = !self.ws.forcing[lp].prev.is_empty();
+            let hermite = self.recovery == Recovery::Hermite && !em;
             // strain-energy densities at the nodes (Hermite slots 0 and 3)
             let node_dens: Vec<f64> = if hermite {
                 (0..=plan.intervals())
@@ -856,14 +947,34 @@ impl<'m> Engine<'m> {
             };
             // the Hermite midpoint shared by slots 1 and 2 of an interval
             let mut mid = ([0.0; beam::NQ], [0.0; 2], 0.0);
+            // energy–momentum: the new fields become the previous ones
+            let mut new_prev = Vec::new();
             for p in 0..self.hist[lp].len() {
                 let b = self.ws.forcing[lp].b[p];
                 let h = self.hist[lp][p];
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
                 let j = p / beam::STAGES;
                 let (q, sl) = if !hermite {
-                    let (q, sl) = self.slot(lp, p, r);
-                    strain += w[p] * 0.5 * energy_density(&plan.section, &q).0;
+                    let (q, mut sl) = self.slot(lp, p, r);
+                    let dens = match self.ws.forcing[lp].prev.get(p) {
+                        Some(pv) => {
+                            // energy–momentum (either recovery): the new
+                            // fields of the recorded state with this slot's
+                            // previous ones; at a Hermite midpoint the slope
+                            // is that of the scheme's relations
+                            let (d, np) = em_density(&plan.section, &q, pv);
+                            if self.recovery == Recovery::Hermite
+                                && matches!(p % beam::STAGES, 1 | 2)
+                            {
+                                let l = plan.section.length * (1.0 + np.eps);
+                                sl = [l * np.theta.cos(), l * np.theta.sin()];
+                            }
+                            new_prev.push(np);
+                            d
+                        }
+                        None => energy_density(&plan.section, &q).0,
+                    };
+                    strain += w[p] * 0.5 * dens;
                     (q, sl)
                 } else {
                     let dens = match p % beam::STAGES {
@@ -921,7 +1032,16 @@ impl<'m> Engine<'m> {
                 let ke = l.rho_a() * vv + l.rho_i() * rv;
                 kin += w[p] * 0.5 * ke;
                 rate += w[p] * l.damping * ke;
+                // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
+                let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
+                let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
+                em_loss += w[p]
+                    * l.damping
+                    * (l.rho_a() * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + l.rho_i() * rdv);
                 self.hist[lp][p] = nh;
+            }
+            if !new_prev.is_empty() {
+                self.ws.forcing[lp].prev = new_prev;
             }
             for i in 0..self.nhist[lp].len() {
                 let q = self.ws.node(&self.lay, lp, i).q;
@@ -962,13 +1082,20 @@ impl<'m> Engine<'m> {
             work += 0.5 * (v[0] * (b[0] - a[0]) + v[1] * (b[1] - a[1]) + v[2] * (b[2] - a[2]));
         }
         let new_clamp = self.clamp_states();
+        let em = self.em();
         for (a, b) in old_clamp.iter().zip(&new_clamp) {
-            work += 0.5 * (a.2 + b.2) * (b.3 - a.3);
+            // energy–momentum: the end moment is the algorithmic (mean) one
+            let m = if em { b.2 } else { 0.5 * (a.2 + b.2) };
+            work += m * (b.3 - a.3);
         }
         self.load_pos = new_pos;
         self.clamp_state = new_clamp;
         self.energy.work += work + grav_work;
-        self.energy.dissipated += 0.5 * self.dt * (self.dissipation_rate + rate);
+        self.energy.dissipated += if em {
+            self.dt * em_loss
+        } else {
+            0.5 * self.dt * (self.dissipation_rate + rate)
+        };
         self.dissipation_rate = rate;
         self.energy.kinetic = kin;
         self.energy.strain = strain;
