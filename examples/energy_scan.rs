@@ -97,6 +97,7 @@ fn case(scheme: Scheme, nodes: u32, spp: f64, periods: f64, rec: Recovery) {
     let label = match scheme {
         Scheme::Newmark { .. } => "trap",
         Scheme::GeneralizedAlpha { .. } => "ga0.9",
+        Scheme::EnergyMomentum => "em",
     };
     println!(
         "| {label} | {rec:?} | {nodes} | {spp} | {:.2} | {gain:.2e} | {:.2e} | {g:.3} | {} |",

@@ -2,6 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 mod cli;
 mod diagnostics;
+mod energy_momentum;
 mod extremes;
 mod frontend_props;
 mod mechanisms;

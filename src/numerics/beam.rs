@@ -93,6 +93,9 @@ pub enum BeamError {
     /// A NaN or infinity appeared.
     #[error("non-finite value in the link state")]
     NonFinite,
+    /// The implicit (collocation) interval equations did not converge.
+    #[error("the collocation equations of an interval did not converge")]
+    Collocation,
 }
 
 /// Strains at a point and their derivatives with respect to `(ψ, h, v)`.
@@ -401,7 +404,7 @@ impl Section {
                 let tr = self.em_trial(th1, h, v, p, inv_ea);
                 // g = κGA (γ₀ + θ₁ − ψ)/2 − T(θ₁, h, v)
                 let g_th = 0.5 * kga - tr.dt[0];
-                if !(g_th > SHEAR_MARGIN * 0.5 * kga) {
+                if g_th.is_nan() || g_th <= SHEAR_MARGIN * 0.5 * kga {
                     return Err(BeamError::Overload {
                         force: f,
                         stiffness: kga,
@@ -689,6 +692,9 @@ pub struct Forcing {
     /// Energy–momentum scheme: the previous step's fields per stage
     /// (`STAGES · n`); empty for the other schemes.
     pub prev: Vec<Prev>,
+    /// Integrate by Hermite–Simpson collocation ([`integrate`]) instead of
+    /// classical RK4.
+    pub collocation: bool,
 }
 
 /// Values computed at one node by an integration, and the stages of the
@@ -848,6 +854,241 @@ pub fn integrate(
     Ok(())
 }
 
+/// Column-major product `a b` of two 6×6 matrices (`m[c][i]` = row `i`,
+/// column `c`).
+fn mat_mul(a: &Sens, b: &Sens) -> Sens {
+    let mut r = [[0.0; NQ]; NQ];
+    for c in 0..NQ {
+        for k in 0..NQ {
+            let bk = b[c][k];
+            if bk != 0.0 {
+                for i in 0..NQ {
+                    r[c][i] += a[k][i] * bk;
+                }
+            }
+        }
+    }
+    r
+}
+
+/// `x ↦ A⁻¹ x` for every column of `x`, by Gaussian elimination with
+/// partial pivoting (column-major `a`); `None` when `A` is singular.
+fn mat_solve(a: &Sens, x: &mut [State]) -> Option<()> {
+    // row-major working copy
+    let mut m = [[0.0; NQ]; NQ];
+    for c in 0..NQ {
+        for i in 0..NQ {
+            m[i][c] = a[c][i];
+        }
+    }
+    let mut perm = [0usize; NQ];
+    for (i, p) in perm.iter_mut().enumerate() {
+        *p = i;
+    }
+    for col in 0..NQ {
+        let piv = (col..NQ)
+            .max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))
+            .unwrap_or(col);
+        if m[piv][col] == 0.0 || !m[piv][col].is_finite() {
+            return None;
+        }
+        m.swap(col, piv);
+        perm.swap(col, piv);
+        for i in col + 1..NQ {
+            let f = m[i][col] / m[col][col];
+            m[i][col] = f;
+            for c in col + 1..NQ {
+                m[i][c] -= f * m[col][c];
+            }
+        }
+    }
+    for v in x.iter_mut() {
+        let b: State = std::array::from_fn(|i| v[perm[i]]);
+        let mut y = b;
+        for i in 0..NQ {
+            for c in 0..i {
+                y[i] -= m[i][c] * y[c];
+            }
+        }
+        for i in (0..NQ).rev() {
+            for c in i + 1..NQ {
+                y[i] -= m[i][c] * y[c];
+            }
+            y[i] /= m[i][i];
+        }
+        *v = y;
+    }
+    Some(())
+}
+
+/// Newton iterations allowed for one interval of [`collocate`].
+const COLLOCATION_ITERATIONS: usize = 12;
+
+/// As [`integrate`], by Hermite–Simpson collocation (3-stage Lobatto IIIA,
+/// order 4): on each interval the cubic through `(q_j, f_j)` and
+/// `(q_{j+1}, f_{j+1})` is collocated at its midpoint,
+/// `q_m = (q_j + q_{j+1})/2 + Δu (f_j − f_{j+1})/8`,
+/// `q_{j+1} = q_j + Δu (f_j + 4 f(q_m) + f_{j+1})/6`, solved by Newton
+/// for `q_{j+1}`; the sensitivities follow by the implicit function theorem
+/// (exact derivative of the discrete map). The stage slots are the node,
+/// the midpoint (slots 1 and 2, one state) and the next node (slot 3, the
+/// same state as the next interval's slot 0, whose `f` it reuses), so the
+/// stage states are the values of the interpolating cubic: a history
+/// recorded at the nodes and the Hermite midpoint is the one the balance
+/// law used, and no two slots at one `u` carry different states.
+#[allow(clippy::too_many_arguments)]
+pub fn collocate(
+    sec: &Section,
+    q0: &State,
+    du: f64,
+    k: [f64; 2],
+    b: &[Pt],
+    r: &[[f64; 2]],
+    prev: &[Prev],
+    sens: bool,
+    nodes: &mut [Node],
+) -> Result<(), BeamError> {
+    let n = nodes.len() - 1;
+    let mut q = *q0;
+    q[X] -= r[0][0];
+    q[Y] -= r[0][1];
+    let pv = |p: usize| prev.get(p);
+    let slope = |f: &State, pt: &Pt| [f[X] + pt[3], f[Y] + pt[4]];
+    let mut j0 = [[0.0; NQ]; NQ];
+    let mut f0 = sec.eval_tangent(&q, k, b[0], pv(0), &IDENTITY, &mut j0)?;
+    let mut phi = IDENTITY;
+    let mut j1 = j0;
+    let mut jm = j0;
+    // natural magnitudes (angle, EI/L, EI/L², L) as absolute floors of the
+    // convergence test, for components that vanish (a straight, unloaded
+    // link)
+    let (l, ei) = (sec.length, sec.ei);
+    let floor = [1.0, ei / l, ei / (l * l), ei / (l * l), l, l].map(|x| 1e-3 * x);
+    for j in 0..n {
+        let (pm, pe) = (STAGES * j + 1, STAGES * j + 3);
+        // predictor: the explicit Heun step
+        let mut q1 = axpy(&q, du, &f0);
+        let fp = sec.eval(&q1, k, b[pe], pv(pe))?;
+        for i in 0..NQ {
+            q1[i] = q[i] + 0.5 * du * (f0[i] + fp[i]);
+        }
+        let mut converged = false;
+        let (mut f1, mut qm, mut fm) = ([0.0; NQ], [0.0; NQ], [0.0; NQ]);
+        let mut last = f64::INFINITY;
+        for it in 0..COLLOCATION_ITERATIONS {
+            f1 = sec.eval_tangent(&q1, k, b[pe], pv(pe), &IDENTITY, &mut j1)?;
+            for i in 0..NQ {
+                qm[i] = 0.5 * (q[i] + q1[i]) + du / 8.0 * (f0[i] - f1[i]);
+            }
+            fm = sec.eval_tangent(&qm, k, b[pm], pv(pm), &IDENTITY, &mut jm)?;
+            // R = q1 − q − Δu (f0 + 4 fm + f1)/6 and its scale
+            let mut res = [0.0; NQ];
+            let mut small = true;
+            let mut norm: f64 = 0.0;
+            for i in 0..NQ {
+                res[i] = q1[i] - q[i] - du / 6.0 * (f0[i] + 4.0 * fm[i] + f1[i]);
+                let scale = q1[i].abs()
+                    + q[i].abs()
+                    + du / 6.0 * (f0[i].abs() + 4.0 * fm[i].abs() + f1[i].abs())
+                    + floor[i];
+                let rel = res[i].abs() / scale.max(f64::MIN_POSITIVE);
+                norm = norm.max(rel);
+                small &= rel <= 1e-14;
+            }
+            // converged: below roundoff, or stagnating there (quadratic
+            // convergence no longer reduces it)
+            if small || (it >= 2 && norm < 1e-11 && norm >= 0.5 * last) {
+                converged = true;
+                break;
+            }
+            last = norm;
+            // ∂R/∂q1 = I − Δu/6 (4 Jm (½ I − Δu/8 J1) + J1)
+            let mut half = [[0.0; NQ]; NQ];
+            for c in 0..NQ {
+                for i in 0..NQ {
+                    half[c][i] = -du / 8.0 * j1[c][i];
+                }
+                half[c][c] += 0.5;
+            }
+            let jmh = mat_mul(&jm, &half);
+            let mut a = [[0.0; NQ]; NQ];
+            for c in 0..NQ {
+                for i in 0..NQ {
+                    a[c][i] = -du / 6.0 * (4.0 * jmh[c][i] + j1[c][i]);
+                }
+                a[c][c] += 1.0;
+            }
+            let mut d = [res];
+            mat_solve(&a, &mut d).ok_or(BeamError::Collocation)?;
+            for i in 0..NQ {
+                q1[i] -= d[0][i];
+            }
+            if !q1.iter().all(|x| x.is_finite()) {
+                return Err(BeamError::NonFinite);
+            }
+        }
+        if !converged {
+            return Err(BeamError::Collocation);
+        }
+        let (st0, stm, ste) = (b[STAGES * j], b[pm], b[pe]);
+        let node = &mut nodes[j];
+        node.q = q;
+        node.q[X] += r[j][0];
+        node.q[Y] += r[j][1];
+        node.f = f0;
+        node.f[X] += st0[3];
+        node.f[Y] += st0[4];
+        node.sq = [q, qm, qm, q1];
+        let sm = slope(&fm, &stm);
+        node.ss = [slope(&f0, &st0), sm, sm, slope(&f1, &ste)];
+        if sens {
+            node.phi = phi;
+            node.dphi = mat_mul(&j0, &phi);
+            // dq1 = A⁻¹ (I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))) dq0
+            let mut half = [[0.0; NQ]; NQ];
+            let mut half1 = [[0.0; NQ]; NQ];
+            for c in 0..NQ {
+                for i in 0..NQ {
+                    half[c][i] = du / 8.0 * j0[c][i];
+                    half1[c][i] = -du / 8.0 * j1[c][i];
+                }
+                half[c][c] += 0.5;
+                half1[c][c] += 0.5;
+            }
+            let jmh = mat_mul(&jm, &half);
+            let jmh1 = mat_mul(&jm, &half1);
+            let mut bm = [[0.0; NQ]; NQ];
+            let mut a = [[0.0; NQ]; NQ];
+            for c in 0..NQ {
+                for i in 0..NQ {
+                    bm[c][i] = du / 6.0 * (j0[c][i] + 4.0 * jmh[c][i]);
+                    a[c][i] = -du / 6.0 * (4.0 * jmh1[c][i] + j1[c][i]);
+                }
+                bm[c][c] += 1.0;
+                a[c][c] += 1.0;
+            }
+            let mut next = mat_mul(&bm, &phi);
+            mat_solve(&a, &mut next).ok_or(BeamError::Collocation)?;
+            phi = next;
+        }
+        q = q1;
+        f0 = f1;
+        j0 = j1;
+    }
+    let bl = b[STAGES * n - 1];
+    nodes[n].q = q;
+    nodes[n].q[X] += r[n][0];
+    nodes[n].q[Y] += r[n][1];
+    nodes[n].f = f0;
+    nodes[n].f[X] += bl[3];
+    nodes[n].f[Y] += bl[4];
+    if sens {
+        nodes[n].phi = phi;
+        nodes[n].dphi = mat_mul(&j0, &phi);
+    }
+    Ok(())
+}
+
 /// Cubic Hermite weights on an interval of length `du` at fraction `t ∈ [0,
 /// 1]`: value = `w0 q0 + w1 q1 + du (d0 f0 + d1 f1)`.
 pub fn hermite_weights(t: f64) -> [f64; 4] {
@@ -947,8 +1188,9 @@ mod tests {
         ));
     }
 
-    /// The sensitivities are the exact derivative of the discrete RK4 map:
-    /// they agree with central differences of the same map to FD accuracy.
+    /// The sensitivities are the exact derivative of the discrete RK4 (and
+    /// Hermite–Simpson) map: they agree with central differences of the
+    /// same map to FD accuracy.
     #[test]
     fn rk4_sensitivities_match_central_differences() {
         for (sec, em) in [
@@ -967,62 +1209,64 @@ mod tests {
         .into_iter()
         .flat_map(|s| [(s, false), (s, true)])
         {
-            let n = 8;
-            // with `em`, the energy–momentum right-hand side with varied
-            // previous fields at every stage
-            let prev: Vec<Prev> = if em {
-                (0..STAGES * n)
+            for method in [integrate, collocate] {
+                let n = 8;
+                // with `em`, the energy–momentum right-hand side with varied
+                // previous fields at every stage
+                let prev: Vec<Prev> = if em {
+                    (0..STAGES * n)
+                        .map(|i| {
+                            let u = i as f64 / (STAGES * n) as f64;
+                            Prev {
+                                kappa: 0.4 - 0.2 * u,
+                                eps: if sec.ea.is_some() { 2e-3 * u } else { 0.0 },
+                                theta: 0.25 + 0.1 * u,
+                                gamma: if sec.kga.is_some() { 0.01 } else { 0.0 },
+                            }
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                let b: Vec<Pt> = (0..STAGES * n)
                     .map(|i| {
                         let u = i as f64 / (STAGES * n) as f64;
-                        Prev {
-                            kappa: 0.4 - 0.2 * u,
-                            eps: if sec.ea.is_some() { 2e-3 * u } else { 0.0 },
-                            theta: 0.25 + 0.1 * u,
-                            gamma: if sec.kga.is_some() { 0.01 } else { 0.0 },
-                        }
+                        [3.0 * u, -2.0 + u * u, 0.5 * u, 0.9, 0.1 * u]
                     })
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            let b: Vec<Pt> = (0..STAGES * n)
-                .map(|i| {
-                    let u = i as f64 / (STAGES * n) as f64;
-                    [3.0 * u, -2.0 + u * u, 0.5 * u, 0.9, 0.1 * u]
-                })
-                .collect();
-            let r: Vec<[f64; 2]> = (0..=n)
-                .map(|i| {
-                    let u = i as f64 / n as f64;
-                    [0.9 * u, 0.05 * u * u]
-                })
-                .collect();
-            let k = [4.0, 0.3];
-            let q0 = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
-            let du = 1.0 / n as f64;
-            let mut nodes = vec![Node::default(); n + 1];
-            integrate(&sec, &q0, du, k, &b, &r, &prev, true, &mut nodes).unwrap();
-            let phi = nodes[n].phi;
-            let dphi = nodes[n].dphi;
-            let d = 1e-6;
-            for c in 0..NQ {
-                let mut a = q0;
-                let mut m = q0;
-                a[c] += d;
-                m[c] -= d;
-                let mut na = vec![Node::default(); n + 1];
-                let mut nm = vec![Node::default(); n + 1];
-                integrate(&sec, &a, du, k, &b, &r, &prev, false, &mut na).unwrap();
-                integrate(&sec, &m, du, k, &b, &r, &prev, false, &mut nm).unwrap();
-                for i in 0..NQ {
-                    let fd = (na[n].q[i] - nm[n].q[i]) / (2.0 * d);
-                    assert!(
-                        (fd - phi[c][i]).abs() < 1e-7 * (1.0 + fd.abs()),
-                        "∂q{i}/∂q0_{c}: fd {fd} vs {}",
-                        phi[c][i]
-                    );
-                    let fdf = (na[n].f[i] - nm[n].f[i]) / (2.0 * d);
-                    assert!((fdf - dphi[c][i]).abs() < 1e-7 * (1.0 + fdf.abs()));
+                    .collect();
+                let r: Vec<[f64; 2]> = (0..=n)
+                    .map(|i| {
+                        let u = i as f64 / n as f64;
+                        [0.9 * u, 0.05 * u * u]
+                    })
+                    .collect();
+                let k = [4.0, 0.3];
+                let q0 = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
+                let du = 1.0 / n as f64;
+                let mut nodes = vec![Node::default(); n + 1];
+                method(&sec, &q0, du, k, &b, &r, &prev, true, &mut nodes).unwrap();
+                let phi = nodes[n].phi;
+                let dphi = nodes[n].dphi;
+                let d = 1e-6;
+                for c in 0..NQ {
+                    let mut a = q0;
+                    let mut m = q0;
+                    a[c] += d;
+                    m[c] -= d;
+                    let mut na = vec![Node::default(); n + 1];
+                    let mut nm = vec![Node::default(); n + 1];
+                    method(&sec, &a, du, k, &b, &r, &prev, false, &mut na).unwrap();
+                    method(&sec, &m, du, k, &b, &r, &prev, false, &mut nm).unwrap();
+                    for i in 0..NQ {
+                        let fd = (na[n].q[i] - nm[n].q[i]) / (2.0 * d);
+                        assert!(
+                            (fd - phi[c][i]).abs() < 1e-7 * (1.0 + fd.abs()),
+                            "∂q{i}/∂q0_{c}: fd {fd} vs {}",
+                            phi[c][i]
+                        );
+                        let fdf = (na[n].f[i] - nm[n].f[i]) / (2.0 * d);
+                        assert!((fdf - dphi[c][i]).abs() < 1e-7 * (1.0 + fdf.abs()));
+                    }
                 }
             }
         }

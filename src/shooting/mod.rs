@@ -1055,6 +1055,7 @@ impl Workspace {
                 b: vec![[0.0; 5]; beam::STAGES * p.intervals()],
                 r: vec![[0.0; 2]; p.intervals() + 1],
                 prev: Vec::new(),
+                collocation: false,
             })
             .collect();
         Workspace { seg_nodes, forcing }
@@ -1113,7 +1114,12 @@ impl Problem<'_> {
             } else {
                 &f.prev[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns]
             };
-            beam::integrate(
+            let method = if f.collocation {
+                beam::collocate
+            } else {
+                beam::integrate
+            };
+            method(
                 &p.section,
                 &q0,
                 p.du(),

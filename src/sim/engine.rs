@@ -211,7 +211,13 @@ impl<'m> Engine<'m> {
             params,
             dt: s.step,
             last_dt: s.step,
-            recovery: Recovery::Hermite,
+            // energy–momentum: Hermite–Simpson collocation, whose stage
+            // states are the nodes and midpoints (see beam::collocate)
+            recovery: if s.scheme == Scheme::EnergyMomentum {
+                Recovery::Stages
+            } else {
+                Recovery::Hermite
+            },
             hist,
             z,
             z_prev: None,
@@ -417,6 +423,7 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
         for (lp, p) in lay.links.iter().enumerate() {
             let l = &m.links[p.link.index()];
             let f = &mut ws.forcing[lp];
+            f.collocation = m.sim.scheme == Scheme::EnergyMomentum;
             f.k = [0.0, 0.0];
             for b in f.b.iter_mut() {
                 *b = [
@@ -778,6 +785,7 @@ impl<'m> Engine<'m> {
                 },
             );
             let f = &mut self.ws.forcing[lp];
+            f.collocation = self.m.sim.scheme == Scheme::EnergyMomentum;
             f.k = [ra * c, ri * c];
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
             // reference r = d/c; the stages integrate ξ = x − r with the
