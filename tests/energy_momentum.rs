@@ -178,3 +178,19 @@ fn rigid_pendulum_and_slider_crank_keep_energy_to_the_newton_tolerance() {
     let (d, s) = balance(&r);
     assert!(d / s < 1e-8, "slider-crank: {}", d / s);
 }
+
+#[test]
+fn the_language_selects_the_scheme() {
+    // `scheme = energy_momentum` (or with empty parentheses) in the
+    // shipped four-bar lowers to the model's scheme.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
+    let text = std::fs::read_to_string(path).unwrap();
+    let from = "scheme   = generalized_alpha(rho_inf = 0.8)";
+    assert!(text.contains(from));
+    for to in ["scheme = energy_momentum", "scheme = energy_momentum()"] {
+        let src = cmech::SourceFile::new("four_bar.mech", text.replace(from, to));
+        let checked = cmech::check::check(&src, &cmech::check::NoLibraries)
+            .unwrap_or_else(|_| panic!("`{to}` should check clean"));
+        assert_eq!(checked.model.sim.scheme, EM, "{to}");
+    }
+}
