@@ -28,6 +28,11 @@
 //! and `k·x` with `x = O(L)` as the RK4 source would cost both roundoff
 //! (`k L ε_mach`) and accuracy (the stiff source makes RK4's error scale with
 //! `(λ Δu)⁴` instead of `Δu⁴`). Nodes still report absolute `x, y`.
+//!
+//! The energy–momentum scheme replaces the constitutive relations by their
+//! discrete-gradient form ([`Section::em_strain`], [`Section::rhs_em`]),
+//! which needs the previous step's fields at each evaluation point, and
+//! integrates by Hermite–Simpson collocation ([`collocate`]) instead of RK4.
 
 // Index loops over small fixed-size state arrays read like the equations.
 #![allow(clippy::needless_range_loop)]

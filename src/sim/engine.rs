@@ -48,6 +48,30 @@
 //! discretisation at small steps (Δt ≤ 2.5 ms for the rod, after ~1000
 //! steps); generalized-α is the robust choice.
 //!
+//! ## The energy–momentum scheme (`scheme = energy_momentum`)
+//! Opt-in. The step is the mean-acceleration rule (generalized-α with
+//! `(α_m, α_f, β, γ) = (½, 0, ¼, ½)`: `X_{n+1} = ρ (v_{n+1} − v_n)/Δt`, no
+//! `z̈_n`) against discrete-gradient resultants
+//! ([`beam::Section::rhs_em`]: `M = EI κ̄`, the axial and shear forces of
+//! the mean direction `θ_m`), with every applied load at the mean of its
+//! values at `t_n` and `t_{n+1}` (a released preload at ½P₀ on the first
+//! step, matching its work ½P₀·Δr) and the damping force `ρσ v_{n+1}`
+//! counted as `ρσ v_{n+1}·Δr`. Each stage slot keeps its previous fields
+//! `(κ, ε, θ, γ)` (`Forcing::prev`), updated from the new ones after every
+//! accepted step. The link ODE is then integrated by Hermite–Simpson
+//! collocation ([`beam::collocate`]) and the slots record their own
+//! stage states ([`Recovery::Stages`]): the collocation's stage states are
+//! the nodes and the Hermite midpoints, so the recorded history is exactly
+//! the one the balance law used and no two slots at one `u` differ (with
+//! RK4 the stage twins grow — see [`Recovery`] — and the Hermite record
+//! leaves an `O(Δu⁴)·c` mismatch that dominates at small steps: 4 % of
+//! the input on the four-bar at 1 ms). Measured `|K + V + D − W − E₀|` over
+//! the scale: four-bar (rigid crank/rocker) 1.6e-5 at 10 ms, 5.3e-6 at
+//! 5 ms, 1.4e-7 at 1 ms; the rod released at 10 ms 4.3e-8; slider-crank
+//! 8.8e-10 — where the trapezoidal rule fails (rod 0.9 s, four-bar
+//! 0.76–1.4 s) and generalized-α 0.8 loses 0.5–11 %. Cost: 2.4–3.3× the
+//! wall time of generalized-α at the same step, Newton iterations alike.
+//!
 //! ## Reference
 //! Simo, J. C., Tarnow, N. (1992), ZAMP 43, 757–792.
 //! Kuhl, D., Crisfield, M. A. (1999), IJNME 45, 569–599.
