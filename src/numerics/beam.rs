@@ -315,9 +315,9 @@ pub struct EmStrain {
     pub cos_t: f64,
 }
 
-/// `sin x / x` and its derivative `d/dx`, by Taylor series near 0
-/// (|x| < 0.1: truncation below 3e-18).
-fn sinc(x: f64) -> (f64, f64) {
+/// `sin x / x` and its derivative `d/dx` from `(sin x, cos x)`, by Taylor
+/// series near 0 (|x| < 0.1: truncation below 3e-18).
+fn sinc(x: f64, s: f64, c: f64) -> (f64, f64) {
     if x.abs() < 0.1 {
         let x2 = x * x;
         (
@@ -325,26 +325,40 @@ fn sinc(x: f64) -> (f64, f64) {
             x * (-1.0 / 3.0 + x2 * (1.0 / 30.0 - x2 * (1.0 / 840.0 - x2 / 45360.0))),
         )
     } else {
-        let (s, c) = x.sin_cos();
         (s / x, (x * c - s) / (x * x))
     }
 }
 
 /// The energy–momentum quantities at a trial `θ₁` (fixed `h, v`):
-/// `(T, ε₁, ρ̄, ∂T/∂(θ₁, h, v), ∂ε₁/∂(θ₁, h, v))`.
+/// `T`, `ε₁`, `∂T/∂(θ₁, h, v)`, `∂ε₁/∂(θ₁, h, v)`, and `sin`, `cos` of
+/// `θ_m` and `δ/2`.
 struct EmTrial {
     t: f64,
     eps: f64,
     dt: [f64; 3],
     de: [f64; 3],
+    sm: f64,
+    cm: f64,
+    sd: f64,
+    cd: f64,
 }
 
 impl Section {
-    fn em_trial(&self, th1: f64, h: f64, v: f64, p: &Prev, inv_ea: f64) -> EmTrial {
-        let delta = th1 - p.theta;
-        let (sm, cm) = (0.5 * (th1 + p.theta)).sin_cos();
-        let (sd, cd) = (0.5 * delta).sin_cos();
-        let (sc, dsc) = sinc(0.5 * delta);
+    /// `sc0 = (sin θ₀, cos θ₀)`: `θ_m = θ₀ + δ/2` by rotation, one
+    /// (small-angle) `sin_cos` per trial.
+    fn em_trial(
+        &self,
+        th1: f64,
+        h: f64,
+        v: f64,
+        p: &Prev,
+        inv_ea: f64,
+        sc0: (f64, f64),
+    ) -> EmTrial {
+        let x = 0.5 * (th1 - p.theta);
+        let (sd, cd) = small_sin_cos(x);
+        let (sm, cm) = (sc0.0 * cd + sc0.1 * sd, sc0.1 * cd - sc0.0 * sd);
+        let (sc, dsc) = sinc(x, sd, cd);
         let nm = h * cm + v * sm;
         let qm = v * cm - h * sm;
         // ρ̄ = 1 + (ε₀ + ε₁)/2 = 1 + cos(δ/2) N_m / EA
@@ -367,6 +381,10 @@ impl Section {
                 r_v * sc * qm + rho * sc * cm,
             ],
             de: [2.0 * r_th, 2.0 * r_h, 2.0 * r_v],
+            sm,
+            cm,
+            sd,
+            cd,
         }
     }
 
@@ -395,6 +413,7 @@ impl Section {
             }
             _ => 0.0,
         };
+        let sc0 = p.theta.sin_cos();
         let (th1, dtheta, tr) = match (self.rigid, self.kga) {
             (false, Some(kga)) => {
                 let margin = kga - f * f * inv_ea - (1.0 + f * inv_ea) * f;
@@ -404,9 +423,9 @@ impl Section {
                         stiffness: kga,
                     });
                 }
-                let gamma = self.em_shear(psi, h, v, p, kga, inv_ea, f);
+                let gamma = self.em_shear(psi, h, v, p, kga, inv_ea, f, sc0);
                 let th1 = psi + gamma;
-                let tr = self.em_trial(th1, h, v, p, inv_ea);
+                let tr = self.em_trial(th1, h, v, p, inv_ea, sc0);
                 // g = κGA (γ₀ + θ₁ − ψ)/2 − T(θ₁, h, v)
                 let g_th = 0.5 * kga - tr.dt[0];
                 if g_th.is_nan() || g_th <= SHEAR_MARGIN * 0.5 * kga {
@@ -418,7 +437,11 @@ impl Section {
                 let inv = 1.0 / g_th;
                 (th1, [0.5 * kga * inv, tr.dt[1] * inv, tr.dt[2] * inv], tr)
             }
-            _ => (psi, [1.0, 0.0, 0.0], self.em_trial(psi, h, v, p, inv_ea)),
+            _ => (
+                psi,
+                [1.0, 0.0, 0.0],
+                self.em_trial(psi, h, v, p, inv_ea, sc0),
+            ),
         };
         let total = |d: &[f64; 3]| {
             [
@@ -427,7 +450,8 @@ impl Section {
                 d[2] + d[0] * dtheta[2],
             ]
         };
-        let (sin_t, cos_t) = th1.sin_cos();
+        // θ₁ = θ_m + δ/2
+        let (sin_t, cos_t) = (tr.sm * tr.cd + tr.cm * tr.sd, tr.cm * tr.cd - tr.sm * tr.sd);
         Ok(EmStrain {
             theta: th1,
             eps: tr.eps,
@@ -443,14 +467,24 @@ impl Section {
     /// Root `γ₁ = θ₁ − ψ₁` of the energy–momentum shear relation, by Newton
     /// safeguarded with bisection in its bracket (as [`solve_shear`]).
     #[allow(clippy::too_many_arguments)]
-    fn em_shear(&self, psi: f64, h: f64, v: f64, p: &Prev, kga: f64, inv_ea: f64, f: f64) -> f64 {
+    fn em_shear(
+        &self,
+        psi: f64,
+        h: f64,
+        v: f64,
+        p: &Prev,
+        kga: f64,
+        inv_ea: f64,
+        f: f64,
+        sc0: (f64, f64),
+    ) -> f64 {
         let bound = 2.0 * (1.0 + f * inv_ea) * f / kga;
         let centre = -p.gamma;
         if bound == 0.0 {
             return centre;
         }
         let g = |gamma: f64| {
-            let tr = self.em_trial(psi + gamma, h, v, p, inv_ea);
+            let tr = self.em_trial(psi + gamma, h, v, p, inv_ea, sc0);
             (0.5 * kga * (p.gamma + gamma) - tr.t, 0.5 * kga - tr.dt[0])
         };
         let (mut lo, mut hi) = (centre - bound, centre + bound);
@@ -473,7 +507,10 @@ impl Section {
             }
             let step = (next - x).abs();
             x = next;
-            if (newton && step <= 1e-9 * bound) || hi - lo <= 4.0 * f64::EPSILON * bound {
+            // as in shear_root: a Newton step below SHEAR_CORRECTION_MAX
+            // leaves an error |g''/2g'| step² below roundoff (here
+            // g' ≥ κGA/40 under the guards and |g''| ≲ 2|F|)
+            if (newton && step <= SHEAR_CORRECTION_MAX) || hi - lo <= 4.0 * f64::EPSILON * bound {
                 break;
             }
         }

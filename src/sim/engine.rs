@@ -69,8 +69,9 @@
 //! the scale: four-bar (rigid crank/rocker) 1.6e-5 at 10 ms, 5.3e-6 at
 //! 5 ms, 1.4e-7 at 1 ms; the rod released at 10 ms 4.3e-8; slider-crank
 //! 8.8e-10 — where the trapezoidal rule fails (rod 0.9 s, four-bar
-//! 0.76–1.4 s) and generalized-α 0.8 loses 0.5–11 %. Cost: 2.4–3.3× the
-//! wall time of generalized-α at the same step, Newton iterations alike.
+//! 0.76–1.4 s) and generalized-α 0.8 loses 0.5–11 %. Cost: 3–3.7× the
+//! wall time of generalized-α at the same step (the collocation's inner
+//! Newton), with as many outer Newton iterations.
 //!
 //! ## Reference
 //! Simo, J. C., Tarnow, N. (1992), ZAMP 43, 757–792.
@@ -95,7 +96,8 @@ pub enum Recovery {
     /// 8e-8 at Δt = 5 ms), but stages 2/3 and 4/1 at the same `u` become
     /// twin degrees of freedom whose difference grows: measured unstable at
     /// Δt ≤ 2.5 ms (rod, trapezoidal) and ≤ 1 ms (generalized-α 0.9).
-    /// Kept for study; not the default.
+    /// Not the default with RK4; the default of the energy–momentum
+    /// scheme, whose Hermite–Simpson collocation has no twin states.
     Stages,
     /// The node values and the cubic Hermite midpoint (4th order) shared by
     /// the stages at the same `u` (default): stable; the interpolation
