@@ -1283,8 +1283,9 @@ mod tests {
         m.links[1].fidelity.extensible = true;
         m.links[1].segments = Some(2);
         let lay = Layout::new(&m, 1e4, false).unwrap();
-        // the standard right-hand side, then the energy–momentum one with
-        // previous fields at every stage and mean loads
+        // the standard right-hand side (RK4), then the energy–momentum one
+        // with previous fields at every stage, mean loads and Hermite–
+        // Simpson collocation
         for em in [false, true] {
             jacobian_check(&m, &lay, em);
         }
@@ -1293,6 +1294,7 @@ mod tests {
     fn jacobian_check(m: &Mechanism, lay: &Layout, em: bool) {
         let mut ws = Workspace::new(lay);
         for (lp, f) in ws.forcing.iter_mut().enumerate() {
+            f.collocation = em;
             if em {
                 f.prev = (0..f.b.len())
                     .map(|i| {
