@@ -105,6 +105,31 @@
 //! discretisation at small steps (Δt ≤ 2.5 ms for the rod, after ~1000
 //! steps); generalized-α is the robust choice.
 //!
+//! ## The energy–momentum scheme (`scheme = energy_momentum`)
+//! Opt-in. The step is the mean-acceleration rule (generalized-α with
+//! `(α_m, α_f, β, γ) = (½, 0, ¼, ½)`: `X_{n+1} = ρ (v_{n+1} − v_n)/Δt`, no
+//! `z̈_n`) against discrete-gradient resultants
+//! ([`beam::Section::rhs_em`]: `M = EI κ̄`, the axial and shear forces of
+//! the mean direction `θ_m`), with every applied load at the mean of its
+//! values at `t_n` and `t_{n+1}` (a released preload at ½P₀ on the first
+//! step, matching its work ½P₀·Δr) and the damping force `ρσ v_{n+1}`
+//! counted as `ρσ v_{n+1}·Δr`. Each stage slot keeps its previous fields
+//! `(κ, ε, θ, γ)` (`Forcing::prev`), updated from the new ones after every
+//! accepted step. The link ODE is then integrated by Hermite–Simpson
+//! collocation ([`beam::collocate`]) and the slots record their own
+//! stage states ([`Recovery::Stages`]): the collocation's stage states are
+//! the nodes and the Hermite midpoints, so the recorded history is exactly
+//! the one the balance law used and no two slots at one `u` differ (with
+//! RK4 the stage twins grow — see [`Recovery`] — and the Hermite record
+//! leaves an `O(Δu⁴)·c` mismatch that dominates at small steps: 4 % of
+//! the input on the four-bar at 1 ms). Measured `|K + V + D − W − E₀|` over
+//! the scale: four-bar (rigid crank/rocker) 1.6e-5 at 10 ms, 5.3e-6 at
+//! 5 ms, 1.4e-7 at 1 ms; the rod released at 10 ms 4.3e-8; slider-crank
+//! 8.8e-10 — where the trapezoidal rule fails (rod 0.9 s, four-bar
+//! 0.76–1.4 s) and generalized-α 0.8 loses 0.5–11 %. Cost: 3–3.7× the
+//! wall time of generalized-α at the same step (the collocation's inner
+//! Newton), with as many outer Newton iterations.
+//!
 //! ## Reference
 //! Simo, J. C., Tarnow, N. (1992), ZAMP 43, 757–792.
 //! Kuhl, D., Crisfield, M. A. (1999), IJNME 45, 569–599.
@@ -114,11 +139,11 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::{Column, SetupError, ShapeFrame, SimStats};
-use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind};
+use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind, Scheme};
 use crate::numerics::beam::{self, State, H, MOM, PSI, V, X, Y};
 use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termination};
 use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
-use crate::shooting::{Context, Layout, Problem, Workspace};
+use crate::shooting::{Context, Layout, LoadMean, Problem, Workspace};
 
 /// What the time history records at the RK4 evaluation points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -128,7 +153,8 @@ pub enum Recovery {
     /// 8e-8 at Δt = 5 ms), but stages 2/3 and 4/1 at the same `u` become
     /// twin degrees of freedom whose difference grows: measured unstable at
     /// Δt ≤ 2.5 ms (rod, trapezoidal) and ≤ 1 ms (generalized-α 0.9).
-    /// Kept for study; not the default.
+    /// Not the default with RK4; the default of the energy–momentum
+    /// scheme, whose Hermite–Simpson collocation has no twin states.
     Stages,
     /// The node values and the cubic Hermite midpoint (4th order) shared by
     /// the stages at the same `u` (default): stable; the interpolation
@@ -295,7 +321,13 @@ impl<'m> Engine<'m> {
             params,
             dt: s.step,
             last_dt: s.step,
-            recovery: Recovery::Hermite,
+            // energy–momentum: Hermite–Simpson collocation, whose stage
+            // states are the nodes and midpoints (see beam::collocate)
+            recovery: if s.scheme == Scheme::EnergyMomentum {
+                Recovery::Stages
+            } else {
+                Recovery::Hermite
+            },
             start: Start::Release,
             start_pending: false,
             hist,
@@ -371,6 +403,7 @@ impl<'m> Engine<'m> {
             let ctx = Context {
                 t: 0.0,
                 lambda: Some(0.0),
+                mean: None,
             };
             let (lay, mut ws) = (self.lay.clone(), Workspace::new(&self.lay));
             self.set_static_forcing(&lay, &mut ws, 0.0);
@@ -431,6 +464,63 @@ fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) {
     (d, sl)
 }
 
+/// Previous-step fields of the energy–momentum scheme from a state that
+/// satisfies the standard relations (`M = EI ψ_s`, the shear/axial root).
+fn standard_prev(sec: &beam::Section, q: &State) -> beam::Prev {
+    if sec.rigid {
+        return beam::Prev {
+            kappa: 0.0,
+            eps: 0.0,
+            theta: q[PSI],
+            gamma: 0.0,
+        };
+    }
+    let st = sec.strain(q[PSI], q[H], q[V]);
+    let (eps, gamma) = st.map_or((0.0, 0.0), |st| (st.eps, st.gamma));
+    beam::Prev {
+        kappa: q[MOM] / sec.ei,
+        eps,
+        theta: q[PSI] + gamma,
+        gamma,
+    }
+}
+
+/// Energy–momentum scheme: strain-energy density ×2 \[J/m\] of the new
+/// fields at a slot with state `q` (algorithmic `M = EI κ̄`) and previous
+/// fields `p`, and the new fields (`κ₁ = 2M/EI − κ₀`, `ε₁`, `θ₁`,
+/// `γ₁ = θ₁ − ψ₁`).
+fn em_density(sec: &beam::Section, q: &State, p: &beam::Prev) -> (f64, beam::Prev) {
+    let Ok(st) = sec.em_strain(q[PSI], q[H], q[V], p) else {
+        // not reached after a converged step (the same evaluation succeeded)
+        return (energy_density(sec, q).0, standard_prev(sec, q));
+    };
+    let kappa = if sec.rigid {
+        0.0
+    } else {
+        2.0 * q[MOM] / sec.ei - p.kappa
+    };
+    let gamma = st.theta - q[PSI];
+    let mut d = 0.0;
+    if !sec.rigid {
+        d += sec.ei * kappa * kappa;
+        if let Some(kga) = sec.kga {
+            d += kga * gamma * gamma;
+        }
+        if let Some(ea) = sec.ea {
+            d += ea * st.eps * st.eps;
+        }
+    }
+    (
+        d,
+        beam::Prev {
+            kappa,
+            eps: st.eps,
+            theta: st.theta,
+            gamma,
+        },
+    )
+}
+
 /// Inertia coefficient the automatic segment counts are chosen for: that
 /// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
 pub fn segment_c(params: &SchemeParams, dt: f64) -> f64 {
@@ -445,6 +535,7 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
         for (lp, p) in lay.links.iter().enumerate() {
             let l = &m.links[p.link.index()];
             let f = &mut ws.forcing[lp];
+            f.collocation = m.sim.scheme == Scheme::EnergyMomentum;
             f.k = [0.0, 0.0];
             for b in f.b.iter_mut() {
                 *b = [
@@ -547,6 +638,7 @@ impl<'m> Engine<'m> {
                 ctx: Context {
                     t: 0.0,
                     lambda: Some(target),
+                    mean: None,
                 },
                 evaluations: 0,
             };
@@ -609,6 +701,7 @@ impl<'m> Engine<'m> {
             ctx: Context {
                 t: 0.0,
                 lambda: Some(1.0),
+                mean: None,
             },
             evaluations: 0,
         };
@@ -730,6 +823,7 @@ impl<'m> Engine<'m> {
                 }
             }
         }
+        self.init_em();
         self.energy = Energies {
             kinetic: 0.0,
             strain: self.strain_energy(),
@@ -774,6 +868,28 @@ impl<'m> Engine<'m> {
         }
     }
 
+    /// The energy–momentum scheme is in use.
+    fn em(&self) -> bool {
+        self.m.sim.scheme == Scheme::EnergyMomentum
+    }
+
+    /// Energy–momentum scheme: the previous fields of every stage slot
+    /// from the `t = 0` solution (standard constitutive relations).
+    fn init_em(&mut self) {
+        let em = self.em();
+        for lp in 0..self.lay.links.len() {
+            let prev = if em {
+                let sec = self.lay.links[lp].section;
+                (0..self.hist[lp].len())
+                    .map(|p| standard_prev(&sec, &self.slot(lp, p, [0.0, 0.0]).0))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            self.ws.forcing[lp].prev = prev;
+        }
+    }
+
     fn coeffs(&self, lp: usize) -> StepCoefficients {
         let l = &self.m.links[self.lay.links[lp].link.index()];
         self.params.step(self.dt, l.damping)
@@ -794,6 +910,7 @@ impl<'m> Engine<'m> {
                 },
             );
             let f = &mut self.ws.forcing[lp];
+            f.collocation = self.m.sim.scheme == Scheme::EnergyMomentum;
             f.k = [ra * c, ri * c];
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
             // reference r = d/c; the stages integrate ξ = x − r with the
@@ -951,12 +1068,18 @@ impl<'m> Engine<'m> {
             _ => {}
         }
         let settings = self.settings();
+        let mean = self.em().then(|| LoadMean {
+            t0: self.t,
+            release: if self.released.is_empty() { 0.0 } else { 1.0 },
+            found: self.found_load.unwrap_or(0.0),
+        });
         let mut prob = Problem {
             lay: &self.lay,
             ws: &mut self.ws,
             ctx: Context {
                 t: t1,
                 lambda: None,
+                mean,
             },
             evaluations: 0,
         };
@@ -993,6 +1116,7 @@ impl<'m> Engine<'m> {
         let mut rate = 0.0;
         let mut kin = 0.0;
         let mut strain = 0.0;
+        let mut em_loss = 0.0;
         for lp in 0..self.lay.links.len() {
             let sc = self.coeffs(lp);
             let plan = &self.lay.links[lp];
@@ -1001,7 +1125,8 @@ impl<'m> Engine<'m> {
             let w = self.stage_weights(lp);
             let rot = l.fidelity.rotary_inertia;
             let c = sc.c();
-            let hermite = self.recovery == Recovery::Hermite;
+            let em = !self.ws.forcing[lp].prev.is_empty();
+            let hermite = self.recovery == Recovery::Hermite && !em;
             // strain-energy densities at the nodes (Hermite slots 0 and 3)
             let node_dens: Vec<f64> = if hermite {
                 (0..=plan.intervals())
@@ -1012,14 +1137,34 @@ impl<'m> Engine<'m> {
             };
             // the Hermite midpoint shared by slots 1 and 2 of an interval
             let mut mid = ([0.0; beam::NQ], [0.0; 2], 0.0);
+            // energy–momentum: the new fields become the previous ones
+            let mut new_prev = Vec::new();
             for p in 0..self.hist[lp].len() {
                 let b = self.ws.forcing[lp].b[p];
                 let h = self.hist[lp][p];
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
                 let j = p / beam::STAGES;
                 let (q, sl) = if !hermite {
-                    let (q, sl) = self.slot(lp, p, r);
-                    strain += w[p] * 0.5 * energy_density(&plan.section, &q).0;
+                    let (q, mut sl) = self.slot(lp, p, r);
+                    let dens = match self.ws.forcing[lp].prev.get(p) {
+                        Some(pv) => {
+                            // energy–momentum (either recovery): the new
+                            // fields of the recorded state with this slot's
+                            // previous ones; at a Hermite midpoint the slope
+                            // is that of the scheme's relations
+                            let (d, np) = em_density(&plan.section, &q, pv);
+                            if self.recovery == Recovery::Hermite
+                                && matches!(p % beam::STAGES, 1 | 2)
+                            {
+                                let l = plan.section.length * (1.0 + np.eps);
+                                sl = [l * np.theta.cos(), l * np.theta.sin()];
+                            }
+                            new_prev.push(np);
+                            d
+                        }
+                        None => energy_density(&plan.section, &q).0,
+                    };
+                    strain += w[p] * 0.5 * dens;
                     (q, sl)
                 } else {
                     let dens = match p % beam::STAGES {
@@ -1077,7 +1222,16 @@ impl<'m> Engine<'m> {
                 let ke = l.rho_a() * vv + l.rho_i() * rv;
                 kin += w[p] * 0.5 * ke;
                 rate += w[p] * l.damping * ke;
+                // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
+                let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
+                let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
+                em_loss += w[p]
+                    * l.damping
+                    * (l.rho_a() * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + l.rho_i() * rdv);
                 self.hist[lp][p] = nh;
+            }
+            if !new_prev.is_empty() {
+                self.ws.forcing[lp].prev = new_prev;
             }
             for i in 0..self.nhist[lp].len() {
                 let q = self.ws.node(&self.lay, lp, i).q;
@@ -1118,13 +1272,20 @@ impl<'m> Engine<'m> {
             work += 0.5 * (v[0] * (b[0] - a[0]) + v[1] * (b[1] - a[1]) + v[2] * (b[2] - a[2]));
         }
         let new_clamp = self.clamp_states();
+        let em = self.em();
         for (a, b) in old_clamp.iter().zip(&new_clamp) {
-            work += 0.5 * (a.2 + b.2) * (b.3 - a.3);
+            // energy–momentum: the end moment is the algorithmic (mean) one
+            let m = if em { b.2 } else { 0.5 * (a.2 + b.2) };
+            work += m * (b.3 - a.3);
         }
         self.load_pos = new_pos;
         self.clamp_state = new_clamp;
         self.energy.work += work + grav_work;
-        self.energy.dissipated += 0.5 * self.dt * (self.dissipation_rate + rate);
+        self.energy.dissipated += if em {
+            self.dt * em_loss
+        } else {
+            0.5 * self.dt * (self.dissipation_rate + rate)
+        };
         self.dissipation_rate = rate;
         self.energy.kinetic = kin;
         self.energy.strain = strain;
