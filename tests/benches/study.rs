@@ -25,6 +25,29 @@ const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA9: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
 const GA8: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
 const GA6: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.6 };
+const EM: Scheme = Scheme::EnergyMomentum;
+
+/// A shipped `mechanisms/NAME.mech`, as `cmech run` reads it.
+fn shipped(name: &str) -> Mechanism {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mechanisms")
+        .join(format!("{name}.mech"));
+    let text = std::fs::read_to_string(path).expect("shipped mechanism");
+    let src = cmech::SourceFile::new(format!("{name}.mech"), text.as_str());
+    match cmech::check::check(&src, &cmech::check::NoLibraries) {
+        Ok(c) => c.model,
+        Err(_) => panic!("{name}.mech should check clean"),
+    }
+}
+
+/// `r` cut to the times `t ≤ t_max` (errors are then measured there only).
+fn until(r: &SimResult, t_max: f64) -> SimResult {
+    let mut r = r.clone();
+    let n = r.times.partition_point(|&t| t <= t_max + 1e-9);
+    r.times.truncate(n);
+    r.rows.truncate(n);
+    r
+}
 
 /// The rod cut into `k` equal links clamped end to end (the same physics
 /// as one link), released from the paper's shape.
@@ -208,10 +231,13 @@ const KEY_COLUMNS: &[&str] = &["tip.y", "slider.x", "crank.angle"];
 
 const HEADER: &str = "| case | Δt | scheme | intervals | segments | wall [ms] | per step [µs] | Newton its | its/step | rel. error: worst (column); others | energy defect |\n|---|---|---|--:|--:|--:|--:|--:|--:|--:|--:|";
 
+/// The converged run errors are measured against: `m` at `step` with the
+/// energy–momentum scheme (exactly conservative, second order, no
+/// numerical damping) and at least `nodes` intervals per link.
 fn reference(m: &Mechanism, step: f64, nodes: u32) -> SimResult {
     let mut r = m.clone();
     r.sim.step = step;
-    r.sim.scheme = GA9;
+    r.sim.scheme = EM;
     r.sim.nodes = nodes;
     for l in &mut r.links {
         if let Some(n) = l.nodes {
@@ -232,65 +258,55 @@ fn reference(m: &Mechanism, step: f64, nodes: u32) -> SimResult {
     res
 }
 
+/// The four-bar's motion is sensitive after its near-stop at t ≈ 0.95 s
+/// (successive step halvings stop converging there with every scheme):
+/// its errors are measured up to this time.
+const FOUR_BAR_WINDOW: f64 = 0.9;
+
 fn tables() {
     println!("### Reference runs\n");
     // --- the paper's three problems at the files' settings
     let rod = steel_rod(1e-2, 2.0, GA9, 40);
-    // the released rod converges at first order (the release lag): the
-    // reference is the first-order Richardson extrapolation of 0.3125 and
-    // 0.625 ms; its error is estimated against the one from 0.625/1.25 ms
-    let r32 = reference(&rod, 1e-2 / 32.0, 80);
-    let r16 = reference(&rod, 1e-2 / 16.0, 80);
-    let r8 = reference(&rod, 1e-2 / 8.0, 80);
-    let rod_ref = study::extrapolate(&r32, &r16, 2.0, 1.0);
-    let rod_ref_coarse = study::extrapolate(&r16, &r8, 2.0, 1.0);
+    let rod_ref = reference(&rod, 1e-2 / 32.0, 80);
+    let rod_ref2 = reference(&rod, 1e-2 / 16.0, 80);
     println!(
-        "- rod: first-order Richardson extrapolation of Δt = 0.3125 and 0.625 ms (80 intervals, ga(0.90)); \
-         plain 0.3125 ms run against it: {:.2e}; the extrapolation from 0.625/1.25 ms against it: {:.2e} (its own error is about a quarter of that)",
-        rel_error(&r32, &rod_ref).unwrap_or(f64::NAN),
-        rel_error(&rod_ref_coarse, &rod_ref).unwrap_or(f64::NAN)
+        "- rod: energy–momentum, Δt = 0.3125 ms, 80 intervals; its own error (against 0.625 ms, second order, /3): {:.2e}",
+        rel_error(&rod_ref2, &rod_ref).unwrap_or(f64::NAN) / 3.0
     );
     let sc = slider_crank(5e-3, 2.0, TRAP, 40);
     let sc_ref = reference(&sc, 5e-3 / 16.0, 80);
     let sc_ref2 = reference(&sc, 5e-3 / 8.0, 80);
     println!(
-        "- slider-crank: Δt = 0.3125 ms, 80 intervals; its own error (against 0.625 ms, second order, /3): {:.2e}",
+        "- slider-crank: energy–momentum, Δt = 0.3125 ms, 80 intervals; its own error (against 0.625 ms, second order, /3): {:.2e}",
         rel_error(&sc_ref2, &sc_ref).unwrap_or(f64::NAN) / 3.0
     );
-    let fb = four_bar(
-        5e-3,
-        1.5,
-        TRAP,
-        40,
-        Theory::Timoshenko,
-        Theory::EulerBernoulli,
-    );
-    let fb_ref = reference(&fb, 5e-3 / 16.0, 80);
-    let fb_ref2 = reference(&fb, 5e-3 / 8.0, 80);
+    let fb = shipped("four_bar");
+    let fb_ref = until(&reference(&fb, 5e-3 / 16.0, 80), FOUR_BAR_WINDOW);
+    let fb_ref2 = until(&reference(&fb, 5e-3 / 8.0, 80), FOUR_BAR_WINDOW);
     println!(
-        "- four-bar: Δt = 0.3125 ms, 80 intervals; its own error (against 0.625 ms, second order, /3): {:.2e}\n",
+        "- four-bar (the shipped file: rigid crank and rocker, Timoshenko inextensible coupler): energy–momentum, Δt = 0.3125 ms, 80 intervals, errors over t ≤ {FOUR_BAR_WINDOW} s; its own error (against 0.625 ms, second order, /3): {:.2e}\n",
         rel_error(&fb_ref2, &fb_ref).unwrap_or(f64::NAN) / 3.0
     );
 
     println!("### The paper's problems\n\n{HEADER}");
-    for s in [TRAP, GA9, GA8] {
+    for s in [TRAP, GA9, GA8, EM] {
         let mut m = rod.clone();
         m.sim.scheme = s;
         println!("{}", row("rod 2 s, 40 nodes", &m, Some(&rod_ref)));
     }
-    for s in [TRAP, GA9, GA8] {
+    for s in [TRAP, GA9, GA8, EM] {
         let mut m = sc.clone();
         m.sim.scheme = s;
         println!("{}", row("slider-crank 2 s, 40 nodes", &m, Some(&sc_ref)));
     }
-    for s in [TRAP, GA9, GA8] {
+    for s in [TRAP, GA9, GA8, EM] {
         let mut m = fb.clone();
         m.sim.scheme = s;
-        println!("{}", row("four-bar 1.5 s, 40 nodes", &m, Some(&fb_ref)));
+        println!("{}", row("four-bar 1.5 s, shipped", &m, Some(&fb_ref)));
     }
 
     println!("\n### Rod: time step × scheme (2 s, 40 nodes)\n\n{HEADER}");
-    for s in [TRAP, GA9, GA8, GA6] {
+    for s in [TRAP, GA9, GA8, GA6, EM] {
         for dt in [2e-2, 1e-2, 5e-3, 2.5e-3, 1.25e-3, 6.25e-4] {
             let mut m = rod.clone();
             m.sim.step = dt;
@@ -299,9 +315,9 @@ fn tables() {
         }
     }
 
-    println!("\n### Mechanisms: time step × scheme (40 nodes)\n\n{HEADER}");
+    println!("\n### Mechanisms: time step × scheme (slider-crank 40 nodes; the shipped four-bar)\n\n{HEADER}");
     for (name, base, rf) in [("slider-crank", &sc, &sc_ref), ("four-bar", &fb, &fb_ref)] {
-        for s in [TRAP, GA9, GA8] {
+        for s in [TRAP, GA9, GA8, EM] {
             for dt in [1e-2, 5e-3, 2.5e-3, 1.25e-3] {
                 let mut m = base.clone();
                 m.sim.step = dt;
@@ -324,12 +340,7 @@ fn tables() {
     // --- fidelity: what each switched-on effect costs
     println!("\n### Fidelity (Δt = 5 ms, ga(0.90))\n\n{HEADER}");
     let rod1 = steel_rod(5e-3, 1.0, GA9, 40);
-    let rod1_ref = study::extrapolate(
-        &reference(&rod1, 5e-3 / 16.0, 80),
-        &reference(&rod1, 5e-3 / 8.0, 80),
-        2.0,
-        1.0,
-    );
+    let rod1_ref = reference(&rod1, 5e-3 / 16.0, 80);
     for (label, th, ext, rot) in [
         (
             "rod 1 s: Euler–Bernoulli, inextensible, no rotary inertia",
@@ -359,36 +370,41 @@ fn tables() {
         let m = with_fidelity(rod1.clone(), th, ext, rot);
         println!("{}", row(label, &m, Some(&rod1_ref)));
     }
-    for (label, th) in [
-        ("four-bar 1.5 s: crank, rocker rigid", Theory::Rigid),
+    // the shipped four-bar with its steel links at each fidelity; errors
+    // against the shipped model's (rigid steel links) converged run, so
+    // they include the modelling difference
+    for (label, th, coupler_ext) in [
+        ("crank, rocker rigid (shipped)", Theory::Rigid, false),
         (
-            "four-bar 1.5 s: crank, rocker Euler–Bernoulli",
+            "crank, rocker Euler–Bernoulli",
             Theory::EulerBernoulli,
+            false,
         ),
         (
-            "four-bar 1.5 s: crank, rocker Timoshenko (paper)",
+            "crank, rocker Timoshenko (paper)",
             Theory::Timoshenko,
+            false,
+        ),
+        (
+            "crank, rocker rigid; coupler extensible",
+            Theory::Rigid,
+            true,
         ),
     ] {
-        let m = four_bar(5e-3, 1.5, GA9, 40, th, Theory::EulerBernoulli);
+        let mut m = fb.clone();
+        m.sim.scheme = GA9;
+        for l in &mut m.links {
+            if l.name == "coupler" {
+                l.fidelity.extensible = coupler_ext;
+            } else {
+                l.fidelity = fidelity(th, false, false);
+            }
+        }
         println!(
             "{}",
-            row(
-                &format!("{label}; coupler EB extensible"),
-                &m,
-                Some(&fb_ref)
-            )
+            row(&format!("four-bar 1.5 s: {label}"), &m, Some(&fb_ref))
         );
     }
-    let m = four_bar(5e-3, 1.5, GA9, 40, Theory::Timoshenko, Theory::Timoshenko);
-    println!(
-        "{}",
-        row(
-            "four-bar 1.5 s: all Timoshenko (coupler extensible)",
-            &m,
-            Some(&fb_ref)
-        )
-    );
 
     // --- scaling
     println!("\n### Scaling: nodes (rod 1 s, Δt = 5 ms, ga(0.90))\n\n{HEADER}");
