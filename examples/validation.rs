@@ -464,9 +464,14 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
     // ---------------------------------------------------------- paper rod
     md.push_str("\n## The paper's steel rod (Table 1)\n\nTimoshenko, inextensible, released from the shape where a vertical tip force puts the tip at y = 0.4061 m. The paper: period ≈ 0.49 s simulated, 0.485 s measured.\n\n| scheme | Δt | period [s] | vs 0.49 s (paper, simulated) | vs 0.485 s (measured) | energy defect |\n|---|--:|--:|--:|--:|--:|\n");
     let mut rod_plots = Vec::new();
-    for (i, (sch, dt)) in [(TRAP, 1e-2), (GA9, 1e-2), (GA9, 1e-3)]
-        .into_iter()
-        .enumerate()
+    for (i, (sch, dt)) in [
+        (TRAP, 1e-2),
+        (GA9, 1e-2),
+        (GA9, 1e-3),
+        (cmech::model::Scheme::EnergyMomentum, 1e-2),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let m = steel_rod(dt, if sch == TRAP { 0.7 } else { 2.0 }, sch, 40);
         let r = go(&m, false);
@@ -503,7 +508,9 @@ cmech's large-amplitude period is within 0.2 % of it, so the release amplitude (
 The paper's 0.49 s (simulated) and 0.485 s (measured) are 3.8 % and 2.7 % longer. Since T ∝ L², the measurement corresponds \
 to an effective length of {:.3} m instead of 1.11 m, e.g. compliance of the experimental clamp; the paper's initial tip \
 x = 1.0177 m (a vertical tip force gives 1.0164 m) also suggests slightly different data. The trapezoidal run is \
-shown for 0.7 s only: at 10 ms its step-to-step oscillation grows later (physics.md, trap 2; BENCHMARKS.md).\n",
+shown for 0.7 s only: at 10 ms its step-to-step oscillation grows later (physics.md, trap 2; BENCHMARKS.md). \
+The energy–momentum scheme (`scheme = energy_momentum`) runs the 2 s at 10 ms conserving K + V (its defect is the Newton \
+tolerance's); generalized-α's defect is its numerical loss, most of it in the release step (modes a 10 ms step cannot resolve).\n",
         1.11 * (0.485 / t_eb).sqrt()
     );
     write_svg(
@@ -526,6 +533,24 @@ shown for 0.7 s only: at 10 ms its step-to-step oscillation grows later (physics
         let m = match cmech::check(&src, &cmech::check::NoLibraries) {
             Ok(c) => c.model,
             Err(e) => panic!("mechanisms/four_bar.mech does not check: {e}"),
+        };
+        // the conservative scheme on the same file: K + V = W to its
+        // Newton tolerance, the check the paper's Fig. 13 asks for
+        let em = {
+            let mut m = m.clone();
+            m.sim.scheme = cmech::model::Scheme::EnergyMomentum;
+            let r = go(&m, false);
+            let (k, v, w) = (
+                series(&r, "energy.kinetic"),
+                series(&r, "energy.strain"),
+                series(&r, "energy.work"),
+            );
+            let wmax = w.iter().copied().fold(0.0, f64::max);
+            let bal = (0..k.len())
+                .map(|i| (k[i] + v[i] - w[i]).abs())
+                .fold(0.0, f64::max)
+                / wmax.max(f64::MIN_POSITIVE);
+            (bal, r.failure.map(|f| f.t))
         };
         let r = go(&m, false);
         let (k, v, w) = (
@@ -577,6 +602,15 @@ shown for 0.7 s only: at 10 ms its step-to-step oscillation grows later (physics
                         format!("**not reproduced** ({tmin:.2} s)")
                     }
                 ),
+            }
+        );
+        let _ = writeln!(
+            md,
+            "With `scheme = energy_momentum` (the conservative scheme, same file and step): max |K + V − W| / W = {:.1e} {}.\n",
+            em.0,
+            match em.1 {
+                Some(t) => format!("**FAIL**: stopped at t = {t:.3} s"),
+                None => format!("(≤ 1e-3, issue 4: {})", pass(em.0 <= 1e-3)),
             }
         );
         let t = &r.times;
