@@ -161,8 +161,9 @@ impl Ladder {
     }
 
     /// The default ladder for `m`. Full: steps `2Δt … Δt/4`, nodes
-    /// `n/2, n, 2n`, the model's scheme plus the trapezoidal rule and
-    /// generalized-α with ρ∞ = 0.9 and 0.6 (a grid). Quick: one factor at a
+    /// `n/2, n, 2n`, the model's scheme plus the trapezoidal rule,
+    /// generalized-α with ρ∞ = 0.9 and 0.6 and the energy–momentum scheme
+    /// (a grid). Quick: one factor at a
     /// time around the model's setting (steps `Δt, Δt/2, Δt/4`; nodes
     /// `n/2, n, 2n`), enough for one Richardson order per factor.
     pub fn default_for(m: &Mechanism, quick: bool) -> Ladder {
@@ -191,6 +192,7 @@ impl Ladder {
             TRAPEZOIDAL,
             Scheme::GeneralizedAlpha { rho_inf: 0.9 },
             Scheme::GeneralizedAlpha { rho_inf: 0.6 },
+            Scheme::EnergyMomentum,
         ] {
             if !schemes.contains(&s) {
                 schemes.push(s);
