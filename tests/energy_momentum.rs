@@ -9,27 +9,13 @@
 //! states the history records (`numerics::beam::collocate`).
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
+use crate::common::*;
 use cmech::model::{End, JointKind, Mechanism, Scheme, Theory};
 use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions, SimResult};
+use cmech::sim::SimResult;
 
 const EM: Scheme = Scheme::EnergyMomentum;
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
-
-fn solve(m: &Mechanism) -> SimResult {
-    let r = run(m, &RunOptions::default(), &mut ()).expect("setup");
-    assert!(r.failure.is_none(), "{:?}", r.failure);
-    r
-}
-
-fn series(r: &SimResult, name: &str) -> Vec<f64> {
-    let c = r
-        .columns
-        .iter()
-        .position(|c| c.name == name)
-        .unwrap_or_else(|| panic!("no column {name}"));
-    r.rows.iter().map(|row| row[c]).collect()
-}
 
 /// `max_t |K + V + D − W − (K₀ + V₀)|` and the scale `max(K₀ + V₀,
 /// max_t |W|)` \[J\].

@@ -6,35 +6,17 @@
 //! and Timoshenko cantilevers, elastica, circular arc), against a converged
 //! run, or by the energy balance `K + V − (K₀ + V₀) = W − D`.
 
+use crate::common::*;
 use cmech::model::{
     End, Initial, JointId, JointKind, LinkId, Load, Mechanism, Probe, ProbeKind, Profile, Scheme,
     Theory,
 };
 use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions, SimFailure, SimResult};
+use cmech::sim::{SimFailure, SimResult};
 use cmech::study;
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
-
-fn go(m: &Mechanism) -> SimResult {
-    match run(m, &RunOptions::default(), &mut ()) {
-        Ok(r) => r,
-        Err(e) => panic!("setup refused: {e} ({})", e.hint),
-    }
-}
-
-fn col(r: &SimResult, name: &str) -> usize {
-    r.columns
-        .iter()
-        .position(|c| c.name == name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
-
-fn series(r: &SimResult, name: &str) -> Vec<f64> {
-    let c = col(r, name);
-    r.rows.iter().map(|row| row[c]).collect()
-}
 
 /// Every recorded number is finite.
 fn assert_finite(what: &str, r: &SimResult) {

@@ -1,6 +1,7 @@
 //! One integration-test binary; each area is a module.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 mod cli;
+mod common;
 mod diagnostics;
 mod energy_momentum;
 mod extremes;

@@ -1,31 +1,17 @@
 //! Mechanisms: joints, closed chains, the paper's examples (built in code).
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
+use crate::common::*;
 use cmech::model::{
     End, Expr, Initial, JointKind, Link, LinkId, Load, Mechanism, Probe, ProbeKind, Profile,
     Scheme, Theory,
 };
 use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions, SimResult};
+use cmech::sim::{run, RunOptions};
 use std::f64::consts::FRAC_PI_2;
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
-
-fn solve(m: &Mechanism) -> SimResult {
-    let r = run(m, &RunOptions::default(), &mut ()).expect("setup");
-    assert!(r.failure.is_none(), "{:?}", r.failure);
-    r
-}
-
-fn series(r: &SimResult, name: &str) -> Vec<f64> {
-    let c = r
-        .columns
-        .iter()
-        .position(|c| c.name == name)
-        .unwrap_or_else(|| panic!("no column {name}"));
-    r.rows.iter().map(|row| row[c]).collect()
-}
 
 fn probe(name: &str, kind: ProbeKind) -> Probe {
     Probe {

@@ -2,44 +2,14 @@
 //! convergence orders, energy behaviour, the paper's rod.
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
+use crate::common::*;
 use cmech::model::{End, Initial, JointId, Load, Mechanism, Profile, Scheme, Theory};
 use cmech::sim::engine::{Engine, Start};
 use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions, SimResult};
+use cmech::sim::{run, RunOptions};
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
-
-fn solve(m: &Mechanism) -> SimResult {
-    let r = run(m, &RunOptions::default(), &mut ()).expect("setup");
-    assert!(r.failure.is_none(), "{:?}", r.failure);
-    r
-}
-
-fn col(r: &SimResult, name: &str) -> usize {
-    r.columns
-        .iter()
-        .position(|c| c.name == name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-}
-
-/// A unit-ish cantilever: L = 1 m, steel-like, `theory`.
-fn bar(theory: Theory, extensible: bool, thickness: f64, nodes: u32) -> Mechanism {
-    let mut l = rect_link(
-        "bar",
-        1.0,
-        200e9,
-        80e9,
-        7850.0,
-        0.02,
-        thickness,
-        fidelity(theory, extensible, false),
-        [0.0, 0.0],
-        0.0,
-    );
-    l.nodes = Some(nodes);
-    cantilever(l)
-}
 
 fn with_preload(mut m: Mechanism, loads: Vec<Load>) -> Mechanism {
     m.initial = Initial::Static { loads, find: None };
@@ -178,11 +148,6 @@ fn period(c: &[f64]) -> f64 {
         sxx += (i as f64 - mi).powi(2);
     }
     sxy / sxx
-}
-
-fn series(r: &SimResult, name: &str) -> Vec<f64> {
-    let c = col(r, name);
-    r.rows.iter().map(|row| row[c]).collect()
 }
 
 /// The paper's rod as a straight cantilever set vibrating by switching on a

@@ -13,23 +13,10 @@ use cmech::sim::testing::*;
 use cmech::sim::{run, RunOptions, SimResult};
 use cmech::SourceFile;
 
-/// L = 1 m cantilever clamped at the origin, rectangle 20 mm × `thickness`
-/// (c = thickness/2), steel, with a `s = stress(bar)` probe.
+/// The common L = 1 m steel cantilever (c = thickness/2) with a
+/// `s = stress(bar)` probe.
 fn bar(theory: Theory, extensible: bool, thickness: f64, nodes: u32) -> Mechanism {
-    let mut l = rect_link(
-        "bar",
-        1.0,
-        200e9,
-        80e9,
-        7850.0,
-        0.02,
-        thickness,
-        fidelity(theory, extensible, false),
-        [0.0, 0.0],
-        0.0,
-    );
-    l.nodes = Some(nodes);
-    let mut m = cantilever(l);
+    let mut m = crate::common::bar(theory, extensible, thickness, nodes);
     m.probes.push(Probe {
         name: "s".into(),
         kind: ProbeKind::Stress(LinkId(0)),

@@ -1,0 +1,56 @@
+//! Helpers shared by the test modules: running a mechanism and reading its
+//! columns.
+
+use cmech::model::{Mechanism, Theory};
+use cmech::sim::testing::{cantilever, fidelity, rect_link};
+use cmech::sim::{run, RunOptions, SimResult};
+
+/// Run `m`; panics if the setup is refused (a failure mid-run is kept in
+/// the result).
+pub fn go(m: &Mechanism) -> SimResult {
+    match run(m, &RunOptions::default(), &mut ()) {
+        Ok(r) => r,
+        Err(e) => panic!("setup refused: {e} ({})", e.hint),
+    }
+}
+
+/// Run `m` to the end; panics on a refused setup or a failure.
+pub fn solve(m: &Mechanism) -> SimResult {
+    let r = go(m);
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    r
+}
+
+/// Index of the column `name` in the rows.
+pub fn col(r: &SimResult, name: &str) -> usize {
+    r.columns
+        .iter()
+        .position(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+/// The column `name` over time.
+pub fn series(r: &SimResult, name: &str) -> Vec<f64> {
+    let c = col(r, name);
+    r.rows.iter().map(|row| row[c]).collect()
+}
+
+/// A unit-ish cantilever clamped at the origin: L = 1 m, steel
+/// (E = 200 GPa, G = 80 GPa, ρ = 7850 kg/m³), rectangle 20 mm ×
+/// `thickness`, `theory`, no rotary inertia.
+pub fn bar(theory: Theory, extensible: bool, thickness: f64, nodes: u32) -> Mechanism {
+    let mut l = rect_link(
+        "bar",
+        1.0,
+        200e9,
+        80e9,
+        7850.0,
+        0.02,
+        thickness,
+        fidelity(theory, extensible, false),
+        [0.0, 0.0],
+        0.0,
+    );
+    l.nodes = Some(nodes);
+    cantilever(l)
+}
