@@ -59,8 +59,8 @@ fn chain(k: usize) -> cmech::model::Mechanism {
     m
 }
 
-/// The shipped `mechanisms/four_bar.mech` (three Timoshenko links, 40
-/// nodes) at step `dt`.
+/// The shipped `mechanisms/four_bar.mech` (rigid crank and rocker, soft
+/// Timoshenko coupler) at step `dt`, generalized-α 0.8.
 fn shipped_four_bar(dt: f64) -> cmech::model::Mechanism {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
     let text = std::fs::read_to_string(path).expect("four_bar.mech");
@@ -101,6 +101,27 @@ fn benches(c: &mut Criterion) {
         "steel_rod 2s dt=0.8ms gen-alpha (tip.y(1s) within 1e-3 m)",
         |b| b.iter(|| simulate(black_box(&rod_08ms))),
     );
+    // the conservative scheme at the shipped files' settings
+    let mut rod_em = steel_rod(0.01, 2.0, GA, 40);
+    rod_em.sim.scheme = Scheme::EnergyMomentum;
+    g.bench_function("steel_rod 2s dt=10ms energy-momentum", |b| {
+        b.iter(|| simulate(black_box(&rod_em)))
+    });
+    let mut sc_em = slider_crank(5e-3, 2.0, TRAP, 20);
+    sc_em.sim.scheme = Scheme::EnergyMomentum;
+    g.bench_function("slider_crank 2s dt=5ms energy-momentum 20 nodes", |b| {
+        b.iter(|| simulate(black_box(&sc_em)))
+    });
+    let mut shipped_em = shipped_four_bar(5e-3);
+    shipped_em.sim.scheme = Scheme::EnergyMomentum;
+    g.bench_function("four_bar.mech 1.5s dt=5ms energy-momentum", |b| {
+        b.iter(|| simulate(black_box(&shipped_em)))
+    });
+    let mut shipped_em10 = shipped_four_bar(1e-2);
+    shipped_em10.sim.scheme = Scheme::EnergyMomentum;
+    g.bench_function("four_bar.mech 1.5s dt=10ms energy-momentum", |b| {
+        b.iter(|| simulate(black_box(&shipped_em10)))
+    });
     let sc = slider_crank(5e-3, 2.0, TRAP, 40);
     g.bench_function("slider_crank 2s dt=5ms trapezoidal", |b| {
         b.iter(|| simulate(black_box(&sc)))
