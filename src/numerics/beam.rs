@@ -931,40 +931,51 @@ fn mat_mul(a: &Sens, b: &Sens) -> Sens {
     r
 }
 
-/// `x ↦ A⁻¹ x` for every column of `x`, by Gaussian elimination with
-/// partial pivoting (column-major `a`); `None` when `A` is singular.
-fn mat_solve(a: &Sens, x: &mut [State]) -> Option<()> {
-    // row-major working copy
-    let mut m = [[0.0; NQ]; NQ];
-    for c in 0..NQ {
-        for i in 0..NQ {
-            m[i][c] = a[c][i];
-        }
-    }
-    let mut perm = [0usize; NQ];
-    for (i, p) in perm.iter_mut().enumerate() {
-        *p = i;
-    }
-    for col in 0..NQ {
-        let piv = (col..NQ)
-            .max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))
-            .unwrap_or(col);
-        if m[piv][col] == 0.0 || !m[piv][col].is_finite() {
-            return None;
-        }
-        m.swap(col, piv);
-        perm.swap(col, piv);
-        for i in col + 1..NQ {
-            let f = m[i][col] / m[col][col];
-            m[i][col] = f;
-            for c in col + 1..NQ {
-                m[i][c] -= f * m[col][c];
+/// LU factors of a 6×6 matrix by Gaussian elimination with partial
+/// pivoting (row-major, unit lower factor below the diagonal).
+#[derive(Debug, Clone, Copy)]
+struct Lu6 {
+    m: [[f64; NQ]; NQ],
+    perm: [usize; NQ],
+}
+
+impl Lu6 {
+    /// Factor the column-major `a`; `None` when it is singular.
+    fn new(a: &Sens) -> Option<Lu6> {
+        let mut m = [[0.0; NQ]; NQ];
+        for c in 0..NQ {
+            for i in 0..NQ {
+                m[i][c] = a[c][i];
             }
         }
+        let mut perm = [0, 1, 2, 3, 4, 5];
+        for col in 0..NQ {
+            let mut piv = col;
+            for i in col + 1..NQ {
+                if m[i][col].abs() > m[piv][col].abs() {
+                    piv = i;
+                }
+            }
+            if m[piv][col] == 0.0 || !m[piv][col].is_finite() {
+                return None;
+            }
+            m.swap(col, piv);
+            perm.swap(col, piv);
+            for i in col + 1..NQ {
+                let f = m[i][col] / m[col][col];
+                m[i][col] = f;
+                for c in col + 1..NQ {
+                    m[i][c] -= f * m[col][c];
+                }
+            }
+        }
+        Some(Lu6 { m, perm })
     }
-    for v in x.iter_mut() {
-        let b: State = std::array::from_fn(|i| v[perm[i]]);
-        let mut y = b;
+
+    /// `v ↦ A⁻¹ v`.
+    fn solve(&self, v: &mut State) {
+        let m = &self.m;
+        let mut y: State = std::array::from_fn(|i| v[self.perm[i]]);
         for i in 0..NQ {
             for c in 0..i {
                 y[i] -= m[i][c] * y[c];
@@ -978,7 +989,6 @@ fn mat_solve(a: &Sens, x: &mut [State]) -> Option<()> {
         }
         *v = y;
     }
-    Some(())
 }
 
 /// Largest relative Newton correction of [`collocate`]'s interval
@@ -1089,14 +1099,7 @@ pub fn collocate(
                 iv.solve(q1)?
             }
         };
-        let Solved {
-            q1,
-            f1,
-            qm,
-            fm,
-            j1,
-            jm,
-        } = sol;
+        let (q1, f1, qm, fm, j1, jm) = (sol.q1, sol.f1, sol.qm, sol.fm, sol.j1, sol.jm);
         let (st0, stm, ste) = (b[STAGES * j], b[pm], b[pe]);
         let node = &mut nodes[j];
         node.q = q;
@@ -1128,8 +1131,15 @@ pub fn collocate(
                 }
                 bm[c][c] += 1.0;
             }
-            let a = collocation_matrix(du, &j1, &jm);
-            mat_solve(&a, &mut bm).ok_or(BeamError::Collocation)?;
+            let lu = match sol.lu {
+                Some(lu) => lu,
+                None => {
+                    Lu6::new(&collocation_matrix(du, &j1, &jm)).ok_or(BeamError::Collocation)?
+                }
+            };
+            for col in bm.iter_mut() {
+                lu.solve(col);
+            }
             node.step = bm;
             phi = mat_mul(&bm, &phi);
         }
@@ -1195,6 +1205,8 @@ struct Solved {
     fm: State,
     j1: Sens,
     jm: Sens,
+    /// The factors of `∂R/∂q1` at `j1`, `jm`, when the last round made them.
+    lu: Option<Lu6>,
 }
 
 impl Interval<'_> {
@@ -1235,12 +1247,13 @@ impl Interval<'_> {
                     fm,
                     j1,
                     jm,
+                    lu: None,
                 });
             }
             last = norm;
-            let a = collocation_matrix(du, &j1, &jm);
+            let lu = Lu6::new(&collocation_matrix(du, &j1, &jm)).ok_or(BeamError::Collocation)?;
             let mut d = [res];
-            mat_solve(&a, &mut d).ok_or(BeamError::Collocation)?;
+            lu.solve(&mut d[0]);
             // a correction this small is the last: quadratic convergence
             // leaves an error C δ² below roundoff (C ≤ 1.1e2 measured on
             // the shipped mechanisms, so ≤ 1e-16 at δ = 1e-9), and f1, fm
@@ -1282,6 +1295,7 @@ impl Interval<'_> {
                     fm: fmn,
                     j1,
                     jm,
+                    lu: Some(lu),
                 });
             }
         }

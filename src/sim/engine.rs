@@ -523,10 +523,25 @@ fn em_density(sec: &beam::Section, q: &State, p: &beam::Prev) -> (f64, beam::Pre
 
 /// Inertia coefficient the automatic segment counts are chosen for: that
 /// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
+///
+/// Energy–momentum: twice that. Its resultants are means of the old and
+/// new strains (`ψ' = L(2M/EI − κ₀)`, `γ₁ = 2T/κGA − γ₀`, `ε₁ = 2 cos(δ/2)
+/// N/EA − ε₀`), so the spatial ODE sees half of every stiffness and grows
+/// at `c` like the standard one at `2c`. Measured (5 ms): the paper's
+/// four-bar (rigid crank and rocker, 40 nodes) 5.6 → 4.7 Newton iterations
+/// per step (evaluations 7.7 → 5.9), `four_bar.mech` 3.4 → 3.1 (coupler 5 →
+/// 6 segments, 55 → 54 intervals), `slider_crank.mech` 2.2 → 2.0 (conrod 3
+/// → 4 segments); `steel_rod.mech` unchanged.
 pub fn segment_c(params: &SchemeParams, dt: f64) -> f64 {
-    params
+    let em = *params == SchemeParams::from_scheme(&Scheme::EnergyMomentum);
+    let c = params
         .step(dt * 0.5f64.powi(SEGMENT_HALVINGS as i32), 0.0)
-        .c()
+        .c();
+    if em {
+        2.0 * c
+    } else {
+        c
+    }
 }
 
 fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) {

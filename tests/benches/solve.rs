@@ -121,6 +121,19 @@ fn benches(c: &mut Criterion) {
     g.bench_function("four_bar.mech 1.5s dt=5ms gen-alpha", |b| {
         b.iter(|| simulate(black_box(&shipped)))
     });
+    // the energy–momentum scheme on the four-bar of tests/energy_momentum.rs
+    let fb_em = four_bar(
+        5e-3,
+        1.5,
+        Scheme::EnergyMomentum,
+        40,
+        Theory::Rigid,
+        Theory::Timoshenko,
+    );
+    g.bench_function(
+        "four_bar 1.5s dt=5ms energy-momentum 40 nodes timoshenko",
+        |b| b.iter(|| simulate(black_box(&fb_em))),
+    );
     for k in [2usize, 8, 32] {
         let m = chain(k);
         g.bench_with_input(BenchmarkId::new("clamped chain 0.1s", k), &m, |b, m| {
