@@ -332,6 +332,7 @@ fn sinc(x: f64, s: f64, c: f64) -> (f64, f64) {
 /// The energy–momentum quantities at a trial `θ₁` (fixed `h, v`):
 /// `T`, `ε₁`, `∂T/∂(θ₁, h, v)`, `∂ε₁/∂(θ₁, h, v)`, and `sin`, `cos` of
 /// `θ_m` and `δ/2`.
+#[derive(Debug, Clone, Copy)]
 struct EmTrial {
     t: f64,
     eps: f64,
@@ -341,6 +342,24 @@ struct EmTrial {
     cm: f64,
     sd: f64,
     cd: f64,
+}
+
+impl EmTrial {
+    /// The trial at `θ₁ + d` for a step `|d| ≤ SHEAR_CORRECTION_MAX`, to
+    /// first order: values and `sin`, `cos` exact to `O(d²) ≤ 1e-18`
+    /// (relative), the derivatives those at `θ₁` (`O(d)` off).
+    fn advance(self, d: f64) -> EmTrial {
+        let h = 0.5 * d;
+        EmTrial {
+            t: self.t + self.dt[0] * d,
+            eps: self.eps + self.de[0] * d,
+            sm: self.sm + h * self.cm,
+            cm: self.cm - h * self.sm,
+            sd: self.sd + h * self.cd,
+            cd: self.cd - h * self.sd,
+            ..self
+        }
+    }
 }
 
 impl Section {
@@ -423,9 +442,12 @@ impl Section {
                         stiffness: kga,
                     });
                 }
-                let gamma = self.em_shear(psi, h, v, p, kga, inv_ea, f, sc0);
+                let (gamma, last) = self.em_shear(psi, h, v, p, kga, inv_ea, f, sc0);
                 let th1 = psi + gamma;
-                let tr = self.em_trial(th1, h, v, p, inv_ea, sc0);
+                let tr = match last {
+                    Some(tr) => tr,
+                    None => self.em_trial(th1, h, v, p, inv_ea, sc0),
+                };
                 // g = κGA (γ₀ + θ₁ − ψ)/2 − T(θ₁, h, v)
                 let g_th = 0.5 * kga - tr.dt[0];
                 if g_th.is_nan() || g_th <= SHEAR_MARGIN * 0.5 * kga {
@@ -465,7 +487,9 @@ impl Section {
     }
 
     /// Root `γ₁ = θ₁ − ψ₁` of the energy–momentum shear relation, by Newton
-    /// safeguarded with bisection in its bracket (as [`solve_shear`]).
+    /// safeguarded with bisection in its bracket (as [`solve_shear`]), with
+    /// the trial at the root when the last step was a converged Newton step
+    /// (see [`EmTrial::advance`]).
     #[allow(clippy::too_many_arguments)]
     fn em_shear(
         &self,
@@ -477,22 +501,19 @@ impl Section {
         inv_ea: f64,
         f: f64,
         sc0: (f64, f64),
-    ) -> f64 {
+    ) -> (f64, Option<EmTrial>) {
         let bound = 2.0 * (1.0 + f * inv_ea) * f / kga;
         let centre = -p.gamma;
         if bound == 0.0 {
-            return centre;
+            return (centre, None);
         }
-        let g = |gamma: f64| {
-            let tr = self.em_trial(psi + gamma, h, v, p, inv_ea, sc0);
-            (0.5 * kga * (p.gamma + gamma) - tr.t, 0.5 * kga - tr.dt[0])
-        };
         let (mut lo, mut hi) = (centre - bound, centre + bound);
         let mut x = p.gamma.clamp(lo, hi);
         for _ in 0..100 {
-            let (gx, dg) = g(x);
+            let tr = self.em_trial(psi + x, h, v, p, inv_ea, sc0);
+            let (gx, dg) = (0.5 * kga * (p.gamma + x) - tr.t, 0.5 * kga - tr.dt[0]);
             if gx == 0.0 {
-                return x;
+                return (x, Some(tr));
             }
             if gx > 0.0 {
                 hi = x;
@@ -505,16 +526,20 @@ impl Section {
                 next = 0.5 * (lo + hi);
                 newton = false;
             }
-            let step = (next - x).abs();
+            let step = next - x;
             x = next;
             // as in shear_root: a Newton step below SHEAR_CORRECTION_MAX
             // leaves an error |g''/2g'| step² below roundoff (here
-            // g' ≥ κGA/40 under the guards and |g''| ≲ 2|F|)
-            if (newton && step <= SHEAR_CORRECTION_MAX) || hi - lo <= 4.0 * f64::EPSILON * bound {
+            // g' ≥ κGA/40 under the guards and |g''| ≲ 2|F|), and the
+            // trial follows the step to the same order
+            if newton && step.abs() <= SHEAR_CORRECTION_MAX {
+                return (x, Some(tr.advance(step)));
+            }
+            if hi - lo <= 4.0 * f64::EPSILON * bound {
                 break;
             }
         }
-        x
+        (x, None)
     }
 
     /// Energy–momentum right-hand side at a point with previous fields `p`:
