@@ -939,23 +939,6 @@ pub fn integrate(
     Ok(())
 }
 
-/// Column-major product `a b` of two 6×6 matrices (`m[c][i]` = row `i`,
-/// column `c`).
-fn mat_mul(a: &Sens, b: &Sens) -> Sens {
-    let mut r = [[0.0; NQ]; NQ];
-    for c in 0..NQ {
-        for k in 0..NQ {
-            let bk = b[c][k];
-            if bk != 0.0 {
-                for i in 0..NQ {
-                    r[c][i] += a[k][i] * bk;
-                }
-            }
-        }
-    }
-    r
-}
-
 /// LU factors of a 6×6 matrix by Gaussian elimination with partial
 /// pivoting (row-major, unit lower factor below the diagonal).
 #[derive(Debug, Clone, Copy)]
@@ -1020,15 +1003,26 @@ impl Lu6 {
 /// equations taken as the last one (see `Interval::solve`).
 const COLLOCATION_CORRECTION_MAX: f64 = 1e-9;
 
-/// `a x` for a column-major 6×6 `a`.
-fn mat_vec(a: &Sens, x: &State) -> State {
-    let mut r = [0.0; NQ];
-    for c in 0..NQ {
-        for i in 0..NQ {
-            r[i] += a[c][i] * x[c];
-        }
-    }
-    r
+/// `J x` for a Jacobian `J` of the link ODE (column-major), using its
+/// pattern: `ψ'` depends on `M` only, `h'` on `x`, `v'` on `y`, and `M'`,
+/// `x'`, `y'` on `(ψ, h, v)` (see [`Section::rhs_tangent`],
+/// [`Section::rhs_em_tangent`]; checked by a unit test).
+fn jac_vec(j: &Sens, x: &State) -> State {
+    let (p, h, v) = (x[PSI], x[H], x[V]);
+    let row = |i: usize| j[PSI][i] * p + j[H][i] * h + j[V][i] * v;
+    [
+        j[MOM][PSI] * x[MOM],
+        row(MOM),
+        j[X][H] * x[X],
+        j[Y][V] * x[Y],
+        row(X),
+        row(Y),
+    ]
+}
+
+/// `J B` for a Jacobian `J` of the link ODE ([`jac_vec`] per column).
+fn jac_mul(j: &Sens, b: &Sens) -> Sens {
+    std::array::from_fn(|c| jac_vec(j, &b[c]))
 }
 
 /// Newton iterations allowed for one interval of [`collocate`].
@@ -1139,7 +1133,7 @@ pub fn collocate(
         node.ss = [slope(&f0, &st0), sm, sm, slope(&f1, &ste)];
         if sens {
             node.phi = phi;
-            node.dphi = mat_mul(&j0, &phi);
+            node.dphi = jac_mul(&j0, &phi);
             // ∂q1/∂q = A⁻¹ (I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))), A = ∂R/∂q1
             let mut half = [[0.0; NQ]; NQ];
             for c in 0..NQ {
@@ -1148,13 +1142,13 @@ pub fn collocate(
                 }
                 half[c][c] += 0.5;
             }
-            let jmh = mat_mul(&jm, &half);
-            let mut bm = [[0.0; NQ]; NQ];
+            let jmh = jac_mul(&jm, &half);
+            let mut step = [[0.0; NQ]; NQ];
             for c in 0..NQ {
                 for i in 0..NQ {
-                    bm[c][i] = du / 6.0 * (j0[c][i] + 4.0 * jmh[c][i]);
+                    step[c][i] = du / 6.0 * (j0[c][i] + 4.0 * jmh[c][i]);
                 }
-                bm[c][c] += 1.0;
+                step[c][c] += 1.0;
             }
             let lu = match sol.lu {
                 Some(lu) => lu,
@@ -1162,11 +1156,20 @@ pub fn collocate(
                     Lu6::new(&collocation_matrix(du, &j1, &jm)).ok_or(BeamError::Collocation)?
                 }
             };
-            for col in bm.iter_mut() {
+            for col in step.iter_mut() {
                 lu.solve(col);
             }
-            node.step = bm;
-            phi = mat_mul(&bm, &phi);
+            node.step = step;
+            phi = std::array::from_fn(|c| {
+                let mut r = [0.0; NQ];
+                for k in 0..NQ {
+                    let bk = phi[c][k];
+                    for i in 0..NQ {
+                        r[i] += step[k][i] * bk;
+                    }
+                }
+                r
+            });
         }
         q = q1;
         f0 = f1;
@@ -1181,7 +1184,7 @@ pub fn collocate(
     nodes[n].f[Y] += bl[4];
     if sens {
         nodes[n].phi = phi;
-        nodes[n].dphi = mat_mul(&j0, &phi);
+        nodes[n].dphi = jac_mul(&j0, &phi);
     }
     Ok(())
 }
@@ -1196,7 +1199,7 @@ fn collocation_matrix(du: f64, j1: &Sens, jm: &Sens) -> Sens {
         }
         half[c][c] += 0.5;
     }
-    let jmh = mat_mul(jm, &half);
+    let jmh = jac_mul(jm, &half);
     let mut a = [[0.0; NQ]; NQ];
     for c in 0..NQ {
         for i in 0..NQ {
@@ -1300,7 +1303,7 @@ impl Interval<'_> {
                 return Err(BeamError::NonFinite);
             }
             if step <= COLLOCATION_CORRECTION_MAX {
-                let d1 = mat_vec(&j1, &d[0]);
+                let d1 = jac_vec(&j1, &d[0]);
                 let mut dqm = [0.0; NQ];
                 let mut f1n = f1;
                 for i in 0..NQ {
@@ -1308,7 +1311,7 @@ impl Interval<'_> {
                     dqm[i] = -0.5 * d[0][i] + du / 8.0 * d1[i];
                     qm[i] += dqm[i];
                 }
-                let dm = mat_vec(&jm, &dqm);
+                let dm = jac_vec(&jm, &dqm);
                 let mut fmn = fm;
                 for i in 0..NQ {
                     fmn[i] += dm[i];
@@ -1506,6 +1509,50 @@ mod tests {
                         let fdf = (na[n].f[i] - nm[n].f[i]) / (2.0 * d);
                         assert!((fdf - dphi[c][i]).abs() < 1e-7 * (1.0 + fdf.abs()));
                     }
+                }
+            }
+        }
+    }
+
+    /// `jac_vec` relies on the pattern of the ODE Jacobian: every entry
+    /// outside it is exactly zero, for both right-hand sides and every
+    /// fidelity.
+    #[test]
+    fn ode_jacobian_has_the_pattern_jac_vec_assumes() {
+        let q = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
+        let b = [3.0, -2.0, 0.5, 0.9, 0.1];
+        let p = Prev {
+            kappa: 0.4,
+            eps: 2e-3,
+            theta: 0.25,
+            gamma: 0.01,
+        };
+        let x = [0.7, -1.1, 0.4, 2.0, -0.6, 1.3];
+        for sec in [
+            timo(),
+            Section { ea: None, ..timo() },
+            Section {
+                kga: None,
+                ea: None,
+                ..timo()
+            },
+            Section {
+                rigid: true,
+                ..timo()
+            },
+        ] {
+            for em in [false, true] {
+                let mut j = [[0.0; NQ]; NQ];
+                let pv = em.then_some(&p);
+                sec.eval_tangent(&q, [4.0, 0.3], b, pv, &IDENTITY, &mut j)
+                    .unwrap();
+                let dense: State = std::array::from_fn(|i| (0..NQ).map(|c| j[c][i] * x[c]).sum());
+                let sparse = jac_vec(&j, &x);
+                for i in 0..NQ {
+                    assert!(
+                        (dense[i] - sparse[i]).abs() <= 1e-14 * (1.0 + dense[i].abs()),
+                        "{sec:?} em {em}: row {i}"
+                    );
                 }
             }
         }
