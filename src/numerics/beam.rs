@@ -280,7 +280,7 @@ impl Section {
 
 /// Fields of the previous time step at one evaluation point, as the
 /// energy–momentum scheme needs them (see [`Section::em_strain`]).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prev {
     /// Curvature `κ₀ = ψ_s` \[1/m\].
     pub kappa: f64,
@@ -290,6 +290,28 @@ pub struct Prev {
     pub theta: f64,
     /// Shear angle `γ₀ = θ₀ − ψ₀` \[rad\].
     pub gamma: f64,
+    /// `(sin θ₀, cos θ₀)`, computed once per step by [`Prev::new`] (every
+    /// evaluation of the point rotates from them).
+    pub sc_theta: (f64, f64),
+}
+
+impl Prev {
+    /// Previous fields from `κ₀` \[1/m\], `ε₀`, `θ₀` \[rad\], `γ₀` \[rad\].
+    pub fn new(kappa: f64, eps: f64, theta: f64, gamma: f64) -> Prev {
+        Prev {
+            kappa,
+            eps,
+            theta,
+            gamma,
+            sc_theta: theta.sin_cos(),
+        }
+    }
+}
+
+impl Default for Prev {
+    fn default() -> Self {
+        Prev::new(0.0, 0.0, 0.0, 0.0)
+    }
 }
 
 /// New strains of the energy–momentum step at one point and the
@@ -432,7 +454,7 @@ impl Section {
             }
             _ => 0.0,
         };
-        let sc0 = p.theta.sin_cos();
+        let sc0 = p.sc_theta;
         let (th1, dtheta, tr) = match (self.rigid, self.kga) {
             (false, Some(kga)) => {
                 let margin = kga - f * f * inv_ea - (1.0 + f * inv_ea) * f;
@@ -1459,12 +1481,12 @@ mod tests {
                     (0..STAGES * n)
                         .map(|i| {
                             let u = i as f64 / (STAGES * n) as f64;
-                            Prev {
-                                kappa: 0.4 - 0.2 * u,
-                                eps: if sec.ea.is_some() { 2e-3 * u } else { 0.0 },
-                                theta: 0.25 + 0.1 * u,
-                                gamma: if sec.kga.is_some() { 0.01 } else { 0.0 },
-                            }
+                            Prev::new(
+                                0.4 - 0.2 * u,
+                                if sec.ea.is_some() { 2e-3 * u } else { 0.0 },
+                                0.25 + 0.1 * u,
+                                if sec.kga.is_some() { 0.01 } else { 0.0 },
+                            )
                         })
                         .collect()
                 } else {
@@ -1521,12 +1543,7 @@ mod tests {
     fn ode_jacobian_has_the_pattern_jac_vec_assumes() {
         let q = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
         let b = [3.0, -2.0, 0.5, 0.9, 0.1];
-        let p = Prev {
-            kappa: 0.4,
-            eps: 2e-3,
-            theta: 0.25,
-            gamma: 0.01,
-        };
+        let p = Prev::new(0.4, 2e-3, 0.25, 0.01);
         let x = [0.7, -1.1, 0.4, 2.0, -0.6, 1.3];
         for sec in [
             timo(),
@@ -1569,12 +1586,7 @@ mod tests {
         let prev: Vec<Prev> = (0..STAGES * n)
             .map(|i| {
                 let u = i as f64 / (STAGES * n) as f64;
-                Prev {
-                    kappa: 0.4 - 0.2 * u,
-                    eps: 2e-3 * u,
-                    theta: 0.25 + 0.1 * u,
-                    gamma: 0.01,
-                }
+                Prev::new(0.4 - 0.2 * u, 2e-3 * u, 0.25 + 0.1 * u, 0.01)
             })
             .collect();
         let b: Vec<Pt> = (0..STAGES * n)
@@ -1660,12 +1672,7 @@ mod tests {
                 // previous fields from the standard relation at ψ₀ = 0.2
                 let psi0 = 0.2;
                 let s0 = sec.strain(psi0, 4.0, -5.0).unwrap();
-                let p = Prev {
-                    kappa: 0.3,
-                    eps: s0.eps,
-                    theta: psi0 + s0.gamma,
-                    gamma: s0.gamma,
-                };
+                let p = Prev::new(0.3, s0.eps, psi0 + s0.gamma, s0.gamma);
                 let st = sec.em_strain(psi1, h, v, &p).unwrap();
                 let k1 = 2.0 * m / sec.ei - p.kappa;
                 let g1 = st.theta - psi1;

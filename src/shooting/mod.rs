@@ -1299,12 +1299,7 @@ mod tests {
                 f.prev = (0..f.b.len())
                     .map(|i| {
                         let u = i as f64 / f.b.len() as f64;
-                        beam::Prev {
-                            kappa: 0.2 * u,
-                            eps: 0.0,
-                            theta: 1.0 * u,
-                            gamma: 0.0,
-                        }
+                        beam::Prev::new(0.2 * u, 0.0, 1.0 * u, 0.0)
                     })
                     .collect();
             }

@@ -468,21 +468,11 @@ fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) {
 /// satisfies the standard relations (`M = EI ψ_s`, the shear/axial root).
 fn standard_prev(sec: &beam::Section, q: &State) -> beam::Prev {
     if sec.rigid {
-        return beam::Prev {
-            kappa: 0.0,
-            eps: 0.0,
-            theta: q[PSI],
-            gamma: 0.0,
-        };
+        return beam::Prev::new(0.0, 0.0, q[PSI], 0.0);
     }
     let st = sec.strain(q[PSI], q[H], q[V]);
     let (eps, gamma) = st.map_or((0.0, 0.0), |st| (st.eps, st.gamma));
-    beam::Prev {
-        kappa: q[MOM] / sec.ei,
-        eps,
-        theta: q[PSI] + gamma,
-        gamma,
-    }
+    beam::Prev::new(q[MOM] / sec.ei, eps, q[PSI] + gamma, gamma)
 }
 
 /// Energy–momentum scheme: strain-energy density ×2 \[J/m\] of the new
@@ -510,15 +500,7 @@ fn em_density(sec: &beam::Section, q: &State, p: &beam::Prev) -> (f64, beam::Pre
             d += ea * st.eps * st.eps;
         }
     }
-    (
-        d,
-        beam::Prev {
-            kappa,
-            eps: st.eps,
-            theta: st.theta,
-            gamma,
-        },
-    )
+    (d, beam::Prev::new(kappa, st.eps, st.theta, gamma))
 }
 
 /// Inertia coefficient the automatic segment counts are chosen for: that
