@@ -126,9 +126,15 @@
 //! the scale: four-bar (rigid crank/rocker) 1.6e-5 at 10 ms, 5.3e-6 at
 //! 5 ms, 1.4e-7 at 1 ms; the rod released at 10 ms 4.3e-8; slider-crank
 //! 8.8e-10 — where the trapezoidal rule fails (rod 0.9 s, four-bar
-//! 0.76–1.4 s) and generalized-α 0.8 loses 0.5–11 %. Cost: 3–3.7× the
-//! wall time of generalized-α at the same step (the collocation's inner
-//! Newton), with as many outer Newton iterations.
+//! 0.76–1.4 s) and generalized-α 0.8 loses 0.5–11 %. Cost (solver wall,
+//! shipped files and steps, against the file's scheme): four-bar 0.107 vs
+//! 0.065 s, rod 0.060 vs 0.022 s, slider-crank 0.091 vs 0.050 s (1.6–2.7×;
+//! the paper's four-bar with rigid crank and rocker, 40 nodes, 5 ms:
+//! 166 vs 80 ms, 2.1×), with about as many outer Newton iterations once
+//! the segments are sized for the halved stiffnesses ([`segment_c`]). The
+//! extra is the collocation: each interval's Newton takes 1.7–1.9 rounds
+//! of two tangent evaluations (warm-started from the last evaluation, see
+//! [`beam::collocate`]) where RK4 takes four explicit stages.
 //!
 //! ## Reference
 //! Simo, J. C., Tarnow, N. (1992), ZAMP 43, 757–792.
