@@ -126,9 +126,15 @@
 //! the scale: four-bar (rigid crank/rocker) 1.6e-5 at 10 ms, 5.3e-6 at
 //! 5 ms, 1.4e-7 at 1 ms; the rod released at 10 ms 4.3e-8; slider-crank
 //! 8.8e-10 — where the trapezoidal rule fails (rod 0.9 s, four-bar
-//! 0.76–1.4 s) and generalized-α 0.8 loses 0.5–11 %. Cost: 3–3.7× the
-//! wall time of generalized-α at the same step (the collocation's inner
-//! Newton), with as many outer Newton iterations.
+//! 0.76–1.4 s) and generalized-α 0.8 loses 0.5–11 %. Cost (solver wall,
+//! shipped files and steps, against the file's scheme): four-bar 0.107 vs
+//! 0.065 s, rod 0.060 vs 0.022 s, slider-crank 0.091 vs 0.050 s (1.6–2.7×;
+//! the paper's four-bar with rigid crank and rocker, 40 nodes, 5 ms:
+//! 166 vs 80 ms, 2.1×), with about as many outer Newton iterations once
+//! the segments are sized for the halved stiffnesses ([`segment_c`]). The
+//! extra is the collocation: each interval's Newton takes 1.7–1.9 rounds
+//! of two tangent evaluations (warm-started from the last evaluation, see
+//! [`beam::collocate`]) where RK4 takes four explicit stages.
 //!
 //! ## Reference
 //! Simo, J. C., Tarnow, N. (1992), ZAMP 43, 757–792.
@@ -468,21 +474,11 @@ fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) {
 /// satisfies the standard relations (`M = EI ψ_s`, the shear/axial root).
 fn standard_prev(sec: &beam::Section, q: &State) -> beam::Prev {
     if sec.rigid {
-        return beam::Prev {
-            kappa: 0.0,
-            eps: 0.0,
-            theta: q[PSI],
-            gamma: 0.0,
-        };
+        return beam::Prev::new(0.0, 0.0, q[PSI], 0.0);
     }
     let st = sec.strain(q[PSI], q[H], q[V]);
     let (eps, gamma) = st.map_or((0.0, 0.0), |st| (st.eps, st.gamma));
-    beam::Prev {
-        kappa: q[MOM] / sec.ei,
-        eps,
-        theta: q[PSI] + gamma,
-        gamma,
-    }
+    beam::Prev::new(q[MOM] / sec.ei, eps, q[PSI] + gamma, gamma)
 }
 
 /// Energy–momentum scheme: strain-energy density ×2 \[J/m\] of the new
@@ -510,23 +506,30 @@ fn em_density(sec: &beam::Section, q: &State, p: &beam::Prev) -> (f64, beam::Pre
             d += ea * st.eps * st.eps;
         }
     }
-    (
-        d,
-        beam::Prev {
-            kappa,
-            eps: st.eps,
-            theta: st.theta,
-            gamma,
-        },
-    )
+    (d, beam::Prev::new(kappa, st.eps, st.theta, gamma))
 }
 
 /// Inertia coefficient the automatic segment counts are chosen for: that
 /// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
+///
+/// Energy–momentum: twice that. Its resultants are means of the old and
+/// new strains (`ψ' = L(2M/EI − κ₀)`, `γ₁ = 2T/κGA − γ₀`, `ε₁ = 2 cos(δ/2)
+/// N/EA − ε₀`), so the spatial ODE sees half of every stiffness and grows
+/// at `c` like the standard one at `2c`. Measured (5 ms): the paper's
+/// four-bar (rigid crank and rocker, 40 nodes) 5.6 → 4.7 Newton iterations
+/// per step (evaluations 7.7 → 5.9), `four_bar.mech` 3.4 → 3.1 (coupler 5 →
+/// 6 segments, 55 → 54 intervals), `slider_crank.mech` 2.2 → 2.0 (conrod 3
+/// → 4 segments); `steel_rod.mech` unchanged.
 pub fn segment_c(params: &SchemeParams, dt: f64) -> f64 {
-    params
+    let em = *params == SchemeParams::from_scheme(&Scheme::EnergyMomentum);
+    let c = params
         .step(dt * 0.5f64.powi(SEGMENT_HALVINGS as i32), 0.0)
-        .c()
+        .c();
+    if em {
+        2.0 * c
+    } else {
+        c
+    }
 }
 
 fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) {
