@@ -529,39 +529,27 @@ impl Section {
         if bound == 0.0 {
             return (centre, None);
         }
-        let (mut lo, mut hi) = (centre - bound, centre + bound);
-        let mut x = p.gamma.clamp(lo, hi);
-        for _ in 0..100 {
-            let tr = self.em_trial(psi + x, h, v, p, inv_ea, sc0);
-            let (gx, dg) = (0.5 * kga * (p.gamma + x) - tr.t, 0.5 * kga - tr.dt[0]);
-            if gx == 0.0 {
-                return (x, Some(tr));
-            }
-            if gx > 0.0 {
-                hi = x;
-            } else {
-                lo = x;
-            }
-            let mut next = x - gx / dg;
-            let mut newton = true;
-            if dg.is_nan() || dg <= 0.0 || next.is_nan() || next <= lo || next >= hi {
-                next = 0.5 * (lo + hi);
-                newton = false;
-            }
-            let step = next - x;
-            x = next;
-            // as in shear_root: a Newton step below SHEAR_CORRECTION_MAX
-            // leaves an error |g''/2g'| step² below roundoff (here
-            // g' ≥ κGA/40 under the guards and |g''| ≲ 2|F|), and the
-            // trial follows the step to the same order
-            if newton && step.abs() <= SHEAR_CORRECTION_MAX {
-                return (x, Some(tr.advance(step)));
-            }
-            if hi - lo <= 4.0 * f64::EPSILON * bound {
-                break;
-            }
+        let x = p.gamma.clamp(centre - bound, centre + bound);
+        // as in shear_root: a Newton step below SHEAR_CORRECTION_MAX leaves
+        // an error |g''/2g'| step² below roundoff (here g' ≥ κGA/40 under
+        // the guards and |g''| ≲ 2|F|), and the trial follows the step to
+        // the same order
+        let root = safeguarded_newton(
+            centre - bound,
+            centre + bound,
+            x,
+            SHEAR_CORRECTION_MAX,
+            bound,
+            |x| {
+                let tr = self.em_trial(psi + x, h, v, p, inv_ea, sc0);
+                (0.5 * kga * (p.gamma + x) - tr.t, 0.5 * kga - tr.dt[0], tr)
+            },
+        );
+        match root {
+            Root::Exact(x, tr) => (x, Some(tr)),
+            Root::Converged { x, step, last } => (x, Some(last.advance(step))),
+            Root::Bracketed(x) => (x, None),
         }
-        (x, None)
     }
 
     /// Energy–momentum right-hand side at a point with previous fields `p`:
@@ -714,13 +702,47 @@ fn solve_shear(s0: f64, c0: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) 
         let e = 1.0 + n * inv_ea;
         (kga * gamma - e * q, kga - q * q * inv_ea + e * n)
     };
-    let (mut lo, mut hi) = (-bound, bound);
     let (g0, _) = g(0.0);
-    let mut x = (-g0 / kga).clamp(lo, hi);
-    for _ in 0..100 {
+    let x = (-g0 / kga).clamp(-bound, bound);
+    // a Newton step below 1e-8·bound leaves an error ~ step²/bound
+    // (quadratic convergence, g'' ~ g'/bound): below roundoff, stop without
+    // another evaluation
+    match safeguarded_newton(-bound, bound, x, 1e-8 * bound, bound, |x| {
         let (gx, dg) = g(x);
+        (gx, dg, ())
+    }) {
+        Root::Exact(x, ()) | Root::Converged { x, .. } | Root::Bracketed(x) => x,
+    }
+}
+
+/// How [`safeguarded_newton`] ended.
+enum Root<T> {
+    /// `g(x) = 0` exactly, with that evaluation's extra data.
+    Exact(f64, T),
+    /// A Newton step of at most the tolerance: the new `x`, the `step` that
+    /// led there from the last evaluation, and that evaluation's data.
+    Converged { x: f64, step: f64, last: T },
+    /// The bracket shrank to roundoff (or 100 iterations ran out).
+    Bracketed(f64),
+}
+
+/// Root of an increasing `g` inside `[lo, hi]` from `x` by Newton,
+/// safeguarded with bisection (a step leaving the bracket, or a
+/// non-positive or NaN slope, bisects); `g(x) = (g, g', extra)`. Stops on
+/// a Newton step of at most `step_tol` (callers bound the error it leaves)
+/// or when the bracket is below `4ε·scale`.
+fn safeguarded_newton<T>(
+    mut lo: f64,
+    mut hi: f64,
+    mut x: f64,
+    step_tol: f64,
+    scale: f64,
+    mut g: impl FnMut(f64) -> (f64, f64, T),
+) -> Root<T> {
+    for _ in 0..100 {
+        let (gx, dg, extra) = g(x);
         if gx == 0.0 {
-            return x;
+            return Root::Exact(x, extra);
         }
         if gx > 0.0 {
             hi = x;
@@ -733,16 +755,20 @@ fn solve_shear(s0: f64, c0: f64, h: f64, v: f64, kga: f64, inv_ea: f64, f: f64) 
             next = 0.5 * (lo + hi);
             newton = false;
         }
-        let step = (next - x).abs();
+        let step = next - x;
         x = next;
-        // a Newton step this small leaves an error ~ step²/bound (quadratic
-        // convergence, g'' ~ g'/bound): below roundoff, stop without another
-        // evaluation
-        if (newton && step <= 1e-8 * bound) || hi - lo <= 4.0 * f64::EPSILON * bound {
+        if newton && step.abs() <= step_tol {
+            return Root::Converged {
+                x,
+                step,
+                last: extra,
+            };
+        }
+        if hi - lo <= 4.0 * f64::EPSILON * scale {
             break;
         }
     }
-    x
+    Root::Bracketed(x)
 }
 
 /// `(sin γ, cos γ)`, by Taylor series for the small shear angles of
