@@ -529,6 +529,26 @@ pub struct SimSettings {
     pub newton_tol: f64,
     /// Newton iteration limit per step (default 30).
     pub max_iterations: u32,
+    /// How each link's ODE is integrated along `u` in the time steps
+    /// (statics always use RK4).
+    #[serde(default)]
+    pub integrator: Integrator,
+}
+
+/// Spatial integrator of the time steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Classical RK4 with the history recorded at the nodes and Hermite
+    /// midpoints (default for Newmark and generalized-α): cheapest, but the
+    /// recorded history differs from the stage states the balance used,
+    /// which stalls convergence at small steps (docs/energy-growth.md §7).
+    #[default]
+    Rk4,
+    /// Hermite–Simpson collocation, the history recorded at its own stage
+    /// states (always used by the energy–momentum scheme): converges at
+    /// second order as Δt → 0, 1.7–2× the cost of RK4.
+    Collocation,
 }
 
 /// A named output.

@@ -182,3 +182,34 @@ fn the_language_selects_the_scheme() {
         assert_eq!(checked.model.sim.scheme, EM, "{to}");
     }
 }
+
+#[test]
+fn the_language_selects_the_integrator() {
+    // `integrator = collocation | rk4` in `simulate`; energy–momentum
+    // collocates by default and refuses RK4 with a diagnostic on the value;
+    // an unknown integrator is refused with the two names in the help.
+    use cmech::model::Integrator;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
+    let text = std::fs::read_to_string(path).unwrap();
+    let from = "scheme   = generalized_alpha(rho_inf = 0.8)";
+    let check = |to: &str| {
+        let t = text.replace(from, to);
+        let src = cmech::SourceFile::new("four_bar.mech", t.as_str());
+        cmech::check::check(&src, &cmech::check::NoLibraries)
+            .map(|c| c.model.sim.integrator)
+            .map_err(|d| format!("{d:?}"))
+    };
+    assert_eq!(check(from), Ok(Integrator::Rk4));
+    assert_eq!(
+        check(&format!("{from}\n    integrator = collocation")),
+        Ok(Integrator::Collocation)
+    );
+    assert_eq!(
+        check("scheme = energy_momentum"),
+        Ok(Integrator::Collocation)
+    );
+    let e = check("scheme = energy_momentum\n    integrator = rk4").unwrap_err();
+    assert!(e.contains("always integrates by collocation"), "{e}");
+    let e = check(&format!("{from}\n    integrator = euler")).unwrap_err();
+    assert!(e.contains("integrator = collocation"), "{e}");
+}

@@ -49,13 +49,20 @@ fn assert_clear(what: &str, f: &SimFailure) {
 /// energy or work seen, if larger). Numerical dissipation (generalized-α)
 /// shows as a loss; a gain is never physical.
 fn energy_defect(r: &SimResult) -> (f64, f64) {
+    energy_defect_after(r, 0)
+}
+
+/// As [`energy_defect`], against the balance at row `from` (e.g. after a
+/// release step whose loss is accounted for separately).
+fn energy_defect_after(r: &SimResult, from: usize) -> (f64, f64) {
     let (k, v, w, d) = (
         col(r, "energy.kinetic"),
         col(r, "energy.strain"),
         col(r, "energy.work"),
         col(r, "energy.dissipated"),
     );
-    let e0 = r.rows[0][k] + r.rows[0][v];
+    let at = &r.rows[from];
+    let e0 = at[k] + at[v] + at[d] - at[w];
     let scale = r
         .rows
         .iter()
@@ -64,7 +71,7 @@ fn energy_defect(r: &SimResult) -> (f64, f64) {
         .max(r.rows.iter().map(|x| x[w].abs()).fold(0.0, f64::max));
     let mut gain = 0.0f64;
     let mut loss = 0.0f64;
-    for x in &r.rows {
+    for x in &r.rows[from..] {
         let e = (x[k] + x[v] + x[d] - x[w] - e0) / scale;
         gain = gain.max(e);
         loss = loss.max(-e);
@@ -525,25 +532,46 @@ fn two_hundred_periods_energy_momentum() {
 }
 
 #[test]
-#[ignore = "known limit, kept as a measurement: the trapezoidal rule on the RK4 grid grows a parasitic mode (docs/energy-growth.md) and refuses near 140 periods; the energy-momentum scheme above is the conservative choice"]
-fn two_hundred_periods_trapezoidal() {
-    // The same with the paper's trapezoidal rule: for a linear(ised)
-    // problem it conserves a discrete energy exactly, so the measured
-    // balance must stay within 1e-3 for all 200 periods — or the run must
-    // refuse before it goes wrong.
-    let (mut m, t1) = strip(TRAP, 200.0, 20.0);
+#[ignore = "known limit, kept as a measurement: the trapezoidal rule on the RK4 grid grows a parasitic mode (docs/energy-growth.md §2) and refuses near 140 periods; with `integrator = collocation` it only drifts (next test); energy_momentum is the conservative scheme"]
+fn two_hundred_periods_trapezoidal_rk4() {
+    let (mut m, _) = strip(TRAP, 200.0, 20.0);
     m.links[0].nodes = Some(16);
     let r = go(&m);
     assert_finite("trap 200 periods", &r);
-    let (gain, loss) = energy_defect(&r);
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let (gain, loss) = energy_defect_after(&r, 1);
     assert!(
         gain < 1e-3 && loss < 1e-3,
-        "energy gain {gain:.3e} loss {loss:.3e} by t = {:.3} s (failure: {:?})",
-        r.times[r.times.len() - 1],
-        r.failure.as_ref().map(|f| &f.reason)
+        "gain {gain:.3e} loss {loss:.3e}"
     );
+}
+
+#[test]
+fn two_hundred_periods_trapezoidal_collocation() {
+    // The paper's trapezoidal rule with the links integrated by
+    // Hermite–Simpson collocation (`integrator = collocation`). After the
+    // release step (which damps the modes 20 steps per period cannot
+    // resolve: 0.10 (ωΔt)^1.5 ≈ 1.8e-2 of E₀, measured 2.0e-2) the balance
+    // drifts slowly instead of growing exponentially as on the RK4 grid
+    // (previous test: refuses near 140 periods): measured 1.0e-4, 2.5e-4,
+    // 7.3e-4, 3.2e-3 after 20, 50, 100, 200 periods — about t², so the
+    // rule's own history (its accelerations) keeps a weak parasitic part
+    // that collocation does not remove; the energy–momentum scheme (2.7e-5,
+    // bounded) is the conservative choice. Asserted: below 5e-3 over 200
+    // periods, no failure, the period within 1 % of T₁.
+    let (mut m, t1) = strip(TRAP, 200.0, 20.0);
+    m.links[0].nodes = Some(16);
+    m.sim.integrator = cmech::model::Integrator::Collocation;
+    let r = go(&m);
+    assert_finite("trap 200 periods, collocation", &r);
     assert!(r.failure.is_none(), "{:?}", r.failure);
-    let (period, _) = tip_period(&r);
+    let (gain, loss) = energy_defect_after(&r, 1);
+    assert!(
+        gain < 5e-3 && loss < 5e-3,
+        "gain {gain:.3e} loss {loss:.3e}"
+    );
+    let (period, n) = tip_period(&r);
+    assert!(n >= 195, "{n} crossings");
     assert!((period / t1 - 1.0).abs() < 0.01, "period {period} vs {t1}");
 }
 

@@ -122,6 +122,7 @@ const SIM_KEYS: &super::values::Keys = &[
     ("nodes", &[]),
     ("tolerance", &["newton_tol", "tol"]),
     ("max_iterations", &[]),
+    ("integrator", &[]),
 ];
 
 /// The checker state.
@@ -1974,6 +1975,11 @@ impl Ck<'_> {
         let max_it = m
             .get("max_iterations")
             .map_or(Some(30), |v| self.s.int(v, 1, "`max_iterations`"));
+        let integrator = match m.get("integrator") {
+            None if scheme == Some(Scheme::EnergyMomentum) => Some(Integrator::Collocation),
+            None => Some(Integrator::Rk4),
+            Some(v) => self.integrator(v, scheme),
+        };
         Some(SimSettings {
             duration: duration?,
             step: step?,
@@ -1981,7 +1987,32 @@ impl Ck<'_> {
             nodes: nodes?,
             newton_tol: tol?,
             max_iterations: max_it?,
+            integrator: integrator?,
         })
+    }
+
+    /// `integrator = rk4 | collocation`; the energy–momentum scheme needs
+    /// collocation (its discrete gradient is exact only on its own stage
+    /// states).
+    fn integrator(&mut self, v: &Value, scheme: Option<Scheme>) -> Option<Integrator> {
+        let hint = "write `integrator = rk4` (the default) or `integrator = collocation` (converges as Δt → 0 at about twice the cost)";
+        let it = match as_ident(v).map(|i| i.name.as_str()) {
+            Some("rk4") => Integrator::Rk4,
+            Some("collocation") => Integrator::Collocation,
+            _ => {
+                self.s.wrong_value(v, "an integrator", Some(hint.into()));
+                return None;
+            }
+        };
+        if it == Integrator::Rk4 && scheme == Some(Scheme::EnergyMomentum) {
+            self.s.wrong_value(
+                v,
+                "`collocation` with `scheme = energy_momentum`",
+                Some("the energy–momentum scheme always integrates by collocation: remove the `integrator` line".into()),
+            );
+            return None;
+        }
+        Some(it)
     }
 
     fn scheme(&mut self, v: &Value) -> Option<Scheme> {

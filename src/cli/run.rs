@@ -60,6 +60,11 @@ pub(crate) struct RunArgs {
     /// `energy-momentum` (energy conserving).
     #[arg(long, value_name = "SCHEME", value_parser = parse_scheme)]
     pub(crate) scheme: Option<Scheme>,
+    /// Spatial integrator of the time steps: `rk4` (default for Newmark and
+    /// generalized-α) or `collocation` (converges as Δt → 0, about twice
+    /// the cost). `energy-momentum` always collocates.
+    #[arg(long, value_enum)]
+    pub(crate) integrator: Option<IntegratorArg>,
     /// Newton iteration limit per step, overriding the file's.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub(crate) max_iterations: Option<u32>,
@@ -96,6 +101,24 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
         Ok(v)
     } else {
         Err(format!("`{s}` must be a positive, finite time"))
+    }
+}
+
+/// `--integrator` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum IntegratorArg {
+    /// Classical RK4.
+    Rk4,
+    /// Hermite–Simpson collocation.
+    Collocation,
+}
+
+impl From<IntegratorArg> for cmech::model::Integrator {
+    fn from(a: IntegratorArg) -> Self {
+        match a {
+            IntegratorArg::Rk4 => cmech::model::Integrator::Rk4,
+            IntegratorArg::Collocation => cmech::model::Integrator::Collocation,
+        }
     }
 }
 
@@ -166,11 +189,19 @@ pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
     if let Some(k) = a.max_iterations {
         m.sim.max_iterations = k;
     }
+    if let Some(i) = a.integrator {
+        m.sim.integrator = i.into();
+    }
+    if m.sim.scheme == Scheme::EnergyMomentum {
+        // the energy–momentum step is exact only on its own stage states
+        m.sim.integrator = cmech::model::Integrator::Collocation;
+    }
     Overrides {
         duration_s: a.duration,
         step_s: a.dt,
         nodes: a.nodes,
         scheme: a.scheme.map(Into::into),
+        integrator: a.integrator.map(Into::into),
         max_iterations: a.max_iterations,
         shapes_every: a.shapes_every.map(|k| k as usize),
     }
@@ -844,6 +875,7 @@ mod tests {
             nodes: 40,
             newton_tol: 1e-10,
             max_iterations: 30,
+            integrator: Default::default(),
         };
         assert_eq!(auto_shapes_every(&s), 10);
         s.step = 0.05;
@@ -969,6 +1001,7 @@ mod tests {
             dt: Some(1e-3),
             nodes: Some(12),
             scheme: Some(Scheme::GeneralizedAlpha { rho_inf: 0.8 }),
+            integrator: Some(IntegratorArg::Collocation),
             max_iterations: Some(5),
             shapes_every: None,
             png: false,
@@ -982,8 +1015,10 @@ mod tests {
         assert_eq!(m.links[0].nodes, Some(12));
         assert_eq!(m.sim.scheme, Scheme::GeneralizedAlpha { rho_inf: 0.8 });
         assert_eq!(m.sim.max_iterations, 5);
+        assert_eq!(m.sim.integrator, cmech::model::Integrator::Collocation);
         assert_eq!(o.nodes, Some(12));
         assert_eq!(o.duration_s, Some(0.5));
+        assert_eq!(o.integrator, Some(cmech::model::Integrator::Collocation));
     }
 
     #[test]

@@ -375,6 +375,7 @@ pub(crate) mod tests {
                 nodes: 40,
                 newton_tol: 1e-10,
                 max_iterations: 30,
+                integrator: Default::default(),
             },
             probes: vec![],
         }

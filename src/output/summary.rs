@@ -70,6 +70,8 @@ pub struct SettingsSummary {
     pub newton_tol: f64,
     /// Newton iteration limit per step.
     pub max_iterations: u32,
+    /// Spatial integrator of the time steps.
+    pub integrator: crate::model::Integrator,
 }
 
 impl SettingsSummary {
@@ -88,6 +90,7 @@ impl SettingsSummary {
             grid: crate::sim::grid(mechanism),
             newton_tol: sim.newton_tol,
             max_iterations: sim.max_iterations,
+            integrator: sim.integrator,
         }
     }
 }
@@ -107,6 +110,9 @@ pub struct Overrides {
     /// `--scheme`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scheme: Option<SchemeSummary>,
+    /// `--integrator`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub integrator: Option<crate::model::Integrator>,
     /// `--max-iterations`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_iterations: Option<u32>,

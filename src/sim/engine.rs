@@ -329,7 +329,7 @@ impl<'m> Engine<'m> {
             last_dt: s.step,
             // energy–momentum: Hermite–Simpson collocation, whose stage
             // states are the nodes and midpoints (see beam::collocate)
-            recovery: if s.scheme == Scheme::EnergyMomentum {
+            recovery: if collocates(s) {
                 Recovery::Stages
             } else {
                 Recovery::Hermite
@@ -509,6 +509,13 @@ fn em_density(sec: &beam::Section, q: &State, p: &beam::Prev) -> (f64, beam::Pre
     (d, beam::Prev::new(kappa, st.eps, st.theta, gamma))
 }
 
+/// The time steps integrate the links by Hermite–Simpson collocation:
+/// always for the energy–momentum scheme, else when asked
+/// ([`crate::model::Integrator`]).
+fn collocates(s: &crate::model::SimSettings) -> bool {
+    s.scheme == Scheme::EnergyMomentum || s.integrator == crate::model::Integrator::Collocation
+}
+
 /// Inertia coefficient the automatic segment counts are chosen for: that
 /// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
 ///
@@ -538,7 +545,7 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
         for (lp, p) in lay.links.iter().enumerate() {
             let l = &m.links[p.link.index()];
             let f = &mut ws.forcing[lp];
-            f.collocation = m.sim.scheme == Scheme::EnergyMomentum;
+            f.collocation = collocates(&m.sim);
             f.k = [0.0, 0.0];
             for b in f.b.iter_mut() {
                 *b = [
@@ -913,7 +920,7 @@ impl<'m> Engine<'m> {
                 },
             );
             let f = &mut self.ws.forcing[lp];
-            f.collocation = self.m.sim.scheme == Scheme::EnergyMomentum;
+            f.collocation = collocates(&self.m.sim);
             f.k = [ra * c, ri * c];
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
             // reference r = d/c; the stages integrate ξ = x − r with the
