@@ -660,16 +660,22 @@ tolerance's); generalized-α's defect is its numerical loss, most of it in the r
     let mut conv = Vec::new();
     {
         // temporal: smooth forcing, fixed grid
-        let tipy = |dt: f64| go(&forced_rod_4seg(dt, 0.3, 160), false);
-        let rs: Vec<SimResult> = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
-            .iter()
-            .map(|&d| tipy(d))
-            .collect();
-        let ky = col(&rs[0], "tip.y");
-        let d: Vec<f64> = rs
-            .windows(2)
-            .map(|w| study::column_errors(&w[0], &w[1])[ky].map_or(f64::NAN, |e| e.abs))
-            .collect();
+        // max-in-time tip-y differences between successive runs of a ladder
+        let successive = |rs: &[SimResult]| -> Vec<f64> {
+            let ky = col(&rs[0], "tip.y");
+            rs.windows(2)
+                .map(|w| study::column_errors(&w[0], &w[1])[ky].map_or(f64::NAN, |e| e.abs))
+                .collect()
+        };
+        // … over halvings of Δt
+        let halvings = |run: &dyn Fn(f64) -> SimResult| -> Vec<f64> {
+            let rs: Vec<SimResult> = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
+                .iter()
+                .map(|&d| run(d))
+                .collect();
+            successive(&rs)
+        };
+        let d = halvings(&|dt| go(&forced_rod_4seg(dt, 0.3, 160), false));
         let p = study::richardson(d[2], d[3], 2.0, 0.0).map_or(f64::NAN, |x| x.0);
         let _ = writeln!(md, "| time, smoothly forced rod (160 intervals, ga(0.90)) | Δt = 2, 1, 0.5 ms | {:.2e} | {:.2e} | {p:.2} | 2 |", d[2], d[3]);
         conv.push(s(
@@ -683,16 +689,7 @@ tolerance's); generalized-α's defect is its numerical loss, most of it in the r
             true,
         ));
         // temporal: the released rod (the release lag)
-        let rel = |dt: f64| go(&steel_rod(dt, 0.3, GA9, 160), false);
-        let rs: Vec<SimResult> = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4]
-            .iter()
-            .map(|&d| rel(d))
-            .collect();
-        let ky = col(&rs[0], "tip.y");
-        let d: Vec<f64> = rs
-            .windows(2)
-            .map(|w| study::column_errors(&w[0], &w[1])[ky].map_or(f64::NAN, |e| e.abs))
-            .collect();
+        let d = halvings(&|dt| go(&steel_rod(dt, 0.3, GA9, 160), false));
         let p = study::richardson(d[2], d[3], 2.0, 0.0).map_or(f64::NAN, |x| x.0);
         let _ = writeln!(md, "| time, the paper's rod released from its loaded shape | Δt = 2, 1, 0.5 ms | {:.2e} | {:.2e} | {p:.2} | 2 (see note) |", d[2], d[3]);
         conv.push(s(
@@ -710,10 +707,7 @@ tolerance's); generalized-α's defect is its numerical loss, most of it in the r
         };
         let ns = [48u32, 96, 192, 384];
         let rs: Vec<SimResult> = ns.iter().map(|&n| sp(n)).collect();
-        let d: Vec<f64> = rs
-            .windows(2)
-            .map(|w| study::column_errors(&w[0], &w[1])[ky].map_or(f64::NAN, |e| e.abs))
-            .collect();
+        let d = successive(&rs);
         let p = study::richardson(d[0], d[1], 2.0, 0.0).map_or(f64::NAN, |x| x.0);
         let _ = writeln!(md, "| space, rod at Δt = 4 ms (RK4) | 48, 96, 192 intervals | {:.2e} | {:.2e} | {p:.2} | 4 |", d[0], d[1]);
         conv.push(s(

@@ -8,8 +8,8 @@
 
 use crate::common::*;
 use cmech::model::{
-    End, Initial, JointId, JointKind, LinkId, Load, Mechanism, Probe, ProbeKind, Profile, Scheme,
-    Theory,
+    End, Initial, Integrator, JointId, JointKind, LinkId, Load, Mechanism, Probe, ProbeKind,
+    Profile, Scheme, Theory,
 };
 use cmech::sim::testing::*;
 use cmech::sim::{SimFailure, SimResult};
@@ -487,6 +487,25 @@ fn tip_period(r: &SimResult) -> (f64, usize) {
     )
 }
 
+/// The strip released for 200 periods at 20 steps per period on 16
+/// intervals; it must finish with finite numbers. Returns the run and T₁.
+fn two_hundred_periods(scheme: Scheme, integrator: Integrator) -> (SimResult, f64) {
+    let (mut m, t1) = strip(scheme, 200.0, 20.0);
+    m.links[0].nodes = Some(16);
+    m.sim.integrator = integrator;
+    let r = go(&m);
+    assert_finite("200 periods", &r);
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    (r, t1)
+}
+
+/// At least 195 upward crossings, mean period within 1 % of `t1`.
+fn assert_period_near(r: &SimResult, t1: f64) {
+    let (period, n) = tip_period(r);
+    assert!(n >= 195, "{n} crossings");
+    assert!((period / t1 - 1.0).abs() < 0.01, "period {period} vs {t1}");
+}
+
 #[test]
 fn two_hundred_periods_generalized_alpha() {
     // 200 periods at 20 steps per period (4000 steps), 16 intervals.
@@ -495,17 +514,11 @@ fn two_hundred_periods_generalized_alpha() {
     // lose, by less than 5 % over 200 periods (measured 1.3 %), and never
     // gain more than 1e-4. The period stays within 1 % of T₁ (discrete
     // period error ~(ωΔt)²/12 ≈ 0.8 %).
-    let (mut m, t1) = strip(GA, 200.0, 20.0);
-    m.links[0].nodes = Some(16);
-    let r = go(&m);
-    assert!(r.failure.is_none(), "{:?}", r.failure);
-    assert_finite("ga 200 periods", &r);
+    let (r, t1) = two_hundred_periods(GA, Integrator::Rk4);
     let (gain, loss) = energy_defect(&r);
     assert!(gain < 1e-4, "energy gain {gain:.3e}");
     assert!(loss < 0.05, "energy loss {loss:.3e}");
-    let (period, n) = tip_period(&r);
-    assert!(n >= 195, "{n} crossings");
-    assert!((period / t1 - 1.0).abs() < 0.01, "period {period} vs {t1}");
+    assert_period_near(&r, t1);
 }
 
 #[test]
@@ -516,29 +529,19 @@ fn two_hundred_periods_energy_momentum() {
     // after 400 periods: bounded, not drifting), and the period is the
     // mean-acceleration rule's, within 1 % of T₁ (measured +0.8 % =
     // (ωΔt)²/12 at 20 steps per period).
-    let (mut m, t1) = strip(Scheme::EnergyMomentum, 200.0, 20.0);
-    m.links[0].nodes = Some(16);
-    let r = go(&m);
-    assert!(r.failure.is_none(), "{:?}", r.failure);
-    assert_finite("em 200 periods", &r);
+    let (r, t1) = two_hundred_periods(Scheme::EnergyMomentum, Integrator::Collocation);
     let (gain, loss) = energy_defect(&r);
     assert!(
         gain < 1e-4 && loss < 1e-4,
         "gain {gain:.3e} loss {loss:.3e}"
     );
-    let (period, n) = tip_period(&r);
-    assert!(n >= 195, "{n} crossings");
-    assert!((period / t1 - 1.0).abs() < 0.01, "period {period} vs {t1}");
+    assert_period_near(&r, t1);
 }
 
 #[test]
 #[ignore = "known limit, kept as a measurement: the trapezoidal rule on the RK4 grid grows a parasitic mode (docs/energy-growth.md §2) and refuses near 140 periods; with `integrator = collocation` it only drifts (next test); energy_momentum is the conservative scheme"]
 fn two_hundred_periods_trapezoidal_rk4() {
-    let (mut m, _) = strip(TRAP, 200.0, 20.0);
-    m.links[0].nodes = Some(16);
-    let r = go(&m);
-    assert_finite("trap 200 periods", &r);
-    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let (r, _) = two_hundred_periods(TRAP, Integrator::Rk4);
     let (gain, loss) = energy_defect_after(&r, 1);
     assert!(
         gain < 1e-3 && loss < 1e-3,
@@ -559,20 +562,13 @@ fn two_hundred_periods_trapezoidal_collocation() {
     // that collocation does not remove; the energy–momentum scheme (2.7e-5,
     // bounded) is the conservative choice. Asserted: below 5e-3 over 200
     // periods, no failure, the period within 1 % of T₁.
-    let (mut m, t1) = strip(TRAP, 200.0, 20.0);
-    m.links[0].nodes = Some(16);
-    m.sim.integrator = cmech::model::Integrator::Collocation;
-    let r = go(&m);
-    assert_finite("trap 200 periods, collocation", &r);
-    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let (r, t1) = two_hundred_periods(TRAP, Integrator::Collocation);
     let (gain, loss) = energy_defect_after(&r, 1);
     assert!(
         gain < 5e-3 && loss < 5e-3,
         "gain {gain:.3e} loss {loss:.3e}"
     );
-    let (period, n) = tip_period(&r);
-    assert!(n >= 195, "{n} crossings");
-    assert!((period / t1 - 1.0).abs() < 0.01, "period {period} vs {t1}");
+    assert_period_near(&r, t1);
 }
 
 #[test]
