@@ -57,7 +57,7 @@ fn main() {
         _ => four_bar(dt, 1.5, scheme, nodes, Theory::Rigid, Theory::Timoshenko),
     };
     let mut eng = Engine::new(&m).expect("setup");
-    eng.recovery = rec;
+    eng.set_recovery(rec);
     eng.initialize().expect("init");
     let e0 = eng.energy.kinetic + eng.energy.strain;
     let t0 = std::time::Instant::now();

@@ -55,7 +55,7 @@ fn strip(scheme: Scheme, periods: f64, spp: f64, nodes: u32) -> (Mechanism, f64)
 /// Energy defect per step (relative to E₀) until the end or a failure.
 fn defects(m: &Mechanism, rec: Recovery) -> (Vec<f64>, Option<f64>) {
     let mut eng = Engine::new(m).expect("setup");
-    eng.recovery = rec;
+    eng.set_recovery(rec);
     if eng.initialize().is_err() {
         return (Vec::new(), Some(0.0));
     }

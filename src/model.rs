@@ -539,15 +539,21 @@ pub struct SimSettings {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
-    /// Classical RK4 with the history recorded at the nodes and Hermite
-    /// midpoints (default for Newmark and generalized-α): cheapest, but the
-    /// recorded history differs from the stage states the balance used,
-    /// which stalls convergence at small steps (docs/energy-growth.md §7).
+    /// Per link (default): collocation where RK4 would need more intervals
+    /// than requested (its `4λ` floor), RK4 elsewhere. The energy–momentum
+    /// scheme always collocates.
     #[default]
+    Auto,
+    /// Classical RK4 with the history recorded at the nodes and Hermite
+    /// midpoints: cheapest per interval, but the recorded history differs
+    /// from the stage states the balance used, so the grid is raised to
+    /// `4λ` intervals and convergence still stalls at small steps
+    /// (docs/energy-growth.md §7).
     Rk4,
     /// Hermite–Simpson collocation, the history recorded at its own stage
     /// states (always used by the energy–momentum scheme): converges at
-    /// second order as Δt → 0, 1.7–2× the cost of RK4.
+    /// second order as Δt → 0; 1.7–2× the cost of RK4 per interval, on a
+    /// grid floor of only `λ` intervals.
     Collocation,
 }
 

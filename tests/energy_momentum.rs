@@ -185,9 +185,10 @@ fn the_language_selects_the_scheme() {
 
 #[test]
 fn the_language_selects_the_integrator() {
-    // `integrator = collocation | rk4` in `simulate`; energy–momentum
-    // collocates by default and refuses RK4 with a diagnostic on the value;
-    // an unknown integrator is refused with the two names in the help.
+    // `integrator = auto | collocation | rk4` in `simulate` (auto by
+    // default); energy–momentum collocates by default and refuses RK4 with
+    // a diagnostic on the value; an unknown integrator is refused with the
+    // names in the help.
     use cmech::model::Integrator;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
     let text = std::fs::read_to_string(path).unwrap();
@@ -199,7 +200,15 @@ fn the_language_selects_the_integrator() {
             .map(|c| c.model.sim.integrator)
             .map_err(|d| format!("{d:?}"))
     };
-    assert_eq!(check(from), Ok(Integrator::Rk4));
+    assert_eq!(check(from), Ok(Integrator::Auto));
+    assert_eq!(
+        check(&format!("{from}\n    integrator = rk4")),
+        Ok(Integrator::Rk4)
+    );
+    assert_eq!(
+        check("scheme = energy_momentum\n    integrator = auto"),
+        Ok(Integrator::Collocation)
+    );
     assert_eq!(
         check(&format!("{from}\n    integrator = collocation")),
         Ok(Integrator::Collocation)

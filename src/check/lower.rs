@@ -1977,7 +1977,7 @@ impl Ck<'_> {
             .map_or(Some(30), |v| self.s.int(v, 1, "`max_iterations`"));
         let integrator = match m.get("integrator") {
             None if scheme == Some(Scheme::EnergyMomentum) => Some(Integrator::Collocation),
-            None => Some(Integrator::Rk4),
+            None => Some(Integrator::Auto),
             Some(v) => self.integrator(v, scheme),
         };
         Some(SimSettings {
@@ -1991,12 +1991,14 @@ impl Ck<'_> {
         })
     }
 
-    /// `integrator = rk4 | collocation`; the energy–momentum scheme needs
-    /// collocation (its discrete gradient is exact only on its own stage
-    /// states).
+    /// `integrator = auto | rk4 | collocation`; the energy–momentum scheme
+    /// needs collocation (its discrete gradient is exact only on its own
+    /// stage states).
     fn integrator(&mut self, v: &Value, scheme: Option<Scheme>) -> Option<Integrator> {
-        let hint = "write `integrator = rk4` (the default) or `integrator = collocation` (converges as Δt → 0 at about twice the cost)";
+        let hint = "write `integrator = auto` (the default: collocation where RK4 would need more intervals than requested), `integrator = rk4` or `integrator = collocation`";
         let it = match as_ident(v).map(|i| i.name.as_str()) {
+            Some("auto") if scheme == Some(Scheme::EnergyMomentum) => Integrator::Collocation,
+            Some("auto") => Integrator::Auto,
             Some("rk4") => Integrator::Rk4,
             Some("collocation") => Integrator::Collocation,
             _ => {

@@ -65,6 +65,8 @@ struct LinkRow {
     name: String,
     segments: usize,
     intervals: usize,
+    /// `rk4` or `collocation`.
+    integrator: &'static str,
 }
 
 #[derive(Debug, Serialize)]
@@ -164,6 +166,7 @@ fn compile_one(path: &Path, format: Format) -> Result<String, u8> {
                 name: p.name.clone(),
                 segments: p.segments,
                 intervals: p.intervals(),
+                integrator: if p.collocation { "collocation" } else { "rk4" },
             })
             .collect(),
         unknowns: rows(&lay.unknowns, &checked, &text),
@@ -192,8 +195,8 @@ fn table(c: &Compiled) -> String {
     );
     for l in &c.links {
         s.push_str(&format!(
-            "  link {}: {} segment(s), {} RK4 intervals\n",
-            l.name, l.segments, l.intervals
+            "  link {}: {} segment(s), {} {} intervals\n",
+            l.name, l.segments, l.intervals, l.integrator
         ));
     }
     for (title, rows) in [("unknowns", &c.unknowns), ("residuals", &c.residuals)] {

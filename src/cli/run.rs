@@ -60,9 +60,11 @@ pub(crate) struct RunArgs {
     /// `energy-momentum` (energy conserving).
     #[arg(long, value_name = "SCHEME", value_parser = parse_scheme)]
     pub(crate) scheme: Option<Scheme>,
-    /// Spatial integrator of the time steps: `rk4` (default for Newmark and
-    /// generalized-α) or `collocation` (converges as Δt → 0, about twice
-    /// the cost). `energy-momentum` always collocates.
+    /// Spatial integrator of the time steps: `auto` (default: collocation
+    /// on the links where RK4 would need more intervals than requested),
+    /// `rk4` or `collocation` (converges as Δt → 0, about twice RK4's cost
+    /// per interval on a quarter of its node floor). `energy-momentum`
+    /// always collocates.
     #[arg(long, value_enum)]
     pub(crate) integrator: Option<IntegratorArg>,
     /// Newton iteration limit per step, overriding the file's.
@@ -107,6 +109,8 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
 /// `--integrator` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum IntegratorArg {
+    /// Per link: collocation where RK4's node floor exceeds the request.
+    Auto,
     /// Classical RK4.
     Rk4,
     /// Hermite–Simpson collocation.
@@ -116,6 +120,7 @@ pub(crate) enum IntegratorArg {
 impl From<IntegratorArg> for cmech::model::Integrator {
     fn from(a: IntegratorArg) -> Self {
         match a {
+            IntegratorArg::Auto => cmech::model::Integrator::Auto,
             IntegratorArg::Rk4 => cmech::model::Integrator::Rk4,
             IntegratorArg::Collocation => cmech::model::Integrator::Collocation,
         }

@@ -48,7 +48,7 @@ pub struct LinkPlan {
     pub name: String,
     /// Stiffness data.
     pub section: Section,
-    /// RK4 intervals per segment.
+    /// Intervals per segment.
     pub per_seg: usize,
     /// Segments.
     pub segments: usize,
@@ -56,6 +56,8 @@ pub struct LinkPlan {
     pub first_seg: usize,
     /// Unknown scales `(1, EI/L, EI/L², EI/L², L, L)`.
     pub scale: State,
+    /// Integrated by Hermite–Simpson collocation (else RK4).
+    pub collocation: bool,
 }
 
 impl LinkPlan {
@@ -176,6 +178,36 @@ pub const LAMBDA_MAX: f64 = 6.0;
 /// automatically (`λ·Δu ≤ ¼`; measured: the spatial error grows like
 /// `(λ Δu)⁴` through the inertia of the interpolated midpoint history).
 pub const NODES_PER_LAMBDA: f64 = 4.0;
+
+/// Collocation intervals per unit of `λ` (`λ·Δu ≤ 1`). Its history is its
+/// own stage states, so no interpolation error meets the inertia `ρA c`:
+/// the floor only keeps the boundary layers (width `L/λ`) resolved.
+/// Measured against 96-interval collocation: the paper's rod at Δt = 1 ms
+/// (λ ≈ 23, generalized-α 0.9) `tip.y(1 s)` within 2.4e-5 m at 24
+/// intervals (RK4 at its 96-interval floor: 1.7e-4 m, at 48 4.1e-3 m),
+/// 1.1e-4 at 16, 1.1e-3 at 8; the slider-crank at 1.25 ms (conrod λ ≈ 21)
+/// `mid.deflection` within 9e-6 of its maximum at 21 intervals (RK4 at 84:
+/// 5.4e-3); the four-bar's coupler at 5 ms, 24 intervals: 4.4e-5 (RK4 at
+/// 66: 2.7e-3).
+pub const NODES_PER_LAMBDA_COLLOCATION: f64 = 1.0;
+
+/// Whether a link is integrated by collocation under `integrator` (the
+/// energy–momentum scheme always collocates): `Auto` chooses it where the
+/// RK4 floor `⌈4λ⌉` exceeds the `requested` intervals.
+pub fn collocates(
+    integrator: crate::model::Integrator,
+    scheme: &crate::model::Scheme,
+    requested: usize,
+    lambda: f64,
+) -> bool {
+    use crate::model::Integrator;
+    *scheme == crate::model::Scheme::EnergyMomentum
+        || match integrator {
+            Integrator::Collocation => true,
+            Integrator::Rk4 => false,
+            Integrator::Auto => (NODES_PER_LAMBDA * lambda).ceil() as usize > requested,
+        }
+}
 
 /// Growth rate `λ` of the spatial ODE over one link for inertia coefficient
 /// `c` \[1/s²\] (`docs/physics.md`, trap 3): the largest of the bending,
@@ -433,17 +465,25 @@ impl Builder<'_> {
                 Some(s) if s > 0 => s as usize,
                 _ => ((growth(l, c_seg) / LAMBDA_MAX).ceil() as usize).max(1),
             };
-            // RK4 resolves the boundary layers of width L/λ only with
-            // λ·Δu ≲ 1/2: the global node count is a minimum.
-            let nodes = match l.nodes {
-                Some(n) if n > 0 && rigid => n as usize,
+            // the requested count is a minimum: RK4 needs λ·Δu ≤ ¼ (coarser,
+            // its interpolated history makes the stepping create energy,
+            // docs/energy-growth.md), collocation λ·Δu ≤ 1
+            let requested = match l.nodes {
+                Some(n) if n > 0 => n as usize,
                 _ if rigid => 1,
-                // a link's own count is a floor too: coarser than λ·Δu ≈ ¼
-                // the stepping creates energy (docs/energy-growth.md)
-                Some(n) if n > 0 => (n as usize).max((NODES_PER_LAMBDA * lam).ceil() as usize),
-                _ => {
-                    (self.m.sim.nodes.max(1) as usize).max((NODES_PER_LAMBDA * lam).ceil() as usize)
-                }
+                _ => self.m.sim.nodes.max(1) as usize,
+            };
+            let sim = &self.m.sim;
+            let collocation = collocates(sim.integrator, &sim.scheme, requested, lam);
+            let per_lambda = if collocation {
+                NODES_PER_LAMBDA_COLLOCATION
+            } else {
+                NODES_PER_LAMBDA
+            };
+            let nodes = if rigid {
+                requested
+            } else {
+                requested.max((per_lambda * lam).ceil() as usize)
             };
             let per_seg = nodes.div_ceil(segments).max(1);
             let ei = l.ei();
@@ -457,6 +497,7 @@ impl Builder<'_> {
                 segments,
                 first_seg: first,
                 scale,
+                collocation,
             });
             for _ in 0..segments {
                 self.lay.seg_link.push(i);

@@ -239,8 +239,8 @@ pub struct Engine<'m> {
     dt: f64,
     /// Size of the last accepted (sub)step \[s\].
     last_dt: f64,
-    /// What the history records at the stage slots.
-    pub recovery: Recovery,
+    /// What the history records at each link's stage slots.
+    recovery: Vec<Recovery>,
     /// How a released preload starts (read by [`Engine::initialize`]).
     pub start: Start,
     /// The next step is the first after a released preload.
@@ -304,6 +304,19 @@ impl<'m> Engine<'m> {
             }
         })?;
         let ws = Workspace::new(&lay);
+        // collocation's stage states are the nodes and midpoints (see
+        // beam::collocate): it records them
+        let recovery = lay
+            .links
+            .iter()
+            .map(|p| {
+                if p.collocation {
+                    Recovery::Stages
+                } else {
+                    Recovery::Hermite
+                }
+            })
+            .collect();
         let pattern = lay.pattern();
         let lin = Linear::new(lay.dim(), &pattern);
         let hist = lay
@@ -327,13 +340,7 @@ impl<'m> Engine<'m> {
             params,
             dt: s.step,
             last_dt: s.step,
-            // energy–momentum: Hermite–Simpson collocation, whose stage
-            // states are the nodes and midpoints (see beam::collocate)
-            recovery: if collocates(s) {
-                Recovery::Stages
-            } else {
-                Recovery::Hermite
-            },
+            recovery,
             start: Start::Release,
             start_pending: false,
             hist,
@@ -351,6 +358,18 @@ impl<'m> Engine<'m> {
             dissipation_rate: 0.0,
             released: Vec::new(),
         })
+    }
+
+    /// Record `r` at every link's stage slots (an experiment's choice; the
+    /// default is [`Recovery::Stages`] for collocated links, else
+    /// [`Recovery::Hermite`]). Call before [`Engine::initialize`].
+    pub fn set_recovery(&mut self, r: Recovery) {
+        self.recovery.iter_mut().for_each(|x| *x = r);
+    }
+
+    /// What link plan `lp`'s slots record.
+    pub fn recovery(&self, lp: usize) -> Recovery {
+        self.recovery[lp]
     }
 
     fn settings(&self) -> NewtonSettings {
@@ -509,13 +528,6 @@ fn em_density(sec: &beam::Section, q: &State, p: &beam::Prev) -> (f64, beam::Pre
     (d, beam::Prev::new(kappa, st.eps, st.theta, gamma))
 }
 
-/// The time steps integrate the links by Hermite–Simpson collocation:
-/// always for the energy–momentum scheme, else when asked
-/// ([`crate::model::Integrator`]).
-fn collocates(s: &crate::model::SimSettings) -> bool {
-    s.scheme == Scheme::EnergyMomentum || s.integrator == crate::model::Integrator::Collocation
-}
-
 /// Inertia coefficient the automatic segment counts are chosen for: that
 /// of the finest sub-step [`SEGMENT_HALVINGS`] halvings reach.
 ///
@@ -545,7 +557,7 @@ fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) 
         for (lp, p) in lay.links.iter().enumerate() {
             let l = &m.links[p.link.index()];
             let f = &mut ws.forcing[lp];
-            f.collocation = collocates(&m.sim);
+            f.collocation = p.collocation;
             f.k = [0.0, 0.0];
             for b in f.b.iter_mut() {
                 *b = [
@@ -745,7 +757,7 @@ impl<'m> Engine<'m> {
     /// at the slot's `u` ([`Recovery::Hermite`]). With `r` the slot's
     /// reference (stage form only).
     fn slot(&self, lp: usize, p: usize, r: [f64; 2]) -> (State, [f64; 2]) {
-        match self.recovery {
+        match self.recovery[lp] {
             Recovery::Stages => {
                 let (mut q, sl) = self.stage(lp, p);
                 q[X] += r[0];
@@ -920,7 +932,7 @@ impl<'m> Engine<'m> {
                 },
             );
             let f = &mut self.ws.forcing[lp];
-            f.collocation = collocates(&self.m.sim);
+            f.collocation = self.lay.links[lp].collocation;
             f.k = [ra * c, ri * c];
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
             // reference r = d/c; the stages integrate ξ = x − r with the
@@ -1136,7 +1148,7 @@ impl<'m> Engine<'m> {
             let rot = l.fidelity.rotary_inertia;
             let c = sc.c();
             let em = !self.ws.forcing[lp].prev.is_empty();
-            let hermite = self.recovery == Recovery::Hermite && !em;
+            let hermite = self.recovery[lp] == Recovery::Hermite && !em;
             // strain-energy densities at the nodes (Hermite slots 0 and 3)
             let node_dens: Vec<f64> = if hermite {
                 (0..=plan.intervals())
@@ -1163,7 +1175,7 @@ impl<'m> Engine<'m> {
                             // previous ones; at a Hermite midpoint the slope
                             // is that of the scheme's relations
                             let (d, np) = em_density(&plan.section, &q, pv);
-                            if self.recovery == Recovery::Hermite
+                            if self.recovery[lp] == Recovery::Hermite
                                 && matches!(p % beam::STAGES, 1 | 2)
                             {
                                 let l = plan.section.length * (1.0 + np.eps);

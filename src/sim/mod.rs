@@ -156,12 +156,14 @@ pub struct SetupError {
 pub struct LinkGrid {
     /// Link name.
     pub link: String,
-    /// RK4 intervals along the link: the requested count raised to the
-    /// solver's floor of 4 per unit of the step's growth rate λ
-    /// ([`crate::shooting::NODES_PER_LAMBDA`]).
+    /// Intervals along the link: the requested count raised to the
+    /// integrator's floor per unit of the step's growth rate λ (RK4: 4,
+    /// [`crate::shooting::NODES_PER_LAMBDA`]; collocation: 1).
     pub intervals: usize,
     /// Shooting segments the link is split into.
     pub segments: usize,
+    /// Spatial integrator of the link.
+    pub integrator: crate::model::Integrator,
 }
 
 /// The grids the time steps of `mech` use, per link in model order (empty
@@ -180,6 +182,11 @@ pub fn grid(mech: &crate::model::Mechanism) -> Vec<LinkGrid> {
             link: p.name.clone(),
             intervals: p.intervals(),
             segments: p.segments,
+            integrator: if p.collocation {
+                crate::model::Integrator::Collocation
+            } else {
+                crate::model::Integrator::Rk4
+            },
         })
         .collect();
     out.sort_by_key(|g| mech.links.iter().position(|l| l.name == g.link));
