@@ -112,6 +112,9 @@ pub struct Link {
     /// Shooting segments; `None` lets the solver choose from the growth
     /// estimate in `docs/physics.md`.
     pub segments: Option<u32>,
+    /// Spatial integrator of this link; `None` follows
+    /// [`SimSettings::integrator`].
+    pub integrator: Option<Integrator>,
     /// Extreme-fibre distance `c` \[m\]: the largest distance of the
     /// section from its neutral axis in the plane of bending (circle `d/2`,
     /// rectangle `thickness/2`, tube `outer/2`). Outer-fibre normal stress

@@ -221,4 +221,22 @@ fn the_language_selects_the_integrator() {
     assert!(e.contains("always integrates by collocation"), "{e}");
     let e = check(&format!("{from}\n    integrator = euler")).unwrap_err();
     assert!(e.contains("integrator = collocation"), "{e}");
+    // per link: the coupler on RK4 (raised to its 4λ floor) under auto
+    let link_from = "link coupler {";
+    let per_link = |sim: &str, link: &str| {
+        let t = text
+            .replace(from, sim)
+            .replace(link_from, &format!("{link_from}\n    integrator = {link}"));
+        let src = cmech::SourceFile::new("four_bar.mech", t.as_str());
+        cmech::check::check(&src, &cmech::check::NoLibraries)
+            .map(|c| c.model)
+            .map_err(|d| format!("{d:?}"))
+    };
+    let m = per_link(from, "rk4").unwrap();
+    assert_eq!(m.links[1].integrator, Some(Integrator::Rk4));
+    let g = cmech::sim::grid(&m);
+    assert_eq!(g[1].integrator, Integrator::Rk4);
+    assert!(g[1].intervals >= 60, "{:?}", g[1]);
+    let e = per_link("scheme = energy_momentum", "rk4").unwrap_err();
+    assert!(e.contains("always integrates by collocation"), "{e}");
 }

@@ -51,6 +51,8 @@ pub(crate) struct LinkInfo {
     /// Where the link's section shape is written (its own or the named
     /// section's declaration).
     pub(crate) section_at: Option<Span>,
+    /// Where `integrator = ...` is written on the link.
+    pub(crate) integrator_at: Option<Span>,
 }
 
 /// A joint as checked so far.
@@ -113,6 +115,7 @@ const LINK_KEYS: &super::values::Keys = &[
     ("angle", &[]),
     ("nodes", &[]),
     ("segments", &[]),
+    ("integrator", &[]),
 ];
 
 const SIM_KEYS: &super::values::Keys = &[
@@ -233,6 +236,7 @@ impl Ck<'_> {
                         link: None,
                         angle: None,
                         section_at: None,
+                        integrator_at: None,
                     });
                 }
                 Item::Joint { name, span, .. } | Item::Ground { name, span, .. } => {
@@ -1123,6 +1127,13 @@ impl Ck<'_> {
             None => Some(None),
             Some(v) => self.s.int(v, 1, "`segments`").map(Some),
         };
+        let integrator = match m.get("integrator") {
+            None => Some(None),
+            Some(v) => {
+                self.links[idx].integrator_at = Some(v.span);
+                self.integrator_name(v).map(Some)
+            }
+        };
         self.links[idx].angle = angle;
         self.links[idx].section_at = sec.map(|s| s.at);
         let (
@@ -1135,8 +1146,9 @@ impl Ck<'_> {
             Some(damping),
             Some(nodes),
             Some(segments),
+            Some(integrator),
         ) = (
-            length, mat, sec, theory, extensible, rotary, damping, nodes, segments,
+            length, mat, sec, theory, extensible, rotary, damping, nodes, segments, integrator,
         )
         else {
             return;
@@ -1163,6 +1175,7 @@ impl Ck<'_> {
             },
             nodes,
             segments,
+            integrator,
             fibre_distance: sec.c,
             shear_peak: sec.shear_peak,
         });
@@ -1965,6 +1978,21 @@ impl Ck<'_> {
             None => Some(Scheme::GeneralizedAlpha { rho_inf: 0.8 }),
             Some(v) => self.scheme(v),
         };
+        if scheme == Some(Scheme::EnergyMomentum) {
+            let rk4: Vec<Span> = self
+                .links
+                .iter()
+                .filter(|l| {
+                    l.link
+                        .as_ref()
+                        .is_some_and(|k| k.integrator == Some(Integrator::Rk4))
+                })
+                .filter_map(|l| l.integrator_at)
+                .collect();
+            for at in rk4 {
+                self.rk4_with_em(at);
+            }
+        }
         let nodes = m
             .get("nodes")
             .map_or(Some(40), |v| self.s.int(v, 2, "`nodes`"));
@@ -1995,26 +2023,39 @@ impl Ck<'_> {
     /// needs collocation (its discrete gradient is exact only on its own
     /// stage states).
     fn integrator(&mut self, v: &Value, scheme: Option<Scheme>) -> Option<Integrator> {
-        let hint = "write `integrator = auto` (the default: collocation where RK4 would need more intervals than requested), `integrator = rk4` or `integrator = collocation`";
-        let it = match as_ident(v).map(|i| i.name.as_str()) {
-            Some("auto") if scheme == Some(Scheme::EnergyMomentum) => Integrator::Collocation,
-            Some("auto") => Integrator::Auto,
-            Some("rk4") => Integrator::Rk4,
-            Some("collocation") => Integrator::Collocation,
-            _ => {
-                self.s.wrong_value(v, "an integrator", Some(hint.into()));
+        let it = self.integrator_name(v)?;
+        if scheme == Some(Scheme::EnergyMomentum) {
+            if it == Integrator::Rk4 {
+                self.rk4_with_em(v.span);
                 return None;
             }
-        };
-        if it == Integrator::Rk4 && scheme == Some(Scheme::EnergyMomentum) {
-            self.s.wrong_value(
-                v,
-                "`collocation` with `scheme = energy_momentum`",
-                Some("the energy–momentum scheme always integrates by collocation: remove the `integrator` line".into()),
-            );
-            return None;
+            return Some(Integrator::Collocation);
         }
         Some(it)
+    }
+
+    /// `auto | rk4 | collocation` (in `simulate` or on a link).
+    fn integrator_name(&mut self, v: &Value) -> Option<Integrator> {
+        let hint = "write `integrator = auto` (the default: collocation where RK4 would need more intervals than requested), `integrator = rk4` or `integrator = collocation`";
+        match as_ident(v).map(|i| i.name.as_str()) {
+            Some("auto") => Some(Integrator::Auto),
+            Some("rk4") => Some(Integrator::Rk4),
+            Some("collocation") => Some(Integrator::Collocation),
+            _ => {
+                self.s.wrong_value(v, "an integrator", Some(hint.into()));
+                None
+            }
+        }
+    }
+
+    /// `integrator = rk4` (at `at`) under the energy–momentum scheme.
+    fn rk4_with_em(&mut self, at: Span) {
+        self.s.invalid(
+            at,
+            "`integrator = rk4` cannot be used with `scheme = energy_momentum`".into(),
+            "needs `collocation`",
+            Some("the energy–momentum scheme always integrates by collocation: remove the `integrator` line".into()),
+        );
     }
 
     fn scheme(&mut self, v: &Value) -> Option<Scheme> {

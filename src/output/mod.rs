@@ -361,6 +361,7 @@ pub(crate) mod tests {
                 },
                 nodes: None,
                 segments: None,
+                integrator: None,
                 fibre_distance: None,
                 shear_peak: None,
             }],

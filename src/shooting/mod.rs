@@ -474,7 +474,8 @@ impl Builder<'_> {
                 _ => self.m.sim.nodes.max(1) as usize,
             };
             let sim = &self.m.sim;
-            let collocation = collocates(sim.integrator, &sim.scheme, requested, lam);
+            let integrator = l.integrator.unwrap_or(sim.integrator);
+            let collocation = collocates(integrator, &sim.scheme, requested, lam);
             let per_lambda = if collocation {
                 NODES_PER_LAMBDA_COLLOCATION
             } else {

@@ -38,6 +38,7 @@ pub fn rect_link(
         placement: Placement { start, angle },
         nodes: None,
         segments: None,
+        integrator: None,
         fibre_distance: Some(0.5 * thickness),
         shear_peak: Some(1.5),
     }
@@ -71,6 +72,7 @@ pub fn table_link(
         placement: Placement { start, angle },
         nodes: None,
         segments: None,
+        integrator: None,
         fibre_distance: None,
         shear_peak: None,
     }
