@@ -526,7 +526,7 @@ pub struct SimSettings {
     pub step: f64,
     /// Time integration scheme.
     pub scheme: Scheme,
-    /// Spatial intervals per link (default 40).
+    /// Spatial intervals per link (default 20).
     pub nodes: u32,
     /// Newton tolerance on the scaled residual, ∞-norm (default `1e-10`).
     pub newton_tol: f64,
@@ -542,21 +542,18 @@ pub struct SimSettings {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
-    /// Per link (default): collocation where RK4 would need more intervals
-    /// than requested (its `4λ` floor), RK4 elsewhere. The energy–momentum
-    /// scheme always collocates.
-    #[default]
-    Auto,
     /// Classical RK4 with the history recorded at the nodes and Hermite
     /// midpoints: cheapest per interval, but the recorded history differs
     /// from the stage states the balance used, so the grid is raised to
-    /// `4λ` intervals and convergence still stalls at small steps
-    /// (docs/energy-growth.md §7).
+    /// `4λ` intervals, and the spatial error is 10–100× collocation's on
+    /// the same grid and stalls convergence at small steps
+    /// (docs/energy-growth.md §7). Opt-in.
     Rk4,
     /// Hermite–Simpson collocation, the history recorded at its own stage
-    /// states (always used by the energy–momentum scheme): converges at
-    /// second order as Δt → 0; 1.7–2× the cost of RK4 per interval, on a
-    /// grid floor of only `λ` intervals.
+    /// states (default; always used by the energy–momentum scheme):
+    /// converges at second order as Δt → 0; 1.7–2× the cost of RK4 per
+    /// interval, on a grid floor of only `λ` intervals.
+    #[default]
     Collocation,
 }
 

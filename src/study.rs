@@ -462,31 +462,8 @@ pub fn richardson(d1: f64, d2: f64, r: f64, floor: f64) -> Option<(f64, f64)> {
     Some((p, d2 / (r.powf(p) - 1.0)))
 }
 
-/// `m` with every link's integrator fixed: collocation where any of
-/// `runs` (variants of `m`: other steps or node counts) integrates that
-/// link by collocation, else RK4. Under `integrator = auto` the choice
-/// depends on Δt and the node count; pinned, a ladder or a Richardson
-/// pair compares one discretisation in space.
-pub fn pin_integrators(m: &Mechanism, runs: &[Mechanism]) -> Mechanism {
-    let grids: Vec<Vec<sim::LinkGrid>> = runs.iter().map(sim::grid).collect();
-    let mut out = m.clone();
-    for l in &mut out.links {
-        let colloc = grids
-            .iter()
-            .flatten()
-            .any(|g| g.link == l.name && g.integrator == crate::model::Integrator::Collocation);
-        l.integrator = Some(if colloc {
-            crate::model::Integrator::Collocation
-        } else {
-            crate::model::Integrator::Rk4
-        });
-    }
-    out
-}
-
 /// Run `m` at every setting of `ladder`; `clock` returns seconds (any
-/// origin), read just before and after each run. The links' integrators
-/// are pinned over the ladder ([`pin_integrators`]).
+/// origin), read just before and after each run.
 pub fn study(
     m: &Mechanism,
     ladder: &Ladder,
@@ -496,8 +473,6 @@ pub fn study(
     if ladder.settings.is_empty() {
         return Err(StudyError::EmptyLadder);
     }
-    let variants: Vec<Mechanism> = ladder.settings.iter().map(|s| s.apply(m)).collect();
-    let m = &pin_integrators(m, &variants);
     let mut results = Vec::with_capacity(ladder.settings.len());
     let mut runs = Vec::with_capacity(ladder.settings.len());
     for (i, s) in ladder.settings.iter().enumerate() {
@@ -752,14 +727,13 @@ pub fn estimate_error(m: &Mechanism) -> Result<(SimResult, ErrorEstimate), Setup
 }
 
 /// As [`estimate_error`], for a result `base` of `m` already computed; only
-/// the `Δt/2` run is made (with `observer`), each link on the integrator
-/// it used in `base` ([`pin_integrators`]).
+/// the `Δt/2` run is made (with `observer`).
 pub fn estimate_error_with(
     m: &Mechanism,
     base: &SimResult,
     observer: &mut dyn sim::Observer,
 ) -> Result<ErrorEstimate, SetupError> {
-    let mut fine = pin_integrators(m, std::slice::from_ref(m));
+    let mut fine = m.clone();
     fine.sim.step = m.sim.step / 2.0;
     let r = sim::run(&fine, &RunOptions::default(), observer)?;
     let p = scheme_order(&m.sim.scheme);
@@ -1156,31 +1130,5 @@ mod tests {
         assert!((o - 2.0).abs() < 1e-15);
         let o = scheme_order(&Scheme::Newmark { a1: 0.6, a2: 0.605 });
         assert!((o - 1.0).abs() < 1e-15);
-    }
-
-    /// Under `auto` the rod collocates at 1 ms (RK4's floor 4λ ≈ 92 > 40)
-    /// but not at 10 ms (≈ 29): pinned over both, it collocates in both;
-    /// pinned to the 10 ms run alone, RK4 in both (raised to its floor).
-    #[test]
-    fn pinned_integrators_do_not_switch_along_a_ladder() {
-        use crate::model::Integrator;
-        use crate::sim::{grid, testing::steel_rod};
-        let ga = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
-        let (m10, m1) = (steel_rod(1e-2, 0.1, ga, 40), steel_rod(1e-3, 0.1, ga, 40));
-        let used = |m: &Mechanism| grid(m)[0].integrator;
-        assert_eq!(
-            (used(&m10), used(&m1)),
-            (Integrator::Rk4, Integrator::Collocation)
-        );
-        let both = [m10.clone(), m1.clone()];
-        for m in [&m10, &m1] {
-            let p = pin_integrators(m, &both);
-            assert_eq!(used(&p), Integrator::Collocation);
-            let p = pin_integrators(m, std::slice::from_ref(&m10));
-            assert_eq!(used(&p), Integrator::Rk4);
-        }
-        let mut at1 = pin_integrators(&m1, std::slice::from_ref(&m10));
-        at1.sim.step = 1e-3;
-        assert!(grid(&at1)[0].intervals >= 90, "{:?}", grid(&at1));
     }
 }

@@ -174,8 +174,9 @@ fn steel_rod_run_writes_the_contract_files() {
     assert_eq!(times.first(), Some(&0.0));
     assert!((times.last().unwrap() - 0.05).abs() < 1e-12);
     // At t = 0 the rod rests in equilibrium under the found vertical tip
-    // force P: F ≡ (0, P), so M(s) = P (x_tip − x(s)) exactly (RK4 keeps
-    // M + P x), to Newton's tolerance 1e-10 EI/L (EI/L = 6.25 N·m).
+    // force P: F ≡ (0, P), so M(s) = P (x_tip − x(s)) exactly (the
+    // integrator keeps the linear invariant M + P x), to Newton's
+    // tolerance 1e-10 EI/L (EI/L = 6.25 N·m).
     let p = s["found_load"].as_f64().unwrap();
     let x_tip = first.last().unwrap()[0];
     for v in &first {

@@ -117,7 +117,7 @@ fn steel_rod_numbers() {
     assert!((find.u - 1.0).abs() < 1e-15 && (find.value - 0.4061).abs() < 1e-15);
     assert_eq!(m.sim.scheme, Scheme::GeneralizedAlpha { rho_inf: 0.8 });
     assert!(rel(m.sim.step, 0.01) < 1e-15 && rel(m.sim.duration, 2.0) < 1e-15);
-    assert_eq!(m.sim.nodes, 40);
+    assert_eq!(m.sim.nodes, 20);
     assert_eq!(m.probes[0].name, "tip");
     assert_eq!(
         m.probes[0].kind,

@@ -185,10 +185,9 @@ fn the_language_selects_the_scheme() {
 
 #[test]
 fn the_language_selects_the_integrator() {
-    // `integrator = auto | collocation | rk4` in `simulate` (auto by
-    // default); energy–momentum collocates by default and refuses RK4 with
-    // a diagnostic on the value; an unknown integrator is refused with the
-    // names in the help.
+    // `integrator = collocation | rk4` in `simulate` (collocation by
+    // default); energy–momentum refuses RK4 with a diagnostic on the value;
+    // an unknown integrator is refused with the names in the help.
     use cmech::model::Integrator;
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
     let text = std::fs::read_to_string(path).unwrap();
@@ -200,14 +199,10 @@ fn the_language_selects_the_integrator() {
             .map(|c| c.model.sim.integrator)
             .map_err(|d| format!("{d:?}"))
     };
-    assert_eq!(check(from), Ok(Integrator::Auto));
+    assert_eq!(check(from), Ok(Integrator::Collocation));
     assert_eq!(
         check(&format!("{from}\n    integrator = rk4")),
         Ok(Integrator::Rk4)
-    );
-    assert_eq!(
-        check("scheme = energy_momentum\n    integrator = auto"),
-        Ok(Integrator::Collocation)
     );
     assert_eq!(
         check(&format!("{from}\n    integrator = collocation")),
@@ -221,7 +216,7 @@ fn the_language_selects_the_integrator() {
     assert!(e.contains("always integrates by collocation"), "{e}");
     let e = check(&format!("{from}\n    integrator = euler")).unwrap_err();
     assert!(e.contains("integrator = collocation"), "{e}");
-    // per link: the coupler on RK4 (raised to its 4λ floor) under auto
+    // per link: the coupler on RK4 (raised to its 4λ floor)
     let link_from = "link coupler {";
     let per_link = |sim: &str, link: &str| {
         let t = text

@@ -370,7 +370,7 @@ fn eb_bar(nodes: u32, fid: cmech::model::Fidelity) -> Mechanism {
 #[test]
 fn elastica_up_to_alpha_20() {
     // Beyond the physics tests' α ≤ 10: the tip turns past 80°, load
-    // continuation must find the branch. 200 RK4 intervals; tolerance
+    // continuation must find the branch. 200 intervals; tolerance
     // 1e-6 of L.
     for alpha in [15.0, 20.0] {
         let mut m = eb_bar(200, fidelity(Theory::EulerBernoulli, false, false));
@@ -397,8 +397,8 @@ fn elastica_up_to_alpha_20() {
 #[test]
 fn tip_moment_rolls_up_past_a_full_circle() {
     // Pure moment: κ = M/EI, an exact arc for every fidelity (no shear
-    // force, no axial force). At 40 RK4 intervals the error bound is
-    // (κL)⁴/(2880·40⁴) ≈ 2e-7 at one turn, 1e-6 at 1.5 turns.
+    // force, no axial force). At 40 intervals a fourth-order rule's error
+    // bound is (κL)⁴/(2880·40⁴) ≈ 2e-7 at one turn, 1e-6 at 1.5 turns.
     let full = fidelity(Theory::Timoshenko, true, true);
     for turns in [1.0, 1.5] {
         for fid in [fidelity(Theory::EulerBernoulli, false, false), full] {

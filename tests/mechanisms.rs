@@ -574,25 +574,22 @@ fn shipped_four_bar_rigid_crank_and_rocker_match_flexible_ones() {
     assert!(worst > 0.0, "the flexible links must make some difference");
 }
 
-/// The default integrator (`auto`) collocates exactly the links whose RK4
-/// grid its `4λ` floor would raise above the request, on a floor of only
-/// `λ`, and converges where RK4 stalls: the slider-crank at Δt = 1.25 ms
-/// (generalized-α 0.8, 20 intervals requested; the conrod's λ ≈ 21), 0.4 s.
-/// Against collocation on 84 conrod intervals, `mid.deflection` is within
-/// 1e-4 of its maximum (measured 4.9e-5 at 21 intervals; RK4 on its
-/// 84-interval floor: 5.1e-3, the Hermite history's stall,
-/// docs/energy-growth.md §7), and the crank, not raised, stays RK4.
+/// The default integrator, collocation, converges where RK4 stalls: the
+/// slider-crank at Δt = 1.25 ms (generalized-α 0.8, 20 intervals requested;
+/// the conrod's λ ≈ 21), 0.4 s. Collocation needs only λ intervals (21);
+/// RK4 is raised to 4λ (84). Against collocation on 84 intervals,
+/// `mid.deflection` is within 1e-4 of its maximum with the default
+/// (measured 4.9e-5), where RK4 on its floor is off by 5.1e-3 (the Hermite
+/// history's stall, docs/energy-growth.md §7).
 #[test]
-fn auto_integrator_collocates_where_the_rk4_floor_binds() {
+fn collocation_converges_where_rk4_stalls() {
     use cmech::model::Integrator;
     use cmech::sim::grid;
     let base = slider_crank(1.25e-3, 0.4, GA, 20);
-    assert_eq!(base.sim.integrator, Integrator::Auto);
+    assert_eq!(base.sim.integrator, Integrator::Collocation);
     let g = grid(&base);
-    let (crank, conrod) = (&g[0], &g[1]);
-    assert_eq!((crank.integrator, crank.intervals), (Integrator::Rk4, 20));
-    assert_eq!(conrod.integrator, Integrator::Collocation);
-    assert!((20..=28).contains(&conrod.intervals), "{conrod:?}");
+    assert_eq!(g[1].integrator, Integrator::Collocation);
+    assert!((20..=28).contains(&g[1].intervals), "{:?}", g[1]);
     let mut rk4 = base.clone();
     rk4.sim.integrator = Integrator::Rk4;
     let rk4_conrod = grid(&rk4)[1].intervals;
@@ -610,6 +607,6 @@ fn auto_integrator_collocates_where_the_rk4_floor_binds() {
             / scale
     };
     let (ea, er) = (err(&a), err(&r));
-    assert!(ea < 1e-4, "auto {ea:.2e} (RK4 {er:.2e})");
-    assert!(ea < 0.1 * er, "auto {ea:.2e} against RK4 {er:.2e}");
+    assert!(ea < 1e-4, "collocation {ea:.2e} (RK4 {er:.2e})");
+    assert!(ea < 0.1 * er, "collocation {ea:.2e} against RK4 {er:.2e}");
 }

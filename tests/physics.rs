@@ -36,7 +36,8 @@ fn tip_state(m: &Mechanism) -> (f64, f64, f64) {
 
 #[test]
 fn elastica_under_vertical_tip_load() {
-    // Euler–Bernoulli, inextensible: the elastica. 120 RK4 intervals.
+    // Euler–Bernoulli, inextensible: the elastica. 120 intervals
+    // (collocation, the default; RK4's order is checked below).
     for alpha in [0.5, 1.0, 2.0, 5.0, 10.0] {
         let m = bar(Theory::EulerBernoulli, false, 0.005, 120);
         let ei = m.links[0].ei();
@@ -53,7 +54,8 @@ fn elastica_under_vertical_tip_load() {
 #[test]
 fn tip_moment_gives_circular_arc() {
     // κ = M/EI: tip at (sin κL/κ, (1 − cos κL)/κ), angle κL; exact up to a
-    // full circle. 200 intervals: RK4 error ≈ (κL/200)⁴/2880 ≈ 1e-10.
+    // full circle. 200 intervals: the error of a fourth-order rule
+    // (RK4, Hermite–Simpson: Simpson's ≈ (κL/200)⁴/2880) ≈ 1e-10.
     for frac in [0.25, 0.5, 1.0] {
         let m = bar(Theory::EulerBernoulli, false, 0.005, 200);
         let ei = m.links[0].ei();
@@ -191,10 +193,11 @@ fn first_period_matches_euler_bernoulli() {
 fn trapezoidal_conserves_energy_small_amplitude() {
     // K + V − W (work of the smooth tip force) over 10 periods with the
     // trapezoidal rule, tip amplitude ≈ 1e-3 L. What drifts is the space–
-    // time discretisation (RK4 is not symplectic in u, so the discrete
-    // dynamic stiffness is not exactly symmetric): measured 6.5e-5 at 40
-    // intervals, 1.7e-6 at 80; 120 intervals.
-    let m = forced_rod(0.005, 0.005, 4.8, TRAP, 120);
+    // time discretisation (the integrator in u is not symplectic, so the
+    // discrete dynamic stiffness is not exactly symmetric): measured with
+    // RK4 6.5e-5 at 40 intervals, 1.7e-6 at 80; with collocation (the
+    // default, run here) 1.3e-7 at 40, 1.5e-7 at 80 and 120.
+    let m = forced_rod(0.005, 0.005, 4.8, TRAP, 40);
     let r = solve(&m);
     let (k, v, w) = (
         series(&r, "energy.kinetic"),
@@ -231,24 +234,35 @@ fn generalized_alpha_loss_is_reported_and_bounded() {
 
 #[test]
 fn spatial_convergence_is_fourth_order() {
-    // Elastica α = 5, tip y error against the exact solution: RK4 gives
-    // ~16× less per halving of the grid.
+    // Elastica α = 5, tip y error against the exact solution: RK4 and
+    // Hermite–Simpson collocation (the default) give ~16× less per halving
+    // of the grid.
+    for integrator in [
+        cmech::model::Integrator::Rk4,
+        cmech::model::Integrator::Collocation,
+    ] {
+        elastica_order(integrator);
+    }
+}
+
+fn elastica_order(integrator: cmech::model::Integrator) {
     let (_, ye, _) = elastica(5.0);
     let err = |n: u32| {
         // a static problem: the 1 s step only keeps the dynamic node floor
         // (4λ, λ ∝ Δt^-1/2) below the coarsest grid measured here
         let mut m = bar(Theory::EulerBernoulli, false, 1.0, n);
+        m.sim.integrator = integrator;
         m.sim.newton_tol = 1e-13;
         let p = 5.0 * m.links[0].ei();
         let (_, y, _) = tip_state(&with_preload(m, vec![force("P", end(0, End::End), 0.0, p)]));
         (y - ye).abs()
     };
-    // measured 20.6, 18.7, 17.4 for 12 → 96: the ratio approaches 16
+    // RK4 measured 20.6, 18.7, 17.4 for 12 → 96: the ratio approaches 16
     let (e1, e2, e3) = (err(24), err(48), err(96));
     for r in [e1 / e2, e2 / e3] {
         assert!(
             (r / 16.0 - 1.0).abs() < 0.2,
-            "ratio {r} ({e1:e} {e2:e} {e3:e})"
+            "{integrator:?}: ratio {r} ({e1:e} {e2:e} {e3:e})"
         );
     }
 }

@@ -82,8 +82,8 @@ fn tip_force_root_stress_is_plc_over_i() {
     // τ_max = 3/2 P/A. PL²/EI = 1e-4: the geometric nonlinearity shortens
     // the lever arm x_tip by ~(PL²/EI)² ≈ 1e-8 relative, so 1e-6 is safe.
     // Exact for the nonlinear statics (no distributed load): F ≡ (0, P)
-    // and M' = −P x' along the link, which RK4 keeps exactly (a linear
-    // invariant of the same stages), so M(0) = P x_tip to Newton's
+    // and M' = −P x' along the link, which RK4 and collocation keep exactly
+    // (a linear invariant of the same stages), so M(0) = P x_tip to Newton's
     // tolerance: 1e-13 EI/L on M(1), 1e-9 of M(0) = 1e-4 EI/L.
     for theory in [Theory::EulerBernoulli, Theory::Timoshenko] {
         let m = bar(theory, false, 0.005, 40);
@@ -429,7 +429,7 @@ fn interior_peak_between_grid_points_is_found() {
     // 0.5125 L, a quarter interval from the nearest node (u = 0.5) and the
     // nearest midpoint (0.525) of the 20-interval grid: sampling there
     // would miss q (L/80)²/2 = 6e-4 of the peak. M is quadratic in s, which
-    // RK4 and the Hermite cubic reproduce exactly, so the extremum of the
+    // both integrators and the Hermite cubic reproduce exactly, so the extremum of the
     // interpolant is the exact peak; q is small (mid-span deflection 2.4e-6
     // L: geometric nonlinearity ~1e-11), and the end moment holds to Newton's
     // 1e-13 EI/L = 4e-9 M*: hence 1e-8.

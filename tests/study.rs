@@ -76,11 +76,21 @@ fn temporal_order_is_two_for_smooth_forcing() {
 }
 
 #[test]
-fn spatial_order_is_four_for_rk4() {
-    // The paper's rod at a fixed Δt = 4 ms (growth λ ≈ 11, so the solver's
+fn spatial_order_is_four_for_both_integrators() {
+    // The paper's rod at a fixed Δt = 4 ms (growth λ ≈ 11, so RK4's
     // minimum is 4λ ≈ 46 intervals): 48, 96, 192 intervals over 2
-    // segments; RK4 gives ~16× per halving.
-    let m = steel_rod(4e-3, 0.1, GA, 48);
+    // segments; RK4 and Hermite–Simpson collocation give ~16× per halving.
+    for integrator in [
+        cmech::model::Integrator::Rk4,
+        cmech::model::Integrator::Collocation,
+    ] {
+        spatial_order_is_four(integrator);
+    }
+}
+
+fn spatial_order_is_four(integrator: cmech::model::Integrator) {
+    let mut m = steel_rod(4e-3, 0.1, GA, 48);
+    m.sim.integrator = integrator;
     let base = Setting {
         segments: Some(2),
         ..Setting::of(&m)
@@ -95,7 +105,7 @@ fn spatial_order_is_four_for_rk4() {
     let p = order(&s, "nodes", "tip.y");
     assert!(
         (3.3..4.7).contains(&p),
-        "spatial order {p}\n{}",
+        "{integrator:?}: spatial order {p}\n{}",
         study::to_table(&s)
     );
 }

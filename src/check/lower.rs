@@ -1995,7 +1995,7 @@ impl Ck<'_> {
         }
         let nodes = m
             .get("nodes")
-            .map_or(Some(40), |v| self.s.int(v, 2, "`nodes`"));
+            .map_or(Some(20), |v| self.s.int(v, 2, "`nodes`"));
         let tol = match m.get("tolerance") {
             None => Some(1e-10),
             Some(v) => self.s.positive(v, Dim::DIMENSIONLESS, "the tolerance"),
@@ -2004,8 +2004,7 @@ impl Ck<'_> {
             .get("max_iterations")
             .map_or(Some(30), |v| self.s.int(v, 1, "`max_iterations`"));
         let integrator = match m.get("integrator") {
-            None if scheme == Some(Scheme::EnergyMomentum) => Some(Integrator::Collocation),
-            None => Some(Integrator::Auto),
+            None => Some(Integrator::Collocation),
             Some(v) => self.integrator(v, scheme),
         };
         Some(SimSettings {
@@ -2019,9 +2018,9 @@ impl Ck<'_> {
         })
     }
 
-    /// `integrator = auto | rk4 | collocation`; the energy–momentum scheme
-    /// needs collocation (its discrete gradient is exact only on its own
-    /// stage states).
+    /// `integrator = rk4 | collocation`; the energy–momentum scheme needs
+    /// collocation (its discrete gradient is exact only on its own stage
+    /// states).
     fn integrator(&mut self, v: &Value, scheme: Option<Scheme>) -> Option<Integrator> {
         let it = self.integrator_name(v)?;
         if scheme == Some(Scheme::EnergyMomentum) {
@@ -2034,11 +2033,10 @@ impl Ck<'_> {
         Some(it)
     }
 
-    /// `auto | rk4 | collocation` (in `simulate` or on a link).
+    /// `rk4 | collocation` (in `simulate` or on a link).
     fn integrator_name(&mut self, v: &Value) -> Option<Integrator> {
-        let hint = "write `integrator = auto` (the default: collocation where RK4 would need more intervals than requested), `integrator = rk4` or `integrator = collocation`";
+        let hint = "write `integrator = collocation` (the default) or `integrator = rk4` (cheaper per interval, far less accurate per interval, raised to 4λ intervals)";
         match as_ident(v).map(|i| i.name.as_str()) {
-            Some("auto") => Some(Integrator::Auto),
             Some("rk4") => Some(Integrator::Rk4),
             Some("collocation") => Some(Integrator::Collocation),
             _ => {

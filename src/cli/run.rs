@@ -11,7 +11,7 @@
 
 use crate::cli::FsLoader;
 use clap::{Args, ValueEnum};
-use cmech::model::{Mechanism, Origin, Scheme};
+use cmech::model::{Mechanism, Origin, Scheme, Theory};
 use cmech::output::summary::{self, Overrides, Summary};
 use cmech::output::{energy_chart, plot, probe_charts, raster, table};
 use cmech::sim::{self, Observer, RunOptions, SimResult};
@@ -51,8 +51,8 @@ pub(crate) struct RunArgs {
     /// Time step, overriding the file's `step` (`0.005`, `5ms`).
     #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
     pub(crate) dt: Option<f64>,
-    /// Spatial intervals of every link (overrides the file's `nodes`,
-    /// including per-link settings).
+    /// Spatial intervals of every flexible link (overrides the file's
+    /// `nodes`, including per-link settings; rigid links keep theirs).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub(crate) nodes: Option<u32>,
     /// Time integration scheme: `newmark:A1,A2` (paper's a1 = γ, a2 = 2β;
@@ -60,11 +60,11 @@ pub(crate) struct RunArgs {
     /// `energy-momentum` (energy conserving).
     #[arg(long, value_name = "SCHEME", value_parser = parse_scheme)]
     pub(crate) scheme: Option<Scheme>,
-    /// Spatial integrator of the time steps: `auto` (default: collocation
-    /// on the links where RK4 would need more intervals than requested),
-    /// `rk4` or `collocation` (converges as Δt → 0, about twice RK4's cost
-    /// per interval on a quarter of its node floor). `energy-momentum`
-    /// always collocates.
+    /// Spatial integrator of the time steps, overriding the file's:
+    /// `collocation` (the default: Hermite–Simpson, converges as Δt → 0) or
+    /// `rk4` (half the cost per interval, 10–100× the spatial error on the
+    /// same grid, raised to 4λ intervals). `energy-momentum` always
+    /// collocates.
     #[arg(long, value_enum)]
     pub(crate) integrator: Option<IntegratorArg>,
     /// Newton iteration limit per step, overriding the file's.
@@ -109,8 +109,6 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
 /// `--integrator` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub(crate) enum IntegratorArg {
-    /// Per link: collocation where RK4's node floor exceeds the request.
-    Auto,
     /// Classical RK4.
     Rk4,
     /// Hermite–Simpson collocation.
@@ -120,7 +118,6 @@ pub(crate) enum IntegratorArg {
 impl From<IntegratorArg> for cmech::model::Integrator {
     fn from(a: IntegratorArg) -> Self {
         match a {
-            IntegratorArg::Auto => cmech::model::Integrator::Auto,
             IntegratorArg::Rk4 => cmech::model::Integrator::Rk4,
             IntegratorArg::Collocation => cmech::model::Integrator::Collocation,
         }
@@ -184,7 +181,8 @@ pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
     }
     if let Some(n) = a.nodes {
         m.sim.nodes = n;
-        for l in &mut m.links {
+        // a rigid link's count only samples its (exact) line
+        for l in m.links.iter_mut().filter(|l| l.fidelity.theory != Theory::Rigid) {
             l.nodes = Some(n);
         }
     }

@@ -192,21 +192,10 @@ pub const NODES_PER_LAMBDA: f64 = 4.0;
 pub const NODES_PER_LAMBDA_COLLOCATION: f64 = 1.0;
 
 /// Whether a link is integrated by collocation under `integrator` (the
-/// energy–momentum scheme always collocates): `Auto` chooses it where the
-/// RK4 floor `⌈4λ⌉` exceeds the `requested` intervals.
-pub fn collocates(
-    integrator: crate::model::Integrator,
-    scheme: &crate::model::Scheme,
-    requested: usize,
-    lambda: f64,
-) -> bool {
-    use crate::model::Integrator;
+/// energy–momentum scheme always collocates).
+pub fn collocates(integrator: crate::model::Integrator, scheme: &crate::model::Scheme) -> bool {
     *scheme == crate::model::Scheme::EnergyMomentum
-        || match integrator {
-            Integrator::Collocation => true,
-            Integrator::Rk4 => false,
-            Integrator::Auto => (NODES_PER_LAMBDA * lambda).ceil() as usize > requested,
-        }
+        || integrator == crate::model::Integrator::Collocation
 }
 
 /// Growth rate `λ` of the spatial ODE over one link for inertia coefficient
@@ -475,7 +464,7 @@ impl Builder<'_> {
             };
             let sim = &self.m.sim;
             let integrator = l.integrator.unwrap_or(sim.integrator);
-            let collocation = collocates(integrator, &sim.scheme, requested, lam);
+            let collocation = collocates(integrator, &sim.scheme);
             let per_lambda = if collocation {
                 NODES_PER_LAMBDA_COLLOCATION
             } else {
