@@ -438,12 +438,15 @@ fn fmt_dt(dt: f64) -> String {
 fn main() {
     let t_start = Instant::now();
     let md = Modal::new(MODES, 1.0);
-    let mech = steel_rod(
+    // the cost model is calibrated on RK4 runs (40 nodes, its 4λ floor):
+    // size the grids as those runs did
+    let mut mech = steel_rod(
         0.01,
         DURATION,
         Scheme::GeneralizedAlpha { rho_inf: 0.8 },
         40,
     );
+    mech.sim.integrator = cmech::model::Integrator::Rk4;
     let link = &mech.links[0];
     let (ra, ei) = (link.rho_a(), link.ei());
 

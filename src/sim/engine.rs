@@ -6,18 +6,22 @@
 //! energies → probes.
 //!
 //! ## Where the history lives
-//! Every RK4 stage of every interval is an evaluation slot with a Newmark
-//! history of `x, y, ψ` and of the slopes `x', y'`. What a slot records is
-//! a [`Recovery`] choice. The default records the node values and the cubic
-//! Hermite midpoint (4th order) shared by stages 2 and 3: stable, with an
-//! energy error from the interpolation error times the inertia
-//! `ρA c ∝ 1/Δt²` that the automatic node count keeps small. Recording each
+//! Every stage of every interval (four per interval: RK4's stages, or
+//! collocation's node, midpoint, midpoint, node) is an evaluation slot with
+//! a Newmark history of `x, y, ψ` and of the slopes `x', y'`. What a slot
+//! records is a [`Recovery`] choice, per link. A collocated link (the
+//! default integrator) records its own stage states — the nodes and
+//! midpoints of the collocation polynomial — so the history is exactly the
+//! one the balance law used. An RK4 link records the node values and the
+//! cubic Hermite midpoint (4th order) shared by stages 2 and 3: stable,
+//! with an energy error from the interpolation error times the inertia
+//! `ρA c ∝ 1/Δt²` that its 4λ node floor keeps small. Recording each RK4
 //! stage's own state reproduces an unchanged state exactly (energy kept to
-//! 8e-8 where the default gives 6.5e-5), but makes the twin slots at one
-//! `u` independent degrees of freedom whose difference was measured to grow
-//! at small steps — so it is not the default. The stages integrate the
-//! displacement from the scheme's reference position (see
-//! [`crate::numerics::beam`]). Energies use the RK4 weights on the slots.
+//! 8e-8 where Hermite gives 6.5e-5), but makes the twin slots at one `u`
+//! independent degrees of freedom whose difference was measured to grow
+//! at small steps. The stages integrate the displacement from the scheme's
+//! reference position (see [`crate::numerics::beam`]). Energies use the
+//! weights `Δs (1, 2, 2, 1)/6` on the slots (Simpson's rule for collocation).
 //!
 //! ## Initial accelerations (physics.md trap 1)
 //! The history at `t = 0` pairs each field with the internal force density
@@ -159,14 +163,14 @@ pub enum Recovery {
     /// 8e-8 at Δt = 5 ms), but stages 2/3 and 4/1 at the same `u` become
     /// twin degrees of freedom whose difference grows: measured unstable at
     /// Δt ≤ 2.5 ms (rod, trapezoidal) and ≤ 1 ms (generalized-α 0.9).
-    /// Not the default with RK4; the default of the energy–momentum
-    /// scheme, whose Hermite–Simpson collocation has no twin states.
+    /// Not used with RK4; the record of collocated links (the default),
+    /// whose Hermite–Simpson stages have no twin states.
     Stages,
     /// The node values and the cubic Hermite midpoint (4th order) shared by
-    /// the stages at the same `u` (default): stable; the interpolation
+    /// the stages at the same `u` (RK4 links): stable; the interpolation
     /// error, multiplied by the inertia `ρA c ∝ 1/Δt²`, shows as an energy
-    /// error that the automatic node count (`λ·Δu ≤ ¼`) keeps near 1e-4
-    /// (rod, 0.5–5 ms).
+    /// error that RK4's node floor (`λ·Δu ≤ ¼`) keeps near 1e-4 (rod,
+    /// 0.5–5 ms).
     Hermite,
 }
 
