@@ -16,15 +16,19 @@ pub(super) struct Lu6 {
 }
 
 impl Lu6 {
-    /// Factor the column-major `a`; `None` when it is singular.
-    pub(super) fn new(a: &Sens) -> Option<Lu6> {
-        let mut m = [[0.0; NQ]; NQ];
-        for c in 0..NQ {
-            for i in 0..NQ {
-                m[i][c] = a[c][i];
-            }
+    /// The row-major matrix `m`, not yet factored.
+    fn unfactored(m: [[f64; NQ]; NQ]) -> Lu6 {
+        Lu6 {
+            m,
+            perm: [0, 1, 2, 3, 4, 5],
         }
-        let mut perm = [0, 1, 2, 3, 4, 5];
+    }
+
+    /// Factor the matrix held (see [`Lu6::unfactored`]) in place; `false`
+    /// when it is singular.
+    fn factor(&mut self) -> bool {
+        let (m, perm) = (&mut self.m, &mut self.perm);
+        *perm = [0, 1, 2, 3, 4, 5];
         for col in 0..NQ {
             let mut piv = col;
             for i in col + 1..NQ {
@@ -33,19 +37,20 @@ impl Lu6 {
                 }
             }
             if m[piv][col] == 0.0 || !m[piv][col].is_finite() {
-                return None;
+                return false;
             }
             m.swap(col, piv);
             perm.swap(col, piv);
+            let inv = m[col][col];
             for i in col + 1..NQ {
-                let f = m[i][col] / m[col][col];
+                let f = m[i][col] / inv;
                 m[i][col] = f;
                 for c in col + 1..NQ {
                     m[i][c] -= f * m[col][c];
                 }
             }
         }
-        Some(Lu6 { m, perm })
+        true
     }
 
     /// `v ↦ A⁻¹ v`.
@@ -71,26 +76,57 @@ impl Lu6 {
 /// equations taken as the last one (see `Interval::solve`).
 pub(super) const COLLOCATION_CORRECTION_MAX: f64 = 1e-9;
 
-/// `J x` for a Jacobian `J` of the link ODE (column-major), using its
-/// pattern: `ψ'` depends on `M` only, `h'` on `x`, `v'` on `y`, and `M'`,
-/// `x'`, `y'` on `(ψ, h, v)` (see [`Section::rhs_tangent`],
-/// [`Section::rhs_em_tangent`]; checked by a unit test).
-pub(super) fn jac_vec(j: &Sens, x: &State) -> State {
-    let (p, h, v) = (x[PSI], x[H], x[V]);
-    let row = |i: usize| j[PSI][i] * p + j[H][i] * h + j[V][i] * v;
-    [
-        j[MOM][PSI] * x[MOM],
-        row(MOM),
-        j[X][H] * x[X],
-        j[Y][V] * x[Y],
-        row(X),
-        row(Y),
-    ]
+/// The components `a = (ψ, h, v)` of a [`State`].
+const IA: [usize; 3] = [PSI, H, V];
+/// The components `b = (M, x, y)`, paired with [`IA`]: `ψ'` depends on
+/// `M`, `h'` on `x`, `v'` on `y`.
+const IB: [usize; 3] = [MOM, X, Y];
+
+/// A Jacobian `J` of the link ODE by its pattern: `ψ'` depends on `M`
+/// only, `h'` on `x`, `v'` on `y`, and `M'`, `x'`, `y'` on `(ψ, h, v)`
+/// (see [`Section::rhs_tangent`], [`Section::rhs_em_tangent`]; checked by
+/// a unit test). In the components `(a, b)` ([`IA`], [`IB`]) it is
+/// `J = [[0, diag d], [G, 0]]`, so the products the collocation needs
+/// (`Jm J1`, `Jm J0`) are block diagonal, `diag(d_m G_1, G_m diag d_1)`,
+/// and every matrix of an interval is assembled from 3×3 blocks.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Blocks {
+    /// `d[i] = ∂f_{a_i}/∂q_{b_i}`.
+    d: [f64; 3],
+    /// `g[r][c] = ∂f_{b_r}/∂q_{a_c}`.
+    g: [[f64; 3]; 3],
 }
 
-/// `J B` for a Jacobian `J` of the link ODE ([`jac_vec`] per column).
-pub(super) fn jac_mul(j: &Sens, b: &Sens) -> Sens {
-    std::array::from_fn(|c| jac_vec(j, &b[c]))
+impl Blocks {
+    /// The blocks of the column-major `j` (entries outside the pattern
+    /// are ignored).
+    pub(super) fn of(j: &Sens) -> Blocks {
+        Blocks {
+            d: [j[MOM][PSI], j[X][H], j[Y][V]],
+            g: std::array::from_fn(|r| std::array::from_fn(|c| j[IA[c]][IB[r]])),
+        }
+    }
+
+    /// `J x`.
+    pub(super) fn mul(&self, x: &State) -> State {
+        let (p, h, v) = (x[PSI], x[H], x[V]);
+        let row = |r: usize| self.g[r][0] * p + self.g[r][1] * h + self.g[r][2] * v;
+        [
+            self.d[0] * x[MOM],
+            row(0),
+            self.d[1] * x[X],
+            self.d[2] * x[Y],
+            row(1),
+            row(2),
+        ]
+    }
+}
+
+/// `J x` for a Jacobian `J` of the link ODE (column-major), using its
+/// pattern ([`Blocks`]).
+#[cfg(test)]
+pub(super) fn jac_vec(j: &Sens, x: &State) -> State {
+    Blocks::of(j).mul(x)
 }
 
 /// Newton iterations allowed for one interval of [`collocate`].
@@ -136,8 +172,12 @@ pub fn collocate(
     q[Y] -= r[0][1];
     let pv = |p: usize| prev.get(p);
     let slope = |f: &State, pt: &Pt| [f[X] + pt[3], f[Y] + pt[4]];
-    let mut j0 = [[0.0; NQ]; NQ];
-    let mut f0 = sec.eval_tangent(&q, k, b[0], pv(0), &IDENTITY, &mut j0)?;
+    // the Jacobians' scratch (every evaluation writes all of it) and the
+    // interval's solution, reused over the intervals
+    let mut jt = [[0.0; NQ]; NQ];
+    let mut f0 = sec.eval_tangent(&q, k, b[0], pv(0), &IDENTITY, &mut jt)?;
+    let mut b0 = Blocks::of(&jt);
+    let mut sol = Solved::new(&q, &f0, &b0);
     let mut phi = IDENTITY;
     // natural magnitudes (angle, EI/L, EI/L², L) as absolute floors of the
     // convergence test, for components that vanish (a straight, unloaded
@@ -163,7 +203,7 @@ pub fn collocate(
         // first order in the change of the start); else the explicit Heun
         // step
         let old = &nodes[j];
-        let warm = old.warm.then(|| {
+        let warm = old.warm && {
             let mut g = old.sq[3];
             for c in 0..NQ {
                 let d = q[c] - old.sq[0][c];
@@ -173,20 +213,16 @@ pub fn collocate(
                     }
                 }
             }
-            g
-        });
-        let sol = match warm.map(|g| iv.solve(g)) {
-            Some(Ok(s)) => s,
-            _ => {
-                let mut q1 = axpy(&q, du, &f0);
-                let fp = sec.eval(&q1, k, b[pe], pv(pe))?;
-                for i in 0..NQ {
-                    q1[i] = q[i] + 0.5 * du * (f0[i] + fp[i]);
-                }
-                iv.solve(q1)?
-            }
+            iv.solve(g, &mut jt, &mut sol).is_ok()
         };
-        let (q1, f1, qm, fm, j1, jm) = (sol.q1, sol.f1, sol.qm, sol.fm, sol.j1, sol.jm);
+        if !warm {
+            let mut q1 = axpy(&q, du, &f0);
+            let fp = sec.eval(&q1, k, b[pe], pv(pe))?;
+            for i in 0..NQ {
+                q1[i] = q[i] + 0.5 * du * (f0[i] + fp[i]);
+            }
+            iv.solve(q1, &mut jt, &mut sol)?;
+        }
         let (st0, stm, ste) = (b[STAGES * j], b[pm], b[pe]);
         let node = &mut nodes[j];
         node.q = q;
@@ -195,40 +231,29 @@ pub fn collocate(
         node.f = f0;
         node.f[X] += st0[3];
         node.f[Y] += st0[4];
-        node.sq = [q, qm, qm, q1];
+        node.sq = [q, sol.qm, sol.qm, sol.q1];
         node.warm = true;
-        let sm = slope(&fm, &stm);
-        node.ss = [slope(&f0, &st0), sm, sm, slope(&f1, &ste)];
+        let sm = slope(&sol.fm, &stm);
+        node.ss = [slope(&f0, &st0), sm, sm, slope(&sol.f1, &ste)];
         if sens {
             node.phi = phi;
-            node.dphi = jac_mul(&j0, &phi);
+            for c in 0..NQ {
+                node.dphi[c] = b0.mul(&phi[c]);
+            }
             // ∂q1/∂q = A⁻¹ (I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))), A = ∂R/∂q1
-            let mut half = [[0.0; NQ]; NQ];
-            for c in 0..NQ {
-                for i in 0..NQ {
-                    half[c][i] = du / 8.0 * j0[c][i];
+            if !sol.factored {
+                sol.lu = Lu6::unfactored(collocation_matrix(du, &sol.b1, &sol.bm));
+                if !sol.lu.factor() {
+                    return Err(BeamError::Collocation);
                 }
-                half[c][c] += 0.5;
             }
-            let jmh = jac_mul(&jm, &half);
-            let mut step = [[0.0; NQ]; NQ];
-            for c in 0..NQ {
-                for i in 0..NQ {
-                    step[c][i] = du / 6.0 * (j0[c][i] + 4.0 * jmh[c][i]);
-                }
-                step[c][c] += 1.0;
-            }
-            let lu = match sol.lu {
-                Some(lu) => lu,
-                None => {
-                    Lu6::new(&collocation_matrix(du, &j1, &jm)).ok_or(BeamError::Collocation)?
-                }
-            };
+            let step = &mut node.step;
+            *step = step_matrix(du, &b0, &sol.bm);
             for col in step.iter_mut() {
-                lu.solve(col);
+                sol.lu.solve(col);
             }
-            node.step = step;
-            phi = std::array::from_fn(|c| {
+            let step = &node.step;
+            for c in 0..NQ {
                 let mut r = [0.0; NQ];
                 for k in 0..NQ {
                     let bk = phi[c][k];
@@ -236,12 +261,12 @@ pub fn collocate(
                         r[i] += step[k][i] * bk;
                     }
                 }
-                r
-            });
+                phi[c] = r;
+            }
         }
-        q = q1;
-        f0 = f1;
-        j0 = j1;
+        q = sol.q1;
+        f0 = sol.f1;
+        b0 = sol.b1;
     }
     let bl = b[STAGES * n - 1];
     nodes[n].q = q;
@@ -252,30 +277,51 @@ pub fn collocate(
     nodes[n].f[Y] += bl[4];
     if sens {
         nodes[n].phi = phi;
-        nodes[n].dphi = jac_mul(&j0, &phi);
+        for c in 0..NQ {
+            nodes[n].dphi[c] = b0.mul(&phi[c]);
+        }
     }
     Ok(())
 }
 
 /// `∂R/∂q1 = I − Δu/6 (4 Jm (½ I − Δu/8 J1) + J1)` of the collocation
-/// residual `R = q1 − q − Δu (f0 + 4 fm + f1)/6`.
-pub(super) fn collocation_matrix(du: f64, j1: &Sens, jm: &Sens) -> Sens {
-    let mut half = [[0.0; NQ]; NQ];
-    for c in 0..NQ {
-        for i in 0..NQ {
-            half[c][i] = -du / 8.0 * j1[c][i];
-        }
-        half[c][c] += 0.5;
-    }
-    let jmh = jac_mul(jm, &half);
+/// residual `R = q1 − q − Δu (f0 + 4 fm + f1)/6`, row-major: by blocks
+/// ([`Blocks`]), `I − Δu/6 (2 Jm + J1) + Δu²/12 Jm J1`.
+pub(super) fn collocation_matrix(du: f64, j1: &Blocks, jm: &Blocks) -> [[f64; NQ]; NQ] {
+    let (h6, c2) = (du / 6.0, du * du / 12.0);
     let mut a = [[0.0; NQ]; NQ];
-    for c in 0..NQ {
-        for i in 0..NQ {
-            a[c][i] = -du / 6.0 * (4.0 * jmh[c][i] + j1[c][i]);
+    for i in 0..3 {
+        let (ai, bi) = (IA[i], IB[i]);
+        for c in 0..3 {
+            a[ai][IA[c]] = c2 * jm.d[i] * j1.g[i][c];
+            a[bi][IA[c]] = -h6 * (2.0 * jm.g[i][c] + j1.g[i][c]);
+            a[bi][IB[c]] = c2 * jm.g[i][c] * j1.d[c];
         }
-        a[c][c] += 1.0;
+        a[ai][bi] = -h6 * (2.0 * jm.d[i] + j1.d[i]);
+        a[ai][ai] += 1.0;
+        a[bi][bi] += 1.0;
     }
     a
+}
+
+/// `I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))` (column-major), the derivative
+/// of the collocation residual by the interval's start up to sign: by
+/// blocks, `I + Δu/6 (J0 + 2 Jm) + Δu²/12 Jm J0`.
+pub(super) fn step_matrix(du: f64, j0: &Blocks, jm: &Blocks) -> Sens {
+    let (h6, c2) = (du / 6.0, du * du / 12.0);
+    let mut s = [[0.0; NQ]; NQ];
+    for i in 0..3 {
+        let (ai, bi) = (IA[i], IB[i]);
+        for c in 0..3 {
+            s[IA[c]][ai] = c2 * jm.d[i] * j0.g[i][c];
+            s[IA[c]][bi] = h6 * (j0.g[i][c] + 2.0 * jm.g[i][c]);
+            s[IB[c]][bi] = c2 * jm.g[i][c] * j0.d[c];
+        }
+        s[bi][ai] = h6 * (j0.d[i] + 2.0 * jm.d[i]);
+        s[ai][ai] += 1.0;
+        s[bi][bi] += 1.0;
+    }
+    s
 }
 
 /// One interval of [`collocate`]: its start, sources and tolerances.
@@ -299,57 +345,88 @@ pub(super) struct Solved {
     f1: State,
     qm: State,
     fm: State,
-    j1: Sens,
-    jm: Sens,
-    /// The factors of `∂R/∂q1` at `j1`, `jm`, when the last round made them.
-    lu: Option<Lu6>,
+    b1: Blocks,
+    bm: Blocks,
+    /// The factors of `∂R/∂q1` at `b1`, `bm` when `factored` (the last
+    /// round made them), else scratch.
+    lu: Lu6,
+    factored: bool,
+}
+
+impl Solved {
+    /// A placeholder at `q` (every field is written before it is read).
+    fn new(q: &State, f: &State, j: &Blocks) -> Solved {
+        Solved {
+            q1: *q,
+            f1: *f,
+            qm: *q,
+            fm: *f,
+            b1: *j,
+            bm: *j,
+            lu: Lu6::unfactored(IDENTITY),
+            factored: false,
+        }
+    }
 }
 
 impl Interval<'_> {
-    /// Newton on the interval equations from the guess `q1`.
-    pub(super) fn solve(&self, mut q1: State) -> Result<Solved, BeamError> {
+    /// Newton on the interval equations from the guess `q1`, into `out`
+    /// (`jt` is scratch for the Jacobians).
+    pub(super) fn solve(
+        &self,
+        mut q1: State,
+        jt: &mut Sens,
+        out: &mut Solved,
+    ) -> Result<(), BeamError> {
         let (sec, q, f0, du, k) = (self.sec, self.q, self.f0, self.du, self.k);
-        let mut j1 = [[0.0; NQ]; NQ];
-        let mut jm = j1;
         let mut last = f64::INFINITY;
         for it in 0..COLLOCATION_ITERATIONS {
-            let f1 = sec.eval_tangent(&q1, k, self.be, self.pe, &IDENTITY, &mut j1)?;
+            let f1 = sec.eval_tangent(&q1, k, self.be, self.pe, &IDENTITY, jt)?;
+            let b1 = Blocks::of(jt);
             let mut qm = [0.0; NQ];
             for i in 0..NQ {
                 qm[i] = 0.5 * (q[i] + q1[i]) + du / 8.0 * (f0[i] - f1[i]);
             }
-            let fm = sec.eval_tangent(&qm, k, self.bm, self.pm, &IDENTITY, &mut jm)?;
+            let fm = sec.eval_tangent(&qm, k, self.bm, self.pm, &IDENTITY, jt)?;
+            let bm = Blocks::of(jt);
             // R = q1 − q − Δu (f0 + 4 fm + f1)/6 and its scale
             let mut res = [0.0; NQ];
+            let mut scale = [0.0; NQ];
             let mut small = true;
             let mut norm: f64 = 0.0;
             for i in 0..NQ {
                 res[i] = q1[i] - q[i] - du / 6.0 * (f0[i] + 4.0 * fm[i] + f1[i]);
-                let scale = q1[i].abs()
+                scale[i] = (q1[i].abs()
                     + q[i].abs()
                     + du / 6.0 * (f0[i].abs() + 4.0 * fm[i].abs() + f1[i].abs())
-                    + self.floor[i];
-                let rel = res[i].abs() / scale.max(f64::MIN_POSITIVE);
+                    + self.floor[i])
+                    .max(f64::MIN_POSITIVE);
+                let rel = res[i].abs() / scale[i];
                 norm = norm.max(rel);
                 small &= rel <= 1e-14;
             }
             // converged: below roundoff, or stagnating there (quadratic
             // convergence no longer reduces it)
             if small || (it >= 2 && norm < 1e-11 && norm >= 0.5 * last) {
-                return Ok(Solved {
+                *out = Solved {
                     q1,
                     f1,
                     qm,
                     fm,
-                    j1,
-                    jm,
-                    lu: None,
-                });
+                    b1,
+                    bm,
+                    lu: out.lu,
+                    factored: false,
+                };
+                return Ok(());
             }
             last = norm;
-            let lu = Lu6::new(&collocation_matrix(du, &j1, &jm)).ok_or(BeamError::Collocation)?;
-            let mut d = [res];
-            lu.solve(&mut d[0]);
+            out.lu = Lu6::unfactored(collocation_matrix(du, &b1, &bm));
+            if !out.lu.factor() {
+                return Err(BeamError::Collocation);
+            }
+            let mut d = res;
+            out.lu.solve(&mut d);
             // a correction this small is the last: quadratic convergence
             // leaves an error C δ² below roundoff (C ≤ 1.1e2 measured on
             // the shipped mechanisms, so ≤ 1e-16 at δ = 1e-9), and f1, fm
@@ -358,41 +435,36 @@ impl Interval<'_> {
             // O(δ) off)
             let mut step: f64 = 0.0;
             for i in 0..NQ {
-                let scale = q1[i].abs()
-                    + q[i].abs()
-                    + du / 6.0 * (f0[i].abs() + 4.0 * fm[i].abs() + f1[i].abs())
-                    + self.floor[i];
-                step = step.max(d[0][i].abs() / scale.max(f64::MIN_POSITIVE));
+                step = step.max(d[i].abs() / scale[i]);
             }
             for i in 0..NQ {
-                q1[i] -= d[0][i];
+                q1[i] -= d[i];
             }
             if !q1.iter().all(|x| x.is_finite()) {
                 return Err(BeamError::NonFinite);
             }
             if step <= COLLOCATION_CORRECTION_MAX {
-                let d1 = jac_vec(&j1, &d[0]);
+                let d1 = b1.mul(&d);
                 let mut dqm = [0.0; NQ];
                 let mut f1n = f1;
                 for i in 0..NQ {
                     f1n[i] -= d1[i];
-                    dqm[i] = -0.5 * d[0][i] + du / 8.0 * d1[i];
+                    dqm[i] = -0.5 * d[i] + du / 8.0 * d1[i];
                     qm[i] += dqm[i];
                 }
-                let dm = jac_vec(&jm, &dqm);
+                let dm = bm.mul(&dqm);
                 let mut fmn = fm;
                 for i in 0..NQ {
                     fmn[i] += dm[i];
                 }
-                return Ok(Solved {
-                    q1,
-                    f1: f1n,
-                    qm,
-                    fm: fmn,
-                    j1,
-                    jm,
-                    lu: Some(lu),
-                });
+                out.q1 = q1;
+                out.f1 = f1n;
+                out.qm = qm;
+                out.fm = fmn;
+                out.b1 = b1;
+                out.bm = bm;
+                out.factored = true;
+                return Ok(());
             }
         }
         Err(BeamError::Collocation)
