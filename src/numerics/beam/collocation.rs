@@ -70,6 +70,34 @@ impl Lu6 {
         }
         *v = y;
     }
+
+    /// `X ↦ A⁻¹ X` for the row-major `x` (six right-hand sides at once,
+    /// each column in the operation order of [`Lu6::solve`]).
+    fn solve_rows(&self, x: &mut [[f64; NQ]; NQ]) {
+        let m = &self.m;
+        let mut y: [[f64; NQ]; NQ] = std::array::from_fn(|i| x[self.perm[i]]);
+        for i in 0..NQ {
+            for c in 0..i {
+                let (f, yc) = (m[i][c], y[c]);
+                for (a, b) in y[i].iter_mut().zip(&yc) {
+                    *a -= f * b;
+                }
+            }
+        }
+        for i in (0..NQ).rev() {
+            for c in i + 1..NQ {
+                let (f, yc) = (m[i][c], y[c]);
+                for (a, b) in y[i].iter_mut().zip(&yc) {
+                    *a -= f * b;
+                }
+            }
+            let d = m[i][i];
+            for a in y[i].iter_mut() {
+                *a /= d;
+            }
+        }
+        *x = y;
+    }
 }
 
 /// Largest relative Newton correction of [`collocate`]'s interval
@@ -247,12 +275,14 @@ pub fn collocate(
                     return Err(BeamError::Collocation);
                 }
             }
+            let mut rows = step_matrix(du, &b0, &sol.bm);
+            sol.lu.solve_rows(&mut rows);
             let step = &mut node.step;
-            *step = step_matrix(du, &b0, &sol.bm);
-            for col in step.iter_mut() {
-                sol.lu.solve(col);
+            for c in 0..NQ {
+                for i in 0..NQ {
+                    step[c][i] = rows[i][c];
+                }
             }
-            let step = &node.step;
             for c in 0..NQ {
                 let mut r = [0.0; NQ];
                 for k in 0..NQ {
@@ -304,20 +334,20 @@ pub(super) fn collocation_matrix(du: f64, j1: &Blocks, jm: &Blocks) -> [[f64; NQ
     a
 }
 
-/// `I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))` (column-major), the derivative
+/// `I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))` (row-major), the derivative
 /// of the collocation residual by the interval's start up to sign: by
 /// blocks, `I + Δu/6 (J0 + 2 Jm) + Δu²/12 Jm J0`.
-pub(super) fn step_matrix(du: f64, j0: &Blocks, jm: &Blocks) -> Sens {
+pub(super) fn step_matrix(du: f64, j0: &Blocks, jm: &Blocks) -> [[f64; NQ]; NQ] {
     let (h6, c2) = (du / 6.0, du * du / 12.0);
     let mut s = [[0.0; NQ]; NQ];
     for i in 0..3 {
         let (ai, bi) = (IA[i], IB[i]);
         for c in 0..3 {
-            s[IA[c]][ai] = c2 * jm.d[i] * j0.g[i][c];
-            s[IA[c]][bi] = h6 * (j0.g[i][c] + 2.0 * jm.g[i][c]);
-            s[IB[c]][bi] = c2 * jm.g[i][c] * j0.d[c];
+            s[ai][IA[c]] = c2 * jm.d[i] * j0.g[i][c];
+            s[bi][IA[c]] = h6 * (j0.g[i][c] + 2.0 * jm.g[i][c]);
+            s[bi][IB[c]] = c2 * jm.g[i][c] * j0.d[c];
         }
-        s[bi][ai] = h6 * (j0.d[i] + 2.0 * jm.d[i]);
+        s[ai][bi] = h6 * (j0.d[i] + 2.0 * jm.d[i]);
         s[ai][ai] += 1.0;
         s[bi][bi] += 1.0;
     }
