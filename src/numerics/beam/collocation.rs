@@ -31,22 +31,31 @@ impl Lu6 {
         *perm = [0, 1, 2, 3, 4, 5];
         for col in 0..NQ {
             let mut piv = col;
+            let mut big = m[col][col].abs();
             for i in col + 1..NQ {
-                if m[i][col].abs() > m[piv][col].abs() {
+                if m[i][col].abs() > big {
                     piv = i;
+                    big = m[i][col].abs();
                 }
             }
-            if m[piv][col] == 0.0 || !m[piv][col].is_finite() {
+            // also false for a NaN pivot
+            if !(big > 0.0 && big.is_finite()) {
                 return false;
             }
-            m.swap(col, piv);
-            perm.swap(col, piv);
-            let inv = m[col][col];
-            for i in col + 1..NQ {
-                let f = m[i][col] / inv;
-                m[i][col] = f;
+            if piv != col {
+                m.swap(col, piv);
+                perm.swap(col, piv);
+            }
+            // the multipliers by the pivot's reciprocal (as LAPACK's
+            // dgetf2 does: one division per column)
+            let inv = 1.0 / m[col][col];
+            let (top, rest) = m.split_at_mut(col + 1);
+            let pr = &top[col];
+            for row in rest.iter_mut() {
+                let f = row[col] * inv;
+                row[col] = f;
                 for c in col + 1..NQ {
-                    m[i][c] -= f * m[col][c];
+                    row[c] -= f * pr[c];
                 }
             }
         }
@@ -235,10 +244,8 @@ pub fn collocate(
             let mut g = old.sq[3];
             for c in 0..NQ {
                 let d = q[c] - old.sq[0][c];
-                if d != 0.0 {
-                    for i in 0..NQ {
-                        g[i] += old.step[c][i] * d;
-                    }
+                for i in 0..NQ {
+                    g[i] += old.step[c][i] * d;
                 }
             }
             iv.solve(g, &mut jt, &mut sol).is_ok()
@@ -438,16 +445,13 @@ impl Interval<'_> {
             // converged: below roundoff, or stagnating there (quadratic
             // convergence no longer reduces it)
             if small || (it >= 2 && norm < 1e-11 && norm >= 0.5 * last) {
-                *out = Solved {
-                    q1,
-                    f1,
-                    qm,
-                    fm,
-                    b1,
-                    bm,
-                    lu: out.lu,
-                    factored: false,
-                };
+                out.q1 = q1;
+                out.f1 = f1;
+                out.qm = qm;
+                out.fm = fm;
+                out.b1 = b1;
+                out.bm = bm;
+                out.factored = false;
                 return Ok(());
             }
             last = norm;
