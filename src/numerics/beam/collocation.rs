@@ -13,6 +13,8 @@ use super::*;
 pub(super) struct Lu6 {
     m: [[f64; NQ]; NQ],
     perm: [usize; NQ],
+    /// Reciprocals of the diagonal of the upper factor.
+    inv: State,
 }
 
 impl Lu6 {
@@ -21,6 +23,7 @@ impl Lu6 {
         Lu6 {
             m,
             perm: [0, 1, 2, 3, 4, 5],
+            inv: [1.0; NQ],
         }
     }
 
@@ -49,6 +52,7 @@ impl Lu6 {
             // the multipliers by the pivot's reciprocal (as LAPACK's
             // dgetf2 does: one division per column)
             let inv = 1.0 / m[col][col];
+            self.inv[col] = inv;
             let (top, rest) = m.split_at_mut(col + 1);
             let pr = &top[col];
             for row in rest.iter_mut() {
@@ -62,7 +66,8 @@ impl Lu6 {
         true
     }
 
-    /// `v ↦ A⁻¹ v`.
+    /// `v ↦ A⁻¹ v` (the back substitution multiplies by the stored
+    /// reciprocals: no division on its serial chain).
     pub(super) fn solve(&self, v: &mut State) {
         let m = &self.m;
         let mut y: State = std::array::from_fn(|i| v[self.perm[i]]);
@@ -75,7 +80,7 @@ impl Lu6 {
             for c in i + 1..NQ {
                 y[i] -= m[i][c] * y[c];
             }
-            y[i] /= m[i][i];
+            y[i] *= self.inv[i];
         }
         *v = y;
     }
@@ -100,9 +105,9 @@ impl Lu6 {
                     *a -= f * b;
                 }
             }
-            let d = m[i][i];
+            let d = self.inv[i];
             for a in y[i].iter_mut() {
-                *a /= d;
+                *a *= d;
             }
         }
         *x = y;
