@@ -509,3 +509,149 @@ impl Interval<'_> {
         Err(BeamError::Collocation)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Dense `A B` of column-major matrices.
+    fn dense_mul(a: &Sens, b: &Sens) -> Sens {
+        std::array::from_fn(|c| std::array::from_fn(|i| (0..NQ).map(|k| a[k][i] * b[c][k]).sum()))
+    }
+
+    /// Jacobians of both right-hand sides at three points, for every
+    /// fidelity (and statics, `k = 0`).
+    fn jacobians() -> Vec<[Sens; 3]> {
+        let base = Section {
+            length: 1.3,
+            ei: 2.0,
+            ea: Some(500.0),
+            kga: Some(80.0),
+            rigid: false,
+        };
+        let secs = [
+            base,
+            Section { ea: None, ..base },
+            Section {
+                ea: None,
+                kga: None,
+                ..base
+            },
+            Section {
+                rigid: true,
+                ..base
+            },
+        ];
+        let p = Prev::new(0.4, 2e-3, 0.25, 0.01);
+        let pts = [
+            [0.3, 1.5, -2.0, 3.0, 0.1, -0.2],
+            [-0.7, 0.4, 1.0, -2.5, 0.6, 0.3],
+            [1.9, -1.1, 4.0, 0.5, -0.4, 0.8],
+        ];
+        let mut out = Vec::new();
+        for sec in secs {
+            for em in [false, true] {
+                for k in [[4.0, 0.3], [0.0, 0.0]] {
+                    let pv = em.then_some(&p);
+                    let js = pts.map(|q| {
+                        let mut j = [[0.0; NQ]; NQ];
+                        sec.eval_tangent(&q, k, [3.0, -2.0, 0.5, 0.9, 0.1], pv, &IDENTITY, &mut j)
+                            .unwrap();
+                        j
+                    });
+                    out.push(js);
+                }
+            }
+        }
+        out
+    }
+
+    /// The block assembly of `∂R/∂q1` and of the step's right-hand side
+    /// equals the dense products it replaces,
+    /// `I − Δu/6 (4 Jm (½ I − Δu/8 J1) + J1)` and
+    /// `I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))`, to roundoff (the entries
+    /// are O(1), each a sum of at most a handful of products).
+    #[test]
+    fn block_matrices_match_the_dense_products() {
+        let du = 0.37;
+        for [j0, j1, jm] in jacobians() {
+            let half = |j: &Sens, s: f64| -> Sens {
+                std::array::from_fn(|c| {
+                    std::array::from_fn(|i| s * du / 8.0 * j[c][i] + if c == i { 0.5 } else { 0.0 })
+                })
+            };
+            let (a1, a0) = (
+                dense_mul(&jm, &half(&j1, -1.0)),
+                dense_mul(&jm, &half(&j0, 1.0)),
+            );
+            let a = collocation_matrix(du, &Blocks::of(&j1), &Blocks::of(&jm));
+            let s = step_matrix(du, &Blocks::of(&j0), &Blocks::of(&jm));
+            for c in 0..NQ {
+                for i in 0..NQ {
+                    let id = if c == i { 1.0 } else { 0.0 };
+                    let ea = id - du / 6.0 * (4.0 * a1[c][i] + j1[c][i]);
+                    let es = id + du / 6.0 * (j0[c][i] + 4.0 * a0[c][i]);
+                    assert!(
+                        (a[i][c] - ea).abs() <= 1e-14 * (1.0 + ea.abs()),
+                        "A {i},{c}"
+                    );
+                    assert!(
+                        (s[i][c] - es).abs() <= 1e-14 * (1.0 + es.abs()),
+                        "B {i},{c}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// `Lu6` solves `A x = b`: the residual `A x − b` is at roundoff
+    /// relative to `|A| |x| + |b|` (backward stability of partial
+    /// pivoting for 6×6), one column at a time and all six at once; a
+    /// matrix that needs row exchanges (zero leading entries) is among the
+    /// cases, and a singular one is refused.
+    #[test]
+    fn lu6_solves_one_and_six_right_hand_sides() {
+        let mut mats: Vec<[[f64; NQ]; NQ]> = jacobians()
+            .iter()
+            .map(|[_, j1, jm]| collocation_matrix(0.9, &Blocks::of(j1), &Blocks::of(jm)))
+            .collect();
+        // a permuted, non-symmetric matrix: every pivot needs a swap
+        let mut p = [[0.0; NQ]; NQ];
+        for i in 0..NQ {
+            for c in 0..NQ {
+                p[i][c] = 0.1 * ((3 * i + 5 * c) % 7) as f64 - 0.2;
+            }
+            p[i][(i + 1) % NQ] += 3.0;
+            p[i][i] = 0.0;
+        }
+        mats.push(p);
+        let rhs: [[f64; NQ]; NQ] =
+            std::array::from_fn(|i| std::array::from_fn(|c| ((i * 7 + c * 3) % 5) as f64 - 1.7));
+        for a in mats {
+            let mut lu = Lu6::unfactored(a);
+            assert!(lu.factor());
+            let mut x6 = rhs;
+            lu.solve_rows(&mut x6);
+            for c in 0..NQ {
+                let b: State = std::array::from_fn(|i| rhs[i][c]);
+                let mut x = b;
+                lu.solve(&mut x);
+                for i in 0..NQ {
+                    let ax: f64 = (0..NQ).map(|k| a[i][k] * x[k]).sum();
+                    let scale: f64 =
+                        (0..NQ).map(|k| (a[i][k] * x[k]).abs()).sum::<f64>() + b[i].abs();
+                    assert!(
+                        (ax - b[i]).abs() <= 1e-14 * scale,
+                        "row {i}: {ax} vs {}",
+                        b[i]
+                    );
+                    // the same operations in the same order per column
+                    assert!((x6[i][c] - x[i]).abs() <= 1e-15 * x[i].abs(), "col {c}");
+                }
+            }
+        }
+        let mut sing = p;
+        sing[3] = sing[1];
+        assert!(!Lu6::unfactored(sing).factor());
+    }
+}
