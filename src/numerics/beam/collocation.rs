@@ -196,6 +196,15 @@ pub(super) const COLLOCATION_ITERATIONS: usize = 12;
 /// (energy–momentum, shipped steps): 1.7–1.9 Newton rounds per interval
 /// instead of 2.9–3.0 with the Heun start and a confirming round, and no
 /// Heun evaluation; the results agree to the outer Newton tolerance.
+/// Each round assembles `∂R/∂q1` from the 3×3 blocks of the two
+/// Jacobians (`Blocks`) and factors it once; the sensitivities reuse the
+/// last round's factors when that round ended on a small correction (its
+/// Jacobians are `O(δ)` off), else factor once more at the converged
+/// Jacobians, and solve the six columns of `∂q_{j+1}/∂q_j` at once. The
+/// interval's solution goes into one buffer reused along the link.
+/// Measured (the steel rod at Δt = 1 ms, 24 intervals): collocation's own
+/// arithmetic 44 % → ≈ 28 % of the run, wall 0.29 → 0.22 s, with the
+/// same Newton rounds per interval and outer iterations.
 #[allow(clippy::too_many_arguments)]
 pub fn collocate(
     sec: &Section,
