@@ -182,7 +182,11 @@ pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
     if let Some(n) = a.nodes {
         m.sim.nodes = n;
         // a rigid link's count only samples its (exact) line
-        for l in m.links.iter_mut().filter(|l| l.fidelity.theory != Theory::Rigid) {
+        for l in m
+            .links
+            .iter_mut()
+            .filter(|l| l.fidelity.theory != Theory::Rigid)
+        {
             l.nodes = Some(n);
         }
     }

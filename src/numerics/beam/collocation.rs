@@ -13,8 +13,6 @@ use super::*;
 pub(super) struct Lu6 {
     m: [[f64; NQ]; NQ],
     perm: [usize; NQ],
-    /// Reciprocals of the diagonal of the upper factor.
-    inv: State,
 }
 
 impl Lu6 {
@@ -23,7 +21,6 @@ impl Lu6 {
         Lu6 {
             m,
             perm: [0, 1, 2, 3, 4, 5],
-            inv: [1.0; NQ],
         }
     }
 
@@ -52,7 +49,6 @@ impl Lu6 {
             // the multipliers by the pivot's reciprocal (as LAPACK's
             // dgetf2 does: one division per column)
             let inv = 1.0 / m[col][col];
-            self.inv[col] = inv;
             let (top, rest) = m.split_at_mut(col + 1);
             let pr = &top[col];
             for row in rest.iter_mut() {
@@ -66,8 +62,9 @@ impl Lu6 {
         true
     }
 
-    /// `v ↦ A⁻¹ v` (the back substitution multiplies by the stored
-    /// reciprocals: no division on its serial chain).
+    /// `v ↦ A⁻¹ v` (the back substitution divides by the pivots: with
+    /// stored reciprocals instead, the rod at Δt = 1e-5 s fails to converge
+    /// its collocation equations, `extremes::rod_from_tiny_to_huge_time_steps`).
     pub(super) fn solve(&self, v: &mut State) {
         let m = &self.m;
         let mut y: State = std::array::from_fn(|i| v[self.perm[i]]);
@@ -80,7 +77,7 @@ impl Lu6 {
             for c in i + 1..NQ {
                 y[i] -= m[i][c] * y[c];
             }
-            y[i] *= self.inv[i];
+            y[i] /= m[i][i];
         }
         *v = y;
     }
@@ -105,9 +102,9 @@ impl Lu6 {
                     *a -= f * b;
                 }
             }
-            let d = self.inv[i];
+            let d = m[i][i];
             for a in y[i].iter_mut() {
-                *a *= d;
+                *a /= d;
             }
         }
         *x = y;
