@@ -3,7 +3,7 @@
 //! `cargo bench --bench solve`; numbers and settings in `BENCHMARKS.md`.
 #![allow(clippy::expect_used)]
 
-use cmech::model::{End, JointKind, Scheme, Theory};
+use cmech::model::{End, Integrator, JointKind, Scheme, Theory};
 use cmech::sim::testing::*;
 use cmech::sim::{run, RunOptions};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -77,32 +77,42 @@ fn shipped_four_bar(dt: f64) -> cmech::model::Mechanism {
 fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("solve");
     g.sample_size(10).measurement_time(Duration::from_secs(4));
-    let rod = steel_rod(0.01, 2.0, GA, 40);
-    g.bench_function("steel_rod 2s dt=10ms gen-alpha", |b| {
+    // the shipped settings: collocation (the default) on 20 intervals
+    let rod = steel_rod(0.01, 2.0, GA, 20);
+    g.bench_function("steel_rod 2s dt=10ms gen-alpha 20 nodes", |b| {
         b.iter(|| simulate(black_box(&rod)))
     });
-    let rod20 = steel_rod(0.01, 2.0, GA, 20);
-    g.bench_function("steel_rod 2s dt=10ms gen-alpha 20 nodes", |b| {
-        b.iter(|| simulate(black_box(&rod20)))
+    // the previous default: RK4 on 40 (its spatial error is 10x larger)
+    let mut rod_rk4 = steel_rod(0.01, 2.0, GA, 40);
+    rod_rk4.sim.integrator = Integrator::Rk4;
+    g.bench_function("steel_rod 2s dt=10ms gen-alpha rk4 40 nodes", |b| {
+        b.iter(|| simulate(black_box(&rod_rk4)))
     });
     // The cheapest settings measured to keep tip.y(1 s) within 1e-3 m of a
     // converged run (issue 3; reference 0.29295 ± 3e-4 m from Δt = 0.4 …
     // 0.156 ms at ~480 intervals), released with the default start:
-    // Δt = 1 ms, ρ∞ = 0.9 (error 7.9e-4 m; the node floor 4λ gives 96
-    // intervals) is the marginal one, Δt = 0.8 ms, ρ∞ = 0.8 (2.1e-4 m,
-    // 108 intervals) the safe one.
-    let rod_1ms = steel_rod(1e-3, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.9 }, 40);
+    // Δt = 1 ms, ρ∞ = 0.9 (error 7.1e-4 m; collocation on 24 intervals,
+    // λ ≈ 23; RK4 needs its 4λ floor, 96) is the marginal one, Δt = 0.8 ms,
+    // ρ∞ = 0.8 (2.1e-4 m) the safe one. docs/rod-budget.md: honest
+    // (windowed) 1e-3 m needs ≈ 0.45 ms.
+    let rod_1ms = steel_rod(1e-3, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.9 }, 20);
     g.bench_function(
         "steel_rod 2s dt=1ms gen-alpha 0.9 (tip.y(1s) within 1e-3 m)",
         |b| b.iter(|| simulate(black_box(&rod_1ms))),
     );
-    let rod_08ms = steel_rod(8e-4, 2.0, GA, 40);
+    let mut rod_1ms_rk4 = rod_1ms.clone();
+    rod_1ms_rk4.sim.integrator = Integrator::Rk4;
+    g.bench_function(
+        "steel_rod 2s dt=1ms gen-alpha 0.9 rk4 (96 intervals)",
+        |b| b.iter(|| simulate(black_box(&rod_1ms_rk4))),
+    );
+    let rod_08ms = steel_rod(8e-4, 2.0, GA, 20);
     g.bench_function(
         "steel_rod 2s dt=0.8ms gen-alpha (tip.y(1s) within 1e-3 m)",
         |b| b.iter(|| simulate(black_box(&rod_08ms))),
     );
     // the conservative scheme at the shipped files' settings
-    let mut rod_em = steel_rod(0.01, 2.0, GA, 40);
+    let mut rod_em = steel_rod(0.01, 2.0, GA, 20);
     rod_em.sim.scheme = Scheme::EnergyMomentum;
     g.bench_function("steel_rod 2s dt=10ms energy-momentum", |b| {
         b.iter(|| simulate(black_box(&rod_em)))
@@ -122,13 +132,14 @@ fn benches(c: &mut Criterion) {
     g.bench_function("four_bar.mech 1.5s dt=10ms energy-momentum", |b| {
         b.iter(|| simulate(black_box(&shipped_em10)))
     });
-    let sc = slider_crank(5e-3, 2.0, TRAP, 40);
-    g.bench_function("slider_crank 2s dt=5ms trapezoidal", |b| {
-        b.iter(|| simulate(black_box(&sc)))
-    });
     let sc20 = slider_crank(5e-3, 2.0, TRAP, 20);
     g.bench_function("slider_crank 2s dt=5ms trapezoidal 20 nodes", |b| {
         b.iter(|| simulate(black_box(&sc20)))
+    });
+    let mut sc_rk4 = slider_crank(5e-3, 2.0, TRAP, 20);
+    sc_rk4.sim.integrator = Integrator::Rk4;
+    g.bench_function("slider_crank 2s dt=5ms trapezoidal rk4 20 nodes", |b| {
+        b.iter(|| simulate(black_box(&sc_rk4)))
     });
     let fb5 = four_bar(5e-3, 1.5, GA, 20, Theory::Rigid, Theory::EulerBernoulli);
     g.bench_function("four_bar 1.5s dt=5ms gen-alpha", |b| {
@@ -141,6 +152,11 @@ fn benches(c: &mut Criterion) {
     let shipped = shipped_four_bar(5e-3);
     g.bench_function("four_bar.mech 1.5s dt=5ms gen-alpha", |b| {
         b.iter(|| simulate(black_box(&shipped)))
+    });
+    let mut shipped_rk4 = shipped_four_bar(5e-3);
+    shipped_rk4.sim.integrator = Integrator::Rk4;
+    g.bench_function("four_bar.mech 1.5s dt=5ms gen-alpha rk4", |b| {
+        b.iter(|| simulate(black_box(&shipped_rk4)))
     });
     // the energy–momentum scheme on the four-bar of tests/energy_momentum.rs
     let fb_em = four_bar(
