@@ -80,86 +80,291 @@ pub struct NewtonSettings {
 /// prediction for the third evaluation ≈ 1e-17.
 pub const PREDICT_MARGIN: f64 = 1e-2;
 
-/// Dense LU with partial pivoting, column-major `n × n`.
+/// Dense LU with partial pivoting (`P A = L U`), row-major `n × n`, that
+/// exploits the fixed sparsity pattern of the shooting Jacobians.
+///
+/// Every row keeps its nonzero column extent `[start, end)`: `start` is its
+/// first pattern column (elimination never fills to its left), `end` grows
+/// as the row picks up fill from the pivot rows that update it. Step `k`
+/// looks only at the rows whose extent contains `k` and updates each only
+/// over the pivot row's extent, contiguous slices of one row. On a chain of
+/// `m` 6×6 blocks plus a few boundary or joint rows the work is about
+/// `m · 6 · 9 · 8` flops instead of the `⅔ n³` of a full LU, while the pivot
+/// choice, the multipliers and every floating-point operation on a nonzero
+/// are those of the textbook right-looking LU with partial pivoting (first
+/// largest `|a_ik|` in position order), so results are bit-identical to it.
+///
+/// Rows are addressed through the row permutation and never moved; the
+/// storage, the permutation and the extents are reused by
+/// [`DenseLu::refactor`], which zeroes only the initial extents.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DenseLu {
     n: usize,
+    /// Row-major storage, row `r` = original residual `r`: multipliers of
+    /// `L` left of the row's pivot column, `U` from it on.
     a: Vec<f64>,
+    /// Original row at each pivot position.
     perm: Vec<usize>,
+    /// First pattern column of each original row (`n` for an empty row).
+    start: Vec<usize>,
+    /// Pattern extent end (exclusive) of each original row.
+    end0: Vec<usize>,
+    /// Extent end after fill (exclusive) of each original row.
+    end: Vec<usize>,
+    /// Storage index of each pattern entry.
+    slot: Vec<usize>,
+    /// Rows in ascending order of `start` (ties by index).
+    by_start: Vec<usize>,
+    /// Pivot position of each original row (inverse of `perm`).
+    pos: Vec<usize>,
+    /// Work: the rows that may hold an entry in the current column.
+    active: Vec<usize>,
+    /// Work: the pivot row's `U` part during elimination.
+    urow: Vec<f64>,
+    /// A pattern entry outside `n × n`, reported by every factorisation.
+    invalid: Option<String>,
+    /// Whether the storage holds a successful factorisation.
+    factored: bool,
 }
 
 impl DenseLu {
+    /// Prepare storage and row extents for the pattern of an `n × n`
+    /// matrix (entries `(row, col)`, duplicates allowed). Never fails: an
+    /// entry outside the matrix is reported by [`DenseLu::refactor`].
+    pub fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
+        let mut start = vec![n; n];
+        let mut end0 = vec![0; n];
+        let mut invalid = None;
+        for (k, &(r, c)) in pattern.iter().enumerate() {
+            if r >= n || c >= n {
+                invalid.get_or_insert_with(|| {
+                    format!("pattern entry {k} is ({r}, {c}), outside a {n}×{n} matrix")
+                });
+                continue;
+            }
+            start[r] = start[r].min(c);
+            end0[r] = end0[r].max(c + 1);
+        }
+        let slot = pattern
+            .iter()
+            .map(|&(r, c)| if r < n && c < n { r * n + c } else { 0 })
+            .collect();
+        let mut by_start: Vec<usize> = (0..n).collect();
+        by_start.sort_by_key(|&r| start[r]);
+        DenseLu {
+            n,
+            a: vec![0.0; n * n],
+            perm: (0..n).collect(),
+            pos: (0..n).collect(),
+            by_start,
+            active: Vec::with_capacity(n),
+            end: end0.clone(),
+            start,
+            end0,
+            slot,
+            urow: vec![0.0; n],
+            invalid,
+            factored: false,
+        }
+    }
+
     /// Factor the matrix given as pattern/values (duplicates summed).
+    ///
+    /// Errors as [`DenseLu::refactor`].
     pub fn factor(
         n: usize,
         pattern: &[(usize, usize)],
         values: &[f64],
     ) -> Result<Self, LinearError> {
-        let mut a = vec![0.0; n * n];
-        for (&(r, c), &v) in pattern.iter().zip(values) {
-            a[c * n + r] += v;
+        let mut lu = DenseLu::new(n, pattern);
+        lu.refactor(values)?;
+        Ok(lu)
+    }
+
+    /// Factor new values, in the order of the pattern given to
+    /// [`DenseLu::new`] (duplicates summed).
+    ///
+    /// Errors: [`LinearError::Dimension`] for a pattern entry outside the
+    /// matrix or a value count other than the pattern length;
+    /// [`LinearError::Singular`] when at step `k` no remaining row has an
+    /// entry in column `k` above `1e-14` times the largest entry of the
+    /// matrix, or the entry at pivot position `k` is NaN: `col = k` is the
+    /// unknown (original index), `row` the original residual holding the
+    /// largest remaining entry (the one at pivot position `k` if all are
+    /// zero). After an error, [`DenseLu::solve`] refuses to run until a
+    /// factorisation succeeds.
+    pub fn refactor(&mut self, values: &[f64]) -> Result<(), LinearError> {
+        self.factored = false;
+        if let Some(msg) = &self.invalid {
+            return Err(LinearError::Dimension(msg.clone()));
         }
-        let amax = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let tiny = 1e-14 * amax.max(f64::MIN_POSITIVE);
-        let mut perm: Vec<usize> = (0..n).collect();
-        for k in 0..n {
-            let (mut p, mut best) = (k, a[k * n + k].abs());
-            for i in k + 1..n {
-                let x = a[k * n + i].abs();
-                if x > best {
-                    best = x;
-                    p = i;
+        if values.len() != self.slot.len() {
+            return Err(LinearError::Dimension(format!(
+                "{} values for a pattern of {} entries",
+                values.len(),
+                self.slot.len()
+            )));
+        }
+        let n = self.n;
+        let a = &mut self.a;
+        let (start, end) = (&self.start, &mut self.end);
+        for r in 0..n {
+            if start[r] < self.end0[r] {
+                a[r * n + start[r]..r * n + self.end0[r]].fill(0.0);
+            }
+            end[r] = self.end0[r];
+        }
+        for (&s, &v) in self.slot.iter().zip(values) {
+            a[s] += v;
+        }
+        // largest |entry|, NaN skipped (as by f64::max); four independent
+        // lanes, since one serial max chain costs its latency per entry
+        let mut lanes = [0.0f64; 4];
+        let fold = |m: &mut f64, x: f64| {
+            let x = x.abs();
+            if x > *m {
+                *m = x;
+            }
+        };
+        for r in 0..n {
+            if start[r] < end[r] {
+                let ext = &a[r * n + start[r]..r * n + end[r]];
+                let mut chunks = ext.chunks_exact(4);
+                for c in &mut chunks {
+                    for (m, &x) in lanes.iter_mut().zip(c) {
+                        fold(m, x);
+                    }
+                }
+                for (m, &x) in lanes.iter_mut().zip(chunks.remainder()) {
+                    fold(m, x);
                 }
             }
-            if best.is_nan() || best <= tiny {
+        }
+        let amax = lanes.iter().fold(0.0f64, |m, &x| m.max(x));
+        let tiny = 1e-14 * amax.max(f64::MIN_POSITIVE);
+        let (perm, pos) = (&mut self.perm, &mut self.pos);
+        for k in 0..n {
+            perm[k] = k;
+            pos[k] = k;
+        }
+        // Unpivoted rows whose extent may contain the current column, in
+        // no particular order: a row joins at its first column and leaves
+        // when pivoted or when its extent ends.
+        let active = &mut self.active;
+        active.clear();
+        let mut joined = 0;
+        let urow = &mut self.urow;
+        for k in 0..n {
+            while joined < n && start[self.by_start[joined]] <= k {
+                active.push(self.by_start[joined]);
+                joined += 1;
+            }
+            // The pivot is the first largest |a_ik| in position order; a
+            // NaN at position k is reported, other NaNs are passed over.
+            let rk = perm[k];
+            if start[rk] <= k && k < end[rk] && a[rk * n + k].is_nan() {
+                return Err(LinearError::Singular { row: rk, col: k });
+            }
+            let (mut p, mut best) = (k, 0.0f64);
+            for &r in active.iter() {
+                if k < end[r] {
+                    let x = a[r * n + k].abs();
+                    if x > best || (x >= best && pos[r] < p) {
+                        best = x;
+                        p = pos[r];
+                    }
+                }
+            }
+            if best <= tiny {
                 return Err(LinearError::Singular {
                     row: perm[p],
                     col: k,
                 });
             }
-            if p != k {
-                perm.swap(p, k);
-                for c in 0..n {
-                    a.swap(c * n + p, c * n + k);
+            perm.swap(p, k);
+            pos[perm[p]] = p;
+            pos[perm[k]] = k;
+            let pr = perm[k];
+            let piv = a[pr * n + k];
+            let ek = end[pr];
+            urow[k + 1..ek].copy_from_slice(&a[pr * n + k + 1..pr * n + ek]);
+            let u = &urow[k + 1..ek];
+            let mut kept = 0;
+            for idx in 0..active.len() {
+                let r = active[idx];
+                if r == pr || end[r] <= k {
+                    continue;
                 }
-            }
-            let piv = a[k * n + k];
-            let (left, right) = a.split_at_mut((k + 1) * n);
-            let col_k = &mut left[k * n + k + 1..];
-            for x in col_k.iter_mut() {
-                *x /= piv;
-            }
-            // rank-one update of the trailing columns (slices: vectorised)
-            for col_c in right.chunks_exact_mut(n) {
-                let akc = col_c[k];
-                if akc != 0.0 {
-                    for (x, l) in col_c[k + 1..].iter_mut().zip(col_k.iter()) {
-                        *x -= l * akc;
+                let row = &mut a[r * n..(r + 1) * n];
+                let x = row[k];
+                if x != 0.0 {
+                    let l = x / piv;
+                    row[k] = l;
+                    if end[r] < ek {
+                        row[end[r]..ek].fill(0.0);
+                        end[r] = ek;
+                    }
+                    // rank-one update over the pivot row's extent (vectorised)
+                    for (y, &v) in row[k + 1..ek].iter_mut().zip(u) {
+                        *y -= l * v;
                     }
                 }
+                if end[r] > k + 1 {
+                    active[kept] = r;
+                    kept += 1;
+                }
             }
+            active.truncate(kept);
         }
-        Ok(DenseLu { n, a, perm })
+        self.factored = true;
+        Ok(())
     }
 
-    /// Solve in place.
-    pub fn solve(&self, rhs: &mut [f64]) {
+    /// Solve `A x = b` in place (`rhs` = `b` becomes `x`) with the last
+    /// factorisation.
+    ///
+    /// Errors: [`LinearError::Dimension`] if `rhs.len() != n` or the last
+    /// [`DenseLu::refactor`] failed.
+    pub fn solve(&self, rhs: &mut [f64]) -> Result<(), LinearError> {
         let n = self.n;
-        let mut y: Vec<f64> = self.perm.iter().map(|&p| rhs[p]).collect();
-        for c in 0..n {
-            let yc = y[c];
-            for i in c + 1..n {
-                y[i] -= self.a[c * n + i] * yc;
-            }
+        if !self.factored {
+            return Err(LinearError::Dimension(
+                "solve needs a successful factorisation first".into(),
+            ));
         }
-        for c in (0..n).rev() {
-            y[c] /= self.a[c * n + c];
-            let yc = y[c];
-            for i in 0..c {
-                y[i] -= self.a[c * n + i] * yc;
+        if rhs.len() != n {
+            return Err(LinearError::Dimension(format!(
+                "right-hand side of length {} for a {n}×{n} matrix",
+                rhs.len()
+            )));
+        }
+        let mut y: Vec<f64> = self.perm.iter().map(|&p| rhs[p]).collect();
+        // forward: L has a unit diagonal, row i's multipliers span
+        // [start, i); subtracting in ascending column order, as a column
+        // sweep would
+        for i in 0..n {
+            let r = self.perm[i];
+            let s = self.start[r].min(i);
+            let row = &self.a[r * n + s..r * n + i];
+            let mut yi = y[i];
+            for (l, yj) in row.iter().zip(&y[s..i]) {
+                yi -= l * yj;
             }
+            y[i] = yi;
+        }
+        // backward: U row i spans [i, end), descending column order
+        for i in (0..n).rev() {
+            let r = self.perm[i];
+            let e = self.end[r].max(i + 1);
+            let row = &self.a[r * n + i + 1..r * n + e];
+            let mut yi = y[i];
+            for (u, xj) in row.iter().zip(&y[i + 1..e]).rev() {
+                yi -= u * xj;
+            }
+            y[i] = yi / self.a[r * n + i];
         }
         rhs.copy_from_slice(&y);
+        Ok(())
     }
 }
 
@@ -168,8 +373,8 @@ impl DenseLu {
 /// larger ones, so the cost grows linearly with links and segments.
 #[derive(Debug)]
 pub enum Linear {
-    /// Dense LU; holds the last factorisation.
-    Dense(Option<DenseLu>),
+    /// Pattern-aware dense LU; holds the last factorisation.
+    Dense(Box<DenseLu>),
     /// Sparse factorisation with a fixed pattern.
     Sparse(Box<SparseLu>),
 }
@@ -184,39 +389,26 @@ impl Linear {
     /// Choose a solver for a system of size `n` with this pattern.
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
         if n <= DENSE_MAX {
-            return Linear::Dense(None);
+            return Linear::Dense(Box::new(DenseLu::new(n, pattern)));
         }
         match SparseLu::analyse(n, pattern) {
             Ok(lu) => Linear::Sparse(Box::new(lu)),
             // a structurally singular pattern: the dense factorisation
             // names the pivot it cannot find
-            Err(_) => Linear::Dense(None),
+            Err(_) => Linear::Dense(Box::new(DenseLu::new(n, pattern))),
         }
     }
 
-    fn factor(
-        &mut self,
-        n: usize,
-        pattern: &[(usize, usize)],
-        values: &[f64],
-    ) -> Result<(), LinearError> {
+    fn factor(&mut self, values: &[f64]) -> Result<(), LinearError> {
         match self {
-            Linear::Dense(f) => {
-                *f = None;
-                *f = Some(DenseLu::factor(n, pattern, values)?);
-                Ok(())
-            }
+            Linear::Dense(lu) => lu.refactor(values),
             Linear::Sparse(lu) => lu.factor(values),
         }
     }
 
     fn apply(&self, rhs: &mut [f64]) -> Result<(), LinearError> {
         match self {
-            Linear::Dense(Some(lu)) => {
-                lu.solve(rhs);
-                Ok(())
-            }
-            Linear::Dense(None) => Err(LinearError::Dimension("no factorisation".into())),
+            Linear::Dense(lu) => lu.solve(rhs),
             Linear::Sparse(lu) => lu.solve(rhs),
         }
     }
@@ -303,7 +495,7 @@ pub fn solve(
         let predicted = norm / (prev_norm * prev_norm) * norm * norm;
         let skip_jac = predicted <= PREDICT_MARGIN * settings.tol && norm < prev_norm;
         prev_norm = norm;
-        if let Err(e) = lin.factor(n, pattern, &jac) {
+        if let Err(e) = lin.factor(&jac) {
             let term = match e {
                 LinearError::Singular { row, col } => Termination::Singular { row, col },
                 LinearError::StructurallySingular { rows, cols } => Termination::Singular {
@@ -450,12 +642,249 @@ mod tests {
         let p = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 2)];
         let lu = DenseLu::factor(3, &p, &[2.0, 1.0, 1.0, 3.0, 4.0]).unwrap();
         let mut b = [3.0, 4.0, 8.0];
-        lu.solve(&mut b);
+        lu.solve(&mut b).unwrap();
         assert!((b[0] - 1.0).abs() < 1e-14 && (b[1] - 1.0).abs() < 1e-14);
         assert!((b[2] - 2.0).abs() < 1e-14);
         // rows 0 and 1 are parallel: after pivoting on row 1, row 0 is left
         // with nothing in column 1
         let err = DenseLu::factor(3, &p, &[1.0, 1.0, 2.0, 2.0, 4.0]).unwrap_err();
         assert_eq!(err, LinearError::Singular { row: 0, col: 1 });
+    }
+
+    /// The textbook right-looking LU with partial pivoting (column-major,
+    /// every column updated: the implementation `DenseLu` replaced), with
+    /// its solve; the reference the pattern-aware one must match bit for
+    /// bit.
+    fn textbook(
+        n: usize,
+        pattern: &[(usize, usize)],
+        values: &[f64],
+        b: &[f64],
+    ) -> Result<Vec<f64>, LinearError> {
+        let mut a = vec![0.0; n * n];
+        for (&(r, c), &v) in pattern.iter().zip(values) {
+            a[c * n + r] += v;
+        }
+        let amax = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let tiny = 1e-14 * amax.max(f64::MIN_POSITIVE);
+        let mut perm: Vec<usize> = (0..n).collect();
+        for k in 0..n {
+            let (mut p, mut best) = (k, a[k * n + k].abs());
+            for i in k + 1..n {
+                if a[k * n + i].abs() > best {
+                    best = a[k * n + i].abs();
+                    p = i;
+                }
+            }
+            if best.is_nan() || best <= tiny {
+                return Err(LinearError::Singular {
+                    row: perm[p],
+                    col: k,
+                });
+            }
+            perm.swap(p, k);
+            for c in 0..n {
+                a.swap(c * n + p, c * n + k);
+            }
+            let piv = a[k * n + k];
+            for i in k + 1..n {
+                a[k * n + i] /= piv;
+            }
+            for c in k + 1..n {
+                let akc = a[c * n + k];
+                if akc != 0.0 {
+                    for i in k + 1..n {
+                        a[c * n + i] -= a[k * n + i] * akc;
+                    }
+                }
+            }
+        }
+        let mut y: Vec<f64> = perm.iter().map(|&p| b[p]).collect();
+        for c in 0..n {
+            for i in c + 1..n {
+                y[i] -= a[c * n + i] * y[c];
+            }
+        }
+        for c in (0..n).rev() {
+            y[c] /= a[c * n + c];
+            for i in 0..c {
+                y[i] -= a[c * n + i] * y[c];
+            }
+        }
+        Ok(y)
+    }
+
+    /// SplitMix64 in [-1, 1).
+    struct Rng(u64);
+    impl Rng {
+        fn sym(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    /// A multiple-shooting Jacobian: `m` segments of 6 unknowns, continuity
+    /// rows `[G_j | −I]` with dense `G_j` scaled by `gain` (the growth of a
+    /// stiff segment), 3 base rows on segment 0 and 3 tip rows on segment
+    /// m−1 placed after the continuity rows (as the shooting layout does);
+    /// with `ring` the base and tip rows couple segment 0 and m−1 instead,
+    /// a closed loop. Rows are renamed by `r ↦ 7r mod n` if `shuffle`.
+    fn chain(m: usize, gain: f64, ring: bool, shuffle: bool, seed: u64) -> Sys {
+        let n = 6 * m;
+        let mut rng = Rng(seed);
+        let (mut pattern, mut values) = (Vec::new(), Vec::new());
+        for j in 0..m - 1 {
+            for i in 0..6 {
+                for k in 0..6 {
+                    pattern.push((6 * j + i, 6 * j + k));
+                    values.push(gain * rng.sym());
+                }
+                pattern.push((6 * j + i, 6 * (j + 1) + i));
+                values.push(-1.0);
+            }
+        }
+        let base = 6 * (m - 1);
+        for i in 0..3 {
+            for k in [0, 2, 4] {
+                pattern.push((base + i, k + (i % 2)));
+                values.push(rng.sym());
+            }
+            for k in 0..6 {
+                pattern.push((base + 3 + i, n - 6 + k));
+                values.push(rng.sym());
+                if ring {
+                    pattern.push((base + 3 + i, k));
+                    values.push(rng.sym());
+                }
+            }
+        }
+        // a duplicate entry (summed)
+        pattern.push((0, 0));
+        values.push(0.25);
+        if shuffle && !n.is_multiple_of(7) {
+            for e in &mut pattern {
+                e.0 = (7 * e.0) % n;
+            }
+        }
+        Sys { n, pattern, values }
+    }
+
+    struct Sys {
+        n: usize,
+        pattern: Vec<(usize, usize)>,
+        values: Vec<f64>,
+    }
+
+    #[test]
+    fn pattern_lu_is_bit_identical_to_the_textbook_lu() {
+        for (m, gain, ring, shuffle) in [
+            (1, 1.0, false, false),
+            (4, 1.0, false, false),
+            (8, 30.0, false, false),
+            (8, 1.0, true, false),
+            (9, 5.0, false, true),
+            (13, 1.0, true, true),
+        ] {
+            let sys = chain(m, gain, ring, shuffle, m as u64);
+            let b: Vec<f64> = (0..sys.n).map(|k| (k as f64 * 0.7).sin()).collect();
+            let want = textbook(sys.n, &sys.pattern, &sys.values, &b).unwrap();
+            let mut lu = DenseLu::new(sys.n, &sys.pattern);
+            // refactor twice: the second must not see the fill of the first
+            let other: Vec<f64> = sys.values.iter().map(|v| v * 1.5 - 0.1).collect();
+            lu.refactor(&other).unwrap();
+            lu.refactor(&sys.values).unwrap();
+            let mut x = b.clone();
+            lu.solve(&mut x).unwrap();
+            for (k, (x, w)) in x.iter().zip(&want).enumerate() {
+                assert_eq!(
+                    x.to_bits(),
+                    w.to_bits(),
+                    "m {m} ring {ring}: x[{k}] {x} vs {w}"
+                );
+            }
+            // and it solves: ‖A x − b‖∞ at roundoff of ‖A‖‖x‖
+            let mut ax = vec![0.0; sys.n];
+            for (&(r, c), &v) in sys.pattern.iter().zip(&sys.values) {
+                ax[r] += v * x[c];
+            }
+            let xmax = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = ax
+                .iter()
+                .zip(&b)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(err < 1e-12 * gain * xmax.max(1.0), "m {m}: residual {err}");
+        }
+    }
+
+    #[test]
+    fn pattern_lu_names_the_same_singular_pivot_as_the_textbook_lu() {
+        let b = vec![1.0; 48];
+        // a tip row that repeats another one: dependent rows
+        let mut sys = chain(8, 2.0, false, false, 3);
+        let tip0: Vec<usize> = (0..sys.pattern.len())
+            .filter(|&e| sys.pattern[e].0 == 45)
+            .collect();
+        let tip1: Vec<usize> = (0..sys.pattern.len())
+            .filter(|&e| sys.pattern[e].0 == 46)
+            .collect();
+        for (&e0, &e1) in tip0.iter().zip(&tip1) {
+            sys.values[e1] = 2.0 * sys.values[e0];
+        }
+        // a zero column (unknown 9) and a zero residual (row 3)
+        let mut zero_col = chain(8, 2.0, false, false, 4);
+        for (e, &(r, c)) in zero_col.pattern.iter().enumerate() {
+            if c == 9 || r == 3 {
+                zero_col.values[e] = 0.0;
+            }
+        }
+        // an all-zero residual row, and a NaN entry
+        let mut zero_row = chain(8, 2.0, true, true, 5);
+        let mut nan = chain(8, 2.0, false, false, 6);
+        for (e, &(r, _)) in zero_row.pattern.iter().enumerate() {
+            if r == 17 {
+                zero_row.values[e] = 0.0;
+            }
+        }
+        for (e, &(r, c)) in nan.pattern.iter().enumerate() {
+            if (r, c) == (7, 7) {
+                nan.values[e] = f64::NAN;
+            }
+        }
+        for sys in [sys, zero_col, zero_row, nan] {
+            let want = textbook(sys.n, &sys.pattern, &sys.values, &b).unwrap_err();
+            let got = DenseLu::factor(sys.n, &sys.pattern, &sys.values).unwrap_err();
+            assert_eq!(got, want);
+            assert!(matches!(got, LinearError::Singular { .. }), "{got:?}");
+        }
+    }
+
+    #[test]
+    fn dense_lu_refuses_bad_sizes_and_stale_solves() {
+        let mut lu = DenseLu::new(2, &[(0, 0), (1, 2)]);
+        assert!(matches!(
+            lu.refactor(&[1.0, 1.0]),
+            Err(LinearError::Dimension(_))
+        ));
+        let mut lu = DenseLu::new(2, &[(0, 0), (1, 1)]);
+        assert!(matches!(
+            lu.refactor(&[1.0]),
+            Err(LinearError::Dimension(_))
+        ));
+        let mut b = [1.0, 2.0];
+        assert!(matches!(lu.solve(&mut b), Err(LinearError::Dimension(_))));
+        lu.refactor(&[2.0, 4.0]).unwrap();
+        assert!(matches!(
+            lu.solve(&mut [1.0]),
+            Err(LinearError::Dimension(_))
+        ));
+        lu.solve(&mut b).unwrap();
+        // x = (1/2, 2/4), exact in binary
+        assert_eq!(b.map(f64::to_bits), [0.5f64.to_bits(); 2]);
+        // a failed factorisation invalidates the last one
+        assert!(lu.refactor(&[2.0, 0.0]).is_err());
+        assert!(matches!(lu.solve(&mut b), Err(LinearError::Dimension(_))));
     }
 }
