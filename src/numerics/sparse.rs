@@ -58,7 +58,7 @@
 
 /// Default relative pivot threshold of [`SparseLu::factor`] \[-\]. After
 /// rows and columns are scaled so that every row's and column's largest
-/// entry has magnitude in (½, 2), the factorisation reports
+/// entry has magnitude in [½, 2), the factorisation reports
 /// [`LinearError::Singular`] when a diagonal entry of `R` is below this
 /// value, i.e. when a column lies this close to the span of the columns
 /// ordered before it.
@@ -184,6 +184,8 @@ pub struct SparseLu {
     factored: bool,
     /// `min |R_jj| / max |R_jj|` of the last factorisation.
     diag_ratio: f64,
+    /// Equilibration sweeps of the last factorisation.
+    sweeps: usize,
 }
 
 impl SparseLu {
@@ -277,6 +279,7 @@ impl SparseLu {
             pivot_tolerance: DEFAULT_PIVOT_TOLERANCE,
             factored: false,
             diag_ratio: 0.0,
+            sweeps: 0,
         })
     }
 
@@ -346,6 +349,7 @@ impl SparseLu {
         rs.fill(1.0);
         cs.fill(1.0);
         for sweep in 0..MAX_EQUILIBRATION_SWEEPS {
+            self.sweeps = sweep + 1;
             if sweep > 0 {
                 rmax.fill(0.0);
                 cmax.fill(0.0);
@@ -536,10 +540,20 @@ impl SparseLu {
     }
 }
 
-/// `e = −round(log2(m)/2)` for a positive finite `m`, so that `2^e ≈ 1/√m`;
-/// zero when `m ∈ (½, 2)`.
+/// `e = −⌊log2(m)/2 + ½⌋` for a positive finite `m`, so that `2^e ≈ 1/√m`
+/// and `4^e·m ∈ [½, 2)`; zero exactly when `m ∈ [½, 2)`. Read off the
+/// binary exponent `E` of `m = f·2^E` (`f ∈ [1, 2)`): `e = −⌈E/2⌉`.
+///
+/// Rounding half up (not half away from zero, as `f64::round` would)
+/// matters: an entry that is the maximum of both its row and its column
+/// and is scaled to exactly 2 would otherwise flip between 2 and ½ forever,
+/// since both scalings act on it at once (measured: the rod's Jacobian at
+/// Δt = 1 ms ran all 30 sweeps, flipping one tip row, instead of 6).
 fn rsqrt_exponent(m: f64) -> i32 {
-    -(m.log2() / 2.0).round().clamp(-500.0, 500.0) as i32
+    // biased exponent; subnormals count as the smallest normal exponent
+    let biased = ((m.to_bits() >> 52) & 0x7ff).max(1) as i32;
+    let e2 = biased - 1023;
+    -((e2 + 1) >> 1).clamp(-500, 500)
 }
 
 /// `2^e`, exact, for `|e| ≤ 1000`.
@@ -965,11 +979,37 @@ mod tests {
 
     #[test]
     fn pow2_scale_is_exact_power() {
-        for m in [1e-300, 3.0e-5, 0.7, 1.0, 1.5, 6.0, 1e200] {
-            let s = pow2(rsqrt_exponent(m));
+        let boundaries = [0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
+        for m in [1e-300, 3.0e-5, 0.7, 1.0, 1.5, 1.999_999, 6.0, 1e200, 1e-310]
+            .into_iter()
+            .chain(boundaries)
+        {
+            let e = rsqrt_exponent(m);
+            let s = pow2(e);
             let f = s * s * m;
-            assert!((0.5..=2.0).contains(&f), "{m} {s} {f}");
+            if m > f64::MIN_POSITIVE {
+                // 4^e·m ∈ [½, 2), and e is −⌊log2(m)/2 + ½⌋ (log2 is exact
+                // on powers of two, and far from the boundaries elsewhere)
+                assert!((0.5..2.0).contains(&f), "{m} {s} {f}");
+                assert_eq!(e, -(m.log2() / 2.0 + 0.5).floor() as i32, "{m}");
+            }
             assert_eq!(s.to_bits() & ((1u64 << 52) - 1), 0);
+        }
+    }
+
+    #[test]
+    fn equilibration_settles_on_entries_that_are_powers_of_two() {
+        // An entry that is the largest of its row and its column is scaled
+        // by both at once (×4^e): 2 → ½ must stay, not flip back to 2.
+        // The 1×1 block 2 and the 2×2 block [[8, 1], [1, 8]]: x = b / A.
+        let pattern = [(0, 0), (1, 1), (1, 2), (2, 1), (2, 2)];
+        let mut lu = SparseLu::analyse(3, &pattern).unwrap();
+        lu.factor(&[2.0, 8.0, 1.0, 1.0, 8.0]).unwrap();
+        assert!(lu.sweeps <= 3, "{} sweeps", lu.sweeps);
+        let mut b = [1.0, 9.0, 9.0];
+        lu.solve(&mut b).unwrap();
+        for (x, w) in b.iter().zip([0.5, 1.0, 1.0]) {
+            assert!((x - w).abs() < 1e-15, "{b:?}");
         }
     }
 
