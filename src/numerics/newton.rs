@@ -1,5 +1,6 @@
-//! Damped Newton with a backtracking line search on `½‖r‖²`, and a small
-//! dense LU that names the pivot it could not find.
+//! Damped Newton with a backtracking line search on `½‖r‖²`, and a dense
+//! LU that exploits the Jacobian's fixed pattern and names the pivot it
+//! could not find.
 //!
 //! Stage: numerics. The problem supplies a fixed Jacobian sparsity pattern
 //! once and then fills values in pattern order (duplicates summed), so a
@@ -125,6 +126,8 @@ pub struct DenseLu {
     invalid: Option<String>,
     /// Whether the storage holds a successful factorisation.
     factored: bool,
+    /// `max |U| / max |A|` of the last successful factorisation.
+    growth: f64,
 }
 
 impl DenseLu {
@@ -165,6 +168,7 @@ impl DenseLu {
             urow: vec![0.0; n],
             invalid,
             factored: false,
+            growth: 1.0,
         }
     }
 
@@ -217,27 +221,10 @@ impl DenseLu {
         for (&s, &v) in self.slot.iter().zip(values) {
             a[s] += v;
         }
-        // largest |entry|, NaN skipped (as by f64::max); four independent
-        // lanes, since one serial max chain costs its latency per entry
         let mut lanes = [0.0f64; 4];
-        let fold = |m: &mut f64, x: f64| {
-            let x = x.abs();
-            if x > *m {
-                *m = x;
-            }
-        };
         for r in 0..n {
             if start[r] < end[r] {
-                let ext = &a[r * n + start[r]..r * n + end[r]];
-                let mut chunks = ext.chunks_exact(4);
-                for c in &mut chunks {
-                    for (m, &x) in lanes.iter_mut().zip(c) {
-                        fold(m, x);
-                    }
-                }
-                for (m, &x) in lanes.iter_mut().zip(chunks.remainder()) {
-                    fold(m, x);
-                }
+                abs_max(&mut lanes, &a[r * n + start[r]..r * n + end[r]]);
             }
         }
         let amax = lanes.iter().fold(0.0f64, |m, &x| m.max(x));
@@ -316,8 +303,24 @@ impl DenseLu {
             }
             active.truncate(kept);
         }
+        let mut lanes = [0.0f64; 4];
+        for (i, &r) in perm.iter().enumerate() {
+            abs_max(&mut lanes, &a[r * n + i..r * n + end[r]]);
+        }
+        let umax = lanes.iter().fold(0.0f64, |m, &x| m.max(x));
+        self.growth = if amax > 0.0 { umax / amax } else { 1.0 };
         self.factored = true;
         Ok(())
+    }
+
+    /// Growth factor of the last successful factorisation \[-\]: the
+    /// largest `|U_ij|` over the largest `|A_ij|`. Partial pivoting keeps
+    /// it at 1 to a few hundred on these Jacobians, but it can grow
+    /// exponentially with the number of shooting segments on adversarial
+    /// block chains (Wright 1993), when the solve loses `log10(growth)`
+    /// digits.
+    pub fn growth(&self) -> f64 {
+        self.growth
     }
 
     /// Solve `A x = b` in place (`rhs` = `b` becomes `x`) with the last
@@ -368,48 +371,133 @@ impl DenseLu {
     }
 }
 
-/// The linear solver behind Newton: dense for small systems, the sparse
-/// banded QR of [`crate::numerics::sparse`] (analysed once per pattern) for
-/// larger ones, so the cost grows linearly with links and segments.
+/// Fold the largest `|x|` of `xs` into four lanes (NaN skipped, as by
+/// `f64::max`): independent lanes, since one serial max chain costs its
+/// latency per entry.
+fn abs_max(lanes: &mut [f64; 4], xs: &[f64]) {
+    let fold = |m: &mut f64, x: f64| {
+        let x = x.abs();
+        if x > *m {
+            *m = x;
+        }
+    };
+    let mut chunks = xs.chunks_exact(4);
+    for c in &mut chunks {
+        for (m, &x) in lanes.iter_mut().zip(c) {
+            fold(m, x);
+        }
+    }
+    for (m, &x) in lanes.iter_mut().zip(chunks.remainder()) {
+        fold(m, x);
+    }
+}
+
+/// The linear solver behind Newton: the pattern-aware [`DenseLu`] for
+/// systems up to [`DENSE_MAX`] unknowns, guarded by the banded QR of
+/// [`crate::numerics::sparse`] (backward stable unconditionally, analysed
+/// when first needed) for a factorisation whose growth exceeds
+/// [`GROWTH_MAX`]; the banded QR alone above. Both cost linear in the
+/// number of links and segments on chain patterns.
 #[derive(Debug)]
-pub enum Linear {
-    /// Pattern-aware dense LU; holds the last factorisation.
-    Dense(Box<DenseLu>),
+pub struct Linear {
+    solver: Solver,
+}
+
+#[derive(Debug)]
+enum Solver {
+    /// Pattern-aware dense LU with its QR fallback.
+    Dense {
+        lu: Box<DenseLu>,
+        /// The pattern, for the fallback's analysis.
+        pattern: Vec<(usize, usize)>,
+        /// The fallback, analysed when first needed (`None` inside if the
+        /// pattern is structurally singular).
+        qr: Option<Option<Box<SparseLu>>>,
+        /// Whether the QR holds the current factorisation.
+        use_qr: bool,
+    },
     /// Sparse factorisation with a fixed pattern.
     Sparse(Box<SparseLu>),
 }
 
-/// Largest system solved densely. Measured (release, whole runs): the paper's
-/// four-bar at 1 ms, n = 24, 531 ms dense vs 792 ms sparse; the rod at
-/// Δt = 1e-4 s, n = 78, 852 vs 880 ms; above this size the banded QR's
-/// linear cost wins.
-pub const DENSE_MAX: usize = 80;
+/// Largest system solved by [`DenseLu`] \[unknowns\]; its storage is
+/// `n²` values (8 MB at the limit, touched only within the row extents).
+/// On the chain patterns of shooting its cost is linear in `n`, like the
+/// banded QR's, and well below it. Measured per factorisation (release,
+/// Jacobians of the shipped runs): n = 48 (rod, 1 ms) 2.8 µs LU vs 10 µs
+/// banded QR, n = 96 (four-bar, 1 ms) 6.0 vs 23 µs, n = 150 (rod, 0.1 ms)
+/// 10 vs 37 µs; whole runs, LU vs QR: four-bar 1 ms (n = 96) 0.30 vs
+/// 0.40 s, rod 0.1 ms (n = 150) 0.99 vs 1.29 s, flexure 0.02 ms (n = 198)
+/// 0.64 vs 0.85 s, rod 0.02 ms (n = 324) 0.66 vs 0.84 s, rod 0.005 ms
+/// (n = 648) 5.1 vs 6.6 s. The limit bounds the storage, and the cost of a
+/// pattern far from a chain (up to `⅔ n³`).
+pub const DENSE_MAX: usize = 1000;
+
+/// Growth factor ([`DenseLu::growth`]) above which [`Linear`] refactors
+/// with the banded QR \[-\]: the LU solve would lose more than 6 digits.
+/// The shipped mechanisms' Jacobians show growth 1.0–1.13.
+pub const GROWTH_MAX: f64 = 1e6;
 
 impl Linear {
     /// Choose a solver for a system of size `n` with this pattern.
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
-        if n <= DENSE_MAX {
-            return Linear::Dense(Box::new(DenseLu::new(n, pattern)));
-        }
-        match SparseLu::analyse(n, pattern) {
-            Ok(lu) => Linear::Sparse(Box::new(lu)),
-            // a structurally singular pattern: the dense factorisation
-            // names the pivot it cannot find
-            Err(_) => Linear::Dense(Box::new(DenseLu::new(n, pattern))),
-        }
+        let dense = || Solver::Dense {
+            lu: Box::new(DenseLu::new(n, pattern)),
+            pattern: pattern.to_vec(),
+            qr: None,
+            use_qr: false,
+        };
+        let solver = if n <= DENSE_MAX {
+            dense()
+        } else {
+            match SparseLu::analyse(n, pattern) {
+                Ok(lu) => Solver::Sparse(Box::new(lu)),
+                // a structurally singular pattern: the dense factorisation
+                // names the pivot it cannot find
+                Err(_) => dense(),
+            }
+        };
+        Linear { solver }
+    }
+
+    /// Whether the last factorisation fell back from the LU to the QR
+    /// (growth above [`GROWTH_MAX`]); false on the sparse path.
+    pub fn fell_back(&self) -> bool {
+        matches!(self.solver, Solver::Dense { use_qr: true, .. })
     }
 
     fn factor(&mut self, values: &[f64]) -> Result<(), LinearError> {
-        match self {
-            Linear::Dense(lu) => lu.refactor(values),
-            Linear::Sparse(lu) => lu.factor(values),
+        match &mut self.solver {
+            Solver::Dense {
+                lu,
+                pattern,
+                qr,
+                use_qr,
+            } => {
+                *use_qr = false;
+                lu.refactor(values)?;
+                if lu.growth() > GROWTH_MAX {
+                    let qr = qr
+                        .get_or_insert_with(|| SparseLu::analyse(lu.n, pattern).ok().map(Box::new));
+                    // a QR that fails (its pivot threshold is relative to
+                    // the equilibrated matrix) leaves the LU in charge
+                    *use_qr = qr.as_mut().is_some_and(|qr| qr.factor(values).is_ok());
+                }
+                Ok(())
+            }
+            Solver::Sparse(lu) => lu.factor(values),
         }
     }
 
     fn apply(&self, rhs: &mut [f64]) -> Result<(), LinearError> {
-        match self {
-            Linear::Dense(lu) => lu.solve(rhs),
-            Linear::Sparse(lu) => lu.solve(rhs),
+        match &self.solver {
+            Solver::Dense {
+                qr: Some(Some(qr)),
+                use_qr: true,
+                ..
+            } => qr.solve(rhs),
+            Solver::Dense { lu, .. } => lu.solve(rhs),
+            Solver::Sparse(lu) => lu.solve(rhs),
         }
     }
 }
@@ -886,5 +974,57 @@ mod tests {
         // a failed factorisation invalidates the last one
         assert!(lu.refactor(&[2.0, 0.0]).is_err());
         assert!(matches!(lu.solve(&mut b), Err(LinearError::Dimension(_))));
+    }
+
+    #[test]
+    fn large_growth_falls_back_to_the_qr() {
+        // Wilkinson's matrix: 1 on the diagonal and in the last column, −1
+        // below the diagonal. Partial pivoting does not swap, and the last
+        // column doubles at every step: U_{n−1,n−1} = 2^{n−1}, growth
+        // 2^{n−1} exactly (Higham 2002, §9.4). With x = (1, …, 1),
+        // b_i = 2 − i for i < n−1 and b_{n−1} = 2 − n.
+        let n = 60;
+        let mut pattern = Vec::new();
+        let mut values = Vec::new();
+        for i in 0..n {
+            for j in 0..i {
+                pattern.push((i, j));
+                values.push(-1.0);
+            }
+            pattern.push((i, i));
+            values.push(1.0);
+            if i + 1 < n {
+                pattern.push((i, n - 1));
+                values.push(1.0);
+            }
+        }
+        let b: Vec<f64> = (0..n)
+            .map(|i| {
+                if i + 1 < n {
+                    2.0 - i as f64
+                } else {
+                    2.0 - n as f64
+                }
+            })
+            .collect();
+        let lu = DenseLu::factor(n, &pattern, &values).unwrap();
+        assert_eq!(lu.growth().to_bits(), 2f64.powi(n as i32 - 1).to_bits());
+        let mut lin = Linear::new(n, &pattern);
+        lin.factor(&values).unwrap();
+        assert!(lin.fell_back());
+        let mut x = b.clone();
+        lin.apply(&mut x).unwrap();
+        let err = x.iter().fold(0.0f64, |m, v| m.max((v - 1.0).abs()));
+        assert!(err < 1e-12, "QR error {err}");
+        // the LU alone loses the solution (2^59 ε ≫ 1)
+        let mut y = b;
+        lu.solve(&mut y).unwrap();
+        let err_lu = y.iter().fold(0.0f64, |m, v| m.max((v - 1.0).abs()));
+        assert!(err_lu > 1e-3, "LU error {err_lu}");
+        // a benign chain stays with the LU
+        let sys = chain(8, 3.0, true, true, 9);
+        let mut lin = Linear::new(sys.n, &sys.pattern);
+        lin.factor(&sys.values).unwrap();
+        assert!(!lin.fell_back());
     }
 }

@@ -4,6 +4,10 @@
 //!
 //! Stage: numerics (no I/O, no spans). Imports only `thiserror`.
 //!
+//! Newton uses it above [`crate::numerics::newton::DENSE_MAX`] unknowns
+//! and, below, where the pattern-aware LU shows large element growth
+//! ([`crate::numerics::newton::GROWTH_MAX`]).
+//!
 //! ## Method
 //!
 //! [`SparseLu::analyse`] works on the pattern only, once per pattern:
