@@ -93,7 +93,8 @@ pub const PREDICT_MARGIN: f64 = 1e-2;
 /// `m · 6 · 9 · 8` flops instead of the `⅔ n³` of a full LU, while the pivot
 /// choice, the multipliers and every floating-point operation on a nonzero
 /// are those of the textbook right-looking LU with partial pivoting (first
-/// largest `|a_ik|` in position order), so results are bit-identical to it.
+/// largest `|a_ik|` in position order), so results are bit-identical to it
+/// for finite values.
 ///
 /// Rows are addressed through the row permutation and never moved; the
 /// storage, the permutation and the extents are reused by
