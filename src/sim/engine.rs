@@ -210,8 +210,9 @@ pub const MAX_HALVINGS: u32 = 3;
 /// evaluation (the predictor's error, amplified by e^λ along a segment,
 /// gives coupler forces beyond κGA); sized for Δt/2 or Δt/4 the full
 /// 1.5 s runs, with at most 13 and 5 Newton iterations per step. Δt/4 costs
-/// no time (rod, slider-crank, four-bar at 2 ms: within ±3 %); Δt/8 pushes
-/// the four-bar at 2 ms past [`crate::numerics::newton::DENSE_MAX`] (×1.8).
+/// no time (rod, slider-crank, four-bar at 2 ms: within ±3 %); Δt/8 cost
+/// the four-bar at 2 ms ×1.8 (measured with the earlier dense/banded-QR
+/// switch at n = 80).
 pub const SEGMENT_HALVINGS: u32 = 2;
 
 /// History at one RK4 stage of one link: `x, y, ψ, x', y'`.
