@@ -317,7 +317,7 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
 
     // ---------------------------------------------------------- elastica
     md.push_str("## Elastica: cantilever under a vertical tip load\n\n");
-    md.push_str("Euler–Bernoulli, inextensible, 200 RK4 intervals, load continuation; exact: Bisshopp & Drucker (1945) elliptic integrals. Errors in units of L.\n\n| α = PL²/EI | x/L | y/L | tip angle [rad] | max error | |\n|--:|--:|--:|--:|--:|---|\n");
+    md.push_str("Euler–Bernoulli, inextensible, 200 intervals (collocation), load continuation; exact: Bisshopp & Drucker (1945) elliptic integrals. Errors in units of L.\n\n| α = PL²/EI | x/L | y/L | tip angle [rad] | max error | |\n|--:|--:|--:|--:|--:|---|\n");
     let mut shapes = Vec::new();
     let colors = [
         "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
@@ -526,7 +526,7 @@ tolerance's); generalized-α's defect is its numerical loss, most of it in the r
     md.push_str("![rod tip](validation/rod_tip.svg)\n\n");
 
     // ---------------------------------------------------------- four-bar energy
-    md.push_str("## The paper's four-bar: energy balance (Fig. 13)\n\nThe shipped `mechanisms/four_bar.mech` as it is: Table 5's values, the soft coupler Timoshenko inextensible without rotary inertia (the paper's eq. 18) on 66 intervals (the 4λ floor at 5 ms), the steel crank and rocker rigid (1000× stiffer; as Timoshenko links they move the crank angle by < 4e-3 rad up to 0.9 s, a quarter of the step's error), crank torque M(t) (0–0.6 s), no gravity, Δt = 5 ms, generalized-α (ρ∞ = 0.8). K + V must equal the work input W (no damping; generalized-α's numerical loss shows as K + V < W). The soft coupler snaps through near t = 0.35 s.\n\n");
+    md.push_str("## The paper's four-bar: energy balance (Fig. 13)\n\nThe shipped `mechanisms/four_bar.mech` as it is: Table 5's values, the soft coupler Timoshenko inextensible without rotary inertia (the paper's eq. 18) on 24 collocation intervals (20 requested, 6 segments), the steel crank and rocker rigid (1000× stiffer; as Timoshenko links they move the crank angle by < 4e-3 rad up to 0.9 s, a quarter of the step's error), crank torque M(t) (0–0.6 s), no gravity, Δt = 5 ms, generalized-α (ρ∞ = 0.8). K + V must equal the work input W (no damping; generalized-α's numerical loss shows as K + V < W). The soft coupler snaps through near t = 0.35 s.\n\n");
     {
         let text = include_str!("../mechanisms/four_bar.mech");
         let src = cmech::SourceFile::new("four_bar.mech", text);
@@ -699,17 +699,29 @@ tolerance's); generalized-α's defect is its numerical loss, most of it in the r
             true,
         ));
         // spatial
-        let sp = |n: u32| {
+        let sp = |n: u32, integrator: cmech::model::Integrator| {
             let mut m = steel_rod(4e-3, 0.1, GA9, n);
+            m.sim.integrator = integrator;
             m.links[0].nodes = Some(n);
             m.links[0].segments = Some(2);
             go(&m, false)
         };
         let ns = [48u32, 96, 192, 384];
-        let rs: Vec<SimResult> = ns.iter().map(|&n| sp(n)).collect();
-        let d = successive(&rs);
+        let rk4: Vec<SimResult> = ns
+            .iter()
+            .map(|&n| sp(n, cmech::model::Integrator::Rk4))
+            .collect();
+        let d = successive(&rk4);
         let p = study::richardson(d[0], d[1], 2.0, 0.0).map_or(f64::NAN, |x| x.0);
         let _ = writeln!(md, "| space, rod at Δt = 4 ms (RK4) | 48, 96, 192 intervals | {:.2e} | {:.2e} | {p:.2} | 4 |", d[0], d[1]);
+        let ns = [12u32, 24, 48, 96];
+        let rs: Vec<SimResult> = ns
+            .iter()
+            .map(|&n| sp(n, cmech::model::Integrator::Collocation))
+            .collect();
+        let d = successive(&rs);
+        let p = study::richardson(d[0], d[1], 2.0, 0.0).map_or(f64::NAN, |x| x.0);
+        let _ = writeln!(md, "| space, rod at Δt = 4 ms (collocation, the default) | 12, 24, 48 intervals | {:.2e} | {:.2e} | {p:.2} | 4 |", d[0], d[1]);
         conv.push(s(
             "space: 1/intervals",
             ns.iter().map(|&n| 1.0 / n as f64).zip(d).collect(),
