@@ -14,7 +14,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use cmech::model::{
-    End, Find, Initial, JointKind, LinkId, Mechanism, Probe, ProbeKind, Scheme, Theory,
+    End, Find, Initial, Integrator, JointKind, LinkId, Mechanism, Probe, ProbeKind, Scheme, Theory,
 };
 use cmech::sim::testing::*;
 use cmech::sim::{run, RunOptions, SimResult};
@@ -266,14 +266,14 @@ const FOUR_BAR_WINDOW: f64 = 0.9;
 fn tables() {
     println!("### Reference runs\n");
     // --- the paper's three problems at the files' settings
-    let rod = steel_rod(1e-2, 2.0, GA9, 40);
+    let rod = steel_rod(1e-2, 2.0, GA9, 20);
     let rod_ref = reference(&rod, 1e-2 / 32.0, 80);
     let rod_ref2 = reference(&rod, 1e-2 / 16.0, 80);
     println!(
         "- rod: energy–momentum, Δt = 0.3125 ms, 80 intervals; its own error (against 0.625 ms, second order, /3): {:.2e}",
         rel_error(&rod_ref2, &rod_ref).unwrap_or(f64::NAN) / 3.0
     );
-    let sc = slider_crank(5e-3, 2.0, TRAP, 40);
+    let sc = slider_crank(5e-3, 2.0, TRAP, 20);
     let sc_ref = reference(&sc, 5e-3 / 16.0, 80);
     let sc_ref2 = reference(&sc, 5e-3 / 8.0, 80);
     println!(
@@ -292,12 +292,12 @@ fn tables() {
     for s in [TRAP, GA9, GA8, EM] {
         let mut m = rod.clone();
         m.sim.scheme = s;
-        println!("{}", row("rod 2 s, 40 nodes", &m, Some(&rod_ref)));
+        println!("{}", row("rod 2 s, 20 nodes", &m, Some(&rod_ref)));
     }
     for s in [TRAP, GA9, GA8, EM] {
         let mut m = sc.clone();
         m.sim.scheme = s;
-        println!("{}", row("slider-crank 2 s, 40 nodes", &m, Some(&sc_ref)));
+        println!("{}", row("slider-crank 2 s, 20 nodes", &m, Some(&sc_ref)));
     }
     for s in [TRAP, GA9, GA8, EM] {
         let mut m = fb.clone();
@@ -305,7 +305,7 @@ fn tables() {
         println!("{}", row("four-bar 1.5 s, shipped", &m, Some(&fb_ref)));
     }
 
-    println!("\n### Rod: time step × scheme (2 s, 40 nodes)\n\n{HEADER}");
+    println!("\n### Rod: time step × scheme (2 s, 20 nodes)\n\n{HEADER}");
     for s in [TRAP, GA9, GA8, GA6, EM] {
         for dt in [2e-2, 1e-2, 5e-3, 2.5e-3, 1.25e-3, 6.25e-4] {
             let mut m = rod.clone();
@@ -315,7 +315,7 @@ fn tables() {
         }
     }
 
-    println!("\n### Mechanisms: time step × scheme (slider-crank 40 nodes; the shipped four-bar)\n\n{HEADER}");
+    println!("\n### Mechanisms: time step × scheme (slider-crank 20 nodes; the shipped four-bar)\n\n{HEADER}");
     for (name, base, rf) in [("slider-crank", &sc, &sc_ref), ("four-bar", &fb, &fb_ref)] {
         for s in [TRAP, GA9, GA8, EM] {
             for dt in [1e-2, 5e-3, 2.5e-3, 1.25e-3] {
@@ -337,9 +337,36 @@ fn tables() {
         }
     }
 
+    // --- the spatial integrator: RK4 (4λ floor, interpolated history)
+    // against collocation (the default: λ floor, its own stage states)
+    println!("\n### Integrator: RK4 against collocation (ga(0.90))\n\n{HEADER}");
+    for (name, base, rf, steps) in [
+        ("rod", &rod, &rod_ref, &[1e-2, 2.5e-3, 1.25e-3][..]),
+        ("slider-crank", &sc, &sc_ref, &[5e-3, 1.25e-3][..]),
+    ] {
+        for &dt in steps {
+            for (it, label) in [
+                (Integrator::Rk4, "rk4"),
+                (Integrator::Collocation, "collocation"),
+            ] {
+                for n in [10, 20, 40] {
+                    let mut m = base.clone();
+                    m.sim.step = dt;
+                    m.sim.scheme = GA9;
+                    m.sim.nodes = n;
+                    m.sim.integrator = it;
+                    println!(
+                        "{}",
+                        row(&format!("{name}, {label}, {n} nodes"), &m, Some(rf))
+                    );
+                }
+            }
+        }
+    }
+
     // --- fidelity: what each switched-on effect costs
     println!("\n### Fidelity (Δt = 5 ms, ga(0.90))\n\n{HEADER}");
-    let rod1 = steel_rod(5e-3, 1.0, GA9, 40);
+    let rod1 = steel_rod(5e-3, 1.0, GA9, 20);
     let rod1_ref = reference(&rod1, 5e-3 / 16.0, 80);
     for (label, th, ext, rot) in [
         (
@@ -413,14 +440,14 @@ fn tables() {
         m.sim.nodes = n;
         println!("{}", row(&format!("rod, {n} nodes"), &m, Some(&rod1_ref)));
     }
-    println!("\n### Scaling: steps (rod, Δt = 5 ms, ga(0.90), 40 nodes)\n\n{HEADER}");
+    println!("\n### Scaling: steps (rod, Δt = 5 ms, ga(0.90), 20 nodes)\n\n{HEADER}");
     for d in [0.25, 0.5, 1.0, 2.0] {
-        let m = steel_rod(5e-3, d, GA9, 40);
+        let m = steel_rod(5e-3, d, GA9, 20);
         println!("{}", row(&format!("rod {d} s"), &m, None));
     }
-    println!("\n### Scaling: links (the rod as k clamped links, 40 intervals each, 1 s, Δt = 5 ms)\n\n{HEADER}");
+    println!("\n### Scaling: links (the rod as k clamped links, 20 intervals each, 1 s, Δt = 5 ms)\n\n{HEADER}");
     for k in [1, 2, 4, 8] {
-        let m = rod_chain(k, 5e-3, 1.0, 40);
+        let m = rod_chain(k, 5e-3, 1.0, 20);
         println!("{}", row(&format!("{k} link(s)"), &m, Some(&rod1_ref)));
     }
     println!("\n### Scaling: shooting segments (rod 1 s, Δt = 5 ms, 96 intervals)\n\n{HEADER}");
