@@ -372,11 +372,6 @@ impl<'m> Engine<'m> {
         self.recovery.iter_mut().for_each(|x| *x = r);
     }
 
-    /// What link plan `lp`'s slots record.
-    pub fn recovery(&self, lp: usize) -> Recovery {
-        self.recovery[lp]
-    }
-
     fn settings(&self) -> NewtonSettings {
         // Roundoff floor of the scaled residual: the inertia terms k·ξ
         // (k = ρA c ∝ λ⁴) amplify the last bits of the states.
