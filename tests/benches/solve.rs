@@ -91,9 +91,9 @@ fn benches(c: &mut Criterion) {
     // The cheapest settings measured to keep tip.y(1 s) within 1e-3 m of a
     // converged run (issue 3; reference 0.29295 ± 3e-4 m from Δt = 0.4 …
     // 0.156 ms at ~480 intervals), released with the default start:
-    // Δt = 1 ms, ρ∞ = 0.9 (error 7.1e-4 m; collocation on 24 intervals,
+    // Δt = 1 ms, ρ∞ = 0.9 (error 7.4e-4 m; collocation on 24 intervals,
     // λ ≈ 23; RK4 needs its 4λ floor, 96) is the marginal one, Δt = 0.8 ms,
-    // ρ∞ = 0.8 (2.1e-4 m) the safe one. docs/rod-budget.md: honest
+    // ρ∞ = 0.8 (1.2e-4 m) the safe one. docs/rod-budget.md: honest
     // (windowed) 1e-3 m needs ≈ 0.45 ms.
     let rod_1ms = steel_rod(1e-3, 2.0, Scheme::GeneralizedAlpha { rho_inf: 0.9 }, 20);
     g.bench_function(
