@@ -1001,6 +1001,11 @@ mod tests {
     #[test]
     fn overrides_reach_the_model() {
         let mut m = mechanism();
+        // a rigid link keeps its own count under --nodes
+        let mut rigid = m.links[0].clone();
+        rigid.name = "rigid".into();
+        rigid.fidelity.theory = Theory::Rigid;
+        m.links.push(rigid);
         let args = RunArgs {
             file: "x.mech".into(),
             out: None,
@@ -1020,6 +1025,7 @@ mod tests {
         assert_eq!(m.sim.step.to_bits(), 1e-3f64.to_bits());
         assert_eq!(m.sim.nodes, 12);
         assert_eq!(m.links[0].nodes, Some(12));
+        assert_eq!(m.links[1].nodes, None);
         assert_eq!(m.sim.scheme, Scheme::GeneralizedAlpha { rho_inf: 0.8 });
         assert_eq!(m.sim.max_iterations, 5);
         assert_eq!(m.sim.integrator, cmech::model::Integrator::Collocation);
