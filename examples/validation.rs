@@ -706,22 +706,24 @@ tolerance's); generalized-α's defect is its numerical loss, most of it in the r
             m.links[0].segments = Some(2);
             go(&m, false)
         };
-        let ns = [48u32, 96, 192, 384];
-        let rk4: Vec<SimResult> = ns
-            .iter()
-            .map(|&n| sp(n, cmech::model::Integrator::Rk4))
-            .collect();
-        let d = successive(&rk4);
-        let p = study::richardson(d[0], d[1], 2.0, 0.0).map_or(f64::NAN, |x| x.0);
-        let _ = writeln!(md, "| space, rod at Δt = 4 ms (RK4) | 48, 96, 192 intervals | {:.2e} | {:.2e} | {p:.2} | 4 |", d[0], d[1]);
-        let ns = [12u32, 24, 48, 96];
-        let rs: Vec<SimResult> = ns
-            .iter()
-            .map(|&n| sp(n, cmech::model::Integrator::Collocation))
-            .collect();
-        let d = successive(&rs);
-        let p = study::richardson(d[0], d[1], 2.0, 0.0).map_or(f64::NAN, |x| x.0);
-        let _ = writeln!(md, "| space, rod at Δt = 4 ms (collocation, the default) | 12, 24, 48 intervals | {:.2e} | {:.2e} | {p:.2} | 4 |", d[0], d[1]);
+        // RK4 on its 4λ floor's grids; collocation (the default) on a
+        // quarter of them
+        let mut d = Vec::new();
+        let mut ns = Vec::new();
+        for (it, grid, label) in [
+            (cmech::model::Integrator::Rk4, [48u32, 96, 192, 384], "RK4"),
+            (
+                cmech::model::Integrator::Collocation,
+                [12, 24, 48, 96],
+                "collocation, the default",
+            ),
+        ] {
+            let rs: Vec<SimResult> = grid.iter().map(|&n| sp(n, it)).collect();
+            d = successive(&rs);
+            ns = grid.to_vec();
+            let p = study::richardson(d[0], d[1], 2.0, 0.0).map_or(f64::NAN, |x| x.0);
+            let _ = writeln!(md, "| space, rod at Δt = 4 ms ({label}) | {}, {}, {} intervals | {:.2e} | {:.2e} | {p:.2} | 4 |", grid[0], grid[1], grid[2], d[0], d[1]);
+        }
         conv.push(s(
             "space: 1/intervals",
             ns.iter().map(|&n| 1.0 / n as f64).zip(d).collect(),
