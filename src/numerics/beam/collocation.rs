@@ -336,40 +336,34 @@ pub fn collocate(
 /// residual `R = q1 − q − Δu (f0 + 4 fm + f1)/6`, row-major: by blocks
 /// ([`Blocks`]), `I − Δu/6 (2 Jm + J1) + Δu²/12 Jm J1`.
 pub(super) fn collocation_matrix(du: f64, j1: &Blocks, jm: &Blocks) -> [[f64; NQ]; NQ] {
-    let (h6, c2) = (du / 6.0, du * du / 12.0);
-    let mut a = [[0.0; NQ]; NQ];
-    for i in 0..3 {
-        let (ai, bi) = (IA[i], IB[i]);
-        for c in 0..3 {
-            a[ai][IA[c]] = c2 * jm.d[i] * j1.g[i][c];
-            a[bi][IA[c]] = -h6 * (2.0 * jm.g[i][c] + j1.g[i][c]);
-            a[bi][IB[c]] = c2 * jm.g[i][c] * j1.d[c];
-        }
-        a[ai][bi] = -h6 * (2.0 * jm.d[i] + j1.d[i]);
-        a[ai][ai] += 1.0;
-        a[bi][bi] += 1.0;
-    }
-    a
+    block_matrix(du, -1.0, j1, jm)
 }
 
 /// `I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))` (row-major), the derivative
 /// of the collocation residual by the interval's start up to sign: by
 /// blocks, `I + Δu/6 (J0 + 2 Jm) + Δu²/12 Jm J0`.
 pub(super) fn step_matrix(du: f64, j0: &Blocks, jm: &Blocks) -> [[f64; NQ]; NQ] {
-    let (h6, c2) = (du / 6.0, du * du / 12.0);
-    let mut s = [[0.0; NQ]; NQ];
+    block_matrix(du, 1.0, j0, jm)
+}
+
+/// `I + sign·Δu/6 (2 Jm + J) + Δu²/12 Jm J` (row-major) from the 3×3
+/// blocks (`sign = ±1`: the negation is exact, so both matrices are the
+/// products written out).
+fn block_matrix(du: f64, sign: f64, j: &Blocks, jm: &Blocks) -> [[f64; NQ]; NQ] {
+    let (h6, c2) = (sign * du / 6.0, du * du / 12.0);
+    let mut a = [[0.0; NQ]; NQ];
     for i in 0..3 {
         let (ai, bi) = (IA[i], IB[i]);
         for c in 0..3 {
-            s[ai][IA[c]] = c2 * jm.d[i] * j0.g[i][c];
-            s[bi][IA[c]] = h6 * (j0.g[i][c] + 2.0 * jm.g[i][c]);
-            s[bi][IB[c]] = c2 * jm.g[i][c] * j0.d[c];
+            a[ai][IA[c]] = c2 * jm.d[i] * j.g[i][c];
+            a[bi][IA[c]] = h6 * (2.0 * jm.g[i][c] + j.g[i][c]);
+            a[bi][IB[c]] = c2 * jm.g[i][c] * j.d[c];
         }
-        s[ai][bi] = h6 * (j0.d[i] + 2.0 * jm.d[i]);
-        s[ai][ai] += 1.0;
-        s[bi][bi] += 1.0;
+        a[ai][bi] = h6 * (2.0 * jm.d[i] + j.d[i]);
+        a[ai][ai] += 1.0;
+        a[bi][bi] += 1.0;
     }
-    s
+    a
 }
 
 /// One interval of [`collocate`]: its start, sources and tolerances.
