@@ -114,6 +114,18 @@ fn steel_rod_run_writes_the_contract_files() {
     assert_eq!(s["settings"]["duration_s"], 0.05);
     assert_eq!(s["settings"]["step_s"], 0.01);
     assert_eq!(s["settings"]["nodes"], 12);
+    // the grid solved on: 12 collocation intervals (the default) over the
+    // rod's segments (a multiple of their count)
+    let g = &s["settings"]["grid"][0];
+    assert_eq!(
+        (g["link"].as_str(), g["integrator"].as_str()),
+        (Some("rod"), Some("collocation"))
+    );
+    let (iv, seg) = (
+        g["intervals"].as_u64().unwrap(),
+        g["segments"].as_u64().unwrap(),
+    );
+    assert!(iv >= 12 && iv % seg == 0, "{g}");
     assert_eq!(s["overrides"]["duration_s"], 0.05);
     assert_eq!(s["overrides"]["step_s"], 0.01);
     assert_eq!(s["overrides"]["nodes"], 12);
