@@ -396,6 +396,18 @@ pub(super) struct Solved {
 }
 
 impl Solved {
+    /// Record the converged `[q1, f1, qm, fm]` with the Jacobian blocks of
+    /// the end and midpoint; `factored` when `lu` holds their factors.
+    fn accept(&mut self, [q1, f1, qm, fm]: [State; 4], b1: Blocks, bm: Blocks, factored: bool) {
+        self.q1 = q1;
+        self.f1 = f1;
+        self.qm = qm;
+        self.fm = fm;
+        self.b1 = b1;
+        self.bm = bm;
+        self.factored = factored;
+    }
+
     /// A placeholder at `q` (every field is written before it is read).
     fn new(q: &State, f: &State, j: &Blocks) -> Solved {
         Solved {
@@ -450,13 +462,7 @@ impl Interval<'_> {
             // converged: below roundoff, or stagnating there (quadratic
             // convergence no longer reduces it)
             if small || (it >= 2 && norm < 1e-11 && norm >= 0.5 * last) {
-                out.q1 = q1;
-                out.f1 = f1;
-                out.qm = qm;
-                out.fm = fm;
-                out.b1 = b1;
-                out.bm = bm;
-                out.factored = false;
+                out.accept([q1, f1, qm, fm], b1, bm, false);
                 return Ok(());
             }
             last = norm;
@@ -496,13 +502,7 @@ impl Interval<'_> {
                 for i in 0..NQ {
                     fmn[i] += dm[i];
                 }
-                out.q1 = q1;
-                out.f1 = f1n;
-                out.qm = qm;
-                out.fm = fmn;
-                out.b1 = b1;
-                out.bm = bm;
-                out.factored = true;
+                out.accept([q1, f1n, qm, fmn], b1, bm, true);
                 return Ok(());
             }
         }
