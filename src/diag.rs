@@ -4,6 +4,11 @@
 //! text is attached once, by [`Diagnostics`]. Every variant has a code
 //! `cmech::<stage>::<name>`, a label on the offending text and, where there is
 //! advice, a help line.
+//!
+//! Plain types only: this module imports `source` and miette, never `check`
+//! or `syntax`. The passes build the variants where they raise them (the
+//! parser, `check::values::Sink` helpers, the `check::lower` rooms), so the
+//! front end has no import circle.
 
 use crate::source::{SourceFile, Span};
 use miette::{Diagnostic, LabeledSpan, NamedSource};
