@@ -1,0 +1,264 @@
+//! The shooting problem bound to one evaluation context: integration
+//! buffers of every segment, segment integration from the unknowns, and
+//! the scaled residuals and their Jacobian that Newton solves (a
+//! [`System`]).
+
+use super::layout::point_interval;
+use super::{Context, Layout, Rhs, Src, Term};
+use crate::model::{Load, LoadComponent};
+use crate::numerics::beam::{self, Forcing, Node, State, NQ};
+use crate::numerics::newton::System;
+
+impl Layout {
+    /// Right-hand side value of a load component in `ctx`.
+    fn load_value(&self, preload: bool, index: usize, comp: LoadComponent, ctx: &Context) -> f64 {
+        let set = if preload { &self.preload } else { &self.loads };
+        let at = |t: f64| match (set.get(index), comp) {
+            (Some(Load::Force { fx, .. }), LoadComponent::Fx) => fx.eval(t),
+            (Some(Load::Force { fy, .. }), LoadComponent::Fy) => fy.eval(t),
+            (Some(Load::Torque { value, .. }), LoadComponent::Torque) => value.eval(t),
+            _ => 0.0,
+        };
+        let v = at(if ctx.lambda.is_some() { 0.0 } else { ctx.t });
+        match (ctx.lambda, ctx.mean) {
+            (Some(l), _) => l * v,
+            (None, None) if preload => 0.0,
+            (None, None) => v,
+            // the preload's static value is its value at t = 0
+            (None, Some(mm)) if preload => 0.5 * mm.release * at(0.0),
+            (None, Some(mm)) => 0.5 * (at(mm.t0) + v),
+        }
+    }
+}
+
+/// Integration buffers of every segment and the forcing of every link.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    /// Per global segment, nodes `0..=per_seg`.
+    pub seg_nodes: Vec<Vec<Node>>,
+    /// Per link plan, inertia and history.
+    pub forcing: Vec<Forcing>,
+}
+
+impl Workspace {
+    /// Buffers for a layout, with zero forcing.
+    pub fn new(lay: &Layout) -> Self {
+        let mut seg_nodes = Vec::new();
+        for g in 0..lay.segments() {
+            let (p, _) = lay.seg(g);
+            seg_nodes.push(vec![Node::default(); p.per_seg + 1]);
+        }
+        let forcing = lay
+            .links
+            .iter()
+            .map(|p| Forcing {
+                k: [0.0; 2],
+                b: vec![[0.0; 5]; beam::STAGES * p.intervals()],
+                r: vec![[0.0; 2]; p.intervals() + 1],
+                prev: Vec::new(),
+                collocation: false,
+            })
+            .collect();
+        Workspace { seg_nodes, forcing }
+    }
+
+    /// Node `i` (`0..=intervals`) of link plan `lp`.
+    pub fn node(&self, lay: &Layout, lp: usize, i: usize) -> &Node {
+        let p = &lay.links[lp];
+        let (s, j) = p.locate(i);
+        &self.seg_nodes[p.first_seg + s][j]
+    }
+
+    /// State at `u` of link plan `lp` (Hermite between nodes).
+    pub fn state_at(&self, lay: &Layout, lp: usize, u: f64) -> State {
+        let p = &lay.links[lp];
+        let (j, t) = point_interval(p, u);
+        beam::hermite(self.node(lay, lp, j), self.node(lay, lp, j + 1), p.du(), t)
+    }
+}
+
+/// Failure while integrating a segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntegrationError {
+    /// Link plan index.
+    pub link: usize,
+    /// What happened.
+    pub error: beam::BeamError,
+}
+
+/// The shooting problem bound to one evaluation context (a [`System`]).
+#[derive(Debug)]
+pub struct Problem<'a> {
+    /// Layout.
+    pub lay: &'a Layout,
+    /// Buffers (forcing must be set by the caller).
+    pub ws: &'a mut Workspace,
+    /// Context.
+    pub ctx: Context,
+    /// Residual evaluations done.
+    pub evaluations: usize,
+}
+
+impl Problem<'_> {
+    /// Integrate every segment from the unknowns `z`.
+    pub fn integrate(&mut self, z: &[f64], sens: bool) -> Result<(), IntegrationError> {
+        for g in 0..self.lay.segments() {
+            let lp = self.lay.seg_link[g];
+            let (p, s) = self.lay.seg(g);
+            let q0 = self.lay.start_state(z, g);
+            let f = &self.ws.forcing[lp];
+            let ns = p.per_seg;
+            let b = &f.b[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns];
+            let r = &f.r[s * ns..=(s + 1) * ns];
+            let prev = if f.prev.is_empty() {
+                &f.prev[..]
+            } else {
+                &f.prev[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns]
+            };
+            let method = if f.collocation {
+                beam::collocate
+            } else {
+                beam::integrate
+            };
+            method(
+                &p.section,
+                &q0,
+                p.du(),
+                f.k,
+                b,
+                r,
+                prev,
+                sens,
+                &mut self.ws.seg_nodes[g],
+            )
+            .map_err(|error| IntegrationError { link: lp, error })?;
+        }
+        Ok(())
+    }
+
+    fn rhs_value(&self, r: &Rhs, z: &[f64]) -> f64 {
+        let _ = z;
+        match r {
+            Rhs::Const(c) => *c,
+            Rhs::Load {
+                preload,
+                index,
+                comp,
+                coef,
+            } => coef * self.lay.load_value(*preload, *index, *comp, &self.ctx),
+            Rhs::Rotation(p) => p.eval(if self.ctx.lambda.is_some() {
+                0.0
+            } else {
+                self.ctx.t
+            }),
+            Rhs::Target { straight, target } => {
+                let l = self.ctx.lambda.unwrap_or(1.0);
+                (1.0 - l) * straight + l * target
+            }
+            Rhs::Found { coef } => match (self.ctx.lambda, self.ctx.mean) {
+                (None, Some(mm)) => coef * 0.5 * mm.release * mm.found,
+                _ => 0.0,
+            },
+        }
+    }
+
+    fn term_value(&self, t: &Term, z: &[f64]) -> f64 {
+        match t.src {
+            Src::Start(g) => z[NQ * g + t.comp] * self.lay.seg(g).0.scale[t.comp],
+            Src::End(g) => {
+                let n = self.ws.seg_nodes[g].len() - 1;
+                self.ws.seg_nodes[g][n].q[t.comp]
+            }
+            Src::Point(lp, u) => self.ws.state_at(self.lay, lp, u)[t.comp],
+            Src::Found => {
+                if self.lay.has_found {
+                    z[NQ * self.lay.segments()] * self.lay.unknowns[z.len() - 1].scale
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Residuals (scaled) from the current integration.
+    fn residuals(&self, z: &[f64], r: &mut [f64]) {
+        for (i, eq) in self.lay.eqs.iter().enumerate() {
+            let lhs: f64 = eq
+                .terms
+                .iter()
+                .map(|t| t.coef * self.term_value(t, z))
+                .sum();
+            let rhs: f64 = eq.rhs.iter().map(|x| self.rhs_value(x, z)).sum();
+            r[i] = (lhs - rhs) / eq.scale;
+        }
+    }
+
+    fn jacobian(&self, jac: &mut [f64]) {
+        let mut k = 0;
+        for eq in &self.lay.eqs {
+            for t in &eq.terms {
+                let w = t.coef / eq.scale;
+                match t.src {
+                    Src::Start(g) => {
+                        jac[k] = w * self.lay.seg(g).0.scale[t.comp];
+                        k += 1;
+                    }
+                    Src::End(g) => {
+                        let p = self.lay.seg(g).0;
+                        let n = self.ws.seg_nodes[g].len() - 1;
+                        let phi = &self.ws.seg_nodes[g][n].phi;
+                        for c in 0..NQ {
+                            jac[k] = w * phi[c][t.comp] * p.scale[c];
+                            k += 1;
+                        }
+                    }
+                    Src::Point(lp, u) => {
+                        let p = &self.lay.links[lp];
+                        let (j, tt) = point_interval(p, u);
+                        let hw = beam::hermite_weights(tt);
+                        let du = p.du();
+                        for (node, wa, wb) in [(j, hw[0], hw[2]), (j + 1, hw[1], hw[3])] {
+                            let nd = self.ws.node(self.lay, lp, node);
+                            let (s, _) = p.locate(node);
+                            let _ = s;
+                            for c in 0..NQ {
+                                jac[k] = w
+                                    * (wa * nd.phi[c][t.comp] + du * wb * nd.dphi[c][t.comp])
+                                    * p.scale[c];
+                                k += 1;
+                            }
+                        }
+                    }
+                    Src::Found => {
+                        jac[k] = if self.lay.has_found {
+                            w * self.lay.unknowns[self.lay.dim() - 1].scale
+                        } else {
+                            0.0
+                        };
+                        k += 1;
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl System for Problem<'_> {
+    fn dim(&self) -> usize {
+        self.lay.dim()
+    }
+    fn pattern(&self) -> Vec<(usize, usize)> {
+        self.lay.pattern()
+    }
+    fn eval(&mut self, z: &[f64], r: &mut [f64], jac: Option<&mut [f64]>) -> Result<(), String> {
+        self.evaluations += 1;
+        let sens = jac.is_some();
+        self.integrate(z, sens)
+            .map_err(|e| format!("link `{}`: {}", self.lay.links[e.link].name, e.error))?;
+        self.residuals(z, r);
+        if let Some(j) = jac {
+            self.jacobian(j);
+        }
+        Ok(())
+    }
+}

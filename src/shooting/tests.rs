@@ -1,0 +1,127 @@
+//! Unit tests of the shooting problem: Jacobian against central
+//! differences, names and counts, setup errors.
+
+use super::*;
+use crate::model::{End, Scheme, Theory};
+use crate::numerics::beam;
+use crate::numerics::newton::System;
+use crate::sim::testing;
+
+/// The assembled Jacobian (sensitivities through every segment, joint
+/// and load term) against central differences of the residuals.
+#[test]
+fn jacobian_matches_central_differences() {
+    let mut m = testing::four_bar(
+        1e-3,
+        0.0,
+        Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+        8,
+        Theory::Timoshenko,
+        Theory::Timoshenko,
+    );
+    m.links[1].fidelity.extensible = true;
+    m.links[1].segments = Some(2);
+    let lay = Layout::new(&m, 1e4, false).unwrap();
+    // the standard right-hand side (RK4), then the energy–momentum one
+    // with previous fields at every stage, mean loads and Hermite–
+    // Simpson collocation
+    for em in [false, true] {
+        jacobian_check(&m, &lay, em);
+    }
+}
+
+fn jacobian_check(m: &Mechanism, lay: &Layout, em: bool) {
+    let mut ws = Workspace::new(lay);
+    for (lp, f) in ws.forcing.iter_mut().enumerate() {
+        f.collocation = em;
+        if em {
+            f.prev = (0..f.b.len())
+                .map(|i| {
+                    let u = i as f64 / f.b.len() as f64;
+                    beam::Prev::new(0.2 * u, 0.0, 1.0 * u, 0.0)
+                })
+                .collect();
+        }
+        f.k = [50.0 * (lp as f64 + 1.0), 0.01];
+        for (i, b) in f.b.iter_mut().enumerate() {
+            let u = i as f64 * 0.01;
+            *b = [10.0 * u, -5.0 + u, 0.3 * u, 0.05, -0.02 * u];
+        }
+        for (i, r) in f.r.iter_mut().enumerate() {
+            *r = [0.01 * i as f64, -0.002 * i as f64];
+        }
+    }
+    let n = lay.dim();
+    let mut z = lay.straight(m);
+    for (i, x) in z.iter_mut().enumerate() {
+        *x += 0.01 * ((i * 7919 % 13) as f64 - 6.0) / 6.0;
+    }
+    let pattern = lay.pattern();
+    let mut prob = Problem {
+        lay,
+        ws: &mut ws,
+        ctx: Context {
+            t: 0.3,
+            lambda: None,
+            mean: em.then_some(LoadMean {
+                t0: 0.29,
+                release: 0.0,
+                found: 0.0,
+            }),
+        },
+        evaluations: 0,
+    };
+    let mut r0 = vec![0.0; n];
+    let mut jac = vec![0.0; pattern.len()];
+    prob.eval(&z, &mut r0, Some(&mut jac)).unwrap();
+    let mut dense = vec![0.0; n * n];
+    for (&(r, c), v) in pattern.iter().zip(&jac) {
+        dense[r * n + c] += v;
+    }
+    let h = 1e-6;
+    let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+    for c in 0..n {
+        let mut zp = z.clone();
+        let mut zm = z.clone();
+        zp[c] += h;
+        zm[c] -= h;
+        prob.eval(&zp, &mut rp, None).unwrap();
+        prob.eval(&zm, &mut rm, None).unwrap();
+        for r in 0..n {
+            let fd = (rp[r] - rm[r]) / (2.0 * h);
+            let an = dense[r * n + c];
+            assert!(
+                (fd - an).abs() < 1e-6 * (1.0 + fd.abs()),
+                "∂{}/∂{}: fd {fd} vs {an}",
+                lay.residuals[r].name,
+                lay.unknowns[c].name
+            );
+        }
+    }
+}
+
+#[test]
+fn layout_names_and_counts() {
+    let m = testing::slider_crank(5e-3, 0.0, Scheme::Newmark { a1: 0.5, a2: 0.5 }, 20);
+    let lay = Layout::new(&m, 1e3, false).unwrap();
+    assert_eq!(lay.unknowns.len(), 12);
+    assert_eq!(lay.residuals.len(), 12);
+    let names: Vec<&str> = lay.residuals.iter().map(|e| e.name.as_str()).collect();
+    assert!(names.contains(&"joint C: force balance x"), "{names:?}");
+    assert!(
+        names.contains(&"joint S: no force along the slider"),
+        "{names:?}"
+    );
+    assert!(lay.unknowns.iter().any(|e| e.name == "crank.seg0.start.h"));
+}
+
+#[test]
+fn end_held_twice_is_a_setup_error() {
+    let mut m = testing::slider_crank(5e-3, 0.0, Scheme::Newmark { a1: 0.5, a2: 0.5 }, 20);
+    // crank.end would be held by joint C twice
+    m.joints[1].ends.push(crate::model::LinkEnd {
+        link: crate::model::LinkId(0),
+        end: End::End,
+    });
+    assert!(Layout::new(&m, 1e3, false).is_err());
+}
