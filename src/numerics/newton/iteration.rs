@@ -1,0 +1,189 @@
+//! The damped Newton iteration: full steps first (the Jacobian skipped when
+//! quadratic convergence predicts convergence), a backtracking line search
+//! on `½‖r‖²` with quadratic interpolation otherwise, and the termination
+//! tests (tolerance, roundoff floor, iteration limit, singular Jacobian,
+//! failed evaluation).
+
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
+
+use super::{
+    Linear, LinearError, NewtonReport, NewtonSettings, System, Termination, PREDICT_MARGIN,
+};
+
+fn inf_norm(r: &[f64]) -> (f64, usize) {
+    let mut m = 0.0;
+    let mut w = 0;
+    for (i, x) in r.iter().enumerate() {
+        let a = x.abs();
+        if a.is_nan() || a > m {
+            m = a;
+            w = i;
+        }
+    }
+    (m, w)
+}
+
+fn half_sq(r: &[f64]) -> f64 {
+    0.5 * r.iter().map(|x| x * x).sum::<f64>()
+}
+
+/// Solve `sys` from `z` (updated in place) by damped Newton.
+pub fn solve(
+    sys: &mut dyn System,
+    lin: &mut Linear,
+    pattern: &[(usize, usize)],
+    z: &mut [f64],
+    settings: &NewtonSettings,
+) -> NewtonReport {
+    let n = sys.dim();
+    let mut r = vec![0.0; n];
+    let mut jac = vec![0.0; pattern.len()];
+    let mut evaluations = 1;
+    let report = |it, r: &[f64], evals, term| {
+        let (norm, worst) = inf_norm(r);
+        NewtonReport {
+            iterations: it,
+            residual_norm: norm,
+            worst,
+            evaluations: evals,
+            termination: term,
+        }
+    };
+    if let Err(e) = sys.eval(z, &mut r, Some(&mut jac)) {
+        return report(0, &r, evaluations, Termination::EvalFailed(e));
+    }
+    let mut zt = vec![0.0; n];
+    let mut rt = vec![0.0; n];
+    let mut jt = vec![0.0; pattern.len()];
+    let mut dz = vec![0.0; n];
+    // Measured: a residual-only evaluation (no sensitivities) costs ~2/3 of
+    // a full one, too little for chord steps to pay (the rod: 35 ms full
+    // Newton vs 48 ms with chord steps), so every trial carries the
+    // Jacobian — except a full step that quadratic convergence predicts to
+    // land below the tolerance (see `PREDICT_MARGIN`): its Jacobian would
+    // never be used, and is evaluated afterwards if the prediction fails.
+    let mut jac_valid = true;
+    let mut prev_norm = f64::NAN;
+    for it in 0..=settings.max_iterations {
+        let (norm, _) = inf_norm(&r);
+        if !norm.is_finite() {
+            return report(
+                it,
+                &r,
+                evaluations,
+                Termination::EvalFailed("non-finite residual".into()),
+            );
+        }
+        if norm <= settings.tol {
+            return report(it, &r, evaluations, Termination::Converged);
+        }
+        if it == settings.max_iterations {
+            return report(it, &r, evaluations, Termination::MaxIterations);
+        }
+        if !jac_valid {
+            evaluations += 1;
+            if let Err(e) = sys.eval(z, &mut r, Some(&mut jac)) {
+                return report(it, &r, evaluations, Termination::EvalFailed(e));
+            }
+            jac_valid = true;
+        }
+        // quadratic convergence ‖r_{k+1}‖ ≈ C ‖r_k‖², C from the last step
+        let predicted = norm / (prev_norm * prev_norm) * norm * norm;
+        let skip_jac = predicted <= PREDICT_MARGIN * settings.tol && norm < prev_norm;
+        prev_norm = norm;
+        if let Err(e) = lin.factor(&jac) {
+            let term = match e {
+                LinearError::Singular { row, col } => Termination::Singular { row, col },
+                LinearError::StructurallySingular { rows, cols } => Termination::Singular {
+                    row: rows.first().copied().unwrap_or(0),
+                    col: cols.first().copied().unwrap_or(0),
+                },
+                e => Termination::EvalFailed(e.to_string()),
+            };
+            return report(it, &r, evaluations, term);
+        }
+        for (d, x) in dz.iter_mut().zip(&r) {
+            *d = -x;
+        }
+        if let Err(e) = lin.apply(&mut dz) {
+            return report(it, &r, evaluations, Termination::EvalFailed(e.to_string()));
+        }
+        // A full step below roundoff of the scaled unknowns: the residual is
+        // at its floor (e.g. large inertia terms cancelling at tiny Δt).
+        let step = dz.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let zmax = z.iter().fold(1.0f64, |m, d| m.max(d.abs()));
+        if step <= 1e-13 * zmax && norm <= 1e3 * settings.tol {
+            return report(it, &r, evaluations, Termination::Converged);
+        }
+        let f0 = half_sq(&r);
+        // the full step first
+        for i in 0..n {
+            zt[i] = z[i] + dz[i];
+        }
+        evaluations += 1;
+        let jt_opt = if skip_jac { None } else { Some(&mut jt[..]) };
+        if sys.eval(&zt, &mut rt, jt_opt).is_ok() {
+            let ft = half_sq(&rt);
+            if ft.is_finite() && ft <= (1.0 - 2e-4) * f0 {
+                z.copy_from_slice(&zt);
+                std::mem::swap(&mut r, &mut rt);
+                std::mem::swap(&mut jac, &mut jt);
+                jac_valid = !skip_jac;
+                continue;
+            }
+        }
+        if norm <= settings.floor {
+            // at the roundoff floor: no progress is possible; leave the
+            // system evaluated at z
+            evaluations += 1;
+            let _ = sys.eval(z, &mut r, None);
+            return report(it, &r, evaluations, Termination::Converged);
+        }
+        let mut alpha = 0.5;
+        let mut accepted = false;
+        let mut last_err = None;
+        while alpha >= 1.0 / 1024.0 {
+            for i in 0..n {
+                zt[i] = z[i] + alpha * dz[i];
+            }
+            evaluations += 1;
+            match sys.eval(&zt, &mut rt, Some(&mut jt)) {
+                Ok(()) => {
+                    let ft = half_sq(&rt);
+                    if ft.is_finite() && ft <= (1.0 - 2e-4 * alpha) * f0 {
+                        accepted = true;
+                        break;
+                    }
+                    // quadratic model of φ(α) = ½‖r‖² with φ'(0) = −2 f0
+                    let a_q = if ft.is_finite() {
+                        f0 * alpha * alpha / (ft - f0 + 2.0 * f0 * alpha)
+                    } else {
+                        0.1 * alpha
+                    };
+                    alpha = a_q.clamp(0.1 * alpha, 0.5 * alpha);
+                }
+                Err(e) => {
+                    last_err = Some(e);
+                    alpha *= 0.25;
+                }
+            }
+        }
+        if !accepted {
+            let term = match last_err {
+                Some(e) if half_sq(&rt).is_nan() => Termination::EvalFailed(e),
+                _ => Termination::LineSearchFailed,
+            };
+            return report(it + 1, &r, evaluations, term);
+        }
+        z.copy_from_slice(&zt);
+        std::mem::swap(&mut r, &mut rt);
+        std::mem::swap(&mut jac, &mut jt);
+    }
+    report(
+        settings.max_iterations,
+        &r,
+        evaluations,
+        Termination::MaxIterations,
+    )
+}
