@@ -7,9 +7,9 @@
 //! ```
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::engine::{Engine, Recovery};
 use cmech::model::{Scheme, Theory};
-use cmech::sim::engine::{Engine, Recovery};
-use cmech::sim::testing::*;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();

@@ -15,9 +15,9 @@
 //! radius is `exp(g / (2 · steps per period))`).
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::engine::{Engine, Recovery};
 use cmech::model::{End, Initial, JointKind, Mechanism, Scheme, Theory};
-use cmech::sim::engine::{Engine, Recovery};
-use cmech::sim::testing::*;
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };

@@ -13,10 +13,10 @@
 //! ```
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
+use cmech::analysis::testing::steel_rod;
+use cmech::analysis::transient::engine::{Engine, Start};
 use cmech::model::Scheme;
 use cmech::numerics::scheme::{PointHistory, SchemeParams};
-use cmech::sim::engine::{Engine, Start};
-use cmech::sim::testing::steel_rod;
 use std::time::Instant;
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };

@@ -16,11 +16,11 @@
 //! ```
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
+use cmech::analysis::testing::steel_rod;
+use cmech::analysis::transient::engine::{segment_c, SEGMENT_HALVINGS};
 use cmech::model::{Mechanism, Scheme};
 use cmech::numerics::scheme::SchemeParams;
 use cmech::shooting::Layout;
-use cmech::sim::engine::{segment_c, SEGMENT_HALVINGS};
-use cmech::sim::testing::steel_rod;
 use nalgebra::{Complex, Matrix3, Vector3};
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::time::Instant;
@@ -542,7 +542,7 @@ fn main() {
     println!("## Cost model\n");
     println!("wall = k × {EVALS_PER_SOLVE} evaluations/solve × solves/step × steps × intervals; intervals from the solver's node rule (`shooting::Layout`: max(40, ⌈4λL⌉), λL = (ρA c L⁴/EI)^¼, rounded up to a multiple of the segment count sized for 4^{SEGMENT_HALVINGS}·c).\n");
     if let Kind::Alpha(p) = &ga9.kind {
-        // the reserve is the solver's own (`sim::engine::segment_c`)
+        // the reserve is the solver's own (`transient::engine::segment_c`)
         let c = ga9.c_dt2 / 1e-6;
         let rel = segment_c(p, 1e-3) / (c * 4f64.powi(SEGMENT_HALVINGS as i32)) - 1.0;
         assert!(rel.abs() < 1e-12, "segment reserve {rel}");

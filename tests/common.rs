@@ -1,9 +1,9 @@
 //! Helpers shared by the test modules: running a mechanism and reading its
 //! columns.
 
+use cmech::analysis::testing::{cantilever, fidelity, rect_link};
+use cmech::analysis::transient::{run, RunOptions, SimResult};
 use cmech::model::{Mechanism, Theory};
-use cmech::sim::testing::{cantilever, fidelity, rect_link};
-use cmech::sim::{run, RunOptions, SimResult};
 
 /// Run `m`; panics if the setup is refused (a failure mid-run is kept in
 /// the result).

@@ -10,9 +10,9 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use crate::common::*;
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::SimResult;
 use cmech::model::{End, JointKind, Mechanism, Scheme, Theory};
-use cmech::sim::testing::*;
-use cmech::sim::SimResult;
 
 const EM: Scheme = Scheme::EnergyMomentum;
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
@@ -229,7 +229,7 @@ fn the_language_selects_the_integrator() {
     };
     let m = per_link(from, "rk4").unwrap();
     assert_eq!(m.links[1].integrator, Some(Integrator::Rk4));
-    let g = cmech::sim::grid(&m);
+    let g = cmech::analysis::transient::grid(&m);
     assert_eq!(g[1].integrator, Integrator::Rk4);
     assert!(g[1].intervals >= 60, "{:?}", g[1]);
     let e = per_link("scheme = energy_momentum", "rk4").unwrap_err();

@@ -7,13 +7,14 @@
 //! run, or by the energy balance `K + V − (K₀ + V₀) = W − D`.
 
 use crate::common::*;
+use cmech::analysis::failure::SimFailure;
+use cmech::analysis::study;
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::SimResult;
 use cmech::model::{
     End, Initial, Integrator, JointId, JointKind, LinkId, Load, Mechanism, Probe, ProbeKind,
     Profile, Scheme, Theory,
 };
-use cmech::sim::testing::*;
-use cmech::sim::{SimFailure, SimResult};
-use cmech::study;
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
@@ -91,7 +92,7 @@ fn rod_from_tiny_to_huge_time_steps() {
     // 0.2 (ωΔt)² + 1e-5 (measured: 6e-7 at 1e-5 s, 2e-5 at 1e-3 s,
     // 1.8e-3 at 1e-2 s), plus, for the loss only, what the release step
     // takes from the modes the step cannot resolve: the first step after a
-    // released preload (Newmark (½, 1), `sim::engine`, "Releasing a
+    // released preload (Newmark (½, 1), `transient::engine`, "Releasing a
     // preload") damps them, 0.10 (ωΔt)^1.5 E₀ by a 400-mode linear model
     // (measured 1.5e-4 at 1 ms, 4.1e-3 at 10 ms); bounded with 0.15 (ωΔt)^1.5.
     // For Δt ≥ 0.01 s, where the answer is coarse, the

@@ -2,12 +2,12 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use crate::common::*;
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::{run, RunOptions};
 use cmech::model::{
     End, Expr, Initial, JointKind, Link, LinkId, Load, Mechanism, Probe, ProbeKind, Profile,
     Scheme, Theory,
 };
-use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions};
 use std::f64::consts::FRAC_PI_2;
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
@@ -411,7 +411,7 @@ fn failure_keeps_rows_and_names_the_link() {
     // The trapezoidal rule on the paper's four-bar at 5 ms passes the
     // coupler's snap-through (t ≈ 0.35 s) and then fails (measured at
     // t = 1.335 s: the rule's lack of energy conservation for the
-    // nonlinear internal forces, see `sim::engine`): the rows so far are
+    // nonlinear internal forces, see `transient::engine`): the rows so far are
     // returned with the time, the step and the declaration involved.
     let m = four_bar(5e-3, 1.5, TRAP, 20, Theory::Rigid, Theory::EulerBernoulli);
     let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
@@ -426,7 +426,7 @@ fn failure_keeps_rows_and_names_the_link() {
 #[test]
 fn shapes_and_interruption() {
     struct StopAt(usize);
-    impl cmech::sim::Observer for StopAt {
+    impl cmech::analysis::transient::Observer for StopAt {
         fn on_step(&mut self, step: usize, _: usize, _: f64) -> std::ops::ControlFlow<()> {
             if step >= self.0 {
                 std::ops::ControlFlow::Break(())
@@ -583,8 +583,8 @@ fn shipped_four_bar_rigid_crank_and_rocker_match_flexible_ones() {
 /// history's stall, docs/energy-growth.md §7).
 #[test]
 fn collocation_converges_where_rk4_stalls() {
+    use cmech::analysis::transient::grid;
     use cmech::model::Integrator;
-    use cmech::sim::grid;
     let base = slider_crank(1.25e-3, 0.4, GA, 20);
     assert_eq!(base.sim.integrator, Integrator::Collocation);
     let g = grid(&base);

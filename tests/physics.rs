@@ -3,10 +3,10 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use crate::common::*;
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::engine::{Engine, Start};
+use cmech::analysis::transient::{run, RunOptions};
 use cmech::model::{End, Initial, JointId, Load, Mechanism, Profile, Scheme, Theory};
-use cmech::sim::engine::{Engine, Start};
-use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions};
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
@@ -405,7 +405,7 @@ fn released_rod_converges_at_the_schemes_order() {
     // error grows as ω³Δt²t, so the error at a fixed time is dominated by
     // the highest, marginally resolved mode and jumps about with Δt (the
     // same on a linear 40-mode model with the exact, delta-carrying start;
-    // module doc of sim::engine). A smooth functional of the history
+    // module doc of transient::engine). A smooth functional of the history
     // filters those modes: the mean of tip.y under the window sin⁴(πt/T),
     // T = 1 s. With the default start (first step by Newmark (½, 1)) its
     // differences over Δt = 10, 5, 2.5 ms shrink at order 2 (measured

@@ -5,12 +5,12 @@
 // load, the peak being one recorded value.
 #![allow(clippy::float_cmp)]
 
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::{run, RunOptions, SimResult};
 use cmech::check::NoLibraries;
 use cmech::model::{
     End, Initial, JointId, Link, LinkId, Load, Mechanism, Probe, ProbeKind, Profile, Theory,
 };
-use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions, SimResult};
 use cmech::SourceFile;
 
 /// The common L = 1 m steel cantilever (c = thickness/2) with a

@@ -1,9 +1,9 @@
 //! The speed/accuracy study on the paper's rod: observed orders, the
 //! reference, the Pareto front and the cheap error estimate.
 
+use cmech::analysis::study::{self, Ladder, Setting};
+use cmech::analysis::testing::{end, steel_rod};
 use cmech::model::{End, Initial, Load, Profile, Scheme};
-use cmech::sim::testing::{end, steel_rod};
-use cmech::study::{self, Ladder, Setting};
 
 const GA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.9 };
 
@@ -157,7 +157,12 @@ fn cheap_error_estimate_matches_the_true_error() {
     assert!(base.failure.is_none() && est.extra_failure.is_none());
     let mut fine = m.clone();
     fine.sim.step = m.sim.step / 8.0;
-    let r = cmech::sim::run(&fine, &cmech::sim::RunOptions::default(), &mut ()).expect("run");
+    let r = cmech::analysis::transient::run(
+        &fine,
+        &cmech::analysis::transient::RunOptions::default(),
+        &mut (),
+    )
+    .expect("run");
     let truth = study::column_errors(&base, &r);
     let k = est
         .columns

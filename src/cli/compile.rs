@@ -139,7 +139,7 @@ fn compile_one(path: &Path, format: Format) -> Result<String, u8> {
     let params = SchemeParams::from_scheme(&m.sim.scheme);
     let c = params.step(m.sim.step, 0.0).c();
     // segments sized as the run sizes them (for the finest halved sub-step)
-    let c_seg = cmech::sim::engine::segment_c(&params, m.sim.step);
+    let c_seg = cmech::analysis::transient::engine::segment_c(&params, m.sim.step);
     // the static layout when a target is searched: the dynamic one plus the
     // found load and the target residual
     let with_find = matches!(m.initial, Initial::Static { find: Some(_), .. });

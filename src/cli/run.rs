@@ -11,10 +11,11 @@
 
 use crate::cli::FsLoader;
 use clap::{Args, ValueEnum};
+use cmech::analysis::failure::{SetupError, SimFailure};
+use cmech::analysis::transient::{self, Observer, RunOptions, SimResult};
 use cmech::model::{Mechanism, Origin, Scheme, Theory};
 use cmech::output::summary::{self, Overrides, Summary};
 use cmech::output::{energy_chart, plot, probe_charts, raster, table};
-use cmech::sim::{self, Observer, RunOptions, SimResult};
 use cmech::{Checked, SourceFile};
 use indicatif::{ProgressBar, ProgressStyle};
 use miette::{Diagnostic, LabeledSpan, NamedSource, SourceSpan};
@@ -344,7 +345,7 @@ fn pascals(pa: f64) -> String {
 /// One line per link a `stress` probe watches: its peak over the run,
 /// when and where (the full list, every link with a fibre distance, is in
 /// the summary).
-fn peak_stress_lines(res: &cmech::sim::SimResult, mech: &Mechanism) -> Vec<String> {
+fn peak_stress_lines(res: &cmech::analysis::transient::SimResult, mech: &Mechanism) -> Vec<String> {
     let probed: Vec<&str> = mech
         .probes
         .iter()
@@ -402,10 +403,10 @@ fn origin_words(m: &Mechanism, o: Origin) -> String {
     }
 }
 
-/// The miette report of a [`sim::SetupError`], labelling every declaration
+/// The miette report of a [`SetupError`], labelling every declaration
 /// involved.
 fn setup_report(
-    e: &sim::SetupError,
+    e: &SetupError,
     mech: &Mechanism,
     src: &SourceFile,
     spans: &cmech::check::SpanTable,
@@ -430,7 +431,7 @@ fn setup_report(
 /// The miette report of a solver failure: time, step, reason, the largest
 /// residual labelled at its declaration, and what to try.
 fn failure_report(
-    f: &sim::SimFailure,
+    f: &SimFailure,
     mech: &Mechanism,
     src: &SourceFile,
     span: Option<SourceSpan>,
@@ -663,7 +664,7 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     };
     let mut progress = Progress::new(stop.clone());
     let started = Instant::now();
-    let outcome = sim::run(&mech, &opts, &mut progress);
+    let outcome = transient::run(&mech, &opts, &mut progress);
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
 
@@ -754,7 +755,7 @@ fn estimate_error(
     stop: Arc<AtomicBool>,
 ) -> ExitCode {
     let mut progress = Progress::new(stop);
-    let outcome = cmech::study::estimate_error_with(mech, res, &mut progress);
+    let outcome = cmech::analysis::study::estimate_error_with(mech, res, &mut progress);
     progress.finish();
     let est = match outcome {
         Ok(e) => e,
@@ -804,7 +805,7 @@ mod tests {
         assert_eq!(super::pascals(12.0), "12.00 Pa");
         let mut m = mechanism();
         let mut res = result();
-        let peak = |link: &str| cmech::sim::PeakStress {
+        let peak = |link: &str| cmech::analysis::transient::PeakStress {
             link: link.into(),
             pa: 2.5e8,
             t: 0.5,
@@ -912,7 +913,8 @@ mod tests {
     }
 
     fn result() -> SimResult {
-        use cmech::sim::{Column, ShapeFrame, SimFailure, SimStats};
+        use cmech::analysis::failure::SimFailure;
+        use cmech::analysis::transient::{Column, ShapeFrame, SimStats};
         let cols = [
             "tip.x",
             "tip.y",
@@ -1069,7 +1071,7 @@ mod tests {
             simulate: Some((40..63).into()),
             ..Default::default()
         };
-        let e = sim::SetupError {
+        let e = cmech::analysis::failure::SetupError {
             message: "the time step must be positive".into(),
             origins: vec![Origin::Simulate, Origin::Link(cmech::model::LinkId(0))],
             hint: "set `step`".into(),

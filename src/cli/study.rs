@@ -2,11 +2,11 @@
 //! table of error against wall time, write `study.csv` and
 //! `study_pareto.svg`.
 //!
-//! The numbers come from [`cmech::study`]; this module only reads the file,
+//! The numbers come from [`cmech::analysis::study`]; this module only reads the file,
 //! reads the clock, prints and writes.
 
 use clap::Args;
-use cmech::study::{self, Ladder, RunRecord};
+use cmech::analysis::study::{self, Ladder, RunRecord};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

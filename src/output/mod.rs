@@ -5,7 +5,7 @@
 //! `impl std::io::Write` and never opens files, reads the clock or prints
 //! (the CLI does).
 
-use crate::sim::SimResult;
+use crate::analysis::transient::SimResult;
 
 pub mod plot;
 pub mod raster;
@@ -271,8 +271,8 @@ pub fn energy_chart(res: &SimResult, title: &str) -> Option<Chart> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::analysis::transient::{Column, ShapeFrame, SimStats};
     use crate::model::*;
-    use crate::sim::{Column, ShapeFrame, SimStats};
 
     /// A hand-made result: 5 times, a point probe, the energies.
     pub(crate) fn synthetic() -> SimResult {

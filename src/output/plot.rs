@@ -6,7 +6,7 @@
 //! Axis ticks use "nice numbers" (1, 2, 5 × 10ⁿ; Heckbert, *Graphics Gems*,
 //! 1990).
 
-use crate::sim::ShapeFrame;
+use crate::analysis::transient::ShapeFrame;
 use std::fmt::Write as _;
 use std::io::{self, Write};
 

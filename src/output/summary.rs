@@ -1,9 +1,9 @@
 //! `summary.json` / `summary.yaml`: what was run, how it went, and how far
 //! to trust it.
 
+use crate::analysis::transient::SimResult;
 use crate::model::Scheme;
 use crate::output::{energy_balance_error, energy_balance_gain};
-use crate::sim::SimResult;
 use serde::Serialize;
 use std::io::{self, Write};
 
@@ -65,7 +65,7 @@ pub struct SettingsSummary {
     /// Per link, the grid the steps were solved on: the intervals asked for
     /// raised to the solver's floor for this step, and the shooting
     /// segments.
-    pub grid: Vec<crate::sim::LinkGrid>,
+    pub grid: Vec<crate::analysis::transient::LinkGrid>,
     /// Newton tolerance on the scaled residual (∞-norm).
     pub newton_tol: f64,
     /// Newton iteration limit per step.
@@ -87,7 +87,7 @@ impl SettingsSummary {
                 .iter()
                 .map(|l| (l.name.clone(), l.nodes.unwrap_or(sim.nodes)))
                 .collect(),
-            grid: crate::sim::grid(mechanism),
+            grid: crate::analysis::transient::grid(mechanism),
             newton_tol: sim.newton_tol,
             max_iterations: sim.max_iterations,
             integrator: sim.integrator,
@@ -199,7 +199,7 @@ pub struct Summary {
     /// stress `|N|/A + |M| c/I` over the recorded times: `{link, pa, t, u}`
     /// (Pa, s, position `u ∈ [0, 1]` along the link). Compare `pa` with the
     /// material's limit.
-    pub peak_stress: Vec<crate::sim::PeakStress>,
+    pub peak_stress: Vec<crate::analysis::transient::PeakStress>,
     /// Set when the solver failed.
     pub failure: Option<FailureSummary>,
     /// Files written next to this summary.
@@ -314,7 +314,7 @@ mod tests {
     #[test]
     fn peak_stress_per_link() {
         let mut res = synthetic();
-        res.peak_stress = vec![crate::sim::PeakStress {
+        res.peak_stress = vec![crate::analysis::transient::PeakStress {
             link: "rod".into(),
             pa: 2.5e8,
             t: 0.03,
@@ -340,7 +340,7 @@ mod tests {
     #[test]
     fn yaml_parses_back() {
         let mut res = synthetic();
-        res.failure = Some(crate::sim::SimFailure {
+        res.failure = Some(crate::analysis::failure::SimFailure {
             t: 0.04,
             step: 4,
             reason: "Newton did not converge".into(),

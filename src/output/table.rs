@@ -3,7 +3,7 @@
 //! form (`{:?}`: `0.1`, `1.0`, `1e-12`), so reading them back gives the same
 //! `f64`.
 
-use crate::sim::SimResult;
+use crate::analysis::transient::SimResult;
 use std::io::{self, Write};
 
 /// A CSV field, quoted when it holds `,`, `"` or a line break (RFC 4180).
@@ -49,7 +49,7 @@ pub const SHAPES_HEADER: &str = "t,link,i,x,y,psi,M,N,Q";
 /// link's name (`link_names[k]` for the k-th link of a frame, else its
 /// index), `i` the node index from the link's start (0) to its end, `x, y`
 /// the centre line \[m\], then the internal resultants of
-/// [`crate::sim::ShapeFrame::resultants`]: section angle `psi` \[rad\],
+/// [`crate::analysis::transient::ShapeFrame::resultants`]: section angle `psi` \[rad\],
 /// bending moment `M` \[N·m\] (what the part beyond the node exerts on the
 /// part before it, counter-clockwise positive), axial force `N` \[N\]
 /// (positive in tension) and shear force `Q` \[N\] (along the left normal

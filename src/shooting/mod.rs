@@ -170,7 +170,7 @@ fn end_name(m: &Mechanism, e: LinkEnd) -> String {
 /// (λ ≈ 12 each) fail in the first step, 8 (≈ 9) run with up to 8 Newton
 /// iterations, 13 (≈ 5.5, the default) and 19 (≈ 3.8) with 7–9; 6 keeps a
 /// margin. The simulation sizes segments for this bound at a quarter of
-/// the time step (`sim::engine::SEGMENT_HALVINGS`), so that step halving
+/// the time step (`transient::engine::SEGMENT_HALVINGS`), so that step halving
 /// keeps working; `cmech compile` shows the count for the step itself.
 pub const LAMBDA_MAX: f64 = 6.0;
 
@@ -1296,8 +1296,8 @@ impl System for Problem<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::testing;
     use crate::model::{Scheme, Theory};
-    use crate::sim::testing;
 
     /// The assembled Jacobian (sensitivities through every segment, joint
     /// and load term) against central differences of the residuals.

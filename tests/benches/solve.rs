@@ -3,9 +3,9 @@
 //! `cargo bench --bench solve`; numbers and settings in `BENCHMARKS.md`.
 #![allow(clippy::expect_used)]
 
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::{run, RunOptions};
 use cmech::model::{End, Integrator, JointKind, Scheme, Theory};
-use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;

@@ -13,12 +13,12 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use cmech::analysis::study;
+use cmech::analysis::testing::*;
+use cmech::analysis::transient::{run, RunOptions, SimResult};
 use cmech::model::{
     End, Find, Initial, Integrator, JointKind, LinkId, Mechanism, Probe, ProbeKind, Scheme, Theory,
 };
-use cmech::sim::testing::*;
-use cmech::sim::{run, RunOptions, SimResult};
-use cmech::study;
 use criterion::{BenchmarkId, Criterion};
 
 const TRAP: Scheme = Scheme::Newmark { a1: 0.5, a2: 0.5 };

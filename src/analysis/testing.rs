@@ -299,7 +299,7 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
 /// `stiff` is the theory of the steel crank and rocker, `coupler` that of
 /// the soft, extensible coupler. The coupler snaps through near
 /// t ≈ 0.35 s; generalized-α (ρ∞ = 0.8) runs through it at 5 ms (with the
-/// segment counts of [`crate::sim::engine::SEGMENT_HALVINGS`]).
+/// segment counts of [`crate::analysis::transient::engine::SEGMENT_HALVINGS`]).
 pub fn four_bar(
     step: f64,
     duration: f64,

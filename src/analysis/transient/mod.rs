@@ -1,20 +1,20 @@
 //! The time loop and what it returns.
 //!
-//! Stage: sim. Takes a checked [`crate::model::Mechanism`], compiles it with
+//! Stage: transient analysis. Takes a checked [`crate::model::Mechanism`], compiles it with
 //! [`crate::shooting`], finds the initial state (straight, or static with
-//! load continuation and target finding), then steps in time. Returns data
+//! load continuation and target finding, [`crate::analysis::statics`]), then
+//! steps in time. Returns data
 //! only; writers live in `output`, progress in the binary.
 //!
 //! A run that fails part-way still returns every step computed so far, with
-//! [`SimResult::failure`] saying where and why.
+//! [`SimResult::failure`] saying where and why (the record of
+//! [`crate::analysis::failure`]).
 
-use crate::model::Origin;
-use crate::numerics::newton;
+use crate::analysis::failure::{self, SetupError, Solve};
 use serde::Serialize;
 use std::ops::ControlFlow;
 
 pub mod engine;
-pub mod testing;
 
 /// One output column (besides time `t`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -71,28 +71,6 @@ pub struct SimStats {
     pub residual_evaluations: usize,
 }
 
-/// Why and where a run stopped early.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SimFailure {
-    /// Time the failing step was aiming at \[s\].
-    pub t: f64,
-    /// Index of the failing step (1-based; 0 = the initial state).
-    pub step: usize,
-    /// Plain-words reason, e.g. "Newton did not converge in 30 iterations".
-    pub reason: String,
-    /// Newton iterations spent on the failing solve.
-    pub iterations: usize,
-    /// Scaled residual ∞-norm when it stopped.
-    pub residual_norm: f64,
-    /// Name of the largest residual, e.g. `joint C: force balance x`.
-    pub worst_residual: Option<String>,
-    /// The declaration the largest residual belongs to.
-    #[serde(skip)]
-    pub origin: Option<Origin>,
-    /// What to try.
-    pub hint: String,
-}
-
 /// Everything a run produced.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SimResult {
@@ -112,7 +90,7 @@ pub struct SimResult {
     /// Work counters.
     pub stats: SimStats,
     /// Set when the run stopped early; rows hold everything before it.
-    pub failure: Option<SimFailure>,
+    pub failure: Option<failure::SimFailure>,
     /// Set when an observer asked to stop (e.g. Ctrl-C).
     pub interrupted: bool,
     /// Per link with a known fibre distance (model order), its largest
@@ -137,19 +115,6 @@ pub trait Observer {
 }
 
 impl Observer for () {}
-
-/// The mechanism cannot be turned into a solvable shooting problem (found
-/// before any solve).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{message}")]
-pub struct SetupError {
-    /// Plain-words description.
-    pub message: String,
-    /// Declarations involved.
-    pub origins: Vec<Origin>,
-    /// What to try.
-    pub hint: String,
-}
 
 /// The spatial grid one link is solved on in the time steps.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -218,37 +183,14 @@ pub fn run(
     let mut peaks = PeakTracker::new(mech);
     if let Err((f, worst)) = eng.initialize() {
         res.stats = eng.stats;
-        let (worst_residual, origin) = match f.report.termination {
-            newton::Termination::Singular { col, row } => {
-                let u = eng.unknown_entry(col);
-                let r = eng.static_residual_entry(row);
-                (
-                    Some(format!(
-                        "residual {} / unknown {}",
-                        r.as_ref().map_or("?", |e| e.0.as_str()),
-                        u.as_ref().map_or("?", |e| e.0.as_str())
-                    )),
-                    r.map(|e| e.1).or(u.map(|e| e.1)),
-                )
-            }
-            newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
-            _ => worst.map_or((None, None), |(n, o)| (Some(n), Some(o))),
-        };
-        res.failure = Some(SimFailure {
-            t: 0.0,
-            step: 0,
-            reason: format!(
-                "the initial state was not found: {}{}",
-                describe(&f.report.termination),
-                f.lambda
-                    .map_or(String::new(), |l| format!(" (load factor reached {l:.4})"))
-            ),
-            iterations: f.report.iterations,
-            residual_norm: f.report.residual_norm,
-            worst_residual,
-            origin,
-            hint: "check the preload and the target; try more nodes".into(),
-        });
+        res.failure = Some(failure::record(
+            &eng,
+            Solve::Initial {
+                load_factor: f.lambda,
+            },
+            &f.report,
+            worst,
+        ));
         return Ok(res);
     }
     res.found_load = eng.found_load;
@@ -276,34 +218,12 @@ pub fn run(
                 }
             }
             Err(rep) => {
-                let (worst_residual, origin) = match rep.termination {
-                    newton::Termination::Singular { col, row } => {
-                        let u = eng.unknown_entry(col);
-                        let r = eng.residual_entry(row);
-                        (
-                            Some(format!(
-                                "residual {} / unknown {}",
-                                r.as_ref().map_or("?", |e| e.0.as_str()),
-                                u.as_ref().map_or("?", |e| e.0.as_str())
-                            )),
-                            r.map(|e| e.1).or(u.map(|e| e.1)),
-                        )
-                    }
-                    newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
-                    _ => eng
-                        .residual_entry(rep.worst)
-                        .map_or((None, None), |(n, o)| (Some(n), Some(o))),
-                };
-                res.failure = Some(SimFailure {
+                let worst = eng.residual_entry(rep.worst);
+                let at = Solve::Step {
                     t: eng.next_time(),
                     step,
-                    reason: describe(&rep.termination),
-                    iterations: rep.iterations,
-                    residual_norm: rep.residual_norm,
-                    worst_residual,
-                    origin,
-                    hint: eng.hint(),
-                });
+                };
+                res.failure = Some(failure::record(&eng, at, &rep, worst));
                 break;
             }
         }
@@ -359,28 +279,5 @@ impl PeakTracker {
             .map(|(_, p)| p)
             .filter(|p| p.pa.is_finite())
             .collect()
-    }
-}
-
-/// The link named in an evaluation error (``link `name`: …``).
-fn link_origin(mech: &crate::model::Mechanism, msg: &str) -> Option<Origin> {
-    let rest = msg.strip_prefix("link `")?;
-    let name = &rest[..rest.find('`')?];
-    mech.links
-        .iter()
-        .position(|l| l.name == name)
-        .map(|i| Origin::Link(crate::model::LinkId(i as u32)))
-}
-
-fn describe(t: &newton::Termination) -> String {
-    use newton::Termination::*;
-    match t {
-        Converged => "converged".into(),
-        MaxIterations => "Newton did not converge within the iteration limit".into(),
-        LineSearchFailed => "Newton's line search found no decrease of the residual".into(),
-        Singular { row, col } => {
-            format!("the Jacobian is singular (unknown {col}, residual {row})")
-        }
-        EvalFailed(e) => format!("the link equations could not be evaluated: {e}"),
     }
 }

@@ -6,7 +6,7 @@
 //! Stage: study (above `sim`). No I/O and no clock: the caller passes a
 //! clock closure returning seconds (the CLI and the benchmark read a real
 //! clock; tests may pass a fake one), and every run also reports its work
-//! counters ([`crate::sim::SimStats`]).
+//! counters ([`crate::analysis::transient::SimStats`]).
 //!
 //! ## Error measures
 //!
@@ -34,8 +34,9 @@
 //! Roache, P. J. (1998), *Verification and Validation in Computational
 //! Science and Engineering*, Hermosa, ch. 5 (observed order of accuracy).
 
+use crate::analysis::failure::SetupError;
+use crate::analysis::transient::{self, RunOptions, SimResult, SimStats};
 use crate::model::{Mechanism, Scheme, Theory};
-use crate::sim::{self, RunOptions, SetupError, SimResult, SimStats};
 use serde::Serialize;
 
 /// The paper's trapezoidal Newmark rule `(a1, a2) = (½, ½)`.
@@ -334,7 +335,7 @@ fn probe_columns(r: &SimResult) -> Vec<usize> {
 /// step, summed over links (as the engine chooses them; `(0, 0)` if the
 /// layout cannot be built).
 pub fn discretisation(m: &Mechanism) -> (usize, usize) {
-    let g = crate::sim::grid(m);
+    let g = crate::analysis::transient::grid(m);
     (
         g.iter().map(|l| l.segments).sum(),
         g.iter().map(|l| l.intervals).sum(),
@@ -478,7 +479,7 @@ pub fn study(
     for (i, s) in ladder.settings.iter().enumerate() {
         let mi = s.apply(m);
         let t0 = clock();
-        let r = sim::run(&mi, &RunOptions::default(), &mut ())?;
+        let r = transient::run(&mi, &RunOptions::default(), &mut ())?;
         let wall = clock() - t0;
         let failure = r.failure.as_ref().map(|f| {
             format!(
@@ -721,7 +722,7 @@ pub fn scheme_order(s: &Scheme) -> f64 {
 /// `Δt/2` and Richardson's formula with the scheme's order. Runs `m` itself
 /// too; use [`estimate_error_with`] to reuse a run already made.
 pub fn estimate_error(m: &Mechanism) -> Result<(SimResult, ErrorEstimate), SetupError> {
-    let base = sim::run(m, &RunOptions::default(), &mut ())?;
+    let base = transient::run(m, &RunOptions::default(), &mut ())?;
     let est = estimate_error_with(m, &base, &mut ())?;
     Ok((base, est))
 }
@@ -731,11 +732,11 @@ pub fn estimate_error(m: &Mechanism) -> Result<(SimResult, ErrorEstimate), Setup
 pub fn estimate_error_with(
     m: &Mechanism,
     base: &SimResult,
-    observer: &mut dyn sim::Observer,
+    observer: &mut dyn transient::Observer,
 ) -> Result<ErrorEstimate, SetupError> {
     let mut fine = m.clone();
     fine.sim.step = m.sim.step / 2.0;
-    let r = sim::run(&fine, &RunOptions::default(), observer)?;
+    let r = transient::run(&fine, &RunOptions::default(), observer)?;
     let p = scheme_order(&m.sim.scheme);
     let factor = 2f64.powf(p) / (2f64.powf(p) - 1.0);
     let measured = probe_columns(base);
@@ -969,7 +970,7 @@ fn xml_escape(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::Column;
+    use crate::analysis::transient::Column;
 
     fn result(dt: f64, f: impl Fn(f64) -> f64, n: usize) -> SimResult {
         let times: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
@@ -1104,7 +1105,7 @@ mod tests {
 
     #[test]
     fn apply_scales_link_overrides_and_sets_segments() {
-        let mut m = crate::sim::testing::steel_rod(1e-2, 0.1, TRAPEZOIDAL, 40);
+        let mut m = crate::analysis::testing::steel_rod(1e-2, 0.1, TRAPEZOIDAL, 40);
         m.links[0].nodes = Some(20);
         let s = Setting {
             step: 5e-3,

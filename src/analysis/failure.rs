@@ -1,0 +1,141 @@
+//! The failure records an analysis returns: [`SetupError`] (the mechanism
+//! cannot be compiled into a solvable problem, found before any solve) and
+//! [`SimFailure`] (a solve failed), with [`record`], the one place that turns
+//! a Newton failure into the user's record (time, step, residual name, the
+//! declaration it belongs to, hint). Shared by every analysis.
+
+use crate::analysis::transient::engine::Engine;
+use crate::model::Origin;
+use crate::numerics::newton::{self, NewtonReport};
+use serde::Serialize;
+
+/// Why and where a run stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimFailure {
+    /// Time the failing step was aiming at \[s\].
+    pub t: f64,
+    /// Index of the failing step (1-based; 0 = the initial state).
+    pub step: usize,
+    /// Plain-words reason, e.g. "Newton did not converge in 30 iterations".
+    pub reason: String,
+    /// Newton iterations spent on the failing solve.
+    pub iterations: usize,
+    /// Scaled residual ∞-norm when it stopped.
+    pub residual_norm: f64,
+    /// Name of the largest residual, e.g. `joint C: force balance x`.
+    pub worst_residual: Option<String>,
+    /// The declaration the largest residual belongs to.
+    #[serde(skip)]
+    pub origin: Option<Origin>,
+    /// What to try.
+    pub hint: String,
+}
+
+/// The mechanism cannot be turned into a solvable shooting problem (found
+/// before any solve).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct SetupError {
+    /// Plain-words description.
+    pub message: String,
+    /// Declarations involved.
+    pub origins: Vec<Origin>,
+    /// What to try.
+    pub hint: String,
+}
+
+/// Which solve of an analysis failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Solve {
+    /// The initial state (straight check or statics), at `t = 0`, step 0;
+    /// `load_factor` is the continuation's last converged `λ` (statics).
+    Initial {
+        /// Load factor reached \[-\].
+        load_factor: Option<f64>,
+    },
+    /// Time step `step` (1-based), aiming at time `t` \[s\].
+    Step {
+        /// Target time \[s\].
+        t: f64,
+        /// Step index.
+        step: usize,
+    },
+}
+
+/// The user's failure record of the failed solve `at` on `eng`'s problem,
+/// from Newton's `report`; `worst` is the name and origin of the largest
+/// residual in the layout the solve ran on. A singular Jacobian names the
+/// residual/unknown pair; an evaluation error names its link.
+pub fn record(
+    eng: &Engine<'_>,
+    at: Solve,
+    report: &NewtonReport,
+    worst: Option<(String, Origin)>,
+) -> SimFailure {
+    let (worst_residual, origin) = match report.termination {
+        newton::Termination::Singular { col, row } => {
+            let u = eng.unknown_entry(col);
+            let r = match at {
+                Solve::Initial { .. } => eng.static_residual_entry(row),
+                Solve::Step { .. } => eng.residual_entry(row),
+            };
+            (
+                Some(format!(
+                    "residual {} / unknown {}",
+                    r.as_ref().map_or("?", |e| e.0.as_str()),
+                    u.as_ref().map_or("?", |e| e.0.as_str())
+                )),
+                r.map(|e| e.1).or(u.map(|e| e.1)),
+            )
+        }
+        newton::Termination::EvalFailed(ref msg) => (None, link_origin(eng.m, msg)),
+        _ => worst.map_or((None, None), |(n, o)| (Some(n), Some(o))),
+    };
+    let (t, step, reason, hint) = match at {
+        Solve::Initial { load_factor } => (
+            0.0,
+            0,
+            format!(
+                "the initial state was not found: {}{}",
+                describe(&report.termination),
+                load_factor.map_or(String::new(), |l| format!(" (load factor reached {l:.4})"))
+            ),
+            "check the preload and the target; try more nodes".to_string(),
+        ),
+        Solve::Step { t, step } => (t, step, describe(&report.termination), eng.hint()),
+    };
+    SimFailure {
+        t,
+        step,
+        reason,
+        iterations: report.iterations,
+        residual_norm: report.residual_norm,
+        worst_residual,
+        origin,
+        hint,
+    }
+}
+
+/// The link named in an evaluation error (``link `name`: …``).
+fn link_origin(mech: &crate::model::Mechanism, msg: &str) -> Option<Origin> {
+    let rest = msg.strip_prefix("link `")?;
+    let name = &rest[..rest.find('`')?];
+    mech.links
+        .iter()
+        .position(|l| l.name == name)
+        .map(|i| Origin::Link(crate::model::LinkId(i as u32)))
+}
+
+/// Plain words for how Newton stopped.
+fn describe(t: &newton::Termination) -> String {
+    use newton::Termination::*;
+    match t {
+        Converged => "converged".into(),
+        MaxIterations => "Newton did not converge within the iteration limit".into(),
+        LineSearchFailed => "Newton's line search found no decrease of the residual".into(),
+        Singular { row, col } => {
+            format!("the Jacobian is singular (unknown {col}, residual {row})")
+        }
+        EvalFailed(e) => format!("the link equations could not be evaluated: {e}"),
+    }
+}

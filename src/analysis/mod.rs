@@ -1,0 +1,27 @@
+//! The analysis layer: peer analyses over one compiled problem, each
+//! returning data (no I/O).
+//!
+//! | module | holds |
+//! |---|---|
+//! | [`transient`] | the time-stepping run: [`transient::run`] → [`transient::SimResult`] |
+//! | [`statics`] | the static initial state (load continuation, target finding) |
+//! | [`study`] | the speed/accuracy study and the run's own error estimate |
+//! | [`failure`] | the failure records every analysis returns, and the one function that turns a solver failure into one |
+//! | [`testing`] | builders of small mechanisms in code, for tests and benchmarks |
+//!
+//! Shared by every analysis (reuse these for a new one beside the others):
+//! - the compiled problem and its state: [`transient::engine::Engine`]
+//!   (layout, workspace, unknowns, Newton's linear solver and settings;
+//!   [`transient::engine::Engine::new`] compiles a checked
+//!   [`crate::model::Mechanism`] with [`crate::shooting`]);
+//! - the solve service: [`crate::numerics::newton::solve`] on a
+//!   [`crate::shooting::Problem`] over the engine's layout, with the
+//!   engine's Newton settings and work counters;
+//! - the failure records: [`failure::SetupError`] (before any solve) and
+//!   [`failure::SimFailure`] built by [`failure::record`].
+
+pub mod failure;
+pub mod statics;
+pub mod study;
+pub mod testing;
+pub mod transient;

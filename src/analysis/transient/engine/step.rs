@@ -1,0 +1,364 @@
+//! Stepping: the scheme's forcing from the history, one time step with
+//! step control (halving after a failed Newton solve, sub-steps), the
+//! Newton solve on the shooting problem and the history update.
+
+use super::observe::{em_density, energy_density};
+use super::*;
+
+impl<'m> Engine<'m> {
+    pub(in crate::analysis) fn coeffs(&self, lp: usize) -> StepCoefficients {
+        let l = &self.m.links[self.lay.links[lp].link.index()];
+        self.params.step(self.dt, l.damping)
+    }
+
+    pub(in crate::analysis) fn set_dynamic_forcing(&mut self) {
+        let g = self.m.gravity;
+        for lp in 0..self.lay.links.len() {
+            let l = &self.m.links[self.lay.links[lp].link.index()];
+            let sc = self.coeffs(lp);
+            let c = sc.c();
+            let (ra, ri) = (
+                l.rho_a(),
+                if l.fidelity.rotary_inertia {
+                    l.rho_i()
+                } else {
+                    0.0
+                },
+            );
+            let f = &mut self.ws.forcing[lp];
+            f.collocation = self.lay.links[lp].collocation;
+            f.k = [ra * c, ri * c];
+            // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
+            // reference r = d/c; the stages integrate ξ = x − r with the
+            // reference slope r' from the slope history (linear in u).
+            for (p, h) in self.hist[lp].iter().enumerate() {
+                f.b[p] = [
+                    sc.x_term(&h[0]),
+                    sc.x_term(&h[1]),
+                    ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
+                    sc.history(&h[3], 0.0) / c,
+                    sc.history(&h[4], 0.0) / c,
+                ];
+            }
+            for (i, h) in self.nhist[lp].iter().enumerate() {
+                f.r[i] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+            }
+        }
+    }
+
+    /// Time of output step `k` \[s\]: `k·Δt`, and exactly the duration for
+    /// the last step (shortened when the duration is not a multiple of Δt).
+    /// Never an accumulated sum.
+    pub fn step_time(&self, k: usize) -> f64 {
+        let s = &self.m.sim;
+        let t = k as f64 * s.step;
+        if k >= self.total_steps() {
+            s.duration
+        } else {
+            t.min(s.duration)
+        }
+    }
+
+    /// Number of output steps to the duration (a remainder below 1e-9 Δt
+    /// is absorbed into the last step).
+    pub fn total_steps(&self) -> usize {
+        let s = &self.m.sim;
+        (s.duration / s.step - 1e-9).ceil().max(0.0) as usize
+    }
+
+    /// Advance one output step, from step `k` to `k + 1` (see
+    /// [`Engine::step_time`]). A step whose Newton solve fails is retried as
+    /// two half steps, recursively up to [`MAX_HALVINGS`] times (the Newmark
+    /// history allows any step sequence), so output stays on the requested
+    /// grid.
+    pub fn step(&mut self) -> Result<NewtonReport, NewtonReport> {
+        let t_end = self.step_time(self.k + 1);
+        let t0 = self.t;
+        let nominal = self.dt;
+        let r = if self.start_pending {
+            self.start_up(t0, t_end)
+        } else {
+            self.advance(t0, t_end, 0)
+        };
+        self.dt = nominal;
+        if r.is_ok() {
+            self.t = t_end;
+            self.k += 1;
+            self.stats.steps += 1;
+        }
+        r
+    }
+
+    /// Time the next output step aims at \[s\].
+    pub fn next_time(&self) -> f64 {
+        self.step_time(self.k + 1)
+    }
+
+    /// From `t0` (the current time) to `t1`, halving on failure; the
+    /// sub-step ends are `t0 + (t1 − t0)/2`, so the halves meet exactly.
+    pub(in crate::analysis) fn advance(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        depth: u32,
+    ) -> Result<NewtonReport, NewtonReport> {
+        match self.solve_step(t1) {
+            Ok(r) => Ok(r),
+            Err(e) if depth >= MAX_HALVINGS => Err(e),
+            Err(_) => {
+                let mid = t0 + 0.5 * (t1 - t0);
+                self.advance(t0, mid, depth + 1)?;
+                self.advance(mid, t1, depth + 1)
+            }
+        }
+    }
+
+    /// One Newton-solved step from `self.t` to `t1`.
+    pub(in crate::analysis) fn solve_step(
+        &mut self,
+        t1: f64,
+    ) -> Result<NewtonReport, NewtonReport> {
+        let dt = t1 - self.t;
+        self.dt = dt;
+        self.set_dynamic_forcing();
+        let mut z = self.z.clone();
+        let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
+        match (&self.z_prev, &self.z_prev2) {
+            (Some(zp), Some(zq)) if same => {
+                // quadratic extrapolation from three equal steps
+                for i in 0..z.len() {
+                    z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
+                }
+            }
+            (Some(zp), _) => {
+                let w = dt / self.last_dt;
+                for i in 0..z.len() {
+                    z[i] = self.z[i] + w * (self.z[i] - zp[i]);
+                }
+            }
+            _ => {}
+        }
+        let settings = self.settings();
+        let mean = self.em().then(|| LoadMean {
+            t0: self.t,
+            release: if self.released.is_empty() { 0.0 } else { 1.0 },
+            found: self.found_load.unwrap_or(0.0),
+        });
+        let mut prob = Problem {
+            lay: &self.lay,
+            ws: &mut self.ws,
+            ctx: Context {
+                t: t1,
+                lambda: None,
+                mean,
+            },
+            evaluations: 0,
+        };
+        let mut rep = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
+        if rep.termination != Termination::Converged && self.z_prev.is_some() {
+            // retry from the last state (the extrapolation may have overshot)
+            let mut z2 = self.z.clone();
+            let rep2 = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z2, &settings);
+            self.stats.newton_iterations += rep.iterations;
+            self.stats.residual_evaluations += rep.evaluations;
+            rep = rep2;
+            z = z2;
+        }
+        self.count(&rep);
+        self.stats.max_newton_per_step = self.stats.max_newton_per_step.max(rep.iterations);
+        if rep.termination != Termination::Converged {
+            return Err(rep);
+        }
+        // fields are in ws (the accepted point was the last evaluation)
+        self.same_steps = (dt / self.last_dt - 1.0).abs() < 1e-12;
+        self.z_prev2 = self.z_prev.take();
+        self.z_prev = Some(std::mem::replace(&mut self.z, z));
+        self.last_dt = dt;
+        self.update_history(t1);
+        self.t = t1;
+        Ok(rep)
+    }
+
+    pub(in crate::analysis) fn update_history(&mut self, t1: f64) {
+        let old_load_pos = std::mem::take(&mut self.load_pos);
+        let old_clamp = std::mem::take(&mut self.clamp_state);
+        let g = self.m.gravity;
+        let mut grav_work = 0.0;
+        let mut rate = 0.0;
+        let mut kin = 0.0;
+        let mut strain = 0.0;
+        let mut em_loss = 0.0;
+        for lp in 0..self.lay.links.len() {
+            let sc = self.coeffs(lp);
+            let plan = &self.lay.links[lp];
+            let l = &self.m.links[plan.link.index()];
+            let k = self.ws.forcing[lp].k;
+            let w = self.stage_weights(lp);
+            let rot = l.fidelity.rotary_inertia;
+            let c = sc.c();
+            let em = !self.ws.forcing[lp].prev.is_empty();
+            let hermite = self.recovery[lp] == Recovery::Hermite && !em;
+            // strain-energy densities at the nodes (Hermite slots 0 and 3)
+            let node_dens: Vec<f64> = if hermite {
+                (0..=plan.intervals())
+                    .map(|i| energy_density(&plan.section, &self.ws.node(&self.lay, lp, i).q).0)
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            // the Hermite midpoint shared by slots 1 and 2 of an interval
+            let mut mid = ([0.0; beam::NQ], [0.0; 2], 0.0);
+            // energy–momentum: the new fields become the previous ones
+            let mut new_prev = Vec::new();
+            for p in 0..self.hist[lp].len() {
+                let b = self.ws.forcing[lp].b[p];
+                let h = self.hist[lp][p];
+                let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+                let j = p / beam::STAGES;
+                let (q, sl) = if !hermite {
+                    let (q, mut sl) = self.slot(lp, p, r);
+                    let dens = match self.ws.forcing[lp].prev.get(p) {
+                        Some(pv) => {
+                            // energy–momentum (either recovery): the new
+                            // fields of the recorded state with this slot's
+                            // previous ones; at a Hermite midpoint the slope
+                            // is that of the scheme's relations
+                            let (d, np) = em_density(&plan.section, &q, pv);
+                            if self.recovery[lp] == Recovery::Hermite
+                                && matches!(p % beam::STAGES, 1 | 2)
+                            {
+                                let l = plan.section.length * (1.0 + np.eps);
+                                sl = [l * np.theta.cos(), l * np.theta.sin()];
+                            }
+                            new_prev.push(np);
+                            d
+                        }
+                        None => energy_density(&plan.section, &q).0,
+                    };
+                    strain += w[p] * 0.5 * dens;
+                    (q, sl)
+                } else {
+                    let dens = match p % beam::STAGES {
+                        0 => node_dens[j],
+                        3 => node_dens[j + 1],
+                        s => {
+                            if s == 1 {
+                                let nd = |i| self.ws.node(&self.lay, lp, i);
+                                let q = beam::hermite(nd(j), nd(j + 1), plan.du(), 0.5);
+                                let (d, sl) = energy_density(&plan.section, &q);
+                                mid = (q, sl, d);
+                            }
+                            mid.2
+                        }
+                    };
+                    strain += w[p] * 0.5 * dens;
+                    match p % beam::STAGES {
+                        1 | 2 => (mid.0, mid.1),
+                        _ => self.slot(lp, p, r),
+                    }
+                };
+                let mut nh = h;
+                for kk in 0..2 {
+                    // absolute position; displacement from the reference
+                    let z = q[X + kk];
+                    let xi = z - r[kk];
+                    let (v, a) = sc.update(&h[kk], z);
+                    nh[kk] = PointHistory {
+                        z,
+                        v,
+                        a,
+                        x: k[0] * xi - b[kk],
+                    };
+                }
+                let (v, a) = sc.update(&h[2], q[PSI]);
+                nh[2] = PointHistory {
+                    z: q[PSI],
+                    v,
+                    a,
+                    x: k[1] * q[PSI] - b[2],
+                };
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&h[3 + kk], sl[kk]);
+                    nh[3 + kk] = PointHistory {
+                        z: sl[kk],
+                        v,
+                        a,
+                        x: 0.0,
+                    };
+                }
+                grav_work +=
+                    w[p] * l.rho_a() * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
+                let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
+                let ke = l.rho_a() * vv + l.rho_i() * rv;
+                kin += w[p] * 0.5 * ke;
+                rate += w[p] * l.damping * ke;
+                // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
+                let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
+                let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
+                em_loss += w[p]
+                    * l.damping
+                    * (l.rho_a() * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + l.rho_i() * rdv);
+                self.hist[lp][p] = nh;
+            }
+            if !new_prev.is_empty() {
+                self.ws.forcing[lp].prev = new_prev;
+            }
+            for i in 0..self.nhist[lp].len() {
+                let q = self.ws.node(&self.lay, lp, i).q;
+                let h = self.nhist[lp][i];
+                for kk in 0..2 {
+                    let (v, a) = sc.update(&h[kk], q[X + kk]);
+                    self.nhist[lp][i][kk] = PointHistory {
+                        z: q[X + kk],
+                        v,
+                        a,
+                        x: 0.0,
+                    };
+                }
+            }
+        }
+        // work of loads (trapezoidal in time of load · displacement)
+        let t0 = self.t;
+        let new_pos = self.load_positions();
+        let mut work = 0.0;
+        for (i, load) in self.m.loads.iter().enumerate() {
+            let (a, b) = (old_load_pos[i], new_pos[i]);
+            match load {
+                Load::Force { fx, fy, .. } => {
+                    work += 0.5 * (fx.eval(t0) + fx.eval(t1)) * (b[0] - a[0])
+                        + 0.5 * (fy.eval(t0) + fy.eval(t1)) * (b[1] - a[1]);
+                }
+                Load::Torque { value, .. } => {
+                    work += 0.5 * (value.eval(t0) + value.eval(t1)) * (b[2] - a[2]);
+                }
+            }
+        }
+        // A released preload goes from its static value at t = 0 to zero at
+        // t = Δt: its work over the first step is ½ P₀ · Δr (the discrete
+        // counterpart of the release; without it the trapezoidal rule shows
+        // an O((ωΔt)²) energy jump at the release).
+        for (l, v, a) in std::mem::take(&mut self.released) {
+            let b = self.load_position(&l);
+            work += 0.5 * (v[0] * (b[0] - a[0]) + v[1] * (b[1] - a[1]) + v[2] * (b[2] - a[2]));
+        }
+        let new_clamp = self.clamp_states();
+        let em = self.em();
+        for (a, b) in old_clamp.iter().zip(&new_clamp) {
+            // energy–momentum: the end moment is the algorithmic (mean) one
+            let m = if em { b.2 } else { 0.5 * (a.2 + b.2) };
+            work += m * (b.3 - a.3);
+        }
+        self.load_pos = new_pos;
+        self.clamp_state = new_clamp;
+        self.energy.work += work + grav_work;
+        self.energy.dissipated += if em {
+            self.dt * em_loss
+        } else {
+            0.5 * self.dt * (self.dissipation_rate + rate)
+        };
+        self.dissipation_rate = rate;
+        self.energy.kinetic = kin;
+        self.energy.strain = strain;
+    }
+}
