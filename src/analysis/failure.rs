@@ -65,7 +65,8 @@ pub enum Solve {
 /// The user's failure record of the failed solve `at` on `eng`'s problem,
 /// from Newton's `report`; `worst` is the name and origin of the largest
 /// residual in the layout the solve ran on. A singular Jacobian names the
-/// residual/unknown pair; an evaluation error names its link.
+/// residual/unknown pair; an evaluation error names its link. The hints
+/// (what to try) are chosen here and nowhere else.
 pub fn record(
     eng: &Engine<'_>,
     at: Solve,
@@ -102,7 +103,12 @@ pub fn record(
             ),
             "check the preload and the target; try more nodes".to_string(),
         ),
-        Solve::Step { t, step } => (t, step, describe(&report.termination), eng.hint()),
+        Solve::Step { t, step } => (
+            t,
+            step,
+            describe(&report.termination),
+            "try a smaller step, more nodes or segments, or a dissipative scheme (generalized_alpha with rho_inf = 0.8)".to_string(),
+        ),
     };
     SimFailure {
         t,

@@ -7,7 +7,11 @@
 //! `--png` also a `.png` of every static plot. Results computed before a
 //! solver failure or Ctrl-C are always written.
 //!
-//! This is the only module of `cmech run` that touches the file system.
+//! This module is the dispatch: read and check the file, apply the
+//! overrides (`args`), call [`cmech::analysis::transient::run`] with a
+//! progress observer (`progress`), hand the result to the writers
+//! (`files`) and report on the terminal (`words`, `diagnostics`).
+//! These modules are the only ones of `cmech run` that touch the file system.
 
 use crate::cli::FsLoader;
 use clap::{Args, ValueEnum};
@@ -41,11 +45,11 @@ use files::*;
 use progress::*;
 use words::*;
 
-/// Run the subcommand.
 /// An energy gain above this fraction of the energy scale (see
 /// `cmech::output::Energies::balance_gain`) is reported as a warning.
 const ENERGY_GAIN_WARNING: f64 = 1e-2;
 
+/// Run the subcommand.
 pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     // Installed first, so that Ctrl-C at any point is ours to handle.
     let stop = Arc::new(AtomicBool::new(false));

@@ -1,9 +1,14 @@
-//! The stepper: history on the grid, statics with load continuation and
-//! target finding, Newmark/generalized-α steps, energies and probes.
+//! The stepper: the compiled problem and its state (this file: layout,
+//! workspace, unknowns, the history on the grid, the initial state), with
+//! start-up (`startup`: history at `t = 0`, the first step after a
+//! released preload), stepping (`step`: Newmark/generalized-α and
+//! energy–momentum steps, step control) and observation (`observe`:
+//! energies, probes, shapes, stresses, columns). The static initial state
+//! is solved by [`crate::analysis::statics`].
 //!
-//! Stage: transient analysis. Fixed pipeline per step: forcing from history → predictor →
-//! Newton on the shooting problem → field recovery → history update →
-//! energies → probes.
+//! Stage: transient analysis. Fixed pipeline per step: forcing from history
+//! → predictor → Newton on the shooting problem → field recovery → history
+//! update → energies → probes.
 //!
 //! ## Where the history lives
 //! Every stage of every interval (four per interval: RK4's stages, or
@@ -149,9 +154,10 @@
 #![allow(clippy::needless_range_loop)]
 
 mod observe;
-pub use observe::{columns, resultants, LinkStress};
 mod startup;
 mod step;
+
+pub use observe::{columns, resultants, LinkStress};
 
 use super::{Column, ShapeFrame, SimStats};
 use crate::analysis::failure::SetupError;

@@ -296,11 +296,6 @@ impl<'m> Engine<'m> {
             .map(|g| self.lay.start_state(&self.z, g))
             .collect()
     }
-
-    /// Hint for a failure.
-    pub fn hint(&self) -> String {
-        "try a smaller step, more nodes or segments, or a dissipative scheme (generalized_alpha with rho_inf = 0.8)".into()
-    }
 }
 
 /// Columns of a mechanism's output.
