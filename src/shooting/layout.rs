@@ -11,7 +11,7 @@ use crate::numerics::beam::{Section, State, NQ};
 /// (λ ≈ 12 each) fail in the first step, 8 (≈ 9) run with up to 8 Newton
 /// iterations, 13 (≈ 5.5, the default) and 19 (≈ 3.8) with 7–9; 6 keeps a
 /// margin. The simulation sizes segments for this bound at a quarter of
-/// the time step (`sim::engine::SEGMENT_HALVINGS`), so that step halving
+/// the time step (`transient::engine::SEGMENT_HALVINGS`), so that step halving
 /// keeps working; `cmech compile` shows the count for the step itself.
 pub const LAMBDA_MAX: f64 = 6.0;
 

@@ -5,7 +5,7 @@ use super::*;
 use crate::model::{End, Scheme, Theory};
 use crate::numerics::beam;
 use crate::numerics::newton::System;
-use crate::sim::testing;
+use crate::analysis::testing;
 
 /// The assembled Jacobian (sensitivities through every segment, joint
 /// and load term) against central differences of the residuals.
