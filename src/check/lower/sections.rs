@@ -11,7 +11,7 @@ use super::context::{Ck, Sec};
 use crate::check::suggest;
 use crate::check::units::Dim;
 use crate::diag::MechError;
-use crate::syntax::ast::{self};
+use crate::syntax::ast;
 
 /// Shear factor of a rectangle: 5/6 (Timoshenko 1921; Cowper 1966 gives
 /// 10(1+ν)/(12+11ν) ≈ 0.850 at ν = 0.3).
