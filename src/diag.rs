@@ -20,7 +20,7 @@ pub enum MechError {
     /// The text does not follow the grammar.
     #[error("{message}")]
     #[diagnostic(
-        code(cmech::syntax::error),
+        code("cmech::syntax::error"),
         help("see docs/language.md for the shape of each declaration")
     )]
     Syntax {
@@ -32,7 +32,7 @@ pub enum MechError {
     },
     /// A name that is not declared.
     #[error("unknown {kind} `{name}`")]
-    #[diagnostic(code(cmech::check::unknown_name))]
+    #[diagnostic(code("cmech::check::unknown_name"))]
     UnknownName {
         /// What kind of thing ("material", "link", ...).
         kind: String,
@@ -47,7 +47,7 @@ pub enum MechError {
     },
     /// A name declared twice.
     #[error("{kind} `{name}` is declared twice")]
-    #[diagnostic(code(cmech::check::duplicate_name))]
+    #[diagnostic(code("cmech::check::duplicate_name"))]
     DuplicateName {
         /// What kind of thing.
         kind: String,
@@ -65,7 +65,7 @@ pub enum MechError {
     },
     /// A quantity of the wrong dimension.
     #[error("{message}")]
-    #[diagnostic(code(cmech::check::wrong_dimension))]
+    #[diagnostic(code("cmech::check::wrong_dimension"))]
     WrongDimension {
         /// "expected a pressure, found a length (`mm`)".
         message: String,
@@ -80,7 +80,7 @@ pub enum MechError {
     },
     /// A dimensional number written without a unit.
     #[error("missing unit: expected {expected}")]
-    #[diagnostic(code(cmech::check::missing_unit))]
+    #[diagnostic(code("cmech::check::missing_unit"))]
     MissingUnit {
         /// "a pressure".
         expected: String,
@@ -93,7 +93,7 @@ pub enum MechError {
     },
     /// Unit text that is not a unit.
     #[error("{message}")]
-    #[diagnostic(code(cmech::check::unknown_unit))]
+    #[diagnostic(code("cmech::check::unknown_unit"))]
     UnknownUnit {
         /// From the unit parser.
         message: String,
@@ -106,7 +106,7 @@ pub enum MechError {
     },
     /// A required property is missing.
     #[error("{owner} has no `{property}`")]
-    #[diagnostic(code(cmech::check::missing_property))]
+    #[diagnostic(code("cmech::check::missing_property"))]
     MissingProperty {
         /// What lacks it ("link `crank`").
         owner: String,
@@ -121,7 +121,7 @@ pub enum MechError {
     },
     /// A property name that does not exist for this declaration.
     #[error("unknown property `{property}` of {owner}")]
-    #[diagnostic(code(cmech::check::unknown_property))]
+    #[diagnostic(code("cmech::check::unknown_property"))]
     UnknownProperty {
         /// The name as written.
         property: String,
@@ -136,7 +136,7 @@ pub enum MechError {
     },
     /// A value of the wrong kind (a number where a section is expected, ...).
     #[error("{message}")]
-    #[diagnostic(code(cmech::check::wrong_value))]
+    #[diagnostic(code("cmech::check::wrong_value"))]
     WrongValue {
         /// What was expected and found.
         message: String,
@@ -151,7 +151,7 @@ pub enum MechError {
     },
     /// A value outside its valid range.
     #[error("{message}")]
-    #[diagnostic(code(cmech::check::out_of_range))]
+    #[diagnostic(code("cmech::check::out_of_range"))]
     OutOfRange {
         /// What is wrong.
         message: String,
@@ -167,7 +167,7 @@ pub enum MechError {
     /// The simulated duration is shorter than one step.
     #[error("the duration ({duration}) is shorter than one step ({step})")]
     #[diagnostic(
-        code(cmech::check::duration_shorter_than_step),
+        code("cmech::check::duration_shorter_than_step"),
         help("make `duration` at least one `step`, or the step smaller")
     )]
     DurationShorterThanStep {
@@ -185,7 +185,7 @@ pub enum MechError {
     /// Newmark parameters outside the unconditionally stable range (warning).
     #[error("newmark(a1 = {a1}, a2 = {a2}) is not unconditionally stable")]
     #[diagnostic(
-        code(cmech::check::newmark_unstable),
+        code("cmech::check::newmark_unstable"),
         severity(Warning),
         help(
             "unconditional stability needs a2 ≥ a1 ≥ 1/2 (a1 = γ, a2 = 2β); \
@@ -204,7 +204,7 @@ pub enum MechError {
     /// A link end held by two joints.
     #[error("`{end}` is held by two joints")]
     #[diagnostic(
-        code(cmech::check::end_in_two_joints),
+        code("cmech::check::end_in_two_joints"),
         help(
             "a link end belongs to at most one joint; list every link of a junction in one joint"
         )
@@ -222,7 +222,7 @@ pub enum MechError {
     /// A link with no end in any joint.
     #[error("link `{link}` is connected to nothing")]
     #[diagnostic(
-        code(cmech::check::unconnected_link),
+        code("cmech::check::unconnected_link"),
         help("hold one of its ends in a joint, e.g. `ground base = clamp at (0 m, 0 m) holds {link}.start`")
     )]
     UnconnectedLink {
@@ -235,7 +235,7 @@ pub enum MechError {
     /// No joint to ground.
     #[error("mechanism `{name}` has no joint to ground")]
     #[diagnostic(
-        code(cmech::check::no_ground),
+        code("cmech::check::no_ground"),
         help(
             "add a `ground` joint, e.g. `ground base = revolute at (0 m, 0 m) holds crank.start`"
         )
@@ -249,7 +249,7 @@ pub enum MechError {
     },
     /// A closed chain that does not close as assembled.
     #[error("{message}")]
-    #[diagnostic(code(cmech::check::chain_not_closed))]
+    #[diagnostic(code("cmech::check::chain_not_closed"))]
     ChainNotClosed {
         /// Says by how much.
         message: String,
@@ -267,7 +267,7 @@ pub enum MechError {
     },
     /// A link whose assembled position does not follow from the file.
     #[error("cannot place link `{link}`: {reason}")]
-    #[diagnostic(code(cmech::check::not_placed))]
+    #[diagnostic(code("cmech::check::not_placed"))]
     NotPlaced {
         /// The link.
         link: String,
@@ -283,7 +283,7 @@ pub enum MechError {
     /// A torque at a joint that cannot turn.
     #[error("torque `{load}` acts at `{joint}`, a {kind} that cannot turn")]
     #[diagnostic(
-        code(cmech::check::torque_on_clamp),
+        code("cmech::check::torque_on_clamp"),
         help("apply input torques at a pin, a ground revolute or a pinned slider")
     )]
     TorqueOnClamp {
@@ -302,7 +302,7 @@ pub enum MechError {
     },
     /// A probe that names something that does not exist.
     #[error("unknown probe target `{target}`")]
-    #[diagnostic(code(cmech::check::unknown_probe_target))]
+    #[diagnostic(code("cmech::check::unknown_probe_target"))]
     UnknownProbeTarget {
         /// As written.
         target: String,
@@ -318,7 +318,7 @@ pub enum MechError {
     /// Two pieces of a piecewise profile overlap.
     #[error("{message}")]
     #[diagnostic(
-        code(cmech::check::piecewise_overlap),
+        code("cmech::check::piecewise_overlap"),
         help("each time belongs to exactly one piece: end a piece where the next begins")
     )]
     PiecewiseOverlap {
@@ -334,7 +334,7 @@ pub enum MechError {
     /// A piecewise profile leaves times uncovered.
     #[error("{message}")]
     #[diagnostic(
-        code(cmech::check::piecewise_gap),
+        code("cmech::check::piecewise_gap"),
         help("cover every time from 0 on; write `a <= t < b : 0` for a pause")
     )]
     PiecewiseGap {
@@ -348,7 +348,7 @@ pub enum MechError {
     },
     /// A material library could not be loaded or read.
     #[error("{message}")]
-    #[diagnostic(code(cmech::check::library))]
+    #[diagnostic(code("cmech::check::library"))]
     Library {
         /// What went wrong.
         message: String,
@@ -361,7 +361,7 @@ pub enum MechError {
     },
     /// Anything else that makes the model invalid.
     #[error("{message}")]
-    #[diagnostic(code(cmech::check::invalid))]
+    #[diagnostic(code("cmech::check::invalid"))]
     Invalid {
         /// What is wrong.
         message: String,
@@ -376,7 +376,7 @@ pub enum MechError {
     },
     /// A model that is valid but probably not what was meant (warning).
     #[error("{message}")]
-    #[diagnostic(code(cmech::check::suspicious), severity(Warning))]
+    #[diagnostic(code("cmech::check::suspicious"), severity(Warning))]
     Suspicious {
         /// What looks wrong.
         message: String,
@@ -391,7 +391,7 @@ pub enum MechError {
     },
     /// A broken invariant inside cmech (a bug, not a user error).
     #[error("internal error: {message} (this is a bug in cmech, please report it)")]
-    #[diagnostic(code(cmech::internal))]
+    #[diagnostic(code("cmech::internal"))]
     Internal {
         /// What broke.
         message: String,

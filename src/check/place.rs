@@ -10,7 +10,7 @@
 //! chain does not close, and the gap is reported in metres. The tolerance is
 //! `1e-6 ×` the total length of all links.
 
-use super::lower::Ck;
+use super::lower::context::Ck;
 use super::values::num;
 use crate::diag::MechError;
 use crate::model::{End, JointKind, Placement};

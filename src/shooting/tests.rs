@@ -2,10 +2,10 @@
 //! differences, names and counts, setup errors.
 
 use super::*;
+use crate::analysis::testing;
 use crate::model::{End, Scheme, Theory};
 use crate::numerics::beam;
 use crate::numerics::newton::System;
-use crate::analysis::testing;
 
 /// The assembled Jacobian (sensitivities through every segment, joint
 /// and load term) against central differences of the residuals.

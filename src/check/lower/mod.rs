@@ -14,7 +14,7 @@
 //! `initial`, `simulate` or `gravity`), `MissingProperty` (no `simulate`)
 //! and `Internal`.
 
-mod context;
+pub(crate) mod context;
 mod initial;
 mod joints;
 mod links;

@@ -44,7 +44,8 @@
 //!
 //! [`Dim`] and its algebra are in `dimension`; the symbol, prefix, alias
 //! and conversion tables in `table`; the grammar above in `parse`; and
-//! [`Unit`], [`UnitError`], SI conversion and printing in `quantity`.
+//! [`Unit`], [`UnitError`], SI conversion and printing in `quantity`;
+//! [`quantity`], which joins them (parse, check, convert), here.
 
 mod dimension;
 mod parse;
@@ -55,5 +56,24 @@ mod tests;
 
 pub use dimension::Dim;
 pub use parse::parse_unit;
-pub use quantity::{expect_dim, from_si, missing_unit, pretty, quantity, to_si, Unit, UnitError};
+pub use quantity::{expect_dim, from_si, missing_unit, pretty, to_si, Unit, UnitError};
 pub use table::symbol_name;
+
+/// Parse `text` as a unit and check that it has dimension `expected`;
+/// returns `value` converted to SI.
+///
+/// Empty (or blank) `text` means the number was written without a unit:
+/// fine for a dimensionless `expected`, otherwise a "missing unit" error.
+/// The error for a wrong dimension reads "expected a pressure, found a
+/// length (`mm`)" with a help naming a typical unit.
+pub fn quantity(value: f64, text: &str, expected: Dim) -> Result<f64, UnitError> {
+    if text.trim().is_empty() {
+        if expected.is_dimensionless() {
+            return Ok(value);
+        }
+        return Err(missing_unit(value, expected));
+    }
+    let unit = parse_unit(text)?;
+    expect_dim(&unit, text, expected)?;
+    Ok(to_si(value, &unit))
+}

@@ -7,7 +7,6 @@
 //! caller attaches the span).
 
 use super::dimension::Dim;
-use super::parse::parse_unit;
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -86,25 +85,6 @@ pub(super) fn integer_reciprocal(scale: f64) -> Option<f64> {
     let r = 1.0 / scale;
     let n = r.round();
     (n <= 9_007_199_254_740_992.0 && (r - n).abs() <= 1e-12 * n).then_some(n)
-}
-
-/// Parse `text` as a unit and check that it has dimension `expected`;
-/// returns `value` converted to SI.
-///
-/// Empty (or blank) `text` means the number was written without a unit:
-/// fine for a dimensionless `expected`, otherwise a "missing unit" error.
-/// The error for a wrong dimension reads "expected a pressure, found a
-/// length (`mm`)" with a help naming a typical unit.
-pub fn quantity(value: f64, text: &str, expected: Dim) -> Result<f64, UnitError> {
-    if text.trim().is_empty() {
-        if expected.is_dimensionless() {
-            return Ok(value);
-        }
-        return Err(missing_unit(value, expected));
-    }
-    let unit = parse_unit(text)?;
-    expect_dim(&unit, text, expected)?;
-    Ok(to_si(value, &unit))
 }
 
 /// The error for a number written without a unit where `expected` is

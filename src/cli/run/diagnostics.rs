@@ -6,7 +6,7 @@ use super::*;
 /// The solver stopped at a step it could not solve.
 #[derive(Debug, thiserror::Error, Diagnostic)]
 #[error("{message}")]
-#[diagnostic(code(cmech::run::solver_failed))]
+#[diagnostic(code("cmech::run::solver_failed"))]
 pub(super) struct SolverFailed {
     message: String,
     #[source_code]
@@ -21,7 +21,7 @@ pub(super) struct SolverFailed {
 /// The mechanism could not be set up for solving.
 #[derive(Debug, thiserror::Error, Diagnostic)]
 #[error("{message}")]
-#[diagnostic(code(cmech::run::setup))]
+#[diagnostic(code("cmech::run::setup"))]
 pub(super) struct SetupFailed {
     message: String,
     #[source_code]
