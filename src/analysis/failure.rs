@@ -145,3 +145,80 @@ fn describe(t: &newton::Termination) -> String {
         EvalFailed(e) => format!("the link equations could not be evaluated: {e}"),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::study::TRAPEZOIDAL;
+    use crate::analysis::testing::steel_rod;
+    use newton::Termination;
+
+    fn report(termination: Termination) -> NewtonReport {
+        NewtonReport {
+            iterations: 3,
+            residual_norm: 0.25,
+            worst: 1,
+            evaluations: 4,
+            termination,
+        }
+    }
+
+    #[test]
+    fn a_step_failure_names_time_step_residual_and_hint() {
+        let m = steel_rod(0.01, 0.1, TRAPEZOIDAL, 10);
+        let eng = Engine::new(&m).expect("setup");
+        let (r, u) = (&eng.lay.residuals[2], &eng.lay.unknowns[1]);
+        let at = Solve::Step { t: 0.02, step: 2 };
+        let rep = report(Termination::Singular { row: 2, col: 1 });
+        let f = record(&eng, at, &rep, None);
+        assert_eq!(
+            (f.t, f.step, f.iterations, f.residual_norm),
+            (0.02, 2, 3, 0.25)
+        );
+        let pair = format!("residual {} / unknown {}", r.name, u.name);
+        assert_eq!(f.worst_residual.as_deref(), Some(pair.as_str()));
+        assert_eq!(f.origin, Some(r.origin));
+        assert_eq!(f.reason, "the Jacobian is singular (unknown 1, residual 2)");
+        assert!(f.hint.starts_with("try a smaller step"), "{}", f.hint);
+        // any other stop names the worst residual the caller found
+        let worst = Some(("joint C: force balance x".to_string(), Origin::Simulate));
+        let f = record(&eng, at, &report(Termination::MaxIterations), worst);
+        assert_eq!(
+            f.worst_residual.as_deref(),
+            Some("joint C: force balance x")
+        );
+        assert_eq!(f.origin, Some(Origin::Simulate));
+    }
+
+    #[test]
+    fn an_initial_failure_names_the_static_target_and_the_load_factor() {
+        let m = steel_rod(0.01, 0.1, TRAPEZOIDAL, 10);
+        let eng = Engine::new(&m).expect("setup");
+        // one past the dynamic layout: the static layout's target and found load
+        let (row, col) = (eng.lay.residuals.len(), eng.lay.unknowns.len());
+        let rep = report(Termination::Singular { row, col });
+        let f = record(
+            &eng,
+            Solve::Initial {
+                load_factor: Some(0.5),
+            },
+            &rep,
+            None,
+        );
+        assert_eq!((f.t, f.step), (0.0, 0));
+        assert_eq!(
+            f.worst_residual.as_deref(),
+            Some("residual initial: target / unknown initial: found load")
+        );
+        assert_eq!(f.origin, Some(Origin::Initial));
+        assert!(f
+            .reason
+            .starts_with("the initial state was not found: the Jacobian is singular"));
+        assert!(
+            f.reason.ends_with(" (load factor reached 0.5000)"),
+            "{}",
+            f.reason
+        );
+        assert_eq!(f.hint, "check the preload and the target; try more nodes");
+    }
+}
