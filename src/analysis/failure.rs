@@ -1,10 +1,12 @@
 //! The failure records an analysis returns: [`SetupError`] (the mechanism
-//! cannot be compiled into a solvable problem, found before any solve) and
+//! cannot be compiled into a solvable problem, found before any solve;
+//! raised by the engine's setup and defined beside it) and
 //! [`SimFailure`] (a solve failed), with [`record`], the one place that turns
 //! a Newton failure into the user's record (time, step, residual name, the
 //! declaration it belongs to, hint). Shared by every analysis.
 
 use crate::analysis::transient::engine::Engine;
+pub use crate::analysis::transient::engine::SetupError;
 use crate::model::Origin;
 use crate::numerics::newton::{self, NewtonReport};
 use serde::Serialize;
@@ -27,19 +29,6 @@ pub struct SimFailure {
     /// The declaration the largest residual belongs to.
     #[serde(skip)]
     pub origin: Option<Origin>,
-    /// What to try.
-    pub hint: String,
-}
-
-/// The mechanism cannot be turned into a solvable shooting problem (found
-/// before any solve).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{message}")]
-pub struct SetupError {
-    /// Plain-words description.
-    pub message: String,
-    /// Declarations involved.
-    pub origins: Vec<Origin>,
     /// What to try.
     pub hint: String,
 }

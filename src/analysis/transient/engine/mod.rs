@@ -160,12 +160,24 @@ mod step;
 pub use observe::{columns, resultants, LinkStress};
 
 use super::{Column, ShapeFrame, SimStats};
-use crate::analysis::failure::SetupError;
 use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, ProbeKind, Scheme};
 use crate::numerics::beam::{self, State, H, MOM, PSI, V, X, Y};
 use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termination};
 use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
 use crate::shooting::{Context, Layout, LoadMean, Problem, Workspace};
+
+/// The mechanism cannot be turned into a solvable shooting problem (found
+/// before any solve).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct SetupError {
+    /// Plain-words description.
+    pub message: String,
+    /// Declarations involved.
+    pub origins: Vec<Origin>,
+    /// What to try.
+    pub hint: String,
+}
 
 /// What the time history records at the RK4 evaluation points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
