@@ -16,13 +16,13 @@
 //!
 //! The module is split by what each part holds:
 //!
-//! - [`layout`]: segment and node counts per link, the unknown vector's
+//! - `layout.rs`: segment and node counts per link, the unknown vector's
 //!   layout (six start values per segment) and the Jacobian pattern;
-//! - [`naming`]: the names of unknowns and residuals, each traced to the
+//! - `naming.rs`: the names of unknowns and residuals, each traced to the
 //!   declaration it came from (`cmech compile`, singular-Jacobian hints);
-//! - [`residuals`]: the residual equations (continuity, joint conditions,
+//! - `residuals.rs`: the residual equations (continuity, joint conditions,
 //!   applied loads, the target search) and their scales;
-//! - [`problem`]: integration buffers and the [`Problem`] evaluated by
+//! - `problem.rs`: integration buffers and the [`Problem`] evaluated by
 //!   Newton (residuals and Jacobian).
 
 // Index loops over small fixed-size state arrays read like the equations.
