@@ -3,8 +3,9 @@
 //!
 //! Files (names are a contract): `timeseries.csv`, `shapes.csv`,
 //! `summary.json` (or `summary.yaml`), `probe_<name>.svg` per probe,
-//! `energy.svg`, `snapshots.svg`, `motion.svg` (SMIL animation), and with
-//! `--png` also a `.png` of every static plot. Results computed before a
+//! `energy.svg`, `snapshots.svg`, `motion.svg` (SMIL animation),
+//! `report.html` (all of it on one page), and with `--png` also a `.png`
+//! of every static plot. Results computed before a
 //! solver failure or Ctrl-C are always written.
 //!
 //! This is the only module of `cmech run` that touches the file system.
@@ -13,7 +14,7 @@ use crate::cli::FsLoader;
 use clap::{Args, ValueEnum};
 use cmech::model::{Mechanism, Origin, Scheme, Theory};
 use cmech::output::summary::{self, Overrides, Summary};
-use cmech::output::{energy_chart, plot, probe_charts, raster, table};
+use cmech::output::table;
 use cmech::sim::{self, Observer, RunOptions, SimResult};
 use cmech::{Checked, SourceFile};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -508,25 +509,6 @@ impl OutDir {
     }
 }
 
-fn file_safe(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
-/// PNG pixels per SVG pixel (the bitmap font reads best at 2).
-const PNG_SCALE: f32 = 2.0;
-/// Snapshots drawn in `snapshots.svg`.
-const SNAPSHOTS: usize = 8;
-/// Frames of `motion.svg`.
-const MOTION_FRAMES: usize = 240;
-
 fn write_all(
     out: &mut OutDir,
     res: &SimResult,
@@ -538,41 +520,9 @@ fn write_all(
     out.write("timeseries.csv", |w| table::write_timeseries(w, res))?;
     let names: Vec<String> = mech.links.iter().map(|l| l.name.clone()).collect();
     out.write("shapes.csv", |w| table::write_shapes(w, res, &names))?;
-    let title = mech.title.clone().unwrap_or_else(|| mech.name.clone());
-    let ground = cmech::output::ground_marks(mech);
-    let mut scenes = Vec::new();
-    for (probe, chart) in probe_charts(res) {
-        let mut chart = chart;
-        chart.title = format!("{title}: {}", chart.title);
-        scenes.push((
-            format!("probe_{}", file_safe(&probe)),
-            plot::line_chart(&chart),
-        ));
-    }
-    if let Some(chart) = energy_chart(res, &title) {
-        scenes.push(("energy".to_string(), plot::line_chart(&chart)));
-    }
-    if !res.shapes.is_empty() {
-        let scene = plot::snapshots(
-            &res.shapes,
-            &ground,
-            SNAPSHOTS,
-            &format!("{title}: snapshots"),
-        );
-        scenes.push(("snapshots".to_string(), scene));
-    }
-    for (stem, scene) in &scenes {
-        out.write(&format!("{stem}.svg"), |w| plot::write_svg(w, scene))?;
-        if png {
-            out.write(&format!("{stem}.png"), |w| {
-                raster::write_png(w, scene, PNG_SCALE)
-            })?;
-        }
-    }
-    if !res.shapes.is_empty() {
-        out.write("motion.svg", |w| {
-            plot::write_motion_svg(w, &res.shapes, &ground, &title, MOTION_FRAMES)
-        })?;
+    // the plots, motion.svg and report.html
+    for (name, bytes) in cmech::output::run_report::run_files(res, mech, &summary, png) {
+        out.write(&name, |w| w.write_all(&bytes?))?;
     }
     let name = match format {
         SummaryFormat::Json => "summary.json",
@@ -772,6 +722,14 @@ fn estimate_error(
         });
     if let Err(e) = written {
         eprintln!("error: cannot write `{}`: {e}", path.display());
+        return ExitCode::from(2);
+    }
+    let page = dir.join("report.html");
+    let filled = std::fs::read_to_string(&page)
+        .ok()
+        .and_then(|h| cmech::output::run_report::with_error_estimate(&h, &est));
+    if let Some(Err(e)) = filled.map(|h| std::fs::write(&page, h)) {
+        eprintln!("error: cannot write `{}`: {e}", page.display());
         return ExitCode::from(2);
     }
     eprintln!(
@@ -983,6 +941,7 @@ mod tests {
             "snapshots.svg",
             "snapshots.png",
             "motion.svg",
+            "report.html",
             "summary.yaml",
         ];
         assert_eq!(out.files, want);

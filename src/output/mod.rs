@@ -1,18 +1,24 @@
 //! Writers of run results: CSV tables ([`table`]), the run summary
-//! ([`summary`]), plots as SVG ([`plot`]) or PNG ([`raster`]).
+//! ([`summary`]), plots drawn with `plotters` as SVG or PNG ([`figure`],
+//! [`chart`], [`mechanism`]), the motion ([`motion`]) and the
+//! self-contained `report.html` ([`report`], [`run_report`]).
 //!
 //! Stage: output. Reads a [`SimResult`]; every writer takes an
-//! `impl std::io::Write` and never opens files, reads the clock or prints
-//! (the CLI does).
+//! `impl std::io::Write` (or returns bytes) and never opens files, reads the
+//! clock or prints (the CLI does).
 
 use crate::sim::SimResult;
 
-pub mod plot;
-pub mod raster;
+pub mod chart;
+pub mod figure;
+pub mod mechanism;
+pub mod motion;
+pub mod report;
+pub mod run_report;
 pub mod summary;
 pub mod table;
 
-use plot::{Chart, Panel, Series};
+use chart::{Chart, Panel, Series};
 
 /// Names of the energy columns, in the order K, V, W, D.
 pub const ENERGY_COLUMNS: [&str; 4] = [
@@ -162,16 +168,16 @@ pub fn energy_balance_error(res: &SimResult) -> Option<f64> {
 }
 
 /// The ground supports of `m` for the mechanism drawings.
-pub fn ground_marks(m: &crate::model::Mechanism) -> Vec<plot::Ground> {
+pub fn ground_marks(m: &crate::model::Mechanism) -> Vec<mechanism::Ground> {
     use crate::model::JointKind;
     m.joints
         .iter()
         .filter_map(|j| match j.kind {
-            JointKind::GroundRevolute { at } => Some(plot::Ground::Pivot(at)),
-            JointKind::GroundClamp { at, .. } => Some(plot::Ground::Clamp(at)),
+            JointKind::GroundRevolute { at } => Some(mechanism::Ground::Pivot(at)),
+            JointKind::GroundClamp { at, .. } => Some(mechanism::Ground::Clamp(at)),
             JointKind::GroundSlider {
                 through, direction, ..
-            } => Some(plot::Ground::Line { through, direction }),
+            } => Some(mechanism::Ground::Line { through, direction }),
             JointKind::Pin | JointKind::Clamp => None,
         })
         .collect()
