@@ -48,6 +48,10 @@ const PLOT_W: f64 = 800.0;
 const TITLE_H: f64 = 40.0;
 /// Height of one panel, axis labels included \[px\].
 const PANEL_H: f64 = 300.0;
+/// Most tick labels on the time axis.
+const X_LABELS: usize = 9;
+/// Most tick labels on a y axis.
+const Y_LABELS: usize = 7;
 /// Most points drawn per series; longer series are decimated.
 const MAX_POINTS: usize = 2000;
 
@@ -100,14 +104,14 @@ impl Figure for Chart {
                 .x_label_area_size(px(50.0, s))
                 .y_label_area_size(px(90.0, s))
                 .build_cartesian_2d(x0..x1, y0..y1)?;
-            let fx = |v: &f64| format_tick(*v, x1 - x0);
-            let fy = |v: &f64| format_tick(*v, y1 - y0);
+            let fx = |v: &f64| format_tick(*v, x1 - x0, X_LABELS);
+            let fy = |v: &f64| format_tick(*v, y1 - y0, Y_LABELS);
             chart
                 .configure_mesh()
                 .x_desc(self.x_label.clone())
                 .y_desc(panel.y_label.clone())
-                .x_labels(9)
-                .y_labels(7)
+                .x_labels(X_LABELS)
+                .y_labels(Y_LABELS)
                 .x_label_formatter(&fx)
                 .y_label_formatter(&fy)
                 .label_style(font(14.0, s, AXIS))

@@ -136,11 +136,31 @@ pub fn nice_number(x: f64) -> f64 {
     nice * base
 }
 
-/// Label of tick value `v` on an axis spanning `span` with about 8 ticks:
-/// as many decimals as a nice tick step needs, scientific notation for
-/// very large or small steps; `-0` prints as `0`.
-pub fn format_tick(v: f64, span: f64) -> String {
-    let step = nice_number(span.abs() / 8.0);
+/// The smallest of 1, 2, 5 × 10ⁿ not below `x > 0` (the step plotters
+/// takes for an axis of `span` with at most `n` labels is this of `span/n`).
+pub fn nice_ceil(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let base = 10f64.powf(x.log10().floor());
+    let f = x / base;
+    let nice = if f <= 1.0 + 1e-9 {
+        1.0
+    } else if f <= 2.0 + 1e-9 {
+        2.0
+    } else if f <= 5.0 + 1e-9 {
+        5.0
+    } else {
+        10.0
+    };
+    nice * base
+}
+
+/// Label of tick value `v` on an axis spanning `span` with at most `n`
+/// labels: as many decimals as the tick step needs, scientific notation
+/// for very large or small steps; `-0` prints as `0`.
+pub fn format_tick(v: f64, span: f64, n: usize) -> String {
+    let step = nice_ceil(span.abs() / n.max(1) as f64);
     let v = if v.abs() < step * 1e-9 { 0.0 } else { v };
     let e = (step.log10() + 1e-9).floor();
     if !(-4.0..=5.0).contains(&e) {
@@ -254,11 +274,14 @@ mod tests {
         approx::assert_abs_diff_eq!(nice_number(2.6), 2.0, epsilon = 1e-15);
         approx::assert_abs_diff_eq!(nice_number(4.0), 5.0, epsilon = 1e-15);
         approx::assert_abs_diff_eq!(nice_number(8.0), 10.0, epsilon = 1e-15);
-        // span 0.8: step 0.1, one decimal
-        assert_eq!(format_tick(0.30000000000000004, 0.8), "0.3");
-        assert_eq!(format_tick(-1e-17, 0.8), "0.0");
-        assert_eq!(format_tick(2.0e-6, 8e-6), "2e-6");
-        assert_eq!(format_tick(1500.0, 8000.0), "1500");
+        approx::assert_abs_diff_eq!(nice_ceil(0.0714), 0.1, epsilon = 1e-15);
+        approx::assert_abs_diff_eq!(nice_ceil(0.2), 0.2, epsilon = 1e-15);
+        approx::assert_abs_diff_eq!(nice_ceil(0.17), 0.2, epsilon = 1e-15);
+        // span 0.5 in at most 7 labels: step 0.1, one decimal
+        assert_eq!(format_tick(0.30000000000000004, 0.5, 7), "0.3");
+        assert_eq!(format_tick(-1e-17, 0.5, 7), "0.0");
+        assert_eq!(format_tick(2.0e-6, 8e-6, 8), "2e-6");
+        assert_eq!(format_tick(1500.0, 8000.0, 8), "1500");
     }
 
     #[test]

@@ -157,14 +157,16 @@ impl Figure for Snapshots<'_> {
             .x_label_area_size(px(X_AREA, s))
             .y_label_area_size(px(Y_AREA, s))
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        let span = (x1 - x0).max(y1 - y0);
-        let fmt = |v: &f64| format_tick(*v, span);
+        let fx = |v: &f64| format_tick(*v, x1 - x0, 10);
+        let fy = |v: &f64| format_tick(*v, y1 - y0, 10);
         chart
             .configure_mesh()
             .x_desc("x [m]")
             .y_desc("y [m]")
-            .x_label_formatter(&fmt)
-            .y_label_formatter(&fmt)
+            .x_labels(10)
+            .y_labels(10)
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .label_style(font(14.0, s, AXIS))
             .axis_desc_style(font(15.0, s, AXIS))
             .axis_style(AXIS.stroke_width(1))
