@@ -98,7 +98,12 @@ impl Driver {
     }
 
     fn get(&self, path: &str) -> Value {
-        Self::read(self.agent.get(format!("{}{path}", self.base)).call().unwrap())
+        Self::read(
+            self.agent
+                .get(format!("{}{path}", self.base))
+                .call()
+                .unwrap(),
+        )
     }
 
     fn delete(&self, path: &str) {
@@ -181,8 +186,10 @@ impl Session<'_> {
     }
 
     fn script(&self, js: &str) -> Value {
-        self.d
-            .post(&self.path("/execute/sync"), json!({"script": js, "args": []}))
+        self.d.post(
+            &self.path("/execute/sync"),
+            json!({"script": js, "args": []}),
+        )
     }
 
     /// Browser console entries at level SEVERE (errors).
@@ -233,6 +240,7 @@ fn base64_round_trip_of_known_text() {
 }
 
 /// Is a browser here to test with? In CI it must be.
+#[allow(clippy::print_stderr)] // the reason for a skip is printed
 fn browser_available() -> bool {
     let have = Path::new(CHROMIUM).is_file() && Path::new(CHROMEDRIVER).is_file();
     if !have {
@@ -284,7 +292,9 @@ fn report_plays_and_scrubs_in_headless_chromium() {
     assert!(s.text("#source").ends_with("four_bar.mech"));
     let figures = s.script("return document.querySelectorAll('figure svg').length;");
     assert!(figures.as_u64().unwrap() >= 3, "{figures}");
-    let n = s.script("return JSON.parse(document.getElementById('animation-data').textContent).times.length;");
+    let n = s.script(
+        "return JSON.parse(document.getElementById('animation-data').textContent).times.length;",
+    );
     let n = n.as_u64().unwrap();
     assert!(n > 50, "{n} frames");
     assert_eq!(s.attribute("#scrub", "max"), (n - 1).to_string());
@@ -317,12 +327,12 @@ fn report_plays_and_scrubs_in_headless_chromium() {
     s.d.post(
         &s.path("/actions"),
         json!({"actions": [{"type": "pointer", "id": "mouse",
-            "parameters": {"pointerType": "mouse"},
-            "actions": [
-                {"type": "pointerMove", "origin": "viewport", "x": x, "y": y},
-                {"type": "pointerDown", "button": 0},
-                {"type": "pointerUp", "button": 0}
-            ]}]}),
+        "parameters": {"pointerType": "mouse"},
+        "actions": [
+            {"type": "pointerMove", "origin": "viewport", "x": x, "y": y},
+            {"type": "pointerDown", "button": 0},
+            {"type": "pointerUp", "button": 0}
+        ]}]}),
     );
     let t_mid = s.text("#time");
     let t: f64 = t_mid
@@ -336,7 +346,15 @@ fn report_plays_and_scrubs_in_headless_chromium() {
     assert_ne!(pts_mid, pts_end);
     // the probe values and the energy balance beside it
     assert!(s.text("#values").contains("mid.deflection [m]"));
-    assert!(s.text("#balance").starts_with("energy balance K + V − W + D = "));
+    assert!(s
+        .text("#balance")
+        .starts_with("energy balance K + V − W + D = "));
+
+    // A screenshot at the snap-through.
+    let png = base64_decode(s.d.get(&s.path("/screenshot")).as_str().unwrap());
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let shot = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("report_four_bar.png");
+    std::fs::write(&shot, &png).unwrap();
 
     // Play, then pause: time moves on by itself.
     s.script("document.getElementById('play').click();");
@@ -346,10 +364,4 @@ fn report_plays_and_scrubs_in_headless_chromium() {
 
     let errors = s.console_errors();
     assert!(errors.is_empty(), "console errors: {errors:?}");
-
-    let png = base64_decode(s.d.get(&s.path("/screenshot")).as_str().unwrap());
-    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-    let shot = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("report_four_bar.png");
-    std::fs::write(&shot, &png).unwrap();
-    eprintln!("screenshot: {}", shot.display());
 }

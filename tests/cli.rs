@@ -222,6 +222,49 @@ fn steel_rod_run_writes_the_contract_files() {
     for f in &files {
         assert!(out.join(f).is_file(), "{f} listed but missing");
     }
+    assert!(files.contains(&"report.html"), "{files:?}");
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    // the summary's numbers, every plot inline, the scrubber
+    assert!(page.contains("<tr><th>steps</th><td>5</td></tr>"));
+    assert_eq!(
+        page.matches("<figure><svg").count(),
+        3,
+        "probe, energy, snapshots"
+    );
+    assert!(page.contains("<input id=\"scrub\" type=\"range\""));
+}
+
+#[test]
+fn report_of_a_2_s_run_of_every_shipped_mechanism_is_under_5_mb() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut names: Vec<PathBuf> = std::fs::read_dir(mechanism(""))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mech"))
+        .collect();
+    names.sort();
+    for file in names {
+        let stem = file.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = dir.path().join(&stem);
+        let o = run(&[file.to_str().unwrap(), "--duration", "2"], &out);
+        // the four-bar's solver stops before 2 s (exit 3); its report is
+        // written all the same
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)),
+            "{stem}: {}",
+            text(&o.stderr)
+        );
+        let size = std::fs::metadata(out.join("report.html")).unwrap().len();
+        assert!(size < 5 << 20, "{stem}: report.html is {size} bytes");
+        // thinned frames, not thinned data: every row is in the CSV
+        let s = read_json(&out.join("summary.json"));
+        let (_, rows) = read_csv(&out.join("timeseries.csv"));
+        assert_eq!(
+            rows.len() as u64,
+            s["steps"].as_u64().unwrap() + 1,
+            "{stem}"
+        );
+    }
 }
 
 #[test]
@@ -538,6 +581,11 @@ fn estimate_error_writes_estimates_that_track_the_true_error() {
         .find(|c| c["column"] == "crank.angle")
         .and_then(|c| c["abs"].as_f64())
         .unwrap();
+    // report.html carries the same numbers in its error section
+    let page = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(page.contains("Time-discretisation error (order 2, from a run at Δt/2)"));
+    assert!(!page.contains("not estimated"));
+    assert!(page.contains(&format!("<td>crank.angle</td><td>{estimate:.3e} rad</td>")));
 
     let fine_dir = tempfile::tempdir().unwrap();
     let f = args("0.00125");

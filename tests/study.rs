@@ -201,5 +201,10 @@ fn cmech_study_cli_writes_table_csv_and_svg() {
     assert_eq!(csv.lines().count(), 6, "{csv}");
     let svg = std::fs::read_to_string(dir.join("study_pareto.svg")).expect("svg");
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    // report.html: the printed table and the plot inline
+    let page = std::fs::read_to_string(dir.join("report.html")).expect("report.html");
+    assert!(page.contains("<tr><th>runs</th><td>5</td></tr>"), "{page}");
+    assert!(page.contains("<pre>") && page.contains("rel error"));
+    assert!(page.contains(&format!("<figure>{}", svg.trim_end())));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,6 +1,6 @@
 //! `cmech study`: run a mechanism over a ladder of settings, print the
-//! table of error against wall time, write `study.csv` and
-//! `study_pareto.svg`.
+//! table of error against wall time, write `study.csv`,
+//! `study_pareto.svg` and `report.html`.
 //!
 //! The numbers come from [`cmech::study`]; this module only reads the file,
 //! reads the clock, prints and writes.
@@ -120,9 +120,18 @@ fn study_file(args: &StudyArgs, file: &Path) -> u8 {
         return 2;
     }
     let title = format!("{}: error against wall time", m.name);
+    let pareto = study::pareto_svg(&s, &title);
+    let page = match study_report(args, file, &m, &s, &title, pareto.clone()) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: cannot lay out report.html: {e}");
+            return 2;
+        }
+    };
     for (name, body) in [
         ("study.csv", study::to_csv(&s)),
-        ("study_pareto.svg", study::pareto_svg(&s, &title)),
+        ("study_pareto.svg", pareto),
+        ("report.html", page),
     ] {
         let path = dir.join(name);
         if let Err(e) = std::fs::write(&path, body) {
@@ -132,8 +141,41 @@ fn study_file(args: &StudyArgs, file: &Path) -> u8 {
     }
     let _ = writeln!(
         out,
-        "wrote {}/study.csv and study_pareto.svg",
+        "wrote {}/study.csv, study_pareto.svg and report.html",
         dir.display()
     );
     0
+}
+
+/// The study's `report.html`: settings, the printed table, the
+/// recommendation and the Pareto plot.
+fn study_report(
+    args: &StudyArgs,
+    file: &Path,
+    m: &cmech::model::Mechanism,
+    s: &study::Study,
+    title: &str,
+    pareto: String,
+) -> std::io::Result<String> {
+    use cmech::output::report::{Body, Report};
+    let cheapest = s.cheapest(args.tol).map_or_else(
+        || {
+            format!(
+                "no run reached {:.0e} relative error against the reference",
+                args.tol
+            )
+        },
+        |r| format!("{} ({:.4} s wall)", r.setting.label(), r.wall),
+    );
+    let facts = vec![
+        ("runs".to_string(), s.runs.len().to_string()),
+        ("simulated duration".into(), format!("{} s", m.sim.duration)),
+        ("target relative error".into(), format!("{:.0e}", args.tol)),
+        ("cheapest run within it".into(), cheapest),
+    ];
+    let page = Report::new(title, &file.display().to_string(), "study")
+        .section("settings", "Study", Body::Facts(facts))
+        .section("runs", "Runs", Body::Pre(study::to_table(s)))
+        .plot("study_pareto.svg", pareto);
+    page.html()
 }

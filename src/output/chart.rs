@@ -276,7 +276,13 @@ mod tests {
             .filter(|n| n.has_tag_name("text"))
             .map(|n| n.text().unwrap_or("").trim().to_string())
             .collect();
-        for want in ["rod: probe tip", "t [s]", "length [m]", "angle [rad]", "tip.y"] {
+        for want in [
+            "rod: probe tip",
+            "t [s]",
+            "length [m]",
+            "angle [rad]",
+            "tip.y",
+        ] {
             assert!(texts.iter().any(|t| t == want), "{want} in {texts:?}");
         }
         // Every legend label starts right of the plotting part (800 px):
@@ -319,7 +325,7 @@ mod tests {
         let (xo, yo) = decimate(&x, &y, 100);
         assert!(xo.len() <= 102, "{}", xo.len());
         assert!(yo.contains(&7.0));
-        assert_eq!(xo.last(), Some(&9999.0));
-        assert_eq!(xo[0], 0.0);
+        assert_eq!(xo.last().map(|x| x.to_bits()), Some(9999f64.to_bits()));
+        assert_eq!(xo[0].to_bits(), 0f64.to_bits());
     }
 }

@@ -37,13 +37,14 @@ pub fn ensure_font() -> io::Result<()> {
     static DONE: OnceLock<bool> = OnceLock::new();
     let ok = *DONE.get_or_init(|| {
         plotters::style::register_font(FAMILY, FontStyle::Normal, dejavu::sans::regular()).is_ok()
-            && plotters::style::register_font(FAMILY, FontStyle::Bold, dejavu::sans::bold())
-                .is_ok()
+            && plotters::style::register_font(FAMILY, FontStyle::Bold, dejavu::sans::bold()).is_ok()
     });
     if ok {
         Ok(())
     } else {
-        Err(io::Error::other("the embedded DejaVu Sans font did not load"))
+        Err(io::Error::other(
+            "the embedded DejaVu Sans font did not load",
+        ))
     }
 }
 

@@ -219,10 +219,8 @@ impl Figure for Snapshots<'_> {
                     .map(|p| (p[0], p[1]))
                     .collect();
                 if let (Some(&a), Some(&b)) = (pts.first(), pts.last()) {
-                    chart.draw_series(LineSeries::new(
-                        pts,
-                        color.stroke_width(px(2.0, s) as u32),
-                    ))?;
+                    chart
+                        .draw_series(LineSeries::new(pts, color.stroke_width(px(2.0, s) as u32)))?;
                     chart.draw_series(
                         [a, b]
                             .into_iter()

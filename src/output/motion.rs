@@ -301,16 +301,25 @@ mod tests {
         let pts: Vec<[f64; 2]> = (0..201).map(|i| [f64::from(i), 0.0]).collect();
         let t = thin(&pts);
         assert_eq!(t.len(), MAX_LINK_POINTS);
-        assert_eq!(t[0], [0.0, 0.0]);
-        assert_eq!(t[MAX_LINK_POINTS - 1], [200.0, 0.0]);
+        assert_eq!(t[0].map(f64::to_bits), [0f64, 0.0].map(f64::to_bits));
+        assert_eq!(
+            t[MAX_LINK_POINTS - 1].map(f64::to_bits),
+            [200f64, 0.0].map(f64::to_bits)
+        );
     }
 
     #[test]
     fn motion_svg_animates_every_link() {
         let res = synthetic();
         let mut buf = Vec::new();
-        write_motion_svg(&mut buf, &res.shapes, &[Ground::Pivot([0.0, 0.0])], "rod", 10)
-            .unwrap();
+        write_motion_svg(
+            &mut buf,
+            &res.shapes,
+            &[Ground::Pivot([0.0, 0.0])],
+            "rod",
+            10,
+        )
+        .unwrap();
         let s = String::from_utf8(buf).unwrap();
         let doc = roxmltree::Document::parse(&s).unwrap();
         let anim: Vec<_> = doc
@@ -321,6 +330,9 @@ mod tests {
         assert_eq!(anim.len(), 2);
         let values = anim[0].attribute("values").unwrap();
         assert_eq!(values.split(';').count(), 3);
-        assert_eq!(anim[0].attribute("keyTimes"), Some("0.000000;0.500000;1.000000"));
+        assert_eq!(
+            anim[0].attribute("keyTimes"),
+            Some("0.000000;0.500000;1.000000")
+        );
     }
 }

@@ -27,6 +27,46 @@ pub struct Report {
     pub plots: Vec<Plot>,
 }
 
+impl Report {
+    /// An empty page for `title`, from `source`, written by `cmech <what>`.
+    pub fn new(title: &str, source: &str, what: &str) -> Report {
+        Report {
+            title: title.into(),
+            source: source.into(),
+            generator: format!("cmech {} {what}", env!("CARGO_PKG_VERSION")),
+            sections: Vec::new(),
+            animation: None,
+            plots: Vec::new(),
+        }
+    }
+
+    /// The page with one more section.
+    pub fn section(mut self, id: &str, heading: &str, body: Body) -> Report {
+        self.sections.push(Section {
+            id: id.into(),
+            heading: heading.into(),
+            body,
+        });
+        self
+    }
+
+    /// The page with one more plot.
+    pub fn plot(mut self, caption: &str, svg: String) -> Report {
+        self.plots.push(Plot {
+            caption: caption.into(),
+            svg,
+        });
+        self
+    }
+
+    /// The page as HTML (see [`write_html`]).
+    pub fn html(&self) -> io::Result<String> {
+        let mut buf = Vec::new();
+        write_html(&mut buf, self)?;
+        String::from_utf8(buf).map_err(io::Error::other)
+    }
+}
+
 /// A headed block of facts; `id` names it for [`replace_section`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Section {
@@ -153,7 +193,12 @@ pub fn replace_section(html: &str, s: &Section) -> Option<String> {
     let start = html.find(&format!("<section id=\"{}\">", escape(&s.id)))?;
     let marker = end_marker(&s.id);
     let end = start + html[start..].find(&marker)?;
-    Some(format!("{}{}{}", &html[..start], section_html(s), &html[end..]))
+    Some(format!(
+        "{}{}{}",
+        &html[..start],
+        section_html(s),
+        &html[end..]
+    ))
 }
 
 /// The inline SVG of a plot: without an XML prolog, sized by the page.
@@ -237,7 +282,10 @@ pub fn write_html(w: &mut impl Write, r: &Report) -> io::Result<()> {
         }
         w.write_all(b"</section>\n")?;
     }
-    write!(w, "</main>\n<script>\n{SCRIPT}</script>\n</body>\n</html>\n")
+    write!(
+        w,
+        "</main>\n<script>\n{SCRIPT}</script>\n</body>\n</html>\n"
+    )
 }
 
 #[cfg(test)]
@@ -291,6 +339,26 @@ mod tests {
         assert!(!h.contains(" src="));
         assert_eq!(h.matches("href=").count(), 1, "only the empty data: icon");
         assert!(h.contains("<p class=\"none\">none</p>"));
+    }
+
+    #[test]
+    fn builder_adds_in_order() {
+        let r = Report::new("T", "t.mech", "study")
+            .section("a", "A", Body::Text("x".into()))
+            .section("b", "B", Body::Pre("y".into()))
+            .plot("p.svg", "<svg/>".into());
+        assert_eq!(
+            r.generator,
+            format!("cmech {} study", env!("CARGO_PKG_VERSION"))
+        );
+        let h = r.html().unwrap();
+        assert!(h.find("<h2>A</h2>").unwrap() < h.find("<h2>B</h2>").unwrap());
+        assert!(h.contains("<pre>y</pre>"));
+        assert!(h.contains("<figure><svg/><figcaption>p.svg</figcaption></figure>"));
+        assert!(
+            !h.contains("animation-data"),
+            "no motion section without frames"
+        );
     }
 
     #[test]

@@ -140,12 +140,7 @@ fn scheme(s: &SchemeSummary) -> String {
 }
 
 /// The page of one run.
-pub fn run_report(
-    res: &SimResult,
-    mech: &Mechanism,
-    s: &Summary,
-    plots: Vec<Plot>,
-) -> Report {
+pub fn run_report(res: &SimResult, mech: &Mechanism, s: &Summary, plots: Vec<Plot>) -> Report {
     let title = mech.title.clone().unwrap_or_else(|| mech.name.clone());
     let f = |k: &str, v: String| (k.to_string(), v);
     let status = match s.status {
@@ -158,7 +153,8 @@ pub fn run_report(
         f("steps", s.steps.to_string()),
         f(
             "simulated to",
-            s.t_end_s.map_or("–".into(), |t| format!("t = {} s", short(t))),
+            s.t_end_s
+                .map_or("–".into(), |t| format!("t = {} s", short(t))),
         ),
         f(
             "Newton iterations",
@@ -243,7 +239,12 @@ pub fn run_report(
             id: "peak-stress".into(),
             heading: "Peak outer-fibre stress".into(),
             body: Body::Table {
-                header: vec!["link".into(), "stress [Pa]".into(), "t [s]".into(), "u [-]".into()],
+                header: vec![
+                    "link".into(),
+                    "stress [Pa]".into(),
+                    "t [s]".into(),
+                    "u [-]".into(),
+                ],
                 rows: s
                     .peak_stress
                     .iter()
