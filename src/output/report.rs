@@ -356,7 +356,7 @@ mod tests {
         assert!(h.contains("<pre>y</pre>"));
         assert!(h.contains("<figure><svg/><figcaption>p.svg</figcaption></figure>"));
         assert!(
-            !h.contains("animation-data"),
+            !h.contains("<section id=\"motion\">"),
             "no motion section without frames"
         );
     }
