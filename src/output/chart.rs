@@ -85,7 +85,7 @@ impl Figure for Chart {
         title.draw(&Text::new(
             self.title.clone(),
             ((tw / 2) as i32, (th / 2) as i32),
-            font(19.0, s, AXIS).pos(Pos::new(HPos::Center, VPos::Center)),
+            font(20.0, s, AXIS).pos(Pos::new(HPos::Center, VPos::Center)),
         ))?;
         let all_x = self
             .panels
@@ -114,8 +114,8 @@ impl Figure for Chart {
                 .y_labels(Y_LABELS)
                 .x_label_formatter(&fx)
                 .y_label_formatter(&fy)
-                .label_style(font(14.0, s, AXIS))
-                .axis_desc_style(font(15.0, s, AXIS))
+                .label_style(font(15.0, s, AXIS))
+                .axis_desc_style(font(16.5, s, AXIS))
                 .axis_style(AXIS.stroke_width(1))
                 .bold_line_style(GRID.stroke_width(1))
                 .light_line_style(WHITE.mix(0.0))

@@ -165,8 +165,10 @@ pub fn format_tick(v: f64, span: f64, n: usize) -> String {
     let v = if v.abs() < step * 1e-9 { 0.0 } else { v };
     let e = (step.log10() + 1e-9).floor();
     if !(-4.0..=5.0).contains(&e) {
-        let ve = if v == 0.0 { e } else { v.abs().log10().floor() };
-        let prec = (ve - e).max(0.0) as usize;
+        if v == 0.0 {
+            return "0".into();
+        }
+        let prec = (v.abs().log10().floor() - e).max(0.0) as usize;
         return format!("{v:.prec$e}");
     }
     let decimals = if e < 0.0 { (-e) as usize } else { 0 };
@@ -223,7 +225,7 @@ pub fn draw_legend<DB: DrawingBackend>(
     top: f64,
     scale: f64,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let style = font(14.0, scale, AXIS);
+    let style = font(15.0, scale, AXIS);
     for (i, (label, color, dashed)) in entries.iter().enumerate() {
         let y = px(top + 10.0 + 20.0 * i as f64, scale);
         let (x0, x1) = (px(8.0, scale), px(34.0, scale));
@@ -252,12 +254,12 @@ pub fn draw_legend<DB: DrawingBackend>(
 pub fn legend_width(labels: impl Iterator<Item = String>) -> f64 {
     // Measured with the embedded font where it is available; a generous
     // 0.62 em per character otherwise.
-    let style = (FAMILY, 14.0).into_font();
+    let style = (FAMILY, 15.0).into_font();
     let widest = labels
         .map(|l| {
             style
                 .box_size(&l)
-                .map_or(l.chars().count() as f64 * 14.0 * 0.62, |(w, _)| {
+                .map_or(l.chars().count() as f64 * 15.0 * 0.62, |(w, _)| {
                     f64::from(w)
                 })
         })
@@ -282,6 +284,8 @@ mod tests {
         assert_eq!(format_tick(0.30000000000000004, 0.5, 7), "0.3");
         assert_eq!(format_tick(-1e-17, 0.5, 7), "0.0");
         assert_eq!(format_tick(2.0e-6, 8e-6, 8), "2e-6");
+        assert_eq!(format_tick(0.0, 4e8, 7), "0");
+        assert_eq!(format_tick(3e8, 4e8, 7), "3e8");
         assert_eq!(format_tick(1500.0, 8000.0, 8), "1500");
     }
 

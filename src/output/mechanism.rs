@@ -136,7 +136,7 @@ impl Figure for Snapshots<'_> {
         title.draw(&Text::new(
             self.title.to_string(),
             ((tw / 2) as i32, (th / 2) as i32),
-            font(19.0, s, AXIS).pos(Pos::new(HPos::Center, VPos::Center)),
+            font(20.0, s, AXIS).pos(Pos::new(HPos::Center, VPos::Center)),
         ))?;
         let (plot, legend) = body.split_horizontally(px(SNAP_W, s));
         let chosen = self.chosen();
@@ -167,8 +167,8 @@ impl Figure for Snapshots<'_> {
             .y_labels(10)
             .x_label_formatter(&fx)
             .y_label_formatter(&fy)
-            .label_style(font(14.0, s, AXIS))
-            .axis_desc_style(font(15.0, s, AXIS))
+            .label_style(font(15.0, s, AXIS))
+            .axis_desc_style(font(16.5, s, AXIS))
             .axis_style(AXIS.stroke_width(1))
             .bold_line_style(GRID.stroke_width(1))
             .light_line_style(WHITE.mix(0.0))
