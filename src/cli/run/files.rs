@@ -33,25 +33,6 @@ impl OutDir {
     }
 }
 
-pub(super) fn file_safe(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
-/// PNG pixels per SVG pixel (the bitmap font reads best at 2).
-pub(super) const PNG_SCALE: f32 = 2.0;
-/// Snapshots drawn in `snapshots.svg`.
-pub(super) const SNAPSHOTS: usize = 8;
-/// Frames of `motion.svg`.
-pub(super) const MOTION_FRAMES: usize = 240;
-
 pub(super) fn write_all(
     out: &mut OutDir,
     res: &SimResult,
@@ -63,41 +44,9 @@ pub(super) fn write_all(
     out.write("timeseries.csv", |w| table::write_timeseries(w, res))?;
     let names: Vec<String> = mech.links.iter().map(|l| l.name.clone()).collect();
     out.write("shapes.csv", |w| table::write_shapes(w, res, &names))?;
-    let title = mech.title.clone().unwrap_or_else(|| mech.name.clone());
-    let ground = cmech::output::ground_marks(mech);
-    let mut scenes = Vec::new();
-    for (probe, chart) in probe_charts(res) {
-        let mut chart = chart;
-        chart.title = format!("{title}: {}", chart.title);
-        scenes.push((
-            format!("probe_{}", file_safe(&probe)),
-            plot::line_chart(&chart),
-        ));
-    }
-    if let Some(chart) = energy_chart(res, &title) {
-        scenes.push(("energy".to_string(), plot::line_chart(&chart)));
-    }
-    if !res.shapes.is_empty() {
-        let scene = plot::snapshots(
-            &res.shapes,
-            &ground,
-            SNAPSHOTS,
-            &format!("{title}: snapshots"),
-        );
-        scenes.push(("snapshots".to_string(), scene));
-    }
-    for (stem, scene) in &scenes {
-        out.write(&format!("{stem}.svg"), |w| plot::write_svg(w, scene))?;
-        if png {
-            out.write(&format!("{stem}.png"), |w| {
-                raster::write_png(w, scene, PNG_SCALE)
-            })?;
-        }
-    }
-    if !res.shapes.is_empty() {
-        out.write("motion.svg", |w| {
-            plot::write_motion_svg(w, &res.shapes, &ground, &title, MOTION_FRAMES)
-        })?;
+    // the plots, motion.svg and report.html
+    for (name, bytes) in cmech::output::run_report::run_files(res, mech, &summary, png) {
+        out.write(&name, |w| w.write_all(&bytes?))?;
     }
     let name = match format {
         SummaryFormat::Json => "summary.json",
