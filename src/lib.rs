@@ -12,6 +12,7 @@
 #![deny(missing_debug_implementations, nonstandard_style)]
 #![warn(rust_2018_idioms, unreachable_pub)]
 
+pub mod accuracy;
 pub mod check;
 pub mod diag;
 pub mod model;

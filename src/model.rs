@@ -536,7 +536,18 @@ pub struct SimSettings {
     /// (statics always use RK4).
     #[serde(default)]
     pub integrator: Integrator,
+    /// Requested accuracy `REL` \[-\] (`simulate { accuracy = … }` or
+    /// `--accuracy`): every probe component's max-over-time error within
+    /// `REL` of its peak, with adaptive steps and `step` as the first and
+    /// largest step; `None`: fixed steps of `step`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<f64>,
 }
+
+/// Accepted `accuracy` values \[-\]: below, the steps would need to be
+/// smaller than the adaptive loop's floor; above, the error estimate's
+/// asymptotic assumption (error ∝ tolerance) no longer holds.
+pub const ACCURACY_RANGE: (f64, f64) = (1e-6, 0.1);
 
 /// Spatial integrator of the time steps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

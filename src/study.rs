@@ -323,7 +323,7 @@ pub enum StudyError {
 /// diagnostics, as are `energy` probes, unit `J`) and dimensionless ones
 /// (unit `-`: a stress probe's `at`, where along the link the peak is, jumps
 /// between grid points and is no smooth function of time).
-fn probe_columns(r: &SimResult) -> Vec<usize> {
+pub fn probe_columns(r: &SimResult) -> Vec<usize> {
     let n = r.columns.len().saturating_sub(4);
     (0..n)
         .filter(|&c| !matches!(r.columns[c].unit, "J" | "-"))

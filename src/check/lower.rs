@@ -126,6 +126,7 @@ const SIM_KEYS: &super::values::Keys = &[
     ("tolerance", &["newton_tol", "tol"]),
     ("max_iterations", &[]),
     ("integrator", &[]),
+    ("accuracy", &[]),
 ];
 
 /// The checker state.
@@ -1950,14 +1951,20 @@ impl Ck<'_> {
                 None
             }
         };
+        let accuracy = match m.get("accuracy") {
+            None => Some(None),
+            Some(v) => self.accuracy(v).map(Some),
+        };
         let step = match m.get("step") {
             Some(v) => self.s.positive(v, Dim::TIME, "the time step"),
+            // adaptive steps: the first and largest step, a hundredth of the run
+            None if matches!(accuracy, Some(Some(_))) => duration.map(|d| d / 100.0),
             None => {
                 self.s.missing(
                     "`simulate`",
                     "step",
                     keyword,
-                    Some("add e.g. `step = 5 ms`".into()),
+                    Some("add e.g. `step = 5 ms`, or `accuracy = 1e-3` for adaptive steps".into()),
                 );
                 None
             }
@@ -2015,7 +2022,28 @@ impl Ck<'_> {
             newton_tol: tol?,
             max_iterations: max_it?,
             integrator: integrator?,
+            accuracy: accuracy?,
         })
+    }
+
+    /// `accuracy = REL`: a number in [`ACCURACY_RANGE`].
+    fn accuracy(&mut self, v: &Value) -> Option<f64> {
+        let a = self.s.positive(v, Dim::DIMENSIONLESS, "the accuracy")?;
+        let (lo, hi) = crate::model::ACCURACY_RANGE;
+        if !(lo..=hi).contains(&a) {
+            self.s.err(MechError::OutOfRange {
+                message: format!("accuracy {} is outside {lo:e} … {hi}", num(a)),
+                at: v.span,
+                label: "relative error of every probe".into(),
+                help: Some(format!(
+                    "the accuracy is the largest error of each probe relative to its peak: \
+                     between {lo:e} and {hi} (e.g. `accuracy = 1e-3`); for a looser run \
+                     give fixed steps with `step`"
+                )),
+            });
+            return None;
+        }
+        Some(a)
     }
 
     /// `integrator = rk4 | collocation`; the energy–momentum scheme needs

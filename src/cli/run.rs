@@ -82,6 +82,18 @@ pub(crate) struct RunArgs {
     /// `error_estimate.json` and prints the estimates
     #[arg(long)]
     pub(crate) estimate_error: bool,
+    /// Run to this accuracy: every probe's largest error, relative to its
+    /// peak, within REL (adaptive steps, the error estimated by a second
+    /// run and stated in `summary.json` and `error_estimate.json`). With
+    /// `--dt` (or the file's `step`): the first and largest step. Overrides
+    /// the file's `accuracy`
+    #[arg(long, value_name = "REL", value_parser = accuracy_value)]
+    pub(crate) accuracy: Option<f64>,
+    /// Write `timeseries.csv` and `shapes.csv` at uniform times this far
+    /// apart (`1ms`), by cubic Hermite interpolation between the steps
+    /// [default: the rows of the steps taken]
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+    pub(crate) output_every: Option<f64>,
     /// Format of the run summary.
     #[arg(long, value_enum, default_value_t = SummaryFormat::Json)]
     pub(crate) summary_format: SummaryFormat,
@@ -103,6 +115,23 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
         Ok(v)
     } else {
         Err(format!("`{s}` must be a positive, finite time"))
+    }
+}
+
+/// An accuracy within [`cmech::model::ACCURACY_RANGE`].
+fn accuracy_value(s: &str) -> Result<f64, String> {
+    let (lo, hi) = cmech::model::ACCURACY_RANGE;
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number (write e.g. `1e-3`)"))?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "an accuracy of `{s}` is outside {lo:e} … {hi}: it is the largest error of each \
+             probe relative to its peak (e.g. `1e-3`); for a looser run give fixed steps with `--dt`"
+        ))
     }
 }
 
@@ -178,6 +207,13 @@ pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
     }
     if let Some(dt) = a.dt {
         m.sim.step = dt;
+        // `--dt` alone: today's fixed steps, whatever the file asks
+        if a.accuracy.is_none() {
+            m.sim.accuracy = None;
+        }
+    }
+    if let Some(rel) = a.accuracy {
+        m.sim.accuracy = Some(rel);
     }
     if let Some(n) = a.nodes {
         m.sim.nodes = n;
@@ -211,6 +247,8 @@ pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
         integrator: a.integrator.map(Into::into),
         max_iterations: a.max_iterations,
         shapes_every: a.shapes_every.map(|k| k as usize),
+        accuracy: a.accuracy,
+        output_every_s: a.output_every,
     }
 }
 
@@ -656,24 +694,35 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         return ExitCode::from(130);
     }
     let opts = RunOptions {
-        shapes_every: Some(
-            args.shapes_every
-                .map_or_else(|| auto_shapes_every(&mech.sim), |k| k as usize),
-        ),
+        // resampled shapes need a frame at every step
+        shapes_every: Some(args.output_every.map_or_else(
+            || {
+                args.shapes_every
+                    .map_or_else(|| auto_shapes_every(&mech.sim), |k| k as usize)
+            },
+            |_| 1,
+        )),
     };
     let mut progress = Progress::new(stop.clone());
     let started = Instant::now();
-    let outcome = sim::run(&mech, &opts, &mut progress);
+    let outcome = match mech.sim.accuracy {
+        None => sim::run(&mech, &opts, &mut progress).map(|r| (r, None)),
+        Some(rel) => cmech::accuracy::run(&mech, rel, &opts, &mut progress)
+            .map(|a| (a.result, Some(a.report))),
+    };
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
 
-    let mut res = match outcome {
+    let (mut res, accuracy) = match outcome {
         Ok(res) => res,
         Err(e) => {
             report(setup_report(&e, &mech, &src, &spans));
             return ExitCode::from(1);
         }
     };
+    if let Some(every) = args.output_every {
+        res = sim::resample::resample(&res, every);
+    }
 
     // Column names must be unique in the CSV header.
     cmech::output::drop_duplicate_columns(&mut res);
@@ -686,7 +735,11 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         let (l, c) = line_col(&src.text, s.offset());
         format!("{}:{l}:{c}", src.name)
     });
-    let summary = Summary::new(&res, &mech, &src.name, overrides, wall, location);
+    let mut summary = Summary::new(&res, &mech, &src.name, overrides, wall, location);
+    if let Some(a) = &accuracy {
+        summary.step_statistics = Some(a.steps);
+        summary.accuracy = Some(a.clone());
+    }
     let balance = summary.energy_balance_error;
     let mut out = OutDir {
         dir: dir.clone(),
@@ -704,6 +757,21 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         return ExitCode::from(2);
     }
 
+    if let Some(a) = &accuracy {
+        let path = dir.join("error_estimate.json");
+        let written = File::create(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|f| {
+                serde_json::to_writer_pretty(BufWriter::new(f), a).map_err(|e| e.to_string())
+            });
+        if let Err(e) = written {
+            eprintln!("error: cannot write `{}`: {e}", path.display());
+            return ExitCode::from(2);
+        }
+        for line in accuracy_lines(a) {
+            eprintln!("{line}");
+        }
+    }
     let t_end = res.times.last().copied().unwrap_or(0.0);
     let balance = balance.map_or("n/a".to_string(), |e| format!("{e:.2e}"));
     eprintln!(
@@ -743,6 +811,36 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         return estimate_error(&mech, &res, &dir, stop);
     }
     ExitCode::SUCCESS
+}
+
+/// What an accuracy run achieved, for stderr.
+fn accuracy_lines(a: &cmech::accuracy::AccuracyReport) -> Vec<String> {
+    let st = &a.steps;
+    let mut out = vec![format!(
+        "accuracy: requested {:.1e}, achieved {:.2e} (estimated from {} adaptive runs); \
+             {} steps accepted, {} rejected, from {} to {} s",
+        a.requested,
+        a.achieved,
+        a.runs,
+        st.accepted,
+        st.rejected,
+        secs(st.smallest),
+        secs(st.largest),
+    )];
+    for c in &a.columns {
+        out.push(format!(
+            "  {:<24} {:>10.3e} {:<4} ({:.2e} of its peak, largest at t = {} s)",
+            c.column,
+            c.abs,
+            c.unit,
+            c.rel,
+            secs(c.at)
+        ));
+    }
+    if let Some(n) = &a.note {
+        out.push(format!("warning: the accuracy was not reached: {n}"));
+    }
+    out
 }
 
 /// `--estimate-error`: one extra run at Δt/2, `error_estimate.json`, and a
@@ -883,6 +981,7 @@ mod tests {
             newton_tol: 1e-10,
             max_iterations: 30,
             integrator: Default::default(),
+            accuracy: None,
         };
         assert_eq!(auto_shapes_every(&s), 10);
         s.step = 0.05;
@@ -1018,6 +1117,8 @@ mod tests {
             shapes_every: None,
             png: false,
             estimate_error: false,
+            accuracy: None,
+            output_every: None,
             summary_format: SummaryFormat::Json,
         };
         let o = apply_overrides(&mut m, &args);

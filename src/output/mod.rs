@@ -377,6 +377,7 @@ pub(crate) mod tests {
                 newton_tol: 1e-10,
                 max_iterations: 30,
                 integrator: Default::default(),
+                accuracy: None,
             },
             probes: vec![],
         }

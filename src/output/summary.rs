@@ -119,6 +119,12 @@ pub struct Overrides {
     /// `--shapes-every` (steps between recorded shapes).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub shapes_every: Option<usize>,
+    /// `--accuracy` \[-\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<f64>,
+    /// `--output-every` \[s\].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub output_every_s: Option<f64>,
 }
 
 /// Newton work.
@@ -202,6 +208,15 @@ pub struct Summary {
     pub peak_stress: Vec<crate::sim::PeakStress>,
     /// Set when the solver failed.
     pub failure: Option<FailureSummary>,
+    /// Accuracy runs: what was requested, the achieved estimate per probe
+    /// column, how it was estimated and the runs spent (absent for
+    /// fixed-step runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accuracy: Option<crate::accuracy::AccuracyReport>,
+    /// Accuracy runs: accepted and rejected steps, smallest and largest
+    /// step of the output run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_statistics: Option<crate::sim::adaptive::StepStats>,
     /// Files written next to this summary.
     pub files: Vec<String>,
 }
@@ -262,6 +277,8 @@ impl Summary {
                 location: failure_location,
                 hint: f.hint.clone(),
             }),
+            accuracy: None,
+            step_statistics: None,
             files: Vec::new(),
         }
     }

@@ -244,6 +244,9 @@ pub struct Engine<'m> {
     dt: f64,
     /// Size of the last accepted (sub)step \[s\].
     last_dt: f64,
+    /// Steps the node floor and the segments are sized for \[s\]
+    /// ([`Engine::sized`]).
+    sizing: (f64, f64),
     /// What the history records at each link's stage slots.
     recovery: Vec<Recovery>,
     /// How a released preload starts (read by [`Engine::initialize`]).
@@ -291,6 +294,13 @@ pub struct SolveFailure {
 impl<'m> Engine<'m> {
     /// Compile `m` and set up the grid.
     pub fn new(m: &'m Mechanism) -> Result<Self, SetupError> {
+        Engine::sized(m, m.sim.step, m.sim.step)
+    }
+
+    /// As [`Engine::new`], with the node floor sized for the step `dt_nodes`
+    /// and the shooting segments for `dt_segments` \[s\] (adaptive runs:
+    /// the largest and the smallest step expected to stay well conditioned).
+    pub fn sized(m: &'m Mechanism, dt_nodes: f64, dt_segments: f64) -> Result<Self, SetupError> {
         let s = &m.sim;
         if !(s.step.is_finite() && s.step > 0.0 && s.duration.is_finite() && s.duration >= 0.0) {
             return Err(SetupError {
@@ -300,14 +310,15 @@ impl<'m> Engine<'m> {
             });
         }
         let params = SchemeParams::from_scheme(&s.scheme);
-        let c = params.step(s.step, 0.0).c();
-        let lay = Layout::with_segment_c(m, c, segment_c(&params, s.step), false).map_err(|e| {
-            SetupError {
-                message: e.message,
-                origins: e.origins,
-                hint: "check that every link end is held or free as intended".into(),
-            }
-        })?;
+        let c = params.step(dt_nodes, 0.0).c();
+        let lay =
+            Layout::with_segment_c(m, c, segment_c(&params, dt_segments), false).map_err(|e| {
+                SetupError {
+                    message: e.message,
+                    origins: e.origins,
+                    hint: "check that every link end is held or free as intended".into(),
+                }
+            })?;
         let ws = Workspace::new(&lay);
         // collocation's stage states are the nodes and midpoints (see
         // beam::collocate): it records them
@@ -345,6 +356,7 @@ impl<'m> Engine<'m> {
             params,
             dt: s.step,
             last_dt: s.step,
+            sizing: (dt_nodes, dt_segments),
             recovery,
             start: Start::Release,
             start_pending: false,
@@ -589,8 +601,10 @@ const MIN_STATIC_INCREMENT: f64 = 1e-3;
 
 impl<'m> Engine<'m> {
     fn statics(&mut self) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
-        let c = self.params.step(self.dt, 0.0).c();
-        let slay = match Layout::with_segment_c(self.m, c, segment_c(&self.params, self.dt), true) {
+        let (dt_nodes, dt_segments) = self.sizing;
+        let c = self.params.step(dt_nodes, 0.0).c();
+        let c_seg = segment_c(&self.params, dt_segments);
+        let slay = match Layout::with_segment_c(self.m, c, c_seg, true) {
             Ok(l) => l,
             Err(e) => {
                 return Err((
@@ -1548,6 +1562,126 @@ impl<'m> Engine<'m> {
     /// Hint for a failure.
     pub fn hint(&self) -> String {
         "try a smaller step, more nodes or segments, or a dissipative scheme (generalized_alpha with rho_inf = 0.8)".into()
+    }
+}
+
+/// Everything one step changes, kept to undo a rejected step (adaptive
+/// stepping, [`crate::sim::adaptive`]). The linear solver's cache and the
+/// work counters are not in it: a rejected step's work stays counted.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    ws: Workspace,
+    dt: f64,
+    last_dt: f64,
+    start_pending: bool,
+    hist: Vec<Vec<StageHist>>,
+    nhist: Vec<Vec<[PointHistory; 2]>>,
+    z: Vec<f64>,
+    z_prev: Option<Vec<f64>>,
+    z_prev2: Option<Vec<f64>>,
+    same_steps: bool,
+    t: f64,
+    k: usize,
+    energy: Energies,
+    load_pos: Vec<[f64; 3]>,
+    clamp_state: Vec<(usize, LinkEnd, f64, f64)>,
+    dissipation_rate: f64,
+    released: Vec<(Load, [f64; 3], [f64; 3])>,
+}
+
+impl Snapshot {
+    /// Newmark history of `x, y` at every node, per link plan.
+    pub fn node_history(&self) -> &[Vec<[PointHistory; 2]>] {
+        &self.nhist
+    }
+}
+
+/// Hooks of the adaptive time loop: one step of any size, undo, and the
+/// history the error estimate reads.
+impl<'m> Engine<'m> {
+    /// The state a step changes (see [`Snapshot`]).
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            ws: self.ws.clone(),
+            dt: self.dt,
+            last_dt: self.last_dt,
+            start_pending: self.start_pending,
+            hist: self.hist.clone(),
+            nhist: self.nhist.clone(),
+            z: self.z.clone(),
+            z_prev: self.z_prev.clone(),
+            z_prev2: self.z_prev2.clone(),
+            same_steps: self.same_steps,
+            t: self.t,
+            k: self.k,
+            energy: self.energy,
+            load_pos: self.load_pos.clone(),
+            clamp_state: self.clamp_state.clone(),
+            dissipation_rate: self.dissipation_rate,
+            released: self.released.clone(),
+        }
+    }
+
+    /// Back to the state of `s` (a rejected step).
+    pub fn restore(&mut self, s: Snapshot) {
+        self.ws = s.ws;
+        self.dt = s.dt;
+        self.last_dt = s.last_dt;
+        self.start_pending = s.start_pending;
+        self.hist = s.hist;
+        self.nhist = s.nhist;
+        self.z = s.z;
+        self.z_prev = s.z_prev;
+        self.z_prev2 = s.z_prev2;
+        self.same_steps = s.same_steps;
+        self.t = s.t;
+        self.k = s.k;
+        self.energy = s.energy;
+        self.load_pos = s.load_pos;
+        self.clamp_state = s.clamp_state;
+        self.dissipation_rate = s.dissipation_rate;
+        self.released = s.released;
+    }
+
+    /// One step from [`Engine::t`] to `t1` with no halving (the caller
+    /// controls the size); the first step after a released preload is the
+    /// Newmark `(½, 1)` step ([`Start::Release`]).
+    pub fn step_to(&mut self, t1: f64) -> Result<NewtonReport, NewtonReport> {
+        let r = if self.start_pending && self.start == Start::Release {
+            let params = self.params;
+            self.params = SchemeParams {
+                alpha_m: 0.0,
+                alpha_f: 0.0,
+                beta: 0.5,
+                gamma: 1.0,
+            };
+            let r = self.solve_step(t1);
+            self.params = params;
+            r
+        } else {
+            self.solve_step(t1)
+        };
+        if r.is_ok() {
+            self.start_pending = false;
+            self.k += 1;
+            self.stats.steps += 1;
+        }
+        r
+    }
+
+    /// The scheme's parameters.
+    pub fn scheme_params(&self) -> SchemeParams {
+        self.params
+    }
+
+    /// The next step is the first after a released preload.
+    pub fn release_pending(&self) -> bool {
+        self.start_pending && self.start == Start::Release
+    }
+
+    /// Newmark history of `x, y` at every node, per link plan.
+    pub fn node_history(&self) -> &[Vec<[PointHistory; 2]>] {
+        &self.nhist
     }
 }
 

@@ -13,7 +13,9 @@ use crate::numerics::newton;
 use serde::Serialize;
 use std::ops::ControlFlow;
 
+pub mod adaptive;
 pub mod engine;
+pub mod resample;
 pub mod testing;
 
 /// One output column (besides time `t`).
@@ -218,37 +220,7 @@ pub fn run(
     let mut peaks = PeakTracker::new(mech);
     if let Err((f, worst)) = eng.initialize() {
         res.stats = eng.stats;
-        let (worst_residual, origin) = match f.report.termination {
-            newton::Termination::Singular { col, row } => {
-                let u = eng.unknown_entry(col);
-                let r = eng.static_residual_entry(row);
-                (
-                    Some(format!(
-                        "residual {} / unknown {}",
-                        r.as_ref().map_or("?", |e| e.0.as_str()),
-                        u.as_ref().map_or("?", |e| e.0.as_str())
-                    )),
-                    r.map(|e| e.1).or(u.map(|e| e.1)),
-                )
-            }
-            newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
-            _ => worst.map_or((None, None), |(n, o)| (Some(n), Some(o))),
-        };
-        res.failure = Some(SimFailure {
-            t: 0.0,
-            step: 0,
-            reason: format!(
-                "the initial state was not found: {}{}",
-                describe(&f.report.termination),
-                f.lambda
-                    .map_or(String::new(), |l| format!(" (load factor reached {l:.4})"))
-            ),
-            iterations: f.report.iterations,
-            residual_norm: f.report.residual_norm,
-            worst_residual,
-            origin,
-            hint: "check the preload and the target; try more nodes".into(),
-        });
+        res.failure = Some(init_failure(&eng, mech, &f, worst));
         return Ok(res);
     }
     res.found_load = eng.found_load;
@@ -276,34 +248,7 @@ pub fn run(
                 }
             }
             Err(rep) => {
-                let (worst_residual, origin) = match rep.termination {
-                    newton::Termination::Singular { col, row } => {
-                        let u = eng.unknown_entry(col);
-                        let r = eng.residual_entry(row);
-                        (
-                            Some(format!(
-                                "residual {} / unknown {}",
-                                r.as_ref().map_or("?", |e| e.0.as_str()),
-                                u.as_ref().map_or("?", |e| e.0.as_str())
-                            )),
-                            r.map(|e| e.1).or(u.map(|e| e.1)),
-                        )
-                    }
-                    newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
-                    _ => eng
-                        .residual_entry(rep.worst)
-                        .map_or((None, None), |(n, o)| (Some(n), Some(o))),
-                };
-                res.failure = Some(SimFailure {
-                    t: eng.next_time(),
-                    step,
-                    reason: describe(&rep.termination),
-                    iterations: rep.iterations,
-                    residual_norm: rep.residual_norm,
-                    worst_residual,
-                    origin,
-                    hint: eng.hint(),
-                });
+                res.failure = Some(step_failure(&eng, mech, &rep, step));
                 break;
             }
         }
@@ -313,15 +258,93 @@ pub fn run(
     Ok(res)
 }
 
+/// The failure record of an initial state that was not found.
+pub(crate) fn init_failure(
+    eng: &engine::Engine<'_>,
+    mech: &crate::model::Mechanism,
+    f: &engine::SolveFailure,
+    worst: Option<(String, Origin)>,
+) -> SimFailure {
+    let (worst_residual, origin) = match f.report.termination {
+        newton::Termination::Singular { col, row } => {
+            let u = eng.unknown_entry(col);
+            let r = eng.static_residual_entry(row);
+            (
+                Some(format!(
+                    "residual {} / unknown {}",
+                    r.as_ref().map_or("?", |e| e.0.as_str()),
+                    u.as_ref().map_or("?", |e| e.0.as_str())
+                )),
+                r.map(|e| e.1).or(u.map(|e| e.1)),
+            )
+        }
+        newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
+        _ => worst.map_or((None, None), |(n, o)| (Some(n), Some(o))),
+    };
+    SimFailure {
+        t: 0.0,
+        step: 0,
+        reason: format!(
+            "the initial state was not found: {}{}",
+            describe(&f.report.termination),
+            f.lambda
+                .map_or(String::new(), |l| format!(" (load factor reached {l:.4})"))
+        ),
+        iterations: f.report.iterations,
+        residual_norm: f.report.residual_norm,
+        worst_residual,
+        origin,
+        hint: "check the preload and the target; try more nodes".into(),
+    }
+}
+
+/// The failure record of a time step whose Newton solve failed: step `step`
+/// (1-based) aiming at [`engine::Engine::next_time`].
+pub(crate) fn step_failure(
+    eng: &engine::Engine<'_>,
+    mech: &crate::model::Mechanism,
+    rep: &newton::NewtonReport,
+    step: usize,
+) -> SimFailure {
+    let (worst_residual, origin) = match rep.termination {
+        newton::Termination::Singular { col, row } => {
+            let u = eng.unknown_entry(col);
+            let r = eng.residual_entry(row);
+            (
+                Some(format!(
+                    "residual {} / unknown {}",
+                    r.as_ref().map_or("?", |e| e.0.as_str()),
+                    u.as_ref().map_or("?", |e| e.0.as_str())
+                )),
+                r.map(|e| e.1).or(u.map(|e| e.1)),
+            )
+        }
+        newton::Termination::EvalFailed(ref msg) => (None, link_origin(mech, msg)),
+        _ => eng
+            .residual_entry(rep.worst)
+            .map_or((None, None), |(n, o)| (Some(n), Some(o))),
+    };
+    SimFailure {
+        t: eng.next_time(),
+        step,
+        reason: describe(&rep.termination),
+        iterations: rep.iterations,
+        residual_norm: rep.residual_norm,
+        worst_residual,
+        origin,
+        hint: eng.hint(),
+    }
+}
+
 /// Running maximum of each link's normal stress over the recorded times.
-struct PeakTracker {
+pub(crate) struct PeakTracker {
     /// Per link with a fibre distance: its index and the peak so far
     /// (`pa = −∞` before the first record).
     links: Vec<(usize, PeakStress)>,
 }
 
 impl PeakTracker {
-    fn new(mech: &crate::model::Mechanism) -> Self {
+    pub(crate) fn new(mech: &crate::model::Mechanism) -> Self {
         PeakTracker {
             links: mech
                 .links
@@ -341,7 +364,7 @@ impl PeakTracker {
         }
     }
 
-    fn record(&mut self, eng: &engine::Engine<'_>) {
+    pub(crate) fn record(&mut self, eng: &engine::Engine<'_>) {
         for (lp, best) in &mut self.links {
             if let Some(s) = eng.link_stress(*lp) {
                 if s.max.is_finite() && s.max > best.pa {
@@ -353,7 +376,7 @@ impl PeakTracker {
         }
     }
 
-    fn finish(self) -> Vec<PeakStress> {
+    pub(crate) fn finish(self) -> Vec<PeakStress> {
         self.links
             .into_iter()
             .map(|(_, p)| p)

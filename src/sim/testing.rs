@@ -97,6 +97,7 @@ pub fn settings(duration: f64, step: f64, scheme: Scheme, nodes: u32) -> SimSett
         newton_tol: 1e-10,
         max_iterations: 30,
         integrator: Default::default(),
+        accuracy: None,
     }
 }
 

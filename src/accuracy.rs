@@ -1,0 +1,222 @@
+//! Accuracy-controlled runs: tolerance in, run out, with the achieved
+//! error estimated and stated.
+//!
+//! Stage: analysis (no I/O). Local error control ([`crate::sim::adaptive`])
+//! does not bound the accumulated phase error of an oscillation, so the run
+//! is made twice: at a local tolerance `τ` and at `τ/q`. The controller
+//! bounds the error per step, so its steps scale as `τ^⅓` and the global
+//! error of a second-order scheme as `τ^⅔`: the error ratio of the pair is
+//! `ρ = q^⅔` (4 for the default `q = 8`, as a halved fixed step), and the
+//! finer run's error per probe column is estimated as
+//!
+//! ```text
+//! ê = max_t |f_τ − f_{τ/q}| / (ρ − 1)
+//! ```
+//!
+//! relative to the column's peak ([`crate::study::scales`]). If the largest
+//! `ê` exceeds the requested `REL`, the tolerance is tightened in proportion
+//! and the pair continues with the finer run as the coarse one, up to
+//! [`MAX_RUNS`] runs. The output is the finest run.
+
+use crate::model::Mechanism;
+use crate::sim::adaptive::{self, AdaptiveResult, AdaptiveSettings, StepStats};
+use crate::sim::{Observer, RunOptions, SetupError, SimResult};
+use crate::study;
+use serde::Serialize;
+
+/// Most runs one accuracy request may spend.
+pub const MAX_RUNS: usize = 5;
+
+/// Ratio `q` of the local tolerances of the first pair (steps ×2, error
+/// ÷4).
+pub const PAIR_RATIO: f64 = 8.0;
+
+/// Local tolerance of the first run per unit of the requested accuracy
+/// \[-\]: measured on the shipped files, the finer run of the first pair
+/// lands at 0.1–0.5 of the request (BENCHMARKS.md).
+pub const FIRST_TOLERANCE: f64 = 0.01;
+
+/// Target of a tightened run, as a fraction of the request (margin for
+/// the estimate's own error).
+const TIGHTEN_TARGET: f64 = 0.6;
+
+/// The achieved error estimate of one probe column.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ColumnAccuracy {
+    /// `<probe>.<component>`.
+    pub column: String,
+    /// SI unit symbol.
+    pub unit: &'static str,
+    /// Estimated `max_t |error|` (SI).
+    pub abs: f64,
+    /// `abs` relative to the column's peak.
+    pub rel: f64,
+    /// Time of the largest difference \[s\].
+    pub at: f64,
+}
+
+/// What an accuracy run requested, achieved and spent.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AccuracyReport {
+    /// Requested `REL` \[-\].
+    pub requested: f64,
+    /// Largest estimated relative error over the probe columns \[-\].
+    pub achieved: f64,
+    /// True when `achieved ≤ requested`.
+    pub met: bool,
+    /// Per probe column (energies and dimensionless columns excluded).
+    pub columns: Vec<ColumnAccuracy>,
+    /// How the estimate was made.
+    pub method: String,
+    /// Runs spent (each a full adaptive run).
+    pub runs: usize,
+    /// Local tolerance of every run, in order \[-\].
+    pub tolerances: Vec<f64>,
+    /// Accepted steps of every run, in order.
+    pub run_steps: Vec<usize>,
+    /// Step statistics of the output (finest) run.
+    pub steps: StepStats,
+    /// Why the request could not be met, when it was not.
+    pub note: Option<String>,
+}
+
+/// The output run and its report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccuracyRun {
+    /// The finest run (rows at its accepted steps).
+    pub result: SimResult,
+    /// The report.
+    pub report: AccuracyReport,
+}
+
+/// Run `mech` to the accuracy `rel` (relative, per probe column), with the
+/// model's `step` as first and largest step.
+pub fn run(
+    mech: &Mechanism,
+    rel: f64,
+    opts: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<AccuracyRun, SetupError> {
+    let base = AdaptiveSettings::new(mech, rel * FIRST_TOLERANCE);
+    let with = |tol: f64| AdaptiveSettings { tol, ..base };
+    let mut tolerances = vec![base.tol];
+    let mut coarse = adaptive::run(mech, opts, &base, observer)?;
+    let mut run_steps = vec![coarse.steps.accepted];
+    if stopped(&coarse) {
+        return Ok(unfinished(coarse, rel, tolerances, run_steps));
+    }
+    let mut q = PAIR_RATIO;
+    loop {
+        let tol = tolerances[tolerances.len() - 1] / q;
+        tolerances.push(tol);
+        let fine = adaptive::run(mech, opts, &with(tol), observer)?;
+        run_steps.push(fine.steps.accepted);
+        if stopped(&fine) {
+            return Ok(unfinished(fine, rel, tolerances, run_steps));
+        }
+        let columns = estimate(&coarse.result, &fine.result, q);
+        let achieved = columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
+        let floor = fine.steps.smallest <= base.dt_min * (1.0 + 1e-9);
+        let runs = tolerances.len();
+        if achieved <= rel || runs >= MAX_RUNS || floor {
+            let note = (achieved > rel).then(|| {
+                if floor {
+                    format!(
+                        "the steps reached their minimum ({:.3e} s, the largest step / {}); \
+                         give a smaller `step` or a looser accuracy",
+                        base.dt_min,
+                        adaptive::MIN_STEP_RANGE
+                    )
+                } else {
+                    format!("not reached within {MAX_RUNS} runs")
+                }
+            });
+            let report = AccuracyReport {
+                requested: rel,
+                achieved,
+                met: achieved <= rel,
+                columns,
+                method: format!(
+                    "two adaptive runs at local tolerances {:.3e} and {:.3e}: error of the finer \
+                     = max_t |difference| / (q^(2/3) - 1), q = {q:.3} (global error \
+                     proportional to the local tolerance to the power 2/3)",
+                    tolerances[runs - 2],
+                    tolerances[runs - 1]
+                ),
+                runs,
+                tolerances,
+                run_steps,
+                steps: fine.steps,
+                note,
+            };
+            return Ok(AccuracyRun {
+                result: fine.result,
+                report,
+            });
+        }
+        // error ∝ tolerance^⅔: aim at TIGHTEN_TARGET · rel, at least halving
+        q = (achieved / (TIGHTEN_TARGET * rel))
+            .powf(1.5)
+            .max(2f64.powf(1.5));
+        coarse = fine;
+    }
+}
+
+fn stopped(r: &AdaptiveResult) -> bool {
+    r.result.failure.is_some() || r.result.interrupted
+}
+
+/// The report of a request whose run failed or was interrupted.
+fn unfinished(
+    r: AdaptiveResult,
+    rel: f64,
+    tolerances: Vec<f64>,
+    run_steps: Vec<usize>,
+) -> AccuracyRun {
+    let note = if r.result.interrupted {
+        "interrupted".to_string()
+    } else {
+        "the run failed before the error could be estimated".to_string()
+    };
+    AccuracyRun {
+        report: AccuracyReport {
+            requested: rel,
+            achieved: f64::NAN,
+            met: false,
+            columns: Vec::new(),
+            method: "none (the run did not finish)".into(),
+            runs: tolerances.len(),
+            tolerances,
+            run_steps,
+            steps: r.steps,
+            note: Some(note),
+        },
+        result: r.result,
+    }
+}
+
+/// Per probe column of `fine`, `max_t |coarse − fine| / (q^⅔ − 1)` over
+/// `coarse`'s times, relative to `fine`'s scale.
+pub fn estimate(coarse: &SimResult, fine: &SimResult, q: f64) -> Vec<ColumnAccuracy> {
+    let k = q.powf(2.0 / 3.0) - 1.0;
+    let errs = study::column_errors(coarse, fine);
+    study::probe_columns(fine)
+        .into_iter()
+        .map(|c| {
+            let (abs, rel, at) = errs
+                .get(c)
+                .copied()
+                .flatten()
+                .map_or((f64::INFINITY, f64::INFINITY, 0.0), |e| {
+                    (e.abs, e.rel, e.at)
+                });
+            ColumnAccuracy {
+                column: fine.columns[c].name.clone(),
+                unit: fine.columns[c].unit,
+                abs: abs / k,
+                rel: rel / k,
+                at,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,414 @@
+//! Adaptive time steps: a local error estimate per step, a step-size
+//! controller with rejection, and the time loop that uses them.
+//!
+//! Stage: sim (no I/O). Reuses the engine's stepping ([`Engine::step_to`],
+//! any step size: the Newmark history `z, ż, z̈, X` does not depend on Δt,
+//! the step's coefficients are recomputed from it on every step) and undoes
+//! a rejected step from an [`engine::Snapshot`].
+//!
+//! ## The estimate (Zienkiewicz & Xie 1991)
+//! Newmark's displacement update `z₁ = z₀ + Δt ż₀ + Δt²((½ − β) z̈₀ + β z̈₁)`
+//! differs from the Taylor series of the exact motion by
+//! `(β − 1/6) Δt³ z⃛ + O(Δt⁴)`; with `z⃛ ≈ (z̈₁ − z̈₀)/Δt` the local error
+//! of a node's position is
+//!
+//! ```text
+//! e = |β − 1/6| Δt² |z̈_{n+1} − z̈_n|        [m]
+//! ```
+//!
+//! evaluated at every node of every link (`x` and `y`). The generalized-α
+//! and energy–momentum steps use the same update with their own `β`, and
+//! the first step after a released preload that of Newmark `(½, 1)`.
+//!
+//! ## The controller (error per step)
+//! A step is accepted when `r = max e / (tol · L) ≤ 1` (`L` the longest
+//! link). Since `e ∝ Δt³`, the steps scale as `tol^⅓` and the global error
+//! (second order) as `tol^⅔`. Per step, not per unit step: a mode left
+//! unresolved by a step (`ωΔt ≳ 1`) shows an estimate of the order of its
+//! amplitude, which bounds its global error too, so modes below the
+//! tolerance do not force small steps (per unit step, the released rod's
+//! highest modes held the steps at 0.2 ms for any tolerance). The next
+//! step is `Δt · clamp(safety · r^(−⅓), shrink, grow)`; no growth right
+//! after a rejection.
+//!
+//! The release step of a preload is not estimated (its jump in
+//! acceleration is physical: a delta at the loaded end); when the step
+//! after it needs less than half its size, the run restarts from `t = 0`
+//! with the release step at that size. A Newton failure rejects the step
+//! and quarters it; below [`AdaptiveSettings::dt_min`] the run fails as a
+//! fixed-step run does (the time and the residual named). Every
+//! `piecewise` boundary, ramp end and table point of a load or drive is a
+//! step boundary.
+//!
+//! ## Reference
+//! Zienkiewicz, O. C., Xie, Y. M. (1991), Earthquake Eng. Struct. Dyn. 20,
+//! 871–887.
+
+use super::engine::{self, Engine};
+use super::{Observer, RunOptions, SetupError, SimResult, SimStats};
+use crate::model::{JointKind, Load, Mechanism, Profile};
+use serde::Serialize;
+
+/// Step-size limits and the local tolerance of an adaptive run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveSettings {
+    /// Local tolerance `tol` \[-\]: the local error of a step relative to
+    /// the longest link (module doc).
+    pub tol: f64,
+    /// First step \[s\].
+    pub dt_first: f64,
+    /// Largest step \[s\].
+    pub dt_max: f64,
+    /// Smallest step \[s\]: a step that must be smaller fails the run.
+    pub dt_min: f64,
+    /// Step the node floor is sized for \[s\] ([`Engine::sized`]).
+    pub size_nodes: f64,
+    /// Step the shooting segments are sized for \[s\].
+    pub size_segments: f64,
+}
+
+/// The shooting segments of an adaptive run are sized for
+/// `dt_max / SEGMENT_RANGE` (then [`engine::SEGMENT_HALVINGS`] more
+/// halvings): steps down to `dt_max / MIN_STEP_RANGE` keep the growth per
+/// segment within its design value (sized for `dt_max / 4` only, the
+/// released rod's Newton failed at `dt_max / 64`).
+pub const SEGMENT_RANGE: f64 = 16.0;
+
+/// Restarts of a released run with a smaller release step.
+const MAX_RESTARTS: usize = 8;
+
+/// `dt_max / dt_min` of [`AdaptiveSettings::new`].
+pub const MIN_STEP_RANGE: f64 = 256.0;
+
+impl AdaptiveSettings {
+    /// Settings for tolerance `tol` with the model's `step` as first and
+    /// largest step.
+    pub fn new(m: &Mechanism, tol: f64) -> Self {
+        let dt_max = m.sim.step.min(m.sim.duration.max(f64::MIN_POSITIVE));
+        AdaptiveSettings {
+            tol,
+            dt_first: dt_max,
+            dt_max,
+            dt_min: dt_max / MIN_STEP_RANGE,
+            size_nodes: dt_max,
+            size_segments: dt_max / SEGMENT_RANGE,
+        }
+    }
+
+    /// Fixed steps `dt` on the grid of `self` (every step accepted): the
+    /// reference runs of the accuracy tests and benchmarks.
+    pub fn fixed(&self, dt: f64) -> Self {
+        AdaptiveSettings {
+            tol: f64::INFINITY,
+            dt_first: dt,
+            dt_max: dt,
+            dt_min: dt,
+            ..*self
+        }
+    }
+}
+
+/// The step-size controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Controller {
+    /// Factor on the optimal step \[-\].
+    pub safety: f64,
+    /// Largest growth of one step \[-\].
+    pub grow: f64,
+    /// Smallest factor of a step after a rejection \[-\].
+    pub shrink: f64,
+}
+
+impl Default for Controller {
+    fn default() -> Self {
+        Controller {
+            safety: 0.85,
+            grow: 2.0,
+            shrink: 0.2,
+        }
+    }
+}
+
+impl Controller {
+    /// The next step after a step `dt` with error ratio `r` (accept when
+    /// `r ≤ 1`); `may_grow` false right after a rejection.
+    pub fn next(&self, dt: f64, r: f64, may_grow: bool) -> f64 {
+        let f = if r > 0.0 {
+            self.safety * r.powf(-1.0 / 3.0)
+        } else {
+            self.grow
+        };
+        let hi = if may_grow { self.grow } else { 1.0 };
+        dt * f.clamp(self.shrink, hi)
+    }
+}
+
+/// Step statistics of an adaptive run.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct StepStats {
+    /// Accepted steps.
+    pub accepted: usize,
+    /// Rejected steps (error too large or Newton failed).
+    pub rejected: usize,
+    /// Of the rejected, those whose Newton solve failed.
+    pub newton_rejected: usize,
+    /// Smallest accepted step \[s\].
+    pub smallest: f64,
+    /// Largest accepted step \[s\].
+    pub largest: f64,
+}
+
+/// An adaptive run's result and its steps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdaptiveResult {
+    /// Rows at the accepted steps.
+    pub result: SimResult,
+    /// Step statistics.
+    pub steps: StepStats,
+}
+
+/// Zienkiewicz–Xie local error \[m\] of the step from `before` to the
+/// engine's state, with Newmark `beta` and step `dt`: the largest
+/// `|β − 1/6| Δt² |z̈_{n+1} − z̈_n|` over the nodes' `x` and `y`.
+pub fn local_error(before: &engine::Snapshot, eng: &Engine<'_>, beta: f64, dt: f64) -> f64 {
+    let k = (beta - 1.0 / 6.0).abs() * dt * dt;
+    let mut e = 0.0f64;
+    for (a, b) in before.node_history().iter().zip(eng.node_history()) {
+        for (p, q) in a.iter().zip(b) {
+            for c in 0..2 {
+                e = e.max((q[c].a - p[c].a).abs());
+            }
+        }
+    }
+    k * e
+}
+
+/// Times in `(0, duration)` where a load or drive profile has a kink or a
+/// jump (`piecewise` boundaries, ramp ends, table points), sorted, unique.
+pub fn breakpoints(m: &Mechanism) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut add = |p: &Profile| match p {
+        Profile::Piecewise(pieces) => {
+            for pc in pieces {
+                out.push(pc.from);
+                out.push(pc.to);
+            }
+        }
+        Profile::Ramp { t0, t1, .. } => {
+            out.push(*t0);
+            out.push(*t1);
+        }
+        Profile::Table(points) => out.extend(points.iter().map(|p| p.0)),
+        Profile::Constant(_) | Profile::Expr(_) | Profile::Sine { .. } => {}
+    };
+    for l in &m.loads {
+        match l {
+            Load::Torque { value, .. } => add(value),
+            Load::Force { fx, fy, .. } => {
+                add(fx);
+                add(fy);
+            }
+        }
+    }
+    for j in &m.joints {
+        if let JointKind::GroundClamp { rotation, .. } = &j.kind {
+            add(rotation);
+        }
+    }
+    let d = m.sim.duration;
+    out.retain(|t| t.is_finite() && *t > 0.0 && *t < d * (1.0 - 1e-12));
+    out.sort_by(f64::total_cmp);
+    out.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * d);
+    out
+}
+
+/// Simulate `mech` with adaptive steps: rows at the accepted steps. As
+/// [`super::run`] otherwise (a failure is in [`SimResult::failure`]; shapes
+/// every `opts.shapes_every` accepted steps).
+pub fn run(
+    mech: &Mechanism,
+    opts: &RunOptions,
+    set: &AdaptiveSettings,
+    observer: &mut dyn Observer,
+) -> Result<AdaptiveResult, SetupError> {
+    let mut eng = Engine::sized(mech, set.size_nodes, set.size_segments)?;
+    let mut res = SimResult {
+        columns: engine::columns(mech),
+        times: Vec::new(),
+        rows: Vec::new(),
+        shapes: Vec::new(),
+        found_load: None,
+        stats: SimStats::default(),
+        failure: None,
+        interrupted: false,
+        peak_stress: Vec::new(),
+    };
+    let mut steps = StepStats {
+        smallest: f64::INFINITY,
+        ..StepStats::default()
+    };
+    let mut peaks = super::PeakTracker::new(mech);
+    if let Err((f, worst)) = eng.initialize() {
+        res.stats = eng.stats;
+        res.failure = Some(super::init_failure(&eng, mech, &f, worst));
+        return Ok(AdaptiveResult {
+            result: res,
+            steps: finish(steps),
+        });
+    }
+    res.found_load = eng.found_load;
+    res.times.push(0.0);
+    res.rows.push(eng.row());
+    peaks.record(&eng);
+    if opts.shapes_every.is_some() {
+        res.shapes.push(eng.shape());
+    }
+    let duration = mech.sim.duration;
+    let bps = breakpoints(mech);
+    let length = mech
+        .links
+        .iter()
+        .map(|l| l.length)
+        .fold(0.0f64, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let ctl = Controller::default();
+    let scheme_beta = eng.scheme_params().beta;
+    let mut dt = set.dt_first.min(set.dt_max);
+    let mut may_grow = true;
+    let end_tol = 1e-9 * set.dt_min;
+    // A released preload: the release step is not estimated (its jump in
+    // acceleration is physical); the step after it is, and when that step
+    // needs less than half the release step, the run restarts with the
+    // release step at that size.
+    let start = eng.release_pending().then(|| eng.snapshot());
+    let mut release_dt = dt;
+    let mut restarts = 0;
+    while eng.t < duration - end_tol {
+        let t0 = eng.t;
+        // the next boundary: a breakpoint or the end
+        let next_bp = bps
+            .iter()
+            .copied()
+            .find(|&b| b > t0 + end_tol)
+            .unwrap_or(duration);
+        let mut t1 = t0 + dt;
+        if t1 >= next_bp - 0.1 * dt {
+            t1 = next_bp;
+        } else if t1 > next_bp - dt {
+            // two near-equal steps to the boundary, not a sliver
+            t1 = t0 + 0.5 * (next_bp - t0);
+        }
+        let h = t1 - t0;
+        let releasing = eng.release_pending();
+        let before = eng.snapshot();
+        match eng.step_to(t1) {
+            Ok(_) => {
+                let r = if releasing {
+                    release_dt = h;
+                    1.0
+                } else {
+                    local_error(&before, &eng, scheme_beta, h) / (set.tol * length)
+                };
+                if r > 1.0 && h > set.dt_min * (1.0 + 1e-9) {
+                    eng.restore(before);
+                    eng.stats.steps -= 1;
+                    steps.rejected += 1;
+                    dt = ctl.next(h, r, false).max(set.dt_min);
+                    may_grow = false;
+                    if let Some(s0) = start.as_ref().filter(|_| steps.accepted == 1) {
+                        if dt < 0.5 * release_dt && restarts < MAX_RESTARTS {
+                            restarts += 1;
+                            eng.restore(s0.clone());
+                            res.times.truncate(1);
+                            res.rows.truncate(1);
+                            res.shapes.truncate(1);
+                            steps.accepted = 0;
+                            steps.smallest = f64::INFINITY;
+                            steps.largest = 0.0;
+                            peaks = super::PeakTracker::new(mech);
+                            peaks.record(&eng);
+                        }
+                    }
+                    continue;
+                }
+                steps.accepted += 1;
+                steps.smallest = steps.smallest.min(h);
+                steps.largest = steps.largest.max(h);
+                res.times.push(eng.t);
+                res.rows.push(eng.row());
+                peaks.record(&eng);
+                let done = eng.t >= duration - end_tol;
+                if let Some(k) = opts.shapes_every {
+                    if k > 0 && (steps.accepted % k == 0 || done) {
+                        res.shapes.push(eng.shape());
+                    }
+                }
+                dt = ctl.next(h, r, may_grow).min(set.dt_max).max(set.dt_min);
+                may_grow = true;
+                let total = estimate_total(steps.accepted, eng.t, duration);
+                if observer.on_step(steps.accepted, total, eng.t).is_break() {
+                    res.interrupted = true;
+                    break;
+                }
+            }
+            Err(rep) => {
+                eng.restore(before);
+                if h <= set.dt_min * (1.0 + 1e-9) {
+                    let mut f = super::step_failure(&eng, mech, &rep, steps.accepted + 1);
+                    f.t = t1;
+                    f.hint = format!(
+                        "the adaptive step reached its minimum ({:.3e} s) here; {}",
+                        set.dt_min,
+                        eng.hint()
+                    );
+                    res.failure = Some(f);
+                    break;
+                }
+                steps.rejected += 1;
+                steps.newton_rejected += 1;
+                dt = (0.25 * h).max(set.dt_min);
+                may_grow = false;
+            }
+        }
+    }
+    res.stats = eng.stats;
+    res.peak_stress = peaks.finish();
+    Ok(AdaptiveResult {
+        result: res,
+        steps: finish(steps),
+    })
+}
+
+/// `smallest` is 0 for a run without accepted steps.
+fn finish(mut s: StepStats) -> StepStats {
+    if !s.smallest.is_finite() {
+        s.smallest = 0.0;
+    }
+    s
+}
+
+/// Steps to the end at the mean rate so far (progress display only).
+fn estimate_total(done: usize, t: f64, duration: f64) -> usize {
+    if t > 0.0 {
+        ((done as f64 * duration / t).ceil() as usize).max(done)
+    } else {
+        done
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn controller_shrinks_on_rejection_and_grows_within_limits() {
+        let c = Controller::default();
+        // r = 8: optimal factor ½, times safety
+        assert!((c.next(1.0, 8.0, true) - 0.5 * c.safety).abs() < 1e-15);
+        // tiny error: growth capped
+        assert_eq!(c.next(1.0, 1e-12, true), c.grow);
+        assert_eq!(c.next(1.0, 1e-12, false), 1.0);
+        // huge error: shrink floor
+        assert_eq!(c.next(1.0, 1e6, true), c.shrink);
+    }
+}
