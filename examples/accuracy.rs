@@ -2,12 +2,12 @@
 //! measurements of BENCHMARKS.md, "Accuracy-controlled runs").
 //!
 //! ```text
-//! cargo run --release --example accuracy -- FILE DURATION REL [REL …] [--flex] [--fixed]
+//! cargo run --release --example accuracy -- FILE DURATION REL [REL …] [--flex] [--fixed] [--no-reference]
 //! ```
 //!
 //! For each `REL`: the accuracy run, then its true error against a
-//! converged fixed-step run on the same grid (the smallest adaptive step
-//! / 4 of the tightest request), and with `--fixed` the fixed steps
+//! converged fixed-step run (the smallest adaptive step / 4 of the
+//! tightest request, on the grid `cmech run --dt` gives that step), and with `--fixed` the fixed steps
 //! `dt_max / 2^k` on that grid with their errors and costs. `--flex` makes
 //! every link of the file Timoshenko and extensible.
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
@@ -64,12 +64,21 @@ fn main() {
         .iter()
         .map(|r| r.1.report.steps.smallest)
         .fold(base.dt_max, f64::min);
-    let h_ref = (smallest / 4.0).max(base.dt_max / 64.0);
+    let h_ref = (smallest / 4.0).max(base.dt_max / 256.0);
     for (rel, r, wall) in &runs {
         println!("{rel}: est {:.2e}, {} runs, steps {} rejected {} smallest {:.3e} largest {:.3e}, {wall:.2} s {:?}", r.report.achieved, r.report.runs, r.report.steps.accepted, r.report.steps.rejected, r.report.steps.smallest, r.report.steps.largest, r.report.note);
     }
+    if a.iter().any(|s| s == "--no-reference") {
+        return;
+    }
     let t0 = Instant::now();
-    let reference = adaptive::run(&m, &opts, &base.fixed(h_ref), &mut ()).unwrap();
+    // its own grid (the node floor and segments of its step)
+    let mut mr = m.clone();
+    mr.sim.step = h_ref;
+    let reference = adaptive::AdaptiveResult {
+        result: cmech::sim::run(&mr, &opts, &mut ()).unwrap(),
+        steps: Default::default(),
+    };
     assert!(
         reference.result.failure.is_none(),
         "{:?}",

@@ -3,7 +3,10 @@
 //!
 //! Stage: analysis (no I/O). Local error control ([`crate::sim::adaptive`])
 //! does not bound the accumulated phase error of an oscillation, so the run
-//! is made twice: at a local tolerance `τ` and at `τ/q`. The controller
+//! is made twice: at a local tolerance `τ` and at `τ/q`, the second with
+//! its largest step shrunk by `q^⅓` too (where the tolerance does not
+//! bind, the steps sit at the largest step; without it both runs would
+//! take the same steps and estimate 0). The controller
 //! bounds the error per step, so its steps scale as `τ^⅓` and the global
 //! error of a second-order scheme as `τ^⅔`: the error ratio of the pair is
 //! `ρ = q^⅔` (4 for the default `q = 8`, as a halved fixed step), and the
@@ -98,7 +101,18 @@ pub fn run(
     observer: &mut dyn Observer,
 ) -> Result<AccuracyRun, SetupError> {
     let base = AdaptiveSettings::new(mech, rel * FIRST_TOLERANCE);
-    let with = |tol: f64| AdaptiveSettings { tol, ..base };
+    // a finer run's steps shrink by (τ/τ₀)^⅓ where the tolerance governs;
+    // its largest and first steps by as much, so that steps capped at the
+    // largest step shrink too (else a run at the cap twice would estimate 0)
+    let with = |tol: f64| {
+        let k = (tol / base.tol).powf(1.0 / 3.0);
+        AdaptiveSettings {
+            tol,
+            dt_first: base.dt_first * k,
+            dt_max: (base.dt_max * k).max(base.dt_min),
+            ..base
+        }
+    };
     let mut tolerances = vec![base.tol];
     let mut coarse = adaptive::run(mech, opts, &base, observer)?;
     let mut run_steps = vec![coarse.steps.accepted];

@@ -74,11 +74,16 @@ pub struct AdaptiveSettings {
 /// released rod's Newton failed at `dt_max / 64`).
 pub const SEGMENT_RANGE: f64 = 16.0;
 
+/// The node floor of an adaptive run is sized for `dt_max / NODE_RANGE`:
+/// collocation intervals sized for `dt_max` did not converge below
+/// `dt_max / 64` (coupler of the four-bar, the released rod).
+pub const NODE_RANGE: f64 = 4.0;
+
 /// Restarts of a released run with a smaller release step.
 const MAX_RESTARTS: usize = 8;
 
 /// `dt_max / dt_min` of [`AdaptiveSettings::new`].
-pub const MIN_STEP_RANGE: f64 = 256.0;
+pub const MIN_STEP_RANGE: f64 = 64.0;
 
 impl AdaptiveSettings {
     /// Settings for tolerance `tol` with the model's `step` as first and
@@ -90,7 +95,7 @@ impl AdaptiveSettings {
             dt_first: dt_max,
             dt_max,
             dt_min: dt_max / MIN_STEP_RANGE,
-            size_nodes: dt_max,
+            size_nodes: dt_max / NODE_RANGE,
             size_segments: dt_max / SEGMENT_RANGE,
         }
     }
