@@ -2,7 +2,7 @@
 //! measurements of BENCHMARKS.md, "Accuracy-controlled runs").
 //!
 //! ```text
-//! cargo run --release --example accuracy -- FILE DURATION REL [REL …] [--flex] [--fixed] [--no-reference]
+//! cargo run --release --example accuracy -- FILE DURATION REL [REL …] [--flex] [--fixed] [--no-reference] [--ref-step DT]
 //! ```
 //!
 //! For each `REL`: the accuracy run, then its true error against a
@@ -48,7 +48,12 @@ fn main() {
     let fixed = a.iter().any(|s| s == "--fixed");
     let rels: Vec<f64> = a[3..]
         .iter()
-        .filter(|s| !s.starts_with("--"))
+        .filter(|s| !s.starts_with("--") && s.parse::<f64>().is_ok())
+        .filter(|s| {
+            a.iter()
+                .position(|x| x == "--ref-step")
+                .map_or(true, |i| a[i + 1] != **s)
+        })
         .map(|s| s.parse().unwrap())
         .collect();
     let m = load(path, duration, flex);
@@ -64,7 +69,12 @@ fn main() {
         .iter()
         .map(|r| r.1.report.steps.smallest)
         .fold(base.dt_max, f64::min);
-    let h_ref = (smallest / 4.0).max(base.dt_max / 256.0);
+    let h_ref = a
+        .iter()
+        .position(|s| s == "--ref-step")
+        .map_or((smallest / 4.0).max(base.dt_max / 256.0), |i| {
+            a[i + 1].parse().unwrap()
+        });
     for (rel, r, wall) in &runs {
         println!("{rel}: est {:.2e}, {} runs, steps {} rejected {} smallest {:.3e} largest {:.3e}, {wall:.2} s {:?}", r.report.achieved, r.report.runs, r.report.steps.accepted, r.report.steps.rejected, r.report.steps.smallest, r.report.steps.largest, r.report.note);
     }

@@ -130,14 +130,16 @@ pub fn run(
         }
         let columns = estimate(&coarse.result, &fine.result, q);
         let achieved = columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
-        let floor = fine.steps.smallest <= base.dt_min * (1.0 + 1e-9);
+        let floor = fine.steps.at_minimum > 0;
         let runs = tolerances.len();
         if achieved <= rel || runs >= MAX_RUNS || floor {
             let note = (achieved > rel).then(|| {
                 if floor {
                     format!(
-                        "the steps reached their minimum ({:.3e} s, the largest step / {}); \
-                         give a smaller `step` or a looser accuracy",
+                        "{} steps were accepted above the tolerance at the minimum step \
+                         ({:.3e} s, the largest step / {}); give a smaller `step` or a looser \
+                         accuracy",
+                        fine.steps.at_minimum,
                         base.dt_min,
                         adaptive::MIN_STEP_RANGE
                     )

@@ -161,6 +161,9 @@ pub struct StepStats {
     pub smallest: f64,
     /// Largest accepted step \[s\].
     pub largest: f64,
+    /// Steps accepted above the tolerance because they were at the
+    /// smallest step.
+    pub at_minimum: usize,
 }
 
 /// An adaptive run's result and its steps.
@@ -337,6 +340,9 @@ pub fn run(
                     continue;
                 }
                 steps.accepted += 1;
+                if r > 1.0 {
+                    steps.at_minimum += 1;
+                }
                 steps.smallest = steps.smallest.min(h);
                 steps.largest = steps.largest.max(h);
                 res.times.push(eng.t);
