@@ -12,9 +12,9 @@
 //! every link of the file Timoshenko and extensible.
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
+use cmech::analysis::adaptive::{self, AdaptiveSettings};
+use cmech::analysis::transient::RunOptions;
 use cmech::model::{Mechanism, Theory};
-use cmech::sim::adaptive::{self, AdaptiveSettings};
-use cmech::sim::RunOptions;
 use std::time::Instant;
 
 fn load(path: &str, duration: f64, flex: bool) -> Mechanism {
@@ -34,7 +34,7 @@ fn load(path: &str, duration: f64, flex: bool) -> Mechanism {
     m
 }
 
-fn max_rel(errs: &[Option<cmech::study::ColumnError>], cols: &[usize]) -> f64 {
+fn max_rel(errs: &[Option<cmech::analysis::study::ColumnError>], cols: &[usize]) -> f64 {
     cols.iter()
         .map(|&c| errs[c].map_or(f64::INFINITY, |e| e.rel))
         .fold(0.0, f64::max)
@@ -61,7 +61,7 @@ fn main() {
     let mut runs = Vec::new();
     for &rel in &rels {
         let t0 = Instant::now();
-        let r = cmech::accuracy::run(&m, rel, &opts, &mut ()).unwrap();
+        let r = cmech::analysis::accuracy::run(&m, rel, &opts, &mut ()).unwrap();
         runs.push((rel, r, t0.elapsed().as_secs_f64()));
     }
     let base = AdaptiveSettings::new(&m, 1.0);
@@ -86,7 +86,7 @@ fn main() {
     let mut mr = m.clone();
     mr.sim.step = h_ref;
     let reference = adaptive::AdaptiveResult {
-        result: cmech::sim::run(&mr, &opts, &mut ()).unwrap(),
+        result: cmech::analysis::transient::run(&mr, &opts, &mut ()).unwrap(),
         steps: Default::default(),
     };
     assert!(
@@ -94,7 +94,7 @@ fn main() {
         "{:?}",
         reference.result.failure
     );
-    let cols = cmech::study::probe_columns(&reference.result);
+    let cols = cmech::analysis::study::probe_columns(&reference.result);
     println!(
         "{path} ({}s{}): reference {h_ref:.3e} s fixed, {:.2} s",
         duration,
@@ -107,7 +107,7 @@ fn main() {
     );
     println!("REL      estimated  true       true/REL  runs  steps(out)  rejected  smallest   largest    wall[s]");
     for (rel, r, wall) in &runs {
-        let errs = cmech::study::column_errors(&r.result, &reference.result);
+        let errs = cmech::analysis::study::column_errors(&r.result, &reference.result);
         let tru = max_rel(&errs, &cols);
         let rep = &r.report;
         println!(
@@ -140,7 +140,7 @@ fn main() {
                 .failure
                 .as_ref()
                 .map_or(String::new(), |x| format!("  failed at {:.4} s", x.t));
-            let errs = cmech::study::column_errors(&f.result, &reference.result);
+            let errs = cmech::analysis::study::column_errors(&f.result, &reference.result);
             println!(
                 "{dt:<10.3e} {:<10.2e} {:<6} {wall:.2}{note}",
                 max_rel(&errs, &cols),

@@ -4,8 +4,8 @@
 //! `--output-every`, `--dt` unchanged).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers
 
+use cmech::analysis::transient::RunOptions;
 use cmech::model::Mechanism;
-use cmech::sim::RunOptions;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -31,14 +31,14 @@ fn load(name: &str, duration: f64) -> Mechanism {
 /// (estimated, true) largest relative errors over the probe columns.
 fn achieved(name: &str, duration: f64, rel: f64, h_floor: f64) -> (f64, f64) {
     let m = load(name, duration);
-    let run = cmech::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
+    let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
     assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
     let mut mr = m.clone();
     mr.sim.step = (run.report.steps.smallest / 4.0).max(h_floor);
-    let reference = cmech::sim::run(&mr, &RunOptions::default(), &mut ()).unwrap();
+    let reference = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
     assert!(reference.failure.is_none(), "{:?}", reference.failure);
-    let errs = cmech::study::column_errors(&run.result, &reference);
-    let tru = cmech::study::probe_columns(&reference)
+    let errs = cmech::analysis::study::column_errors(&run.result, &reference);
+    let tru = cmech::analysis::study::probe_columns(&reference)
         .into_iter()
         .map(|c| errs[c].map_or(f64::INFINITY, |e| e.rel))
         .fold(0.0, f64::max);
@@ -81,9 +81,9 @@ fn four_bar_meets_1e_2_against_a_converged_run() {
 #[test]
 fn accuracy_runs_are_deterministic() {
     let m = load("slider_crank.mech", 0.1);
-    let a = cmech::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
-    let b = cmech::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
-    let bits = |r: &cmech::sim::SimResult| -> Vec<u64> {
+    let a = cmech::analysis::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
+    let b = cmech::analysis::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
+    let bits = |r: &cmech::analysis::transient::SimResult| -> Vec<u64> {
         r.times
             .iter()
             .chain(r.rows.iter().flatten())
@@ -99,7 +99,7 @@ fn the_controller_rejects_and_varies_the_step() {
     // the released rod at 1e-2 over 0.3 s: measured 374 steps, 42
     // rejected, 0.40 … 1.08 ms
     let m = load("steel_rod.mech", 0.3);
-    let r = cmech::accuracy::run(&m, 1e-2, &RunOptions::default(), &mut ()).unwrap();
+    let r = cmech::analysis::accuracy::run(&m, 1e-2, &RunOptions::default(), &mut ()).unwrap();
     let s = r.report.steps;
     assert!(s.rejected > 0, "{s:?}");
     assert!(s.largest > 1.5 * s.smallest, "{s:?}");
@@ -114,8 +114,8 @@ fn the_controller_rejects_and_varies_the_step() {
 #[test]
 fn piecewise_breakpoints_are_step_boundaries() {
     let m = load("base_rotation.mech", 1.2);
-    assert_eq!(cmech::sim::adaptive::breakpoints(&m), vec![1.0]);
-    let r = cmech::accuracy::run(&m, 1e-2, &RunOptions::default(), &mut ()).unwrap();
+    assert_eq!(cmech::analysis::adaptive::breakpoints(&m), vec![1.0]);
+    let r = cmech::analysis::accuracy::run(&m, 1e-2, &RunOptions::default(), &mut ()).unwrap();
     assert!(r.result.failure.is_none());
     assert!(
         r.result.times.contains(&1.0),

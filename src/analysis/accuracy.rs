@@ -1,7 +1,7 @@
 //! Accuracy-controlled runs: tolerance in, run out, with the achieved
 //! error estimated and stated.
 //!
-//! Stage: analysis (no I/O). Local error control ([`crate::sim::adaptive`])
+//! Stage: analysis (no I/O). Local error control ([`crate::analysis::adaptive`])
 //! does not bound the accumulated phase error of an oscillation, so the run
 //! is made twice: at a local tolerance `τ` and at `τ/q`, the second with
 //! its largest step shrunk by `q^⅓` too (where the tolerance does not
@@ -16,15 +16,16 @@
 //! ê = max_t |f_τ − f_{τ/q}| / (ρ − 1)
 //! ```
 //!
-//! relative to the column's peak ([`crate::study::scales`]). If the largest
+//! relative to the column's peak ([`crate::analysis::study::scales`]). If the largest
 //! `ê` exceeds the requested `REL`, the tolerance is tightened in proportion
 //! and the pair continues with the finer run as the coarse one, up to
 //! [`MAX_RUNS`] runs. The output is the finest run.
 
+use crate::analysis::adaptive::{self, AdaptiveResult, AdaptiveSettings, StepStats};
+use crate::analysis::failure::SetupError;
+use crate::analysis::study;
+use crate::analysis::transient::{Observer, RunOptions, SimResult};
 use crate::model::Mechanism;
-use crate::sim::adaptive::{self, AdaptiveResult, AdaptiveSettings, StepStats};
-use crate::sim::{Observer, RunOptions, SetupError, SimResult};
-use crate::study;
 use serde::Serialize;
 
 /// Most runs one accuracy request may spend.

@@ -4,7 +4,7 @@
 //! Stage: sim (no I/O). Reuses the engine's stepping ([`Engine::step_to`],
 //! any step size: the Newmark history `z, ż, z̈, X` does not depend on Δt,
 //! the step's coefficients are recomputed from it on every step) and undoes
-//! a rejected step from an [`engine::Snapshot`].
+//! a rejected step from an [`Snapshot`].
 //!
 //! ## The estimate (Zienkiewicz & Xie 1991)
 //! Newmark's displacement update `z₁ = z₀ + Δt ż₀ + Δt²((½ − β) z̈₀ + β z̈₁)`
@@ -44,10 +44,14 @@
 //! Zienkiewicz, O. C., Xie, Y. M. (1991), Earthquake Eng. Struct. Dyn. 20,
 //! 871–887.
 
-use super::engine::{self, Engine};
-use super::{Observer, RunOptions, SetupError, SimResult, SimStats};
+use crate::analysis::failure::{self, SetupError, Solve};
+use crate::analysis::transient::engine::{self, Engine};
+use crate::analysis::transient::{Observer, PeakTracker, RunOptions, SimResult, SimStats};
 use crate::model::{JointKind, Load, Mechanism, Profile};
 use serde::Serialize;
+
+mod hooks;
+pub use hooks::Snapshot;
 
 /// Step-size limits and the local tolerance of an adaptive run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -178,7 +182,7 @@ pub struct AdaptiveResult {
 /// Zienkiewicz–Xie local error \[m\] of the step from `before` to the
 /// engine's state, with Newmark `beta` and step `dt`: the largest
 /// `|β − 1/6| Δt² |z̈_{n+1} − z̈_n|` over the nodes' `x` and `y`.
-pub fn local_error(before: &engine::Snapshot, eng: &Engine<'_>, beta: f64, dt: f64) -> f64 {
+pub fn local_error(before: &Snapshot, eng: &Engine<'_>, beta: f64, dt: f64) -> f64 {
     let k = (beta - 1.0 / 6.0).abs() * dt * dt;
     let mut e = 0.0f64;
     for (a, b) in before.node_history().iter().zip(eng.node_history()) {
@@ -231,7 +235,7 @@ pub fn breakpoints(m: &Mechanism) -> Vec<f64> {
 }
 
 /// Simulate `mech` with adaptive steps: rows at the accepted steps. As
-/// [`super::run`] otherwise (a failure is in [`SimResult::failure`]; shapes
+/// [`crate::analysis::transient::run`] otherwise (a failure is in [`SimResult::failure`]; shapes
 /// every `opts.shapes_every` accepted steps).
 pub fn run(
     mech: &Mechanism,
@@ -255,10 +259,17 @@ pub fn run(
         smallest: f64::INFINITY,
         ..StepStats::default()
     };
-    let mut peaks = super::PeakTracker::new(mech);
+    let mut peaks = PeakTracker::new(mech);
     if let Err((f, worst)) = eng.initialize() {
         res.stats = eng.stats;
-        res.failure = Some(super::init_failure(&eng, mech, &f, worst));
+        res.failure = Some(failure::record(
+            &eng,
+            Solve::Initial {
+                load_factor: f.lambda,
+            },
+            &f.report,
+            worst,
+        ));
         return Ok(AdaptiveResult {
             result: res,
             steps: finish(steps),
@@ -333,7 +344,7 @@ pub fn run(
                             steps.accepted = 0;
                             steps.smallest = f64::INFINITY;
                             steps.largest = 0.0;
-                            peaks = super::PeakTracker::new(mech);
+                            peaks = PeakTracker::new(mech);
                             peaks.record(&eng);
                         }
                     }
@@ -365,12 +376,15 @@ pub fn run(
             Err(rep) => {
                 eng.restore(before);
                 if h <= set.dt_min * (1.0 + 1e-9) {
-                    let mut f = super::step_failure(&eng, mech, &rep, steps.accepted + 1);
-                    f.t = t1;
+                    let worst = eng.residual_entry(rep.worst);
+                    let at = Solve::Step {
+                        t: t1,
+                        step: steps.accepted + 1,
+                    };
+                    let mut f = failure::record(&eng, at, &rep, worst);
                     f.hint = format!(
                         "the adaptive step reached its minimum ({:.3e} s) here; {}",
-                        set.dt_min,
-                        eng.hint()
+                        set.dt_min, f.hint
                     );
                     res.failure = Some(f);
                     break;

@@ -7,7 +7,7 @@
 //! is C¹ and third-order accurate on smooth data (second order at the two
 //! ends); at the recorded times it is exact.
 
-use super::{ShapeFrame, SimResult};
+use crate::analysis::transient::{ShapeFrame, SimResult};
 
 /// Slope at sample `i` of `(t, y)` from its neighbours (three-point
 /// formula on a non-uniform grid; one-sided at the ends).
