@@ -134,9 +134,19 @@ pub struct LinkGrid {
 /// The grids the time steps of `mech` use, per link in model order (empty
 /// when the mechanism cannot be compiled; [`run`] reports why).
 pub fn grid(mech: &crate::model::Mechanism) -> Vec<LinkGrid> {
+    grid_sized(mech, mech.sim.step, mech.sim.step)
+}
+
+/// As [`grid`], for the node floor sized for `dt_nodes` and the segments
+/// for `dt_segments` \[s\] ([`engine::Engine::sized`]).
+pub fn grid_sized(
+    mech: &crate::model::Mechanism,
+    dt_nodes: f64,
+    dt_segments: f64,
+) -> Vec<LinkGrid> {
     let params = crate::numerics::scheme::SchemeParams::from_scheme(&mech.sim.scheme);
-    let c = params.step(mech.sim.step, 0.0).c();
-    let c_seg = engine::segment_c(&params, mech.sim.step);
+    let c = params.step(dt_nodes, 0.0).c();
+    let c_seg = engine::segment_c(&params, dt_segments);
     let Ok(lay) = crate::shooting::Layout::with_segment_c(mech, c, c_seg, false) else {
         return Vec::new();
     };

@@ -159,6 +159,9 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     let mut summary = Summary::new(&res, &mech, &src.name, overrides, wall, location);
     if let Some(a) = &accuracy {
         summary.step_statistics = Some(a.steps);
+        // the grid of the adaptive runs (it does not depend on the tolerance)
+        let set = cmech::analysis::adaptive::AdaptiveSettings::new(&mech, 1.0);
+        summary.settings.grid = transient::grid_sized(&mech, set.size_nodes, set.size_segments);
         summary.accuracy = Some(a.clone());
     }
     let balance = summary.energy_balance_error;
