@@ -52,7 +52,7 @@ fn main() {
         .filter(|s| {
             a.iter()
                 .position(|x| x == "--ref-step")
-                .map_or(true, |i| a[i + 1] != **s)
+                .is_none_or(|i| a[i + 1] != **s)
         })
         .map(|s| s.parse().unwrap())
         .collect();

@@ -170,7 +170,7 @@ mod tests {
     fn uniform_times_end_on_the_last_time() {
         let t = uniform_times(0.0, 1.0, 0.3);
         assert_eq!(t.len(), 5);
-        assert!((t[3] - 0.9).abs() < 1e-15 && t[4] == 1.0);
+        assert!((t[3] - 0.9).abs() < 1e-15 && (t[4] - 1.0).abs() < 1e-15);
         assert_eq!(uniform_times(0.0, 1.0, 0.25).len(), 5);
     }
 }

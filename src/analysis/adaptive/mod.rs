@@ -361,7 +361,7 @@ pub fn run(
                 peaks.record(&eng);
                 let done = eng.t >= duration - end_tol;
                 if let Some(k) = opts.shapes_every {
-                    if k > 0 && (steps.accepted % k == 0 || done) {
+                    if k > 0 && (steps.accepted.is_multiple_of(k) || done) {
                         res.shapes.push(eng.shape());
                     }
                 }
@@ -431,9 +431,9 @@ mod tests {
         // r = 8: optimal factor ½, times safety
         assert!((c.next(1.0, 8.0, true) - 0.5 * c.safety).abs() < 1e-15);
         // tiny error: growth capped
-        assert_eq!(c.next(1.0, 1e-12, true), c.grow);
-        assert_eq!(c.next(1.0, 1e-12, false), 1.0);
+        assert!((c.next(1.0, 1e-12, true) - c.grow).abs() < 1e-15);
+        assert!((c.next(1.0, 1e-12, false) - 1.0).abs() < 1e-15);
         // huge error: shrink floor
-        assert_eq!(c.next(1.0, 1e6, true), c.shrink);
+        assert!((c.next(1.0, 1e6, true) - c.shrink).abs() < 1e-15);
     }
 }

@@ -375,6 +375,7 @@ mod tests {
             newton_tol: 1e-10,
             max_iterations: 30,
             integrator: Default::default(),
+            accuracy: None,
         };
         assert_eq!(auto_shapes_every(&s), 10);
         s.step = 0.05;
