@@ -70,8 +70,10 @@ impl<'m> Engine<'m> {
     pub(in crate::analysis) fn statics(
         &mut self,
     ) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
-        let c = self.params.step(self.dt, 0.0).c();
-        let slay = match Layout::with_segment_c(self.m, c, segment_c(&self.params, self.dt), true) {
+        let (dt_nodes, dt_segments) = self.sizing;
+        let c = self.params.step(dt_nodes, 0.0).c();
+        let c_seg = segment_c(&self.params, dt_segments);
+        let slay = match Layout::with_segment_c(self.m, c, c_seg, true) {
             Ok(l) => l,
             Err(e) => {
                 return Err((

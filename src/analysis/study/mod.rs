@@ -47,8 +47,10 @@ mod report;
 pub use estimate::{estimate_error, estimate_error_with, scheme_order, ErrorEstimate, ProbeError};
 use ladder::fmt_g;
 pub use ladder::{discretisation, scheme_label, Ladder, Setting, TRAPEZOIDAL};
-pub use measure::{column_errors, extrapolate, interpolate, richardson, scales, ColumnError};
-use measure::{difference, probe_columns};
+use measure::difference;
+pub use measure::{
+    column_errors, extrapolate, interpolate, probe_columns, richardson, scales, ColumnError,
+};
 pub use report::{pareto_svg, to_csv, to_table};
 
 /// One run of the ladder.

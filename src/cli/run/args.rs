@@ -57,9 +57,38 @@ pub(crate) struct RunArgs {
     /// `error_estimate.json` and prints the estimates
     #[arg(long)]
     pub(crate) estimate_error: bool,
+    /// Run to this accuracy: every probe's largest error, relative to its
+    /// peak, within REL (adaptive steps, the error estimated by a second
+    /// run and stated in `summary.json` and `error_estimate.json`). With
+    /// `--dt` (or the file's `step`): the first and largest step. Overrides
+    /// the file's `accuracy`
+    #[arg(long, value_name = "REL", value_parser = accuracy_value)]
+    pub(crate) accuracy: Option<f64>,
+    /// Write `timeseries.csv` and `shapes.csv` at uniform times this far
+    /// apart (`1ms`), by cubic Hermite interpolation between the steps
+    /// [default: the rows of the steps taken]
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
+    pub(crate) output_every: Option<f64>,
     /// Format of the run summary.
     #[arg(long, value_enum, default_value_t = SummaryFormat::Json)]
     pub(crate) summary_format: SummaryFormat,
+}
+
+/// An accuracy within [`cmech::model::ACCURACY_RANGE`].
+fn accuracy_value(s: &str) -> Result<f64, String> {
+    let (lo, hi) = cmech::model::ACCURACY_RANGE;
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number (write e.g. `1e-3`)"))?;
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "an accuracy of `{s}` is outside {lo:e} … {hi}: it is the largest error of each \
+             probe relative to its peak (e.g. `1e-3`); for a looser run give fixed steps with `--dt`"
+        ))
+    }
 }
 
 /// A positive, finite time: a number of seconds, optionally with a unit
@@ -153,6 +182,13 @@ pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
     }
     if let Some(dt) = a.dt {
         m.sim.step = dt;
+        // `--dt` alone: today's fixed steps, whatever the file asks
+        if a.accuracy.is_none() {
+            m.sim.accuracy = None;
+        }
+    }
+    if let Some(rel) = a.accuracy {
+        m.sim.accuracy = Some(rel);
     }
     if let Some(n) = a.nodes {
         m.sim.nodes = n;
@@ -186,6 +222,8 @@ pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
         integrator: a.integrator.map(Into::into),
         max_iterations: a.max_iterations,
         shapes_every: a.shapes_every.map(|k| k as usize),
+        accuracy: a.accuracy,
+        output_every_s: a.output_every,
     }
 }
 

@@ -116,24 +116,35 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         return ExitCode::from(130);
     }
     let opts = RunOptions {
-        shapes_every: Some(
-            args.shapes_every
-                .map_or_else(|| auto_shapes_every(&mech.sim), |k| k as usize),
-        ),
+        // resampled shapes need a frame at every step
+        shapes_every: Some(args.output_every.map_or_else(
+            || {
+                args.shapes_every
+                    .map_or_else(|| auto_shapes_every(&mech.sim), |k| k as usize)
+            },
+            |_| 1,
+        )),
     };
     let mut progress = Progress::new(stop.clone());
     let started = Instant::now();
-    let outcome = transient::run(&mech, &opts, &mut progress);
+    let outcome = match mech.sim.accuracy {
+        None => transient::run(&mech, &opts, &mut progress).map(|r| (r, None)),
+        Some(rel) => cmech::analysis::accuracy::run(&mech, rel, &opts, &mut progress)
+            .map(|a| (a.result, Some(a.report))),
+    };
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
 
-    let mut res = match outcome {
+    let (mut res, accuracy) = match outcome {
         Ok(res) => res,
         Err(e) => {
             report(setup_report(&e, &mech, &src, &spans));
             return ExitCode::from(1);
         }
     };
+    if let Some(every) = args.output_every {
+        res = cmech::analysis::resample::resample(&res, every);
+    }
 
     // Column names must be unique in the CSV header.
     cmech::output::drop_duplicate_columns(&mut res);
@@ -146,7 +157,14 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         let (l, c) = line_col(&src.text, s.offset());
         format!("{}:{l}:{c}", src.name)
     });
-    let summary = Summary::new(&res, &mech, &src.name, overrides, wall, location);
+    let mut summary = Summary::new(&res, &mech, &src.name, overrides, wall, location);
+    if let Some(a) = &accuracy {
+        summary.step_statistics = Some(a.steps);
+        // the grid of the adaptive runs (it does not depend on the tolerance)
+        let set = cmech::analysis::adaptive::AdaptiveSettings::new(&mech, 1.0);
+        summary.settings.grid = transient::grid_sized(&mech, set.size_nodes, set.size_segments);
+        summary.accuracy = Some(a.clone());
+    }
     let balance = summary.energy_balance_error;
     let mut out = OutDir {
         dir: dir.clone(),
@@ -164,6 +182,21 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         return ExitCode::from(2);
     }
 
+    if let Some(a) = &accuracy {
+        let path = dir.join("error_estimate.json");
+        let written = File::create(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|f| {
+                serde_json::to_writer_pretty(BufWriter::new(f), a).map_err(|e| e.to_string())
+            });
+        if let Err(e) = written {
+            eprintln!("error: cannot write `{}`: {e}", path.display());
+            return ExitCode::from(2);
+        }
+        for line in accuracy_lines(a) {
+            eprintln!("{line}");
+        }
+    }
     let t_end = res.times.last().copied().unwrap_or(0.0);
     let balance = balance.map_or("n/a".to_string(), |e| format!("{e:.2e}"));
     eprintln!(
@@ -351,6 +384,7 @@ mod tests {
             newton_tol: 1e-10,
             max_iterations: 30,
             integrator: Default::default(),
+            accuracy: None,
         };
         assert_eq!(auto_shapes_every(&s), 10);
         s.step = 0.05;
@@ -488,6 +522,8 @@ mod tests {
             shapes_every: None,
             png: false,
             estimate_error: false,
+            accuracy: None,
+            output_every: None,
             summary_format: SummaryFormat::Json,
         };
         let o = apply_overrides(&mut m, &args);

@@ -75,3 +75,33 @@ pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
 }
+
+/// What an accuracy run achieved, for stderr.
+pub(super) fn accuracy_lines(a: &cmech::analysis::accuracy::AccuracyReport) -> Vec<String> {
+    let st = &a.steps;
+    let mut out = vec![format!(
+        "accuracy: requested {:.1e}, achieved {:.2e} (estimated from {} adaptive runs); \
+         {} steps accepted, {} rejected, from {} to {} s",
+        a.requested,
+        a.achieved,
+        a.runs,
+        st.accepted,
+        st.rejected,
+        secs(st.smallest),
+        secs(st.largest),
+    )];
+    for c in &a.columns {
+        out.push(format!(
+            "  {:<24} {:>10.3e} {:<4} ({:.2e} of its peak, largest at t = {} s)",
+            c.column,
+            c.abs,
+            c.unit,
+            c.rel,
+            secs(c.at)
+        ));
+    }
+    if let Some(n) = &a.note {
+        out.push(format!("warning: the accuracy was not reached: {n}"));
+    }
+    out
+}

@@ -240,7 +240,7 @@ pub const MAX_HALVINGS: u32 = 3;
 pub const SEGMENT_HALVINGS: u32 = 2;
 
 /// History at one RK4 stage of one link: `x, y, ψ, x', y'`.
-type StageHist = [PointHistory; 5];
+pub(in crate::analysis) type StageHist = [PointHistory; 5];
 
 /// Energies at one time \[J\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -268,6 +268,9 @@ pub struct Engine<'m> {
     pub(in crate::analysis) dt: f64,
     /// Size of the last accepted (sub)step \[s\].
     pub(in crate::analysis) last_dt: f64,
+    /// Steps the node floor and the segments are sized for \[s\]
+    /// ([`Engine::sized`]).
+    pub(in crate::analysis) sizing: (f64, f64),
     /// What the history records at each link's stage slots.
     pub(in crate::analysis) recovery: Vec<Recovery>,
     /// How a released preload starts (read by [`Engine::initialize`]).
@@ -315,6 +318,13 @@ pub struct SolveFailure {
 impl<'m> Engine<'m> {
     /// Compile `m` and set up the grid.
     pub fn new(m: &'m Mechanism) -> Result<Self, SetupError> {
+        Engine::sized(m, m.sim.step, m.sim.step)
+    }
+
+    /// As [`Engine::new`], with the node floor sized for the step `dt_nodes`
+    /// and the shooting segments for `dt_segments` \[s\] (adaptive runs:
+    /// the largest and the smallest step expected to stay well conditioned).
+    pub fn sized(m: &'m Mechanism, dt_nodes: f64, dt_segments: f64) -> Result<Self, SetupError> {
         let s = &m.sim;
         if !(s.step.is_finite() && s.step > 0.0 && s.duration.is_finite() && s.duration >= 0.0) {
             return Err(SetupError {
@@ -324,14 +334,15 @@ impl<'m> Engine<'m> {
             });
         }
         let params = SchemeParams::from_scheme(&s.scheme);
-        let c = params.step(s.step, 0.0).c();
-        let lay = Layout::with_segment_c(m, c, segment_c(&params, s.step), false).map_err(|e| {
-            SetupError {
-                message: e.message,
-                origins: e.origins,
-                hint: "check that every link end is held or free as intended".into(),
-            }
-        })?;
+        let c = params.step(dt_nodes, 0.0).c();
+        let lay =
+            Layout::with_segment_c(m, c, segment_c(&params, dt_segments), false).map_err(|e| {
+                SetupError {
+                    message: e.message,
+                    origins: e.origins,
+                    hint: "check that every link end is held or free as intended".into(),
+                }
+            })?;
         let ws = Workspace::new(&lay);
         // collocation's stage states are the nodes and midpoints (see
         // beam::collocate): it records them
@@ -369,6 +380,7 @@ impl<'m> Engine<'m> {
             params,
             dt: s.step,
             last_dt: s.step,
+            sizing: (dt_nodes, dt_segments),
             recovery,
             start: Start::Release,
             start_pending: false,
