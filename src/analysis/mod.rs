@@ -20,6 +20,7 @@
 //! - the failure records: [`failure::SetupError`] (before any solve) and
 //!   [`failure::SimFailure`] built by [`failure::record`].
 
+pub mod advise;
 pub mod failure;
 pub mod statics;
 pub mod study;

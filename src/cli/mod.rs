@@ -6,6 +6,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+pub(crate) mod advise;
 pub(crate) mod check;
 pub(crate) mod compile;
 pub(crate) mod run;
@@ -33,6 +34,8 @@ enum Command {
     Run(run::RunArgs),
     /// Measure error against cost over a ladder of settings.
     Study(study::StudyArgs),
+    /// Which effects does the scene need? Toggle each, compare, recommend.
+    Advise(advise::AdviseArgs),
 }
 
 /// Parse arguments and run the subcommand.
@@ -50,5 +53,6 @@ pub(crate) fn main() -> ExitCode {
         Command::Compile(a) => compile::execute(&a),
         Command::Run(a) => run::execute(&a),
         Command::Study(a) => study::execute(&a),
+        Command::Advise(a) => advise::execute(&a),
     }
 }

@@ -5,6 +5,7 @@
 //! reports every semantic problem.
 
 pub mod ast;
+pub mod edit;
 mod parser;
 
 use crate::diag::MechError;

@@ -1,0 +1,103 @@
+//! The advice as a plain-text table.
+
+use super::{Advice, Verdict};
+use std::fmt::Write;
+
+fn pct(x: Option<f64>) -> String {
+    x.map_or_else(|| "—".into(), |v| format!("{v:.2e}"))
+}
+
+/// The advice as a table: the numerics, every item, the recommendation.
+pub fn to_table(a: &Advice) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "accuracy {:.1e}; the file's run: {} steps in {:.3} s",
+        a.accuracy, a.reference.steps, a.reference.wall
+    );
+    let _ = writeln!(
+        s,
+        "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>6}  verdict",
+        "link", "effect", "current", "alternative", "change", "largest in", "cost"
+    );
+    for n in &a.numerical {
+        let _ = writeln!(
+            s,
+            "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>6}  {}",
+            "(numerics)",
+            n.setting,
+            n.current,
+            n.alternative,
+            pct(n.max_change),
+            n.largest.as_deref().unwrap_or("—"),
+            n.cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
+            match (&n.failure, n.max_change) {
+                (Some(f), _) => f.clone(),
+                (None, Some(c)) if c > a.accuracy => "numerical error above the accuracy".into(),
+                _ => "within the accuracy".into(),
+            }
+        );
+    }
+    for it in &a.items {
+        let verdict = match it.verdict {
+            Verdict::Needed => "needed".to_string(),
+            Verdict::Negligible => "negligible".to_string(),
+            Verdict::Skipped => format!(
+                "skipped: {}",
+                it.reason.as_deref().unwrap_or("not applicable")
+            ),
+            Verdict::Failed => format!("failed: {}", it.reason.as_deref().unwrap_or("?")),
+        };
+        let below = if it.above_numerical_error == Some(false) {
+            " (below the numerical error)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>6}  {verdict}{below}",
+            it.link,
+            it.effect.name(),
+            it.current,
+            it.alternative,
+            pct(it.max_change),
+            it.largest.as_deref().unwrap_or("—"),
+            it.cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
+        );
+    }
+    let r = &a.recommended;
+    let _ = writeln!(s);
+    if r.edits.is_empty() {
+        let _ = writeln!(s, "recommended: the file's model as written");
+    } else {
+        let e: Vec<String> = r
+            .edits
+            .iter()
+            .map(|e| format!("{}: {} {} → {}", e.link, e.key, e.from, e.to))
+            .collect();
+        let _ = writeln!(s, "recommended: {}", e.join("; "));
+    }
+    let _ = writeln!(
+        s,
+        "  {} against the richest model: largest change {} in {} (cost {} of the file's run; richest {}){}",
+        if r.verified { "verified" } else { "NOT verified" },
+        pct(r.max_change),
+        r.largest.as_deref().unwrap_or("—"),
+        r.cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
+        r.richest_cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
+        if r.rounds > 1 {
+            format!(", after {} combinations", r.rounds)
+        } else {
+            String::new()
+        }
+    );
+    if let Some(n) = &r.note {
+        let _ = writeln!(s, "  note: {n}");
+    }
+    let _ = write!(
+        s,
+        "numerical error (largest change of the refinements): {:.2e}; advice took {:.2} s",
+        a.numerical_error, a.wall
+    );
+    s
+}
