@@ -1,5 +1,6 @@
 //! One integration-test binary; each area is a module.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
+mod advise;
 mod cli;
 mod common;
 mod diagnostics;

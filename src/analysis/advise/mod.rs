@@ -173,6 +173,18 @@ pub struct Edit {
     pub to: &'static str,
 }
 
+/// One combination the recommendation tried.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Attempt {
+    /// What it changes against the file.
+    pub edits: Vec<Edit>,
+    /// Its largest change against the richest model (`None`: its run or
+    /// the richest one failed).
+    pub max_change: Option<f64>,
+    /// The column of that change.
+    pub largest: Option<String>,
+}
+
 /// The recommended model and its verification run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Recommended {
@@ -196,6 +208,9 @@ pub struct Recommended {
     pub richest_cost_ratio: Option<f64>,
     /// Combinations run until one was within `REL` (1: the first).
     pub rounds: usize,
+    /// Every combination tried, in order, with its measured change against
+    /// the richest model.
+    pub tried: Vec<Attempt>,
     /// Why it is not verified, if it is not.
     pub note: Option<String>,
 }
@@ -512,6 +527,7 @@ fn recommend(
     };
     let mut rounds = 1;
     let mut promoted: Vec<usize> = Vec::new();
+    let mut tried = Vec::new();
     let rich_failed = failure_words(&rich_out.result);
     loop {
         let rec_failed = failure_words(&rec_out.result);
@@ -520,6 +536,13 @@ fn recommend(
             _ => None,
         };
         let within = ch.as_ref().is_some_and(|c| c.max() <= opts.accuracy);
+        tried.push(Attempt {
+            edits: edits(m, &rec),
+            max_change: ch.as_ref().map(Change::max),
+            largest: ch
+                .as_ref()
+                .and_then(|c| c.largest().map(|l| l.0.to_string())),
+        });
         // the next negligible item to switch back: the largest single change
         let next = items
             .iter()
@@ -562,6 +585,7 @@ fn recommend(
                 richest: choices(&rich),
                 richest_cost_ratio: ratio(rich_out.wall, base_wall),
                 rounds,
+                tried,
                 note,
             };
             return (rec_rec, rec);

@@ -91,6 +91,27 @@ pub fn to_table(a: &Advice) -> String {
             String::new()
         }
     );
+    if r.tried.len() > 1 {
+        for (k, t) in r.tried.iter().enumerate() {
+            let e: Vec<String> = t
+                .edits
+                .iter()
+                .map(|e| format!("{} {} {}", e.link, e.key, e.to))
+                .collect();
+            let _ = writeln!(
+                s,
+                "  tried {}: {} → change {} in {}",
+                k + 1,
+                if e.is_empty() {
+                    "the file's model".into()
+                } else {
+                    e.join(", ")
+                },
+                pct(t.max_change),
+                t.largest.as_deref().unwrap_or("—")
+            );
+        }
+    }
     if let Some(n) = &r.note {
         let _ = writeln!(s, "  note: {n}");
     }

@@ -1,0 +1,284 @@
+//! The model advisor: its numbers are the numbers of direct runs, its
+//! recommendation is verified, and it refuses a rigid link the mechanism
+//! cannot move with.
+
+use crate::common::go;
+use cmech::analysis::advise::{self, rigid_blocked, Advice, Effect, Options, Verdict};
+use cmech::analysis::testing::{end, fidelity, joint, mechanism, rect_link};
+use cmech::check::{check, NoLibraries};
+use cmech::model::{End, JointKind, Mechanism, Theory};
+use cmech::SourceFile;
+use std::path::Path;
+use std::sync::OnceLock;
+
+const REL: f64 = 1e-2;
+
+fn shipped(name: &str) -> Mechanism {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mechanisms")
+        .join(name);
+    let text = std::fs::read_to_string(&p).unwrap();
+    check(&SourceFile::new(name, text), &NoLibraries)
+        .unwrap_or_else(|e| panic!("{name}: {e:?}"))
+        .model
+}
+
+/// A clock that only counts readings (the advice must not depend on it).
+fn ticks() -> impl Fn() -> f64 + Sync {
+    let n = std::sync::atomic::AtomicU64::new(0);
+    move || n.fetch_add(1, std::sync::atomic::Ordering::Relaxed) as f64
+}
+
+/// The shipped four-bar up to 0.5 s: through the coupler's snap-through
+/// near 0.35 s, where the effects interact.
+fn four_bar() -> Mechanism {
+    let mut m = shipped("four_bar.mech");
+    m.sim.duration = 0.5;
+    m
+}
+
+fn four_bar_advice() -> &'static Advice {
+    static A: OnceLock<Advice> = OnceLock::new();
+    A.get_or_init(|| {
+        let opts = Options {
+            accuracy: REL,
+            jobs: 2,
+        };
+        advise::advise(&four_bar(), &opts, &ticks()).unwrap()
+    })
+}
+
+fn item<'a>(a: &'a Advice, link: &str, effect: Effect) -> &'a advise::Item {
+    a.items
+        .iter()
+        .find(|i| i.link == link && i.effect == effect)
+        .unwrap_or_else(|| panic!("no item {link} {effect:?}"))
+}
+
+#[test]
+fn an_items_change_is_that_of_a_direct_run() {
+    let a = four_bar_advice();
+    let m = four_bar();
+    let base = go(&m);
+    for (link, effect, set) in [
+        (
+            "coupler",
+            Effect::Extensible,
+            (|m: &mut Mechanism| m.links[1].fidelity.extensible = true) as fn(&mut Mechanism),
+        ),
+        ("crank", Effect::Flexible, |m: &mut Mechanism| {
+            m.links[0].fidelity.theory = Theory::Timoshenko
+        }),
+        ("coupler", Effect::Shear, |m: &mut Mechanism| {
+            m.links[1].fidelity.theory = Theory::EulerBernoulli
+        }),
+    ] {
+        let mut v = m.clone();
+        set(&mut v);
+        let direct = advise::change(&go(&v), &base).unwrap();
+        let it = item(a, link, effect);
+        assert_eq!(it.change.len(), direct.columns.len());
+        for (name, x) in &direct.columns {
+            let y = it.change[name];
+            // the same runs, concurrently: equal to round-off
+            assert!(
+                (x - y).abs() <= 1e-12 * (1.0 + x.abs()),
+                "{link} {effect:?} {name}: {x} vs {y}"
+            );
+        }
+    }
+    // the coupler's extensibility (its real EA = 2.6e5 N) is needed: it
+    // moves the input work by 2.4 % by 0.5 s (4.7 % by 1.5 s)
+    let ext = item(a, "coupler", Effect::Extensible);
+    assert_eq!(ext.verdict, Verdict::Needed);
+    let work = ext.change["energy.work"];
+    assert!(work > 1e-2 && work < 0.1, "work change {work}");
+    // the rigid crank is judged: its flexibility changes little (3.6e-4)
+    let crank = item(a, "crank", Effect::Flexible);
+    assert_eq!(crank.verdict, Verdict::Negligible);
+    assert!(crank.max_change.unwrap() < REL);
+    // the numerics are measured: halving the step moves the coupler's
+    // deflection by 3e-2 of its peak (5 ms does not resolve the snap-through)
+    let dt = a.numerical.iter().find(|n| n.setting == "step").unwrap();
+    assert!(dt.max_change.unwrap() > 1e-3 && dt.max_change.unwrap() < 0.2);
+}
+
+#[test]
+fn the_recommended_model_is_within_rel_of_the_richest_by_direct_runs() {
+    let a = four_bar_advice();
+    let r = &a.recommended;
+    assert!(r.verified, "{r:?}");
+    assert!(r.max_change.unwrap() <= REL);
+    // rebuild the richest model from its reported choices and rerun both
+    let mut rich = four_bar();
+    for (l, c) in rich.links.iter_mut().zip(&r.richest) {
+        l.fidelity.theory = match c.model {
+            "rigid" => Theory::Rigid,
+            "euler_bernoulli" => Theory::EulerBernoulli,
+            _ => Theory::Timoshenko,
+        };
+        l.fidelity.extensible = c.extensible;
+        l.fidelity.rotary_inertia = c.rotary_inertia;
+    }
+    let c = advise::change(&go(&a.model), &go(&rich)).unwrap();
+    assert!(c.max() <= REL, "measured {}", c.max());
+    assert!((c.max() - r.max_change.unwrap()).abs() <= 1e-12);
+    // the recommendation switches the coupler's extensibility on
+    assert!(r
+        .edits
+        .iter()
+        .any(|e| e.link == "coupler" && e.key == "extensible" && e.to == "on"));
+    assert!(a.model.links[1].fidelity.extensible);
+}
+
+#[test]
+fn a_clamped_clamped_flexure_cannot_have_a_rigid_blade() {
+    let mut m = shipped("parallel_flexure.mech");
+    m.sim.duration = 0.02;
+    let opts = Options {
+        accuracy: REL,
+        jobs: 2,
+    };
+    let a = advise::advise(&m, &opts, &ticks()).unwrap();
+    for blade in ["left", "right"] {
+        let it = item(&a, blade, Effect::Flexible);
+        assert_eq!(it.verdict, Verdict::Skipped);
+        assert!(it.change.is_empty());
+        assert!(
+            it.reason.as_deref().unwrap().contains("locked"),
+            "{:?}",
+            it.reason
+        );
+    }
+    // the rigid stage may be made flexible: that is run and judged
+    assert_ne!(
+        item(&a, "stage", Effect::Flexible).verdict,
+        Verdict::Skipped
+    );
+    // a blade stays flexible in the recommendation
+    assert_ne!(a.model.links[0].fidelity.theory, Theory::Rigid);
+}
+
+#[test]
+fn rigid_is_refused_only_where_the_chain_locks() {
+    let link = |name: &str, theory, start, angle| {
+        rect_link(
+            name,
+            1.0,
+            200e9,
+            80e9,
+            7850.0,
+            0.02,
+            0.01,
+            fidelity(theory, false, false),
+            start,
+            angle,
+        )
+    };
+    // a triangle with the ground: a (rigid) and b pinned to ground at two
+    // points and to each other — with b rigid too it is locked (3·2 − 6 = 0)
+    let tri = mechanism(
+        "tri",
+        vec![
+            link("a", Theory::Rigid, [0.0, 0.0], std::f64::consts::FRAC_PI_3),
+            link(
+                "b",
+                Theory::Timoshenko,
+                [1.0, 0.0],
+                2.0 * std::f64::consts::FRAC_PI_3,
+            ),
+        ],
+        vec![
+            joint(
+                "O",
+                JointKind::GroundRevolute { at: [0.0, 0.0] },
+                vec![end(0, End::Start)],
+            ),
+            joint(
+                "Q",
+                JointKind::GroundRevolute { at: [1.0, 0.0] },
+                vec![end(1, End::Start)],
+            ),
+            joint(
+                "P",
+                JointKind::Pin,
+                vec![end(0, End::End), end(1, End::End)],
+            ),
+        ],
+        Vec::new(),
+    );
+    let why = rigid_blocked(&tri, 1).unwrap();
+    assert!(why.contains("a–b") && why.contains("locked"), "{why}");
+    // the four-bar moves with every link rigid (3·3 − 8 = 1)
+    let fb = shipped("four_bar.mech");
+    for l in 0..3 {
+        assert_eq!(rigid_blocked(&fb, l), None);
+    }
+    // a cantilever clamped to ground cannot move as a rigid body; driven by
+    // a prescribed base rotation it can
+    let rod = shipped("steel_rod.mech");
+    assert!(rigid_blocked(&rod, 0).is_some());
+    let base = shipped("base_rotation.mech");
+    assert_eq!(rigid_blocked(&base, 0), None);
+}
+
+#[test]
+fn cli_writes_the_contract_and_the_recommended_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("mechanisms/four_bar.mech");
+    let rec = dir.path().join("advised.mech");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cmech"))
+        .args(["advise", src.to_str().unwrap(), "--accuracy", "1e-2"])
+        .args(["--duration", "0.5", "--jobs", "2", "-o"])
+        .arg(dir.path())
+        .arg("--write")
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("coupler    extensible"), "{stdout}");
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("advice.json")).unwrap()).unwrap();
+    assert_eq!(v["accuracy"], 1e-2);
+    let ext = v["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|i| i["link"] == "coupler" && i["effect"] == "extensible")
+        .unwrap();
+    assert_eq!(ext["current"], "off");
+    assert_eq!(ext["alternative"], "on");
+    assert_eq!(ext["verdict"], "needed");
+    assert!(ext["change"]["energy.work"].as_f64().unwrap() > 1e-2);
+    assert!(ext["cost_ratio"].as_f64().is_some());
+    assert_eq!(v["recommended"]["verified"], true);
+    // the written model: the original text, only the changed settings
+    // edited (comments kept), and it checks clean
+    let before = std::fs::read_to_string(&src).unwrap();
+    let after = std::fs::read_to_string(&rec).unwrap();
+    let changed: Vec<(&str, &str)> = before
+        .lines()
+        .zip(after.lines())
+        .filter(|(a, b)| a != b)
+        .collect();
+    assert_eq!(before.lines().count(), after.lines().count());
+    assert!(!changed.is_empty());
+    for (a, b) in &changed {
+        assert!(
+            a.contains("model =") || a.contains("extensible"),
+            "{a} → {b}"
+        );
+    }
+    assert!(
+        after.contains("extensible = on; rotary_inertia = off   // eq. (18)")
+            || after.contains("extensible = on; rotary_inertia = on   // eq. (18)"),
+        "{after}"
+    );
+    let checked = check(&SourceFile::new("advised.mech", after), &NoLibraries).unwrap();
+    assert!(checked.model.links[1].fidelity.extensible);
+}
