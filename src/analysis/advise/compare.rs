@@ -53,7 +53,7 @@ pub fn change(a: &SimResult, b: &SimResult) -> Option<Change> {
         .map(|c| sc[c])
         .fold(0.0f64, f64::max);
     let mut columns = Vec::new();
-    for c in 0..n {
+    for (c, &scale) in sc.iter().enumerate().take(n) {
         let unit = b.columns[c].unit;
         if unit == "-" {
             continue;
@@ -74,7 +74,7 @@ pub fn change(a: &SimResult, b: &SimResult) -> Option<Change> {
         if !any {
             return None;
         }
-        let s = if unit == "J" { energy_scale } else { sc[c] };
+        let s = if unit == "J" { energy_scale } else { scale };
         columns.push((
             b.columns[c].name.clone(),
             if s > 0.0 { worst / s } else { worst },
