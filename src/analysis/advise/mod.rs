@@ -306,20 +306,43 @@ pub fn advise(
     let refine = refinements(m);
     let mut mechs = vec![m.clone()];
     mechs.extend(refine.iter().map(|r| r.3.clone()));
+    // per toggle: why it is not run, if it is not
+    let blocked: Vec<Option<String>> = ts
+        .iter()
+        .map(|t| {
+            (t.effect == Effect::Flexible && t.is_rich(m))
+                .then(|| rigid_blocked(m, t.link))
+                .flatten()
+        })
+        .collect();
+    // the richest model as it will be unless a variant fails: run with the
+    // others (the recommendation reuses it), among the first as it is the
+    // most expensive
+    let mut rich_guess = m.clone();
+    for (t, b) in ts.iter().zip(&blocked) {
+        if b.is_none() {
+            t.set(&mut rich_guess, true);
+        }
+    }
+    if !mechs.contains(&rich_guess) {
+        mechs.push(rich_guess);
+    }
     // per toggle: the index of its run, or why it was not run
     let mut runs: Vec<Result<usize, String>> = Vec::new();
-    for t in &ts {
-        let rich = t.is_rich(m);
-        if t.effect == Effect::Flexible && rich {
-            if let Some(why) = rigid_blocked(m, t.link) {
-                runs.push(Err(why));
-                continue;
-            }
+    for (t, b) in ts.iter().zip(blocked) {
+        if let Some(why) = b {
+            runs.push(Err(why));
+            continue;
         }
         let mut v = m.clone();
-        t.set(&mut v, !rich);
-        runs.push(Ok(mechs.len()));
-        mechs.push(v);
+        t.set(&mut v, !t.is_rich(m));
+        match mechs.iter().position(|x| *x == v) {
+            Some(i) => runs.push(Ok(i)),
+            None => {
+                runs.push(Ok(mechs.len()));
+                mechs.push(v);
+            }
+        }
     }
     let out = run_all(&mechs, opts.jobs, clock);
     let base = match &out[0].result {
