@@ -7,7 +7,9 @@ fn pct(x: Option<f64>) -> String {
     x.map_or_else(|| "—".into(), |v| format!("{v:.2e}"))
 }
 
-/// The advice as a table: the numerics, every item, the recommendation.
+/// The advice as a table: the numerics, every item (its largest change,
+/// the column it is in, the change of the input work `energy.work`, the
+/// cost against the file's run), the recommendation.
 pub fn to_table(a: &Advice) -> String {
     let mut s = String::new();
     let _ = writeln!(
@@ -17,19 +19,20 @@ pub fn to_table(a: &Advice) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>6}  verdict",
-        "link", "effect", "current", "alternative", "change", "largest in", "cost"
+        "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>9} {:>6}  verdict",
+        "link", "effect", "current", "alternative", "change", "largest in", "work", "cost"
     );
     for n in &a.numerical {
         let _ = writeln!(
             s,
-            "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>6}  {}",
+            "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>9} {:>6}  {}",
             "(numerics)",
             n.setting,
             n.current,
             n.alternative,
             pct(n.max_change),
             n.largest.as_deref().unwrap_or("—"),
+            pct(n.change.get("energy.work").copied()),
             n.cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
             match (&n.failure, n.max_change) {
                 (Some(f), _) => f.clone(),
@@ -55,13 +58,14 @@ pub fn to_table(a: &Advice) -> String {
         };
         let _ = writeln!(
             s,
-            "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>6}  {verdict}{below}",
+            "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>9} {:>6}  {verdict}{below}",
             it.link,
             it.effect.name(),
             it.current,
             it.alternative,
             pct(it.max_change),
             it.largest.as_deref().unwrap_or("—"),
+            pct(it.change.get("energy.work").copied()),
             it.cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
         );
     }
