@@ -146,9 +146,14 @@ fn advise_file(args: &AdviseArgs) -> u8 {
         }
         let _ = writeln!(
             out,
-            "wrote the recommended model to {} ({} setting(s) changed)",
+            "wrote the recommended model to {} ({} setting(s) changed{})",
             target.display(),
-            edits.len()
+            edits.len(),
+            if a.recommended.verified {
+                ""
+            } else {
+                "; NOT verified, see the note above"
+            }
         );
     }
     0
