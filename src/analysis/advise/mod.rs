@@ -3,7 +3,7 @@
 //! For every link and effect ([`Effect`]: rigid ↔ flexible, Euler–Bernoulli
 //! ↔ Timoshenko, inextensible ↔ extensible, rotary inertia off ↔ on) the
 //! file's model is run with that one effect toggled, and every probe
-//! component and energy is compared with the file's run ([`compare`]: the
+//! component and energy is compared with the file's run ([`change`]: the
 //! max-over-time difference relative to the column's peak). The same is
 //! done for the numerics — the step halved and every link's grid doubled —
 //! so that a model change can be weighed against the numerical error.
