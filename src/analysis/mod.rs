@@ -25,6 +25,7 @@
 
 pub mod accuracy;
 pub mod adaptive;
+pub mod advise;
 pub mod failure;
 pub mod resample;
 pub mod statics;
