@@ -1,7 +1,7 @@
 //! CSV tables: `timeseries.csv` (`t,<columns…>`) and `shapes.csv`
-//! (`t,link,i,x,y,psi,M,N,Q`). Numbers are SI, written in Rust's shortest round-trip
-//! form (`{:?}`: `0.1`, `1.0`, `1e-12`), so reading them back gives the same
-//! `f64`.
+//! (`t,link,i,x,y,psi,M,N,Q`). Numbers are SI, written in shortest round-trip
+//! form (`0.1`, `1.0`, `1e-12`; the `zmij` formatter, ≈ 3× fewer instructions
+//! than `{:?}`), so reading them back gives the same `f64`.
 
 use crate::sim::SimResult;
 use std::io::{self, Write};
@@ -17,7 +17,17 @@ pub fn field(s: &str) -> String {
 
 /// A number in shortest round-trip form.
 pub fn num(x: f64) -> String {
-    format!("{x:?}")
+    zmij::Buffer::new().format(x).to_string()
+}
+
+/// Write `,` (when `comma`) and `x` in shortest round-trip form, without
+/// allocating.
+fn put(w: &mut impl Write, buf: &mut zmij::Buffer, comma: bool, x: f64) -> io::Result<()> {
+    let s = buf.format(x);
+    if comma {
+        w.write_all(b",")?;
+    }
+    w.write_all(s.as_bytes())
 }
 
 /// Write the time series: header `t,<column names>`, one row per recorded
@@ -28,13 +38,14 @@ pub fn write_timeseries(w: &mut impl Write, res: &SimResult) -> io::Result<()> {
         write!(w, ",{}", field(&c.name))?;
     }
     writeln!(w)?;
+    let mut buf = zmij::Buffer::new();
     for (i, t) in res.times.iter().enumerate() {
-        write!(w, "{}", num(*t))?;
+        put(w, &mut buf, false, *t)?;
         let row = res.rows.get(i).map(Vec::as_slice).unwrap_or(&[]);
         for k in 0..res.columns.len() {
             match row.get(k) {
-                Some(v) => write!(w, ",{}", num(*v))?,
-                None => write!(w, ",")?,
+                Some(v) => put(w, &mut buf, true, *v)?,
+                None => w.write_all(b",")?,
             }
         }
         writeln!(w)?;
@@ -56,6 +67,7 @@ pub const SHAPES_HEADER: &str = "t,link,i,x,y,psi,M,N,Q";
 /// of the tangent). Resultants a frame lacks are left empty.
 pub fn write_shapes(w: &mut impl Write, res: &SimResult, link_names: &[String]) -> io::Result<()> {
     writeln!(w, "{SHAPES_HEADER}")?;
+    let mut buf = zmij::Buffer::new();
     for frame in &res.shapes {
         let t = num(frame.t);
         for (k, pts) in frame.links.iter().enumerate() {
@@ -64,11 +76,13 @@ pub fn write_shapes(w: &mut impl Write, res: &SimResult, link_names: &[String]) 
                 .map_or_else(|| k.to_string(), |n| field(n));
             let forces = frame.resultants.get(k);
             for (i, p) in pts.iter().enumerate() {
-                write!(w, "{t},{name},{i},{},{}", num(p[0]), num(p[1]))?;
+                write!(w, "{t},{name},{i}")?;
+                put(w, &mut buf, true, p[0])?;
+                put(w, &mut buf, true, p[1])?;
                 match forces.and_then(|f| f.get(i)) {
                     Some(r) => {
                         for x in r {
-                            write!(w, ",{}", num(*x))?;
+                            put(w, &mut buf, true, *x)?;
                         }
                         writeln!(w)?;
                     }
@@ -114,6 +128,11 @@ mod tests {
         assert_eq!(num(0.1), "0.1");
         assert_eq!(num(1e-12), "1e-12");
         assert_eq!(num(2.0), "2.0");
+        assert_eq!(num(-0.0), "-0.0");
+        assert_eq!(num(f64::NAN), "NaN");
+        for x in [1e300, 5e-324, 1.0 / 3.0, 123456.789, -2.5e-7, f64::MAX] {
+            assert_eq!(num(x).parse::<f64>().unwrap().to_bits(), x.to_bits());
+        }
         assert_eq!(field("a,b"), "\"a,b\"");
         assert_eq!(field("q\"x"), "\"q\"\"x\"");
     }
