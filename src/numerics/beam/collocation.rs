@@ -131,9 +131,9 @@ const IB: [usize; 3] = [MOM, X, Y];
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Blocks {
     /// `d[i] = ∂f_{a_i}/∂q_{b_i}`.
-    d: [f64; 3],
+    pub(super) d: [f64; 3],
     /// `g[r][c] = ∂f_{b_r}/∂q_{a_c}`.
-    g: [[f64; 3]; 3],
+    pub(super) g: [[f64; 3]; 3],
 }
 
 impl Blocks {
@@ -158,6 +158,28 @@ impl Blocks {
             row(1),
             row(2),
         ]
+    }
+}
+
+impl Section {
+    /// `f(q)` and its Jacobian blocks: directly for the standard relations
+    /// ([`Section::rhs_blocks`]), from the dense tangent for the
+    /// energy–momentum ones (`jt` is its scratch).
+    fn eval_blocks(
+        &self,
+        q: &State,
+        k: [f64; 2],
+        b: Pt,
+        p: Option<&Prev>,
+        jt: &mut Sens,
+    ) -> Result<(State, Blocks), BeamError> {
+        match p {
+            None => self.rhs_blocks(q, k, b),
+            Some(_) => {
+                let f = self.eval_tangent(q, k, b, p, &IDENTITY, jt)?;
+                Ok((f, Blocks::of(jt)))
+            }
+        }
     }
 }
 
@@ -223,8 +245,7 @@ pub fn collocate(
     // the Jacobians' scratch (every evaluation writes all of it) and the
     // interval's solution, reused over the intervals
     let mut jt = [[0.0; NQ]; NQ];
-    let mut f0 = sec.eval_tangent(&q, k, b[0], pv(0), &IDENTITY, &mut jt)?;
-    let mut b0 = Blocks::of(&jt);
+    let (mut f0, mut b0) = sec.eval_blocks(&q, k, b[0], pv(0), &mut jt)?;
     let mut sol = Solved::new(&q, &f0, &b0);
     let mut phi = IDENTITY;
     // natural magnitudes (angle, EI/L, EI/L², L) as absolute floors of the
@@ -435,14 +456,12 @@ impl Interval<'_> {
         let (sec, q, f0, du, k) = (self.sec, self.q, self.f0, self.du, self.k);
         let mut last = f64::INFINITY;
         for it in 0..COLLOCATION_ITERATIONS {
-            let f1 = sec.eval_tangent(&q1, k, self.be, self.pe, &IDENTITY, jt)?;
-            let b1 = Blocks::of(jt);
+            let (f1, b1) = sec.eval_blocks(&q1, k, self.be, self.pe, jt)?;
             let mut qm = [0.0; NQ];
             for i in 0..NQ {
                 qm[i] = 0.5 * (q[i] + q1[i]) + du / 8.0 * (f0[i] - f1[i]);
             }
-            let fm = sec.eval_tangent(&qm, k, self.bm, self.pm, &IDENTITY, jt)?;
-            let bm = Blocks::of(jt);
+            let (fm, bm) = sec.eval_blocks(&qm, k, self.bm, self.pm, jt)?;
             // R = q1 − q − Δu (f0 + 4 fm + f1)/6 and its scale
             let mut res = [0.0; NQ];
             let mut scale = [0.0; NQ];
@@ -564,6 +583,53 @@ mod tests {
             }
         }
         out
+    }
+
+    /// The direct blocks of the standard relations are the dense
+    /// tangent's, bit for bit (zeros up to sign), for every fidelity, with
+    /// and without inertia, at points of both shear signs.
+    #[test]
+    fn direct_blocks_equal_the_dense_tangent() {
+        let base = Section {
+            length: 1.3,
+            ei: 2.0,
+            ea: Some(500.0),
+            kga: Some(80.0),
+            rigid: false,
+        };
+        let secs = [
+            base,
+            Section { ea: None, ..base },
+            Section {
+                ea: None,
+                kga: None,
+                ..base
+            },
+            Section {
+                rigid: true,
+                ..base
+            },
+        ];
+        let pts = [
+            [0.3, 1.5, -2.0, 3.0, 0.1, -0.2],
+            [-0.7, 0.4, 1.0, -2.5, 0.6, 0.3],
+            [1.9, -1.1, 4.0, 0.5, -0.4, 0.8],
+        ];
+        let bits = |x: f64| (x + 0.0).to_bits();
+        for sec in secs {
+            for k in [[4.0, 0.3], [0.0, 0.0]] {
+                for q in pts {
+                    let b = [3.0, -2.0, 0.5, 0.9, 0.1];
+                    let mut j = [[0.0; NQ]; NQ];
+                    let f = sec.rhs_tangent(&q, k, b, &IDENTITY, &mut j).unwrap();
+                    let (fb, blocks) = sec.rhs_blocks(&q, k, b).unwrap();
+                    let dense = Blocks::of(&j);
+                    assert_eq!(f.map(bits), fb.map(bits));
+                    assert_eq!(dense.d.map(bits), blocks.d.map(bits));
+                    assert_eq!(dense.g.map(|r| r.map(bits)), blocks.g.map(|r| r.map(bits)));
+                }
+            }
+        }
     }
 
     /// The block assembly of `∂R/∂q1` and of the step's right-hand side

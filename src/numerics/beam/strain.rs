@@ -4,6 +4,7 @@
 // Index loops over small fixed-size state arrays read like the equations.
 #![allow(clippy::needless_range_loop)]
 
+use super::collocation::Blocks;
 use super::*;
 
 /// Strains at a point and their derivatives with respect to `(ψ, h, v)`.
@@ -178,6 +179,48 @@ impl Section {
             out[Y] = l * (s * de + e1 * c * dth);
         }
         Ok(f)
+    }
+}
+
+impl Section {
+    /// `f(q)` and its Jacobian by the pattern's 3×3 blocks (`d`, `G` of
+    /// [`Blocks`]): the entries [`Section::rhs_tangent`] gives for `dq = I`,
+    /// the same floating-point operations without the zero products (equal
+    /// up to the sign of zero entries), a sixth of the work.
+    pub(super) fn rhs_blocks(
+        &self,
+        q: &State,
+        k: [f64; 2],
+        b: Pt,
+    ) -> Result<(State, Blocks), BeamError> {
+        let st = self.strain(q[PSI], q[H], q[V])?;
+        let f = self.rhs_with(q, k, b, &st);
+        let l = self.length;
+        let (s, c) = (st.sin_t, st.cos_t);
+        let e1 = 1.0 + st.eps;
+        let n = q[H] * c + q[V] * s;
+        let qq = q[V] * c - q[H] * s;
+        let th_d = [1.0 + st.dgamma[0], st.dgamma[1], st.dgamma[2]];
+        let ei_inv = if self.rigid { 0.0 } else { l / self.ei };
+        let lk = l * k[0];
+        // the columns (ψ, h, v): ∂Q/∂col beyond its θ term, and M''s k_ψ
+        let dq_own = [0.0, -s, c];
+        let k_own = [k[1], 0.0, 0.0];
+        let mut g = [[0.0; 3]; 3];
+        for col in 0..3 {
+            let (dth, de) = (th_d[col], st.deps[col]);
+            let dqq = -n * dth + dq_own[col];
+            g[0][col] = l * (-(de * qq + e1 * dqq) + k_own[col]);
+            g[1][col] = l * (c * de - e1 * s * dth);
+            g[2][col] = l * (s * de + e1 * c * dth);
+        }
+        Ok((
+            f,
+            Blocks {
+                d: [ei_inv, lk, lk],
+                g,
+            },
+        ))
     }
 }
 
