@@ -190,6 +190,13 @@ pub(super) fn jac_vec(j: &Sens, x: &State) -> State {
     Blocks::of(j).mul(x)
 }
 
+/// Largest relative correction of an interval's Newton round after which
+/// the next round reuses its factors (a chord step): they are then at most
+/// this far off the Jacobians, and so are the sensitivities when that round
+/// ends the iteration (1e-6 relative in the outer Newton's Jacobian: its
+/// residuals of 1e-4…1e-6 still fall below the 1e-10 tolerance at once).
+pub(super) const CHORD_MAX: f64 = 1e-6;
+
 /// Newton iterations allowed for one interval of [`collocate`].
 pub(super) const COLLOCATION_ITERATIONS: usize = 12;
 
@@ -322,15 +329,21 @@ pub fn collocate(
                     step[c][i] = rows[i][c];
                 }
             }
-            for c in 0..NQ {
-                let mut r = [0.0; NQ];
-                for k in 0..NQ {
-                    let bk = phi[c][k];
-                    for i in 0..NQ {
-                        r[i] += step[k][i] * bk;
+            if j == 0 {
+                // a segment's first interval: `phi = I`, the product is
+                // `step` (exactly, up to the sign of zeros)
+                phi = *step;
+            } else {
+                for c in 0..NQ {
+                    let mut r = [0.0; NQ];
+                    for k in 0..NQ {
+                        let bk = phi[c][k];
+                        for i in 0..NQ {
+                            r[i] += step[k][i] * bk;
+                        }
                     }
+                    phi[c] = r;
                 }
-                phi[c] = r;
             }
         }
         q = sol.q1;
@@ -455,6 +468,7 @@ impl Interval<'_> {
     ) -> Result<(), BeamError> {
         let (sec, q, f0, du, k) = (self.sec, self.q, self.f0, self.du, self.k);
         let mut last = f64::INFINITY;
+        let mut chord = false;
         for it in 0..COLLOCATION_ITERATIONS {
             let (f1, b1) = sec.eval_blocks(&q1, k, self.be, self.pe, jt)?;
             let mut qm = [0.0; NQ];
@@ -485,9 +499,14 @@ impl Interval<'_> {
                 return Ok(());
             }
             last = norm;
-            out.lu = Lu6::unfactored(collocation_matrix(du, &b1, &bm));
-            if !out.lu.factor() {
-                return Err(BeamError::Collocation);
+            // after a correction below CHORD_MAX the last round's factors
+            // are O(δ) off the Jacobians here: a chord step converges as
+            // fast (error O(δ²)), without building and factoring ∂R/∂q1
+            if !chord {
+                out.lu = Lu6::unfactored(collocation_matrix(du, &b1, &bm));
+                if !out.lu.factor() {
+                    return Err(BeamError::Collocation);
+                }
             }
             let mut d = res;
             out.lu.solve(&mut d);
@@ -507,6 +526,7 @@ impl Interval<'_> {
             if !q1.iter().all(|x| x.is_finite()) {
                 return Err(BeamError::NonFinite);
             }
+            chord = step <= CHORD_MAX;
             if step <= COLLOCATION_CORRECTION_MAX {
                 let d1 = b1.mul(&d);
                 let mut dqm = [0.0; NQ];
