@@ -81,6 +81,14 @@ pub struct NewtonSettings {
 /// prediction for the third evaluation ≈ 1e-17.
 pub const PREDICT_MARGIN: f64 = 1e-2;
 
+/// Largest observed contraction `‖r_{k+1}‖/‖r_k‖` (∞-norms) after which
+/// the next step reuses the factors of the last Jacobian (a chord step,
+/// evaluated without the Jacobian) instead of evaluating a fresh one.
+/// The chord converges linearly at about the rate of the step before it;
+/// its step costs one residual-only evaluation, a fresh Newton step a full
+/// evaluation, a factorisation and the evaluation after it (issue 12).
+pub const CHORD_RATE: f64 = 0.25;
+
 /// Dense LU with partial pivoting (`P A = L U`), row-major `n × n`, that
 /// exploits the fixed sparsity pattern of the shooting Jacobians.
 ///
@@ -550,12 +558,21 @@ pub fn solve(
     let mut jt = vec![0.0; pattern.len()];
     let mut dz = vec![0.0; n];
     // Measured: a residual-only evaluation (no sensitivities) costs ~2/3 of
-    // a full one, too little for chord steps to pay (the rod: 35 ms full
-    // Newton vs 48 ms with chord steps), so every trial carries the
-    // Jacobian — except a full step that quadratic convergence predicts to
-    // land below the tolerance (see `PREDICT_MARGIN`): its Jacobian would
-    // never be used, and is evaluated afterwards if the prediction fails.
+    // a full one, too little for chord steps from the start to pay (the
+    // rod: 35 ms full Newton vs 48 ms with chord steps), so every trial
+    // carries the Jacobian — except a full step that quadratic convergence
+    // predicts to land below the tolerance, or one chord step short of it
+    // (see `PREDICT_MARGIN`): its Jacobian would never be used, and is
+    // evaluated afterwards if the prediction fails. After such a step that
+    // contracted the residual by `CHORD_RATE` or more, the next steps reuse
+    // the factors (chord) while they keep contracting so: the rod at 1 ms
+    // (residuals 0.8 → 1e-3 → 1e-7 → 2e-11) takes two factorisations and
+    // two evaluations with sensitivities per step instead of three
+    // (1.083 → 0.988 M instructions per step, issue 12).
     let mut jac_valid = true;
+    // z was reached by a step without the Jacobian that contracted the
+    // residual by at most CHORD_RATE: step from it with `lin`'s factors
+    let mut chord = false;
     let mut prev_norm = f64::NAN;
     for it in 0..=settings.max_iterations {
         let (norm, _) = inf_norm(&r);
@@ -573,7 +590,7 @@ pub fn solve(
         if it == settings.max_iterations {
             return report(it, &r, evaluations, Termination::MaxIterations);
         }
-        if !jac_valid {
+        if !jac_valid && !chord {
             evaluations += 1;
             if let Err(e) = sys.eval(z, &mut r, Some(&mut jac)) {
                 return report(it, &r, evaluations, Termination::EvalFailed(e));
@@ -582,18 +599,27 @@ pub fn solve(
         }
         // quadratic convergence ‖r_{k+1}‖ ≈ C ‖r_k‖², C from the last step
         let predicted = norm / (prev_norm * prev_norm) * norm * norm;
-        let skip_jac = predicted <= PREDICT_MARGIN * settings.tol && norm < prev_norm;
+        // a trial predicted to land where one chord step from it (at the
+        // rate 2·predicted/norm of a Newton step's Jacobian change) meets
+        // the tolerance needs no Jacobian either
+        let skip_jac = chord
+            || (norm < prev_norm
+                && (predicted <= PREDICT_MARGIN * settings.tol
+                    || 2.0 * predicted / norm * predicted <= PREDICT_MARGIN * settings.tol));
+        let newton_step = !chord;
         prev_norm = norm;
-        if let Err(e) = lin.factor(&jac) {
-            let term = match e {
-                LinearError::Singular { row, col } => Termination::Singular { row, col },
-                LinearError::StructurallySingular { rows, cols } => Termination::Singular {
-                    row: rows.first().copied().unwrap_or(0),
-                    col: cols.first().copied().unwrap_or(0),
-                },
-                e => Termination::EvalFailed(e.to_string()),
-            };
-            return report(it, &r, evaluations, term);
+        if newton_step {
+            if let Err(e) = lin.factor(&jac) {
+                let term = match e {
+                    LinearError::Singular { row, col } => Termination::Singular { row, col },
+                    LinearError::StructurallySingular { rows, cols } => Termination::Singular {
+                        row: rows.first().copied().unwrap_or(0),
+                        col: cols.first().copied().unwrap_or(0),
+                    },
+                    e => Termination::EvalFailed(e.to_string()),
+                };
+                return report(it, &r, evaluations, term);
+            }
         }
         for (d, x) in dz.iter_mut().zip(&r) {
             *d = -x;
@@ -618,12 +644,22 @@ pub fn solve(
         if sys.eval(&zt, &mut rt, jt_opt).is_ok() {
             let ft = half_sq(&rt);
             if ft.is_finite() && ft <= (1.0 - 2e-4) * f0 {
+                chord = skip_jac && inf_norm(&rt).0 <= CHORD_RATE * norm;
                 z.copy_from_slice(&zt);
                 std::mem::swap(&mut r, &mut rt);
-                std::mem::swap(&mut jac, &mut jt);
+                if !skip_jac {
+                    std::mem::swap(&mut jac, &mut jt);
+                }
                 jac_valid = !skip_jac;
                 continue;
             }
+        }
+        if !newton_step {
+            // the chord step did not reduce the residual: a Newton step
+            // from z (its Jacobian evaluated first)
+            chord = false;
+            jac_valid = false;
+            continue;
         }
         if norm <= settings.floor {
             // at the roundoff floor: no progress is possible; leave the
