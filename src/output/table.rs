@@ -1,7 +1,8 @@
 //! CSV tables: `timeseries.csv` (`t,<columns…>`) and `shapes.csv`
 //! (`t,link,i,x,y,psi,M,N,Q`). Numbers are SI, written in shortest round-trip
-//! form (`0.1`, `1.0`, `1e-12`; the `zmij` formatter, ≈ 3× fewer instructions
-//! than `{:?}`), so reading them back gives the same `f64`.
+//! form (`0.1`, `1.0`, `1e-12`; the `zmij` formatter into one reused buffer:
+//! −15 % of the four-bar's instructions per step against `{:?}` into a
+//! `String` per cell), so reading them back gives the same `f64`.
 
 use crate::analysis::transient::SimResult;
 use std::io::{self, Write};
