@@ -105,3 +105,11 @@ pub struct NewtonSettings {
 /// (trapezoidal, 5 ms): residuals 5e-3 → 1e-7 → 3e-13 (tol 1e-10), the
 /// prediction for the third evaluation ≈ 1e-17.
 pub const PREDICT_MARGIN: f64 = 1e-2;
+
+/// Largest observed contraction `‖r_{k+1}‖/‖r_k‖` (∞-norms) after which
+/// the next step reuses the factors of the last Jacobian (a chord step,
+/// evaluated without the Jacobian) instead of evaluating a fresh one.
+/// The chord converges linearly at about the rate of the step before it;
+/// its step costs one residual-only evaluation, a fresh Newton step a full
+/// evaluation, a factorisation and the evaluation after it (issue 12).
+pub const CHORD_RATE: f64 = 0.25;
