@@ -374,6 +374,20 @@ pub enum MechError {
         #[help]
         help: Option<String>,
     },
+    /// `--set NAME=VALUE` (or a sweep) of a name the file declares no
+    /// `param` for.
+    #[error("`--set {name}`: the file has no parameter `{name}`")]
+    #[diagnostic(code("cmech::check::set_not_param"))]
+    SetNotParam {
+        /// The name given on the command line.
+        name: String,
+        /// The file's `mechanism` name (there is no span for the option).
+        #[label("no `param {name}` in this mechanism")]
+        at: Span,
+        /// "did you mean", or the declared parameters.
+        #[help]
+        help: Option<String>,
+    },
     /// A model that is valid but probably not what was meant (warning).
     #[error("{message}")]
     #[diagnostic(code("cmech::check::suspicious"), severity(Warning))]
@@ -426,6 +440,7 @@ impl MechError {
             | PiecewiseGap { at, .. }
             | Library { at, .. }
             | Invalid { at, .. }
+            | SetNotParam { at, .. }
             | Suspicious { at, .. } => Some(*at),
             Internal { .. } => None,
         }

@@ -3,7 +3,7 @@
 //! `tests/fixtures/err/<code>.mech` whose rendering is snapshotted.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers
 
-use cmech::check::{check, Checked, LibraryLoader, NoLibraries};
+use cmech::check::{check, check_with, Checked, LibraryLoader, NoLibraries};
 use cmech::model::*;
 use cmech::SourceFile;
 use miette::{GraphicalReportHandler, GraphicalTheme};
@@ -262,7 +262,21 @@ fn diagnostics_snapshots() {
         } else {
             code
         };
-        let d = match check_text(&name, &text) {
+        // A first line `// --set NAME=VALUE ...` is the command line's.
+        let sets: Vec<cmech::check::ParamSet> = text
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("// --set "))
+            .map(|l| {
+                l.split(" --set ")
+                    .map(|s| {
+                        let (n, v) = s.trim().split_once('=').unwrap();
+                        cmech::check::ParamSet::parse(n, v).unwrap()
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let d = match check_with(&SourceFile::new(&name, text.as_str()), &FixtureLibs, &sets) {
             Err(d) => d,
             Ok(c) => c
                 .warnings

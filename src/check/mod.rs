@@ -8,6 +8,7 @@
 
 mod lower;
 pub mod materials;
+pub mod params;
 mod place;
 mod profile;
 mod suggest;
@@ -17,6 +18,7 @@ mod values;
 use crate::diag::Diagnostics;
 use crate::model::{Mechanism, Origin};
 use crate::source::{SourceFile, Span};
+pub use params::ParamSet;
 
 /// Resolves a material library named in a `.mech` file to its YAML text.
 pub trait LibraryLoader {
@@ -82,8 +84,18 @@ pub struct Checked {
 /// Parse and check a `.mech` source: every semantic problem is reported
 /// (a syntax error stops at the first); warnings ride along on success.
 pub fn check(src: &SourceFile, libs: &dyn LibraryLoader) -> Result<Checked, Diagnostics> {
+    check_with(src, libs, &[])
+}
+
+/// [`check`] with the file's parameters set from outside (`--set`, a sweep
+/// case): each must name a `param` of the file and have its dimension.
+pub fn check_with(
+    src: &SourceFile,
+    libs: &dyn LibraryLoader,
+    sets: &[ParamSet],
+) -> Result<Checked, Diagnostics> {
     let file = crate::syntax::parse(&src.text).map_err(|e| Diagnostics::new(src, vec![e]))?;
-    let (model, sink) = lower::lower(&file, libs);
+    let (model, sink) = lower::lower(&file, libs, sets);
     match model {
         Some((model, spans)) if sink.errs.is_empty() => Ok(Checked {
             model,

@@ -17,6 +17,10 @@ pub(crate) struct Sink {
     pub(crate) warns: Vec<MechError>,
     /// The property being read, for help lines ("Young's modulus").
     ctx: Option<&'static str>,
+    /// The declared parameters (for "did you mean").
+    pub(crate) params: Vec<String>,
+    /// Where a parameter was substituted, and which (for help lines).
+    pub(crate) param_uses: Vec<(Span, String)>,
 }
 
 /// Allowed keys: canonical name and aliases.
@@ -108,16 +112,26 @@ impl Sink {
     pub(crate) fn unit(&mut self, text: &str, at: Span, dim: Dim) -> Option<units::Unit> {
         match units::parse_unit(text) {
             Err(e) => {
+                let help = match suggest::closest(text, self.params.iter().map(String::as_str)) {
+                    Some(p) => Some(format!("did you mean the parameter `{p}`?")),
+                    None => e.help,
+                };
                 self.err(MechError::UnknownUnit {
                     message: e.message,
                     at,
-                    help: e.help,
+                    help,
                 });
                 None
             }
             Ok(u) if u.dim != dim => {
-                let help = match (self.ctx, dim.example_unit()) {
-                    (Some(what), Some(ex)) => {
+                let param = self.param_uses.iter().find(|(s, _)| *s == at);
+                let help = match (param, self.ctx, dim.example_unit()) {
+                    (Some((_, name)), _, _) => Some(format!(
+                        "the parameter `{name}` is {} (`{text}`), but {} goes here",
+                        u.dim.describe(),
+                        dim.describe()
+                    )),
+                    (None, Some(what), Some(ex)) => {
                         Some(format!("{what} takes {}, e.g. `1 {ex}`", dim.describe()))
                     }
                     _ => units::expect_dim(&u, text, dim).err().and_then(|e| e.help),
@@ -183,6 +197,26 @@ impl Sink {
     pub(crate) fn val_qty(&mut self, v: &Value, dim: Dim) -> Option<f64> {
         match &v.kind {
             ValueKind::Quantity(q) => self.qty(q, dim),
+            // A declared parameter was substituted; a bare name left here
+            // is one the file does not declare.
+            _ if as_ident(v).is_some() => {
+                let name = as_ident(v).map_or(String::new(), |i| i.name.clone());
+                let help = match suggest::closest(&name, self.params.iter().map(String::as_str)) {
+                    Some(p) => format!("did you mean `{p}`?"),
+                    None => format!(
+                        "declare it at top level, e.g. `param {name} = 1 {}`, or write the value here",
+                        dim.example_unit().unwrap_or("")
+                    )
+                    .replace(" = 1 `", " = 1`"),
+                };
+                self.err(MechError::UnknownName {
+                    kind: "parameter".to_string(),
+                    name,
+                    at: v.span,
+                    help: Some(help),
+                });
+                None
+            }
             _ => {
                 let expected = if dim.is_dimensionless() {
                     "a number".to_string()

@@ -128,6 +128,16 @@ pub enum Item {
         /// Whole declaration.
         span: Span,
     },
+    /// `param NAME = VALUE`: a named quantity, substituted by `check`.
+    Param {
+        /// Name.
+        name: Ident,
+        /// The value as written (a number followed by an earlier
+        /// parameter's name scales that parameter).
+        value: Quantity,
+        /// Whole declaration.
+        span: Span,
+    },
 }
 
 /// An option of a ground joint.

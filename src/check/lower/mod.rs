@@ -40,9 +40,13 @@ use std::collections::HashMap;
 pub(crate) fn lower(
     file: &ast::File,
     libs: &dyn LibraryLoader,
+    sets: &[crate::check::ParamSet],
 ) -> (Option<(Mechanism, SpanTable)>, Sink) {
+    let mut s = Sink::default();
+    // Parameters first: the passes read the tree with every use replaced.
+    let file = &crate::check::params::bind(file, sets, &mut s);
     let mut ck = Ck {
-        s: Sink::default(),
+        s,
         libs,
         libraries: HashMap::new(),
         builtin: None,

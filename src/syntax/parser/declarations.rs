@@ -140,6 +140,11 @@ pub(super) fn build_item(p: Pair<'_, Rule>) -> Result<Item, MechError> {
             };
             Item::Probe { name, what, span }
         }
+        Rule::param_decl => {
+            let name = ident(next(&mut it, "parameter name")?);
+            let value = build_quantity(next(&mut it, "parameter value")?)?;
+            Item::Param { name, value, span }
+        }
         _ => return Err(internal("unknown item")),
     })
 }

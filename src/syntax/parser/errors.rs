@@ -41,6 +41,7 @@ pub(super) fn describe(rule: Rule) -> Option<&'static str> {
         kw_initial => "`initial`",
         kw_simulate => "`simulate`",
         kw_probe => "`probe`",
+        kw_param => "`param`",
         kw_holds | holds_opt => "`holds`",
         kw_at | at_opt => "`at`",
         kw_angle | angle_opt => "`angle`",
@@ -64,7 +65,9 @@ pub(super) fn describe(rule: Rule) -> Option<&'static str> {
         kw_table | table => "`table`",
         mechanism_decl => "`mechanism`",
         library_decl | material_decl | section_decl | link_decl | joint_decl | ground_decl
-        | input_decl | gravity_decl | initial_decl | simulate_decl | probe_decl => "a declaration",
+        | input_decl | gravity_decl | initial_decl | simulate_decl | probe_decl | param_decl => {
+            "a declaration"
+        }
         property => "a property `name = value`",
         value | path_value | call | arg => "a value",
         vector => "`(`",
@@ -156,6 +159,7 @@ pub(super) fn syntax_error(e: pest::error::Error<Rule>) -> MechError {
                 "`initial`",
                 "`simulate`",
                 "`probe`",
+                "`param`",
                 "a declaration",
             ];
             if words.iter().filter(|w| DECLS.contains(w)).count() >= 4 {

@@ -152,6 +152,7 @@ fn kids<'a>(p: Pair<'a, Rule>) -> impl Iterator<Item = Pair<'a, Rule>> {
                 | Rule::kw_initial
                 | Rule::kw_simulate
                 | Rule::kw_probe
+                | Rule::kw_param
                 | Rule::kw_holds
                 | Rule::kw_at
                 | Rule::kw_angle
