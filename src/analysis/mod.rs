@@ -6,6 +6,7 @@
 //! | [`transient`] | the time-stepping run: [`transient::run`] → [`transient::SimResult`] |
 //! | [`statics`] | the static initial state (load continuation, target finding) |
 //! | [`study`] | the speed/accuracy study and the run's own error estimate |
+//! | [`sweep`] | design sweeps: cases of a parameter grid, shards, the concurrent case runner, per-case rows |
 //! | [`failure`] | the failure records every analysis returns, and the one function that turns a solver failure into one |
 //! | [`testing`] | builders of small mechanisms in code, for tests and benchmarks |
 //!
@@ -23,5 +24,6 @@
 pub mod failure;
 pub mod statics;
 pub mod study;
+pub mod sweep;
 pub mod testing;
 pub mod transient;

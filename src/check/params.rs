@@ -21,8 +21,8 @@
 use super::suggest;
 use super::units::{self, Dim};
 use super::values::{num, Sink};
-use crate::diag::MechError;
-use crate::source::Span;
+use crate::diag::{Diagnostics, MechError};
+use crate::source::{SourceFile, Span};
 use crate::syntax::ast::*;
 
 /// A value given to a parameter from outside the file (`--set t=0.25mm`,
@@ -105,29 +105,7 @@ struct Param {
 /// file with every use of a parameter replaced by its quantity. Problems
 /// go to `s`; the parameter names are left in `s` for "did you mean".
 pub(crate) fn bind(file: &File, sets: &[ParamSet], s: &mut Sink) -> File {
-    let mut params: Vec<Param> = Vec::new();
-    for item in &file.items {
-        let Item::Param { name, value, .. } = item else {
-            continue;
-        };
-        if let Some(first) = params.iter().find(|p| p.name == name.name) {
-            s.err(MechError::DuplicateName {
-                kind: "parameter".to_string(),
-                name: name.name.clone(),
-                at: name.span,
-                first: first.name_span,
-                help: Some("rename one of them".into()),
-            });
-            continue;
-        }
-        let v = declared(name, value, &mut params, s);
-        params.push(Param {
-            name: name.name.clone(),
-            name_span: name.span,
-            value: v,
-            used: false,
-        });
-    }
+    let mut params = declare(file, s);
     for set in sets {
         override_one(file, set, &mut params, s);
     }
@@ -155,6 +133,54 @@ pub(crate) fn bind(file: &File, sets: &[ParamSet], s: &mut Sink) -> File {
     }
     s.params = params.into_iter().map(|p| p.name).collect();
     out
+}
+
+/// The parameters declared in `file`, in source order.
+fn declare(file: &File, s: &mut Sink) -> Vec<Param> {
+    let mut params: Vec<Param> = Vec::new();
+    for item in &file.items {
+        let Item::Param { name, value, .. } = item else {
+            continue;
+        };
+        if let Some(first) = params.iter().find(|p| p.name == name.name) {
+            s.err(MechError::DuplicateName {
+                kind: "parameter".to_string(),
+                name: name.name.clone(),
+                at: name.span,
+                first: first.name_span,
+                help: Some("rename one of them".into()),
+            });
+            continue;
+        }
+        let v = declared(name, value, &mut params, s);
+        params.push(Param {
+            name: name.name.clone(),
+            name_span: name.span,
+            value: v,
+            used: false,
+        });
+    }
+    params
+}
+
+/// Only the problems of `sets` themselves against the file's `param`
+/// declarations (a name that is no parameter, a value of another
+/// dimension), not of the model they make: what a sweep checks before it
+/// runs any case. A syntax error of the file is returned too.
+pub fn check_sets(src: &SourceFile, sets: &[ParamSet]) -> Result<(), Diagnostics> {
+    let file = crate::syntax::parse(&src.text).map_err(|e| Diagnostics::new(src, vec![e]))?;
+    let mut s = Sink::default();
+    let mut params = declare(&file, &mut s);
+    let before = s.errs.len();
+    for set in sets {
+        override_one(&file, set, &mut params, &mut s);
+    }
+    let errs = s.errs.split_off(before);
+    if errs.is_empty() {
+        Ok(())
+    } else {
+        Err(Diagnostics::new(src, errs))
+    }
 }
 
 /// The value of one declaration: a quantity in a unit, or a number times

@@ -10,6 +10,7 @@ pub(crate) mod check;
 pub(crate) mod compile;
 pub(crate) mod run;
 pub(crate) mod study;
+pub(crate) mod sweep;
 
 /// Loads material libraries relative to the `.mech` file (shared by the
 /// subcommands).
@@ -33,6 +34,10 @@ enum Command {
     Run(run::RunArgs),
     /// Measure error against cost over a ladder of settings.
     Study(study::StudyArgs),
+    /// Run a grid of parameter values (or one shard of it) concurrently.
+    Sweep(sweep::SweepArgs),
+    /// Join the `sweep.csv` of shards into one table.
+    Merge(sweep::MergeArgs),
 }
 
 /// Parse arguments and run the subcommand.
@@ -50,5 +55,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Compile(a) => compile::execute(&a),
         Command::Run(a) => run::execute(&a),
         Command::Study(a) => study::execute(&a),
+        Command::Sweep(a) => sweep::execute(&a),
+        Command::Merge(a) => sweep::merge(&a),
     }
 }

@@ -1,5 +1,6 @@
 //! Writers of run results: CSV tables ([`table`]), the run summary
-//! ([`summary`]), plots as SVG ([`plot`]) or PNG ([`raster`]).
+//! ([`summary`]), the sweep table ([`sweep`]), plots as SVG ([`plot`]) or PNG
+//! ([`raster`]).
 //!
 //! Stage: output. Reads a [`SimResult`]; every writer takes an
 //! `impl std::io::Write` and never opens files, reads the clock or prints
@@ -10,6 +11,7 @@ use crate::analysis::transient::SimResult;
 pub mod plot;
 pub mod raster;
 pub mod summary;
+pub mod sweep;
 pub mod table;
 
 use plot::{Chart, Panel, Series};

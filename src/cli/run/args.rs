@@ -51,6 +51,10 @@ pub(crate) struct RunArgs {
     /// Also write every static plot as PNG.
     #[arg(long)]
     pub(crate) png: bool,
+    /// Set a parameter of the file (`param NAME = VALUE`) for this run:
+    /// `--set t=0.25mm`; repeat for several.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub(crate) set: Vec<String>,
 
     /// Estimate each probe's time-discretisation error with one extra run at
     /// half the step (Richardson with the scheme's order); writes
@@ -64,7 +68,7 @@ pub(crate) struct RunArgs {
 
 /// A positive, finite time: a number of seconds, optionally with a unit
 /// `s`, `ms` or `us`/`µs` (`0.005`, `5ms`, `5 ms`).
-pub(super) fn positive_seconds(s: &str) -> Result<f64, String> {
+pub(crate) fn positive_seconds(s: &str) -> Result<f64, String> {
     let t = s.trim();
     let (num, scale) = [("ms", 1e-3), ("us", 1e-6), ("µs", 1e-6), ("s", 1.0)]
         .iter()
@@ -190,7 +194,7 @@ pub(crate) fn apply_overrides(m: &mut Mechanism, a: &RunArgs) -> Overrides {
 }
 
 /// Steps between recorded shapes: about 200 frames over the run.
-pub(super) fn auto_shapes_every(sim: &cmech::model::SimSettings) -> usize {
+pub(crate) fn auto_shapes_every(sim: &cmech::model::SimSettings) -> usize {
     let steps = (sim.duration / sim.step).ceil();
     if steps.is_finite() && steps > 0.0 {
         ((steps / 200.0).ceil() as usize).max(1)

@@ -4,19 +4,19 @@
 use super::*;
 
 /// An output file could not be written.
-pub(super) struct WriteError {
-    pub(super) path: PathBuf,
-    pub(super) err: io::Error,
+pub(crate) struct WriteError {
+    pub(crate) path: PathBuf,
+    pub(crate) err: io::Error,
 }
 
 /// Writes the result files into one folder, remembering their names.
-pub(super) struct OutDir {
-    pub(super) dir: PathBuf,
-    pub(super) files: Vec<String>,
+pub(crate) struct OutDir {
+    pub(crate) dir: PathBuf,
+    pub(crate) files: Vec<String>,
 }
 
 impl OutDir {
-    pub(super) fn write(
+    pub(crate) fn write(
         &mut self,
         name: &str,
         f: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
@@ -52,7 +52,7 @@ pub(super) const SNAPSHOTS: usize = 8;
 /// Frames of `motion.svg`.
 pub(super) const MOTION_FRAMES: usize = 240;
 
-pub(super) fn write_all(
+pub(crate) fn write_all(
     out: &mut OutDir,
     res: &SimResult,
     mech: &Mechanism,

@@ -17,6 +17,7 @@ use crate::cli::FsLoader;
 use clap::{Args, ValueEnum};
 use cmech::analysis::failure::{SetupError, SimFailure};
 use cmech::analysis::transient::{self, Observer, RunOptions, SimResult};
+use cmech::check::ParamSet;
 use cmech::model::{Mechanism, Origin, Scheme, Theory};
 use cmech::output::summary::{self, Overrides, Summary};
 use cmech::output::{energy_chart, plot, probe_charts, raster, table};
@@ -38,10 +39,14 @@ mod files;
 mod progress;
 mod words;
 
+#[cfg(test)]
 use args::*;
-pub(crate) use args::{apply_overrides, RunArgs, SummaryFormat};
+pub(crate) use args::{
+    apply_overrides, auto_shapes_every, positive_seconds, RunArgs, SummaryFormat,
+};
 use diagnostics::*;
 use files::*;
+pub(crate) use files::{write_all, OutDir};
 use progress::*;
 use words::*;
 
@@ -74,11 +79,25 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         }
     };
     let src = SourceFile::new(path.display().to_string(), text);
+    let mut sets = Vec::new();
+    for s in &args.set {
+        match s
+            .split_once('=')
+            .ok_or_else(|| format!("`--set {s}`: write NAME=VALUE, e.g. `--set t=0.25mm`"))
+            .and_then(|(n, v)| ParamSet::parse(n.trim(), v))
+        {
+            Ok(p) => sets.push(p),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
     let Checked {
         model: mut mech,
         spans,
         warnings,
-    } = match cmech::check(&src, &FsLoader::for_file(path)) {
+    } = match cmech::check::check_with(&src, &FsLoader::for_file(path), &sets) {
         Ok(c) => c,
         Err(diags) => {
             if diags.items.is_empty() {
@@ -477,6 +496,7 @@ mod tests {
             max_iterations: Some(5),
             shapes_every: None,
             png: false,
+            set: Vec::new(),
             estimate_error: false,
             summary_format: SummaryFormat::Json,
         };
