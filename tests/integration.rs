@@ -12,4 +12,5 @@ mod readme;
 mod sparse;
 mod stress;
 mod study;
+mod sweep;
 mod units;

@@ -163,6 +163,6 @@ impl Shard {
 
     /// Whether case `number` (1-based) belongs to this shard.
     pub fn holds(&self, number: usize) -> bool {
-        number >= self.k && (number - self.k) % self.n == 0
+        number >= self.k && (number - self.k).is_multiple_of(self.n)
     }
 }
