@@ -270,7 +270,10 @@ fn sharded_and_merged_sweep_equals_the_unsharded_one() {
     for f in ["timeseries.csv", "summary.json", "probe_stage_pos.svg"] {
         assert!(case3.join(f).is_file(), "{f}");
     }
-    assert!(tmp.path().join("full/sweep_stage_pos.svg").is_file());
+    let svg = std::fs::read_to_string(tmp.path().join("full/sweep_stage_pos.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    assert!(svg.contains("stage_pos.x.max"));
     // `cmech run --set` runs that one case: the same time series
     let one = out("one");
     let r = cmech(&[

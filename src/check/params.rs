@@ -131,6 +131,12 @@ pub(crate) fn bind(file: &File, sets: &[ParamSet], s: &mut Sink) -> File {
             )),
         });
     }
+    s.broken_params = params
+        .iter()
+        // (one named like a unit is no parameter at all: `2 mm` stays mm)
+        .filter(|p| p.value.is_none() && units::parse_unit(&p.name).is_err())
+        .map(|p| p.name.clone())
+        .collect();
     s.params = params.into_iter().map(|p| p.name).collect();
     out
 }
@@ -314,12 +320,15 @@ struct Subst<'p> {
 impl Subst<'_> {
     /// The quantity `factor × param` at `at`, if `name` is a parameter.
     fn lookup(&mut self, name: &str, factor: f64, at: Span) -> Option<Quantity> {
-        let p = self.params.iter_mut().find(|p| p.name == name)?;
+        let p = self
+            .params
+            .iter_mut()
+            .find(|p| p.name == name && (p.value.is_some() || units::parse_unit(name).is_err()))?;
         p.used = true;
+        // A parameter whose declaration has an error is left in place;
+        // `Sink` knows it as broken and reports nothing more there.
+        let (v, unit) = p.value.clone()?;
         self.uses.push((at, name.to_string()));
-        // A parameter with an error still replaces its uses (by a
-        // harmless number) so that no "unknown name" follows.
-        let (v, unit) = p.value.clone().unwrap_or((1.0, None));
         Some(Quantity {
             value: factor * v,
             unit: unit.map(|u| (u, at)),

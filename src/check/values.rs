@@ -21,6 +21,9 @@ pub(crate) struct Sink {
     pub(crate) params: Vec<String>,
     /// Where a parameter was substituted, and which (for help lines).
     pub(crate) param_uses: Vec<(Span, String)>,
+    /// Parameters whose declaration has an error (already reported): their
+    /// uses are not reported again.
+    pub(crate) broken_params: Vec<String>,
 }
 
 /// Allowed keys: canonical name and aliases.
@@ -110,6 +113,9 @@ impl Sink {
 
     /// A unit, checked against `dim`.
     pub(crate) fn unit(&mut self, text: &str, at: Span, dim: Dim) -> Option<units::Unit> {
+        if self.broken_params.iter().any(|p| p == text) {
+            return None;
+        }
         match units::parse_unit(text) {
             Err(e) => {
                 let help = match suggest::closest(text, self.params.iter().map(String::as_str)) {
@@ -201,6 +207,9 @@ impl Sink {
             // is one the file does not declare.
             _ if as_ident(v).is_some() => {
                 let name = as_ident(v).map_or(String::new(), |i| i.name.clone());
+                if self.broken_params.contains(&name) {
+                    return None;
+                }
                 let help = match suggest::closest(&name, self.params.iter().map(String::as_str)) {
                     Some(p) => format!("did you mean `{p}`?"),
                     None => format!(

@@ -143,3 +143,22 @@ fn syntax_error_names_tokens_not_rules() {
     };
     assert_eq!(message, "expected `{`");
 }
+
+#[test]
+fn params_parse_and_end_the_quantity_before_them() {
+    // A unitless number before `param` does not read `param` as its unit.
+    let f = parse("mechanism m\nsimulate { nodes = 20 }\nparam t = 0.3 mm\nparam L1 = 2 L0");
+    let Item::Param { name, value, .. } = &f.items[1] else {
+        panic!("{:?}", f.items)
+    };
+    assert_eq!(name.name, "t");
+    assert_eq!(value, &quantity("0.3 mm"));
+    let Item::Param { value, .. } = &f.items[2] else {
+        panic!()
+    };
+    assert_eq!(value.unit.as_ref().map(|u| u.0.as_str()), Some("L0"));
+    let Item::Simulate { props, .. } = &f.items[0] else {
+        panic!()
+    };
+    assert!(matches!(&props[0].value.kind, ValueKind::Quantity(q) if q.unit.is_none()));
+}
