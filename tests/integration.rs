@@ -15,4 +15,5 @@ mod readme;
 mod sparse;
 mod stress;
 mod study;
+mod sweep;
 mod units;

@@ -11,6 +11,7 @@ pub(crate) mod check;
 pub(crate) mod compile;
 pub(crate) mod run;
 pub(crate) mod study;
+pub(crate) mod sweep;
 
 /// Loads material libraries relative to the `.mech` file (shared by the
 /// subcommands).
@@ -36,6 +37,10 @@ enum Command {
     Study(study::StudyArgs),
     /// Which effects does the scene need? Toggle each, compare, recommend.
     Advise(advise::AdviseArgs),
+    /// Run a grid of parameter values (or one shard of it) concurrently.
+    Sweep(sweep::SweepArgs),
+    /// Join the `sweep.csv` of shards into one table.
+    Merge(sweep::MergeArgs),
 }
 
 /// Parse arguments and run the subcommand.
@@ -54,5 +59,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Run(a) => run::execute(&a),
         Command::Study(a) => study::execute(&a),
         Command::Advise(a) => advise::execute(&a),
+        Command::Sweep(a) => sweep::execute(&a),
+        Command::Merge(a) => sweep::merge(&a),
     }
 }

@@ -1,7 +1,7 @@
 //! Writers of run results: CSV tables ([`table`]), the run summary
-//! ([`summary`]), plots drawn with `plotters` as SVG or PNG ([`figure`],
-//! [`chart`], [`mechanism`]), the motion ([`motion`]) and the
-//! self-contained `report.html` ([`report`], [`run_report`]).
+//! ([`summary`]), the sweep table ([`sweep`]), plots drawn with `plotters` as
+//! SVG or PNG ([`figure`], [`chart`], [`mechanism`]), the motion ([`motion`])
+//! and the self-contained `report.html` ([`report`], [`run_report`]).
 //!
 //! Stage: output. Reads a [`SimResult`]; every writer takes an
 //! `impl std::io::Write` (or returns bytes) and never opens files, reads the
@@ -16,6 +16,7 @@ pub mod motion;
 pub mod report;
 pub mod run_report;
 pub mod summary;
+pub mod sweep;
 pub mod table;
 
 use chart::{Chart, Panel, Series};
