@@ -10,7 +10,9 @@ mod lower;
 pub mod materials;
 mod place;
 mod profile;
+mod profile_domain;
 mod suggest;
+mod suspicious;
 pub mod units;
 mod values;
 
@@ -83,7 +85,12 @@ pub struct Checked {
 /// (a syntax error stops at the first); warnings ride along on success.
 pub fn check(src: &SourceFile, libs: &dyn LibraryLoader) -> Result<Checked, Diagnostics> {
     let file = crate::syntax::parse(&src.text).map_err(|e| Diagnostics::new(src, vec![e]))?;
-    let (model, sink) = lower::lower(&file, libs);
+    let (model, mut sink) = lower::lower(&file, libs);
+    // Hook (issue 18): profiles not finite in the run, implausible values.
+    if let (Some((m, _)), true) = (&model, sink.errs.is_empty()) {
+        sink.errs = profile_domain::audit(&file, m.sim.duration, m.sim.step);
+        sink.warns.extend(suspicious::audit(&file));
+    }
     match model {
         Some((model, spans)) if sink.errs.is_empty() => Ok(Checked {
             model,
