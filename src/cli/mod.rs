@@ -6,6 +6,9 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+// Hook (issue 18): shadows std's print macros in every subcommand below.
+#[macro_use]
+pub(crate) mod pipe;
 pub(crate) mod check;
 pub(crate) mod compile;
 pub(crate) mod run;

@@ -14,6 +14,7 @@ use serde::Serialize;
 use std::ops::ControlFlow;
 
 pub mod engine;
+mod singular;
 pub mod testing;
 
 /// One output column (besides time `t`).
@@ -249,6 +250,13 @@ pub fn run(
             origin,
             hint: "check the preload and the target; try more nodes".into(),
         });
+        // Hook (issue 18): a singular Jacobian by names and its likely cause.
+        if let (newton::Termination::Singular { col, row }, Some(fl)) =
+            (&f.report.termination, res.failure.as_mut())
+        {
+            let (u, r) = (eng.unknown_entry(*col), eng.static_residual_entry(*row));
+            singular::annotate(fl, mech, (*col, *row), u, r);
+        }
         return Ok(res);
     }
     res.found_load = eng.found_load;
@@ -304,6 +312,13 @@ pub fn run(
                     origin,
                     hint: eng.hint(),
                 });
+                // Hook (issue 18): a singular Jacobian by names and its likely cause.
+                if let (newton::Termination::Singular { col, row }, Some(fl)) =
+                    (&rep.termination, res.failure.as_mut())
+                {
+                    let (u, r) = (eng.unknown_entry(*col), eng.residual_entry(*row));
+                    singular::annotate(fl, mech, (*col, *row), u, r);
+                }
                 break;
             }
         }
