@@ -1,5 +1,6 @@
 //! One integration-test binary; each area is a module.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
+mod bad_input; // issue 18
 mod cli;
 mod common;
 mod diagnostics;
