@@ -90,7 +90,7 @@ fn profile(owner: &str, v: &Value, duration: f64, step: f64) -> Option<MechError
     let (head, intervals): (&ast::ProfileHead, Vec<Interval<'_>>) = match &v.kind {
         ValueKind::Formula(head, e) => {
             let ts = units::parse_unit(&head.time_unit.0).ok()?.scale;
-            let end = duration / ts;
+            let end = finite(duration / ts)?;
             let u = &head.time_unit.0;
             let what = format!("the run, 0 ≤ t ≤ {} {u}", num(end));
             (
@@ -107,7 +107,7 @@ fn profile(owner: &str, v: &Value, duration: f64, step: f64) -> Option<MechError
         }
         ValueKind::Piecewise(head, pieces) => {
             let ts = units::parse_unit(&head.time_unit.0).ok()?.scale;
-            let end = duration / ts;
+            let end = finite(duration / ts)?;
             let u = &head.time_unit.0;
             let list = pieces
                 .iter()
@@ -286,10 +286,12 @@ fn times(iv: &Interval<'_>) -> Vec<f64> {
     ts.push(if iv.closed { b } else { b - w * 1e-9 });
     if iv.step > 0.0 && w / iv.step <= MAX_STEPS {
         let first = (a / iv.step).ceil();
-        let mut n = first;
-        while n * iv.step < b || (iv.closed && n * iv.step <= b) {
-            ts.push(n * iv.step);
-            n += 1.0;
+        for k in 0..=(MAX_STEPS as usize + 1) {
+            let t = (first + k as f64) * iv.step;
+            if t > b || (!iv.closed && t >= b) {
+                break;
+            }
+            ts.push(t);
         }
     }
     ts.sort_by(f64::total_cmp);
@@ -409,7 +411,7 @@ fn roots(g: &impl Fn(f64) -> Option<f64>, iv: &Interval<'_>) -> Vec<f64> {
                     break;
                 }
                 match g(mid) {
-                    Some(m) if m == 0.0 => {
+                    Some(0.0) => {
                         lo = mid;
                         hi = mid;
                         break;
@@ -514,6 +516,10 @@ fn golden(f: impl Fn(f64) -> Option<f64>, mut a: f64, mut b: f64) -> (f64, f64) 
     } else {
         (d, fd)
     }
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
 }
 
 /// A time for messages: 6 significant digits, no float noise.
