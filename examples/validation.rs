@@ -754,6 +754,8 @@ resolved mode leads (a 40-mode linear model with the exact start does the same).
 --example release_start` measures the starts (see BENCHMARKS.md).\n",
     );
 
+    // Hand-written: the fuzz campaign's record (issue 18), kept on regeneration.
+    md.push_str(include_str!("../docs/validation/fuzzing.md"));
     std::fs::write("docs/validation.md", md).expect("write docs/validation.md");
     println!("wrote docs/validation.md and docs/validation/*.svg");
 }
