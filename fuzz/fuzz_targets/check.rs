@@ -13,7 +13,11 @@ fn spans_ok(text: &str, d: &Diagnostics) {
     for item in &d.items {
         for s in item.all_spans() {
             let (a, b) = (s.offset(), s.offset() + s.len());
-            assert!(b <= text.len(), "span {s:?} outside a text of {} bytes: {item:?}", text.len());
+            assert!(
+                b <= text.len(),
+                "span {s:?} outside a text of {} bytes: {item:?}",
+                text.len()
+            );
             assert!(
                 text.is_char_boundary(a) && text.is_char_boundary(b),
                 "span {s:?} splits a character: {item:?}"
