@@ -252,7 +252,7 @@ fn examine<'e>(iv: &Interval<'e>) -> Option<Fault<'e>> {
     };
     if iv.b > iv.a {
         visit(iv.expr, &mut |node| {
-            if let Some(f) = analyse(node, iv, &ts) {
+            if let Some(f) = analyse(node, iv) {
                 keep(f);
             }
         });
@@ -312,7 +312,7 @@ fn grid(iv: &Interval<'_>) -> Vec<f64> {
 
 /// Domain analysis of one node: a pole of a division, `tan` or a negative
 /// power, or where an `ln`/`sqrt`/fractional-power argument goes negative.
-fn analyse<'e>(node: &'e ast::Expr, iv: &Interval<'e>, _ts: &[f64]) -> Option<Fault<'e>> {
+fn analyse<'e>(node: &'e ast::Expr, iv: &Interval<'e>) -> Option<Fault<'e>> {
     let fault = |at, kind, t| Some(Fault { at, kind, t });
     match &node.kind {
         ExprKind::Bin(BinOp::Div, _, den) => {
