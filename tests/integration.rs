@@ -2,6 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 mod accuracy;
 mod advise;
+mod bad_input;
 mod browser;
 mod cli;
 mod common;

@@ -11,7 +11,9 @@ pub mod materials;
 pub mod params;
 mod place;
 mod profile;
+mod profile_domain;
 mod suggest;
+mod suspicious;
 pub mod units;
 mod values;
 
@@ -95,7 +97,15 @@ pub fn check_with(
     sets: &[ParamSet],
 ) -> Result<Checked, Diagnostics> {
     let file = crate::syntax::parse(&src.text).map_err(|e| Diagnostics::new(src, vec![e]))?;
-    let (model, sink) = lower::lower(&file, libs, sets);
+    let (model, mut sink) = lower::lower(&file, libs, sets);
+    // Profiles not finite in the run, implausible values (issue 18): read
+    // off the file with its parameters bound, as `lower` saw it (binding
+    // again raises nothing new: `lower` reported its problems already).
+    if let (Some((m, _)), true) = (&model, sink.errs.is_empty()) {
+        let bound = params::bind(&file, sets, &mut values::Sink::default());
+        sink.errs = profile_domain::audit(&bound, m.sim.duration, m.sim.step);
+        sink.warns.extend(suspicious::audit(&bound));
+    }
     match model {
         Some((model, spans)) if sink.errs.is_empty() => Ok(Checked {
             model,

@@ -6,6 +6,8 @@
 //! declaration it belongs to, hint). Shared by every analysis.
 
 use crate::analysis::transient::engine::Engine;
+mod singular;
+
 pub use crate::analysis::transient::engine::SetupError;
 use crate::model::Origin;
 use crate::numerics::newton::{self, NewtonReport};
@@ -62,13 +64,21 @@ pub fn record(
     report: &NewtonReport,
     worst: Option<(String, Origin)>,
 ) -> SimFailure {
-    let (worst_residual, origin) = match report.termination {
-        newton::Termination::Singular { col, row } => {
-            let u = eng.unknown_entry(col);
-            let r = match at {
+    // A singular Jacobian: the pivot's unknown and residual, by name.
+    let singular = match report.termination {
+        newton::Termination::Singular { col, row } => Some((
+            (col, row),
+            eng.unknown_entry(col),
+            match at {
                 Solve::Initial { .. } => eng.static_residual_entry(row),
                 Solve::Step { .. } => eng.residual_entry(row),
-            };
+            },
+        )),
+        _ => None,
+    };
+    let (worst_residual, origin) = match report.termination {
+        newton::Termination::Singular { .. } => {
+            let (_, u, r) = singular.clone().unwrap_or_default();
             (
                 Some(format!(
                     "residual {} / unknown {}",
@@ -99,7 +109,7 @@ pub fn record(
             "try a smaller step, more nodes or segments, or a dissipative scheme (generalized_alpha with rho_inf = 0.8)".to_string(),
         ),
     };
-    SimFailure {
+    let mut failure = SimFailure {
         t,
         step,
         reason,
@@ -108,7 +118,11 @@ pub fn record(
         worst_residual,
         origin,
         hint,
+    };
+    if let Some((pivot, u, r)) = singular {
+        singular::annotate(&mut failure, eng.m, pivot, u, r);
     }
+    failure
 }
 
 /// The link named in an evaluation error (``link `name`: …``).
