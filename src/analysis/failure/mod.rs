@@ -181,8 +181,24 @@ mod tests {
         let pair = format!("residual {} / unknown {}", r.name, u.name);
         assert_eq!(f.worst_residual.as_deref(), Some(pair.as_str()));
         assert_eq!(f.origin, Some(r.origin));
-        assert_eq!(f.reason, "the Jacobian is singular (unknown 1, residual 2)");
-        assert!(f.hint.starts_with("try a smaller step"), "{}", f.hint);
+        // by names, not pivot indices (the explainer in `singular`)
+        assert!(
+            f.reason
+                .starts_with(&format!("the Jacobian is singular: unknown `{}`", u.name))
+                && f.reason.contains(&format!("residual `{}`", r.name)),
+            "{}",
+            f.reason
+        );
+        assert!(
+            !f.reason.contains("(unknown 1, residual 2)"),
+            "{}",
+            f.reason
+        );
+        assert!(
+            f.hint.starts_with("a singular Jacobian usually means"),
+            "{}",
+            f.hint
+        );
         // any other stop names the worst residual the caller found
         let worst = Some(("joint C: force balance x".to_string(), Origin::Simulate));
         let f = record(&eng, at, &report(Termination::MaxIterations), worst);
@@ -214,14 +230,24 @@ mod tests {
             Some("residual initial: target / unknown initial: found load")
         );
         assert_eq!(f.origin, Some(Origin::Initial));
-        assert!(f
-            .reason
-            .starts_with("the initial state was not found: the Jacobian is singular"));
+        assert!(
+            f.reason.starts_with(
+                "the initial state was not found: the Jacobian is singular: \
+                 unknown `initial: found load`"
+            ),
+            "{}",
+            f.reason
+        );
         assert!(
             f.reason.ends_with(" (load factor reached 0.5000)"),
             "{}",
             f.reason
         );
-        assert_eq!(f.hint, "check the preload and the target; try more nodes");
+        // a `find` at a singular state: the explainer's bifurcation hint
+        assert!(
+            f.hint.starts_with("the `find` target does not change"),
+            "{}",
+            f.hint
+        );
     }
 }
