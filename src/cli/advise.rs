@@ -1,8 +1,8 @@
 //! `cmech advise`: which effects does the scene need? Runs the file's model
 //! with each link's effects toggled (and the numerics refined), prints the
-//! table, writes `advice.json` and, with `--write`, the recommended model
-//! as a `.mech` file (the original text with only the changed settings
-//! edited).
+//! table, writes `advice.json` and `report.html` and, with `--write`, the
+//! recommended model as a `.mech` file (the original text with only the
+//! changed settings edited).
 //!
 //! The numbers come from [`cmech::analysis::advise`]; this module reads the
 //! file and the clock, prints and writes.
@@ -114,7 +114,20 @@ fn advise_file(args: &AdviseArgs) -> u8 {
         eprintln!("error: cannot write `{}`: {e}", path.display());
         return 2;
     }
-    let _ = writeln!(out, "wrote {}", path.display());
+    let title = format!("{}: model advice", m.name);
+    let page = cmech::output::advise_report::advise_report(
+        &a,
+        &title,
+        &args.file.display().to_string(),
+        m.sim.duration,
+    );
+    let report = dir.join("report.html");
+    let written = page.html().and_then(|h| std::fs::write(&report, h));
+    if let Err(e) = written {
+        eprintln!("error: cannot write `{}`: {e}", report.display());
+        return 2;
+    }
+    let _ = writeln!(out, "wrote {} and report.html", path.display());
     if let Some(target) = &args.write {
         let text = match std::fs::read_to_string(&args.file) {
             Ok(t) => t,

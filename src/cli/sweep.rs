@@ -1,7 +1,8 @@
 //! `cmech sweep` and `cmech merge`: run a grid of parameter values (or one
 //! shard of it) concurrently and write `sweep.csv`, each case's own output
 //! under `cases/<case>/` and a chart of each probe's maximum against a
-//! one-parameter sweep; join the tables of shards.
+//! one-parameter sweep, and `report.html` (the parameters, the case table,
+//! the charts); join the tables of shards (with their own `report.html`).
 //!
 //! Exit codes: 0 every case completed; 1 the model has errors (checked with
 //! the first case's values before anything runs); 2 usage or I/O; 3 some
@@ -15,8 +16,11 @@ use cmech::analysis::sweep::{self, Axis, Case, CaseRow, CaseStatus, Shard};
 use cmech::analysis::transient::{self, Observer, RunOptions};
 use cmech::check::check_with;
 use cmech::check::params::check_sets;
+use cmech::output::figure::svg_string;
+use cmech::output::report::{Body, Report};
 use cmech::output::summary::{Overrides, Summary};
 use cmech::output::sweep::SweepTable;
+use cmech::output::sweep_report::sweep_report;
 use cmech::SourceFile;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::{self, BufWriter, IsTerminal, Write};
@@ -130,17 +134,18 @@ pub(crate) fn execute(args: &SweepArgs) -> ExitCode {
     // The file with its own values, and the swept names and dimensions,
     // are checked once, up front; a value that breaks the model only
     // fails its own case.
-    match check_with(&src, &loader, &[]) {
+    let title = match check_with(&src, &loader, &[]) {
         Ok(c) => {
             if let Some(w) = c.warnings.filter(|w| !w.items.is_empty()) {
                 crate::cli::check::render(w);
             }
+            format!("{}: sweep", c.model.name)
         }
         Err(d) => {
             crate::cli::check::render(d);
             return ExitCode::from(1);
         }
-    }
+    };
     if let Err(d) = check_sets(&src, &all[0].sets) {
         crate::cli::check::render(d);
         return ExitCode::from(1);
@@ -245,12 +250,17 @@ pub(crate) fn execute(args: &SweepArgs) -> ExitCode {
     let x_label = args.set.first().map_or(String::new(), |a| {
         format!("{} [{}]", a.name, a.dim.si_unit())
     });
-    if let Err(e) = write_table(&dir, &table, &x_label) {
+    let page = Report::new(&title, &src.name, "sweep").section(
+        "sweep",
+        "Sweep",
+        Body::Facts(sweep_facts(args, all.len(), jobs)),
+    );
+    if let Err(e) = write_table(&dir, &table, &x_label, page) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }
     eprintln!(
-        "wrote {} with {} case(s): {} completed, {failed} failed",
+        "wrote {} and report.html with {} case(s): {} completed, {failed} failed",
         dir.join("sweep.csv").display(),
         table.rows.len(),
         table.rows.len() - failed
@@ -350,8 +360,41 @@ fn run_case(job: &Job<'_>, case: &Case) -> Done {
     Done { row, note }
 }
 
-/// Write `sweep.csv` and, for a one-parameter sweep, `sweep_<probe>.svg`.
-fn write_table(dir: &Path, table: &SweepTable, x_label: &str) -> Result<(), String> {
+/// The swept parameters (values in their units), the grid and its shard,
+/// the overridden settings.
+fn sweep_facts(args: &SweepArgs, grid: usize, jobs: usize) -> Vec<(String, String)> {
+    let mut facts: Vec<(String, String)> = args
+        .set
+        .iter()
+        .map(|a| {
+            let values: Vec<String> = a
+                .values
+                .iter()
+                .map(|v| cmech::check::units::pretty(*v, a.dim))
+                .collect();
+            (
+                format!("{} [{}]", a.name, a.dim.si_unit()),
+                values.join(", "),
+            )
+        })
+        .collect();
+    facts.push(("cases in the grid".into(), grid.to_string()));
+    if let Some(s) = args.shard {
+        facts.push(("shard".into(), format!("{}/{}", s.k, s.n)));
+    }
+    facts.push(("cases at once".into(), jobs.to_string()));
+    if let Some(d) = args.duration {
+        facts.push(("simulated duration".into(), format!("{d} s")));
+    }
+    if let Some(dt) = args.dt {
+        facts.push(("time step".into(), format!("{dt} s")));
+    }
+    facts
+}
+
+/// Write `sweep.csv`, for a one-parameter sweep `sweep_<probe>.svg`, and
+/// `report.html` (`page` with the case table and the charts).
+fn write_table(dir: &Path, table: &SweepTable, x_label: &str, page: Report) -> Result<(), String> {
     let path = dir.join("sweep.csv");
     std::fs::File::create(&path)
         .and_then(|f| {
@@ -360,17 +403,20 @@ fn write_table(dir: &Path, table: &SweepTable, x_label: &str) -> Result<(), Stri
             w.flush()
         })
         .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    let mut charts = Vec::new();
     for (probe, chart) in table.max_charts(x_label) {
-        let path = dir.join(format!("sweep_{}.svg", file_safe(&probe)));
-        std::fs::File::create(&path)
-            .and_then(|f| {
-                let mut w = BufWriter::new(f);
-                cmech::output::figure::write_svg(&mut w, &chart)?;
-                w.flush()
-            })
+        let name = format!("sweep_{}.svg", file_safe(&probe));
+        let path = dir.join(&name);
+        let svg = svg_string(&chart)
+            .and_then(|svg| std::fs::write(&path, &svg).map(|()| svg))
             .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+        charts.push((name, svg));
     }
-    Ok(())
+    let path = dir.join("report.html");
+    sweep_report(page, table, charts)
+        .html()
+        .and_then(|h| std::fs::write(&path, h))
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))
 }
 
 fn file_safe(name: &str) -> String {
@@ -420,7 +466,16 @@ pub(crate) fn merge(args: &MergeArgs) -> ExitCode {
         .params
         .first()
         .map_or(String::new(), |p| format!("{p} (SI)"));
-    if let Err(e) = write_table(&args.out, &merged, &x_label) {
+    let sources: Vec<String> = args.dirs.iter().map(|d| d.display().to_string()).collect();
+    let page = Report::new("merged sweep", &sources.join(", "), "merge").section(
+        "sweep",
+        "Sweep",
+        Body::Facts(vec![
+            ("parameters".into(), merged.params.join(", ")),
+            ("shards merged".into(), args.dirs.len().to_string()),
+        ]),
+    );
+    if let Err(e) = write_table(&args.out, &merged, &x_label, page) {
         eprintln!("error: {e}");
         return ExitCode::from(2);
     }

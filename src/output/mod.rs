@@ -1,7 +1,8 @@
 //! Writers of run results: CSV tables ([`table`]), the run summary
 //! ([`summary`]), the sweep table ([`sweep`]), plots drawn with `plotters` as
 //! SVG or PNG ([`figure`], [`chart`], [`mechanism`]), the motion ([`motion`])
-//! and the self-contained `report.html` ([`report`], [`run_report`]).
+//! and the self-contained `report.html` ([`report`], [`run_report`],
+//! [`advise_report`], [`sweep_report`]).
 //!
 //! Stage: output. Reads a [`SimResult`]; every writer takes an
 //! `impl std::io::Write` (or returns bytes) and never opens files, reads the
@@ -9,6 +10,7 @@
 
 use crate::analysis::transient::SimResult;
 
+pub mod advise_report;
 pub mod chart;
 pub mod figure;
 pub mod mechanism;
@@ -17,6 +19,7 @@ pub mod report;
 pub mod run_report;
 pub mod summary;
 pub mod sweep;
+pub mod sweep_report;
 pub mod table;
 
 use chart::{Chart, Panel, Series};
