@@ -257,6 +257,44 @@ fn cli_writes_the_contract_and_the_recommended_file() {
     assert!(ext["change"]["energy.work"].as_f64().unwrap() > 1e-2);
     assert!(ext["cost_ratio"].as_f64().is_some());
     assert_eq!(v["recommended"]["verified"], true);
+    // report.html beside it: self-contained, the item with its measured
+    // change and verdict, the recommendation verified
+    let page = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(
+        !page.contains("src=\"http") && !page.contains(" src="),
+        "loads nothing"
+    );
+    assert_eq!(
+        page.matches("<link").count(),
+        1,
+        "only the inline data: icon"
+    );
+    assert!(page.contains("<link rel=\"icon\" href=\"data:,\">"));
+    let below = if ext["above_numerical_error"] == false {
+        " (below the numerical error)"
+    } else {
+        ""
+    };
+    let row = format!(
+        "<tr><td>coupler</td><td>extensible</td><td>off</td><td>on</td><td>{:.2e}</td>",
+        ext["max_change"].as_f64().unwrap()
+    );
+    let at = page
+        .find(&row)
+        .unwrap_or_else(|| panic!("{row} in\n{page}"));
+    let tail = &page[at..];
+    let tail = &tail[..tail.find("</tr>").unwrap()];
+    assert!(tail.ends_with(&format!("<td>needed{below}</td>")), "{tail}");
+    assert!(page.contains("<tr><th>accuracy (REL)</th><td>1.0e-2</td></tr>"));
+    assert!(page.contains(&format!(
+        "<tr><th>the file&#39;s run</th><td>{} steps,",
+        v["reference"]["steps"]
+    )));
+    assert!(page.contains("<td>verified (within the accuracy)</td>"));
+    assert!(page.contains(&format!(
+        "<tr><th>largest change</th><td>{:.2e}</td></tr>",
+        v["recommended"]["max_change"].as_f64().unwrap()
+    )));
     // the written model: the original text, only the changed settings
     // edited (comments kept), and it checks clean
     let before = std::fs::read_to_string(&src).unwrap();

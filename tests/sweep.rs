@@ -189,6 +189,22 @@ fn thicker_blades_deflect_less_by_the_cube_law() {
     }
 }
 
+/// `dir/report.html`, checked to load nothing from elsewhere.
+fn report(dir: &Path) -> String {
+    let page = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(
+        !page.contains("src=\"http") && !page.contains(" src="),
+        "loads nothing"
+    );
+    assert_eq!(
+        page.matches("<link").count(),
+        1,
+        "only the inline data: icon"
+    );
+    assert!(page.contains("<link rel=\"icon\" href=\"data:,\">"));
+    page
+}
+
 fn cmech(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_cmech"))
         .args(args)
@@ -274,6 +290,20 @@ fn sharded_and_merged_sweep_equals_the_unsharded_one() {
     let doc = roxmltree::Document::parse(&svg).unwrap();
     assert_eq!(doc.root_element().tag_name().name(), "svg");
     assert!(svg.contains("stage_pos.x.max"));
+    // report.html: the swept values, every case, the chart inline; the
+    // merged table has its own page with the same rows
+    let page = report(&tmp.path().join("full"));
+    assert!(page.contains("<tr><th>t [m]</th><td>"), "{page}");
+    assert!(page.contains("<tr><th>cases in the grid</th><td>4</td></tr>"));
+    assert!(page.contains("<th>t (SI)</th><th>status</th>"));
+    assert!(page.contains("<tr><td>3</td><td>0.0003</td><td>completed</td><td></td><td>"));
+    assert_eq!(page.matches("<td>completed</td>").count(), 4);
+    assert!(page.contains(&format!("<figure>{}", svg.trim_end())));
+    let merged = report(&tmp.path().join("merged"));
+    for case in 1..=4 {
+        assert!(merged.contains(&format!("<tr><td>{case}</td><td>0.000")));
+    }
+    assert!(merged.contains("<tr><th>shards merged</th><td>3</td></tr>"));
     // `cmech run --set` runs that one case: the same time series
     let one = out("one");
     let r = cmech(&[
@@ -328,7 +358,8 @@ fn a_failing_case_is_reported_and_the_others_complete() {
     assert!(err.contains("1 completed, 2 failed"), "{err}");
     let rows = table_without_wall(&o);
     let f: Vec<&str> = rows[1].split(',').collect();
-    assert_eq!(&f[..3], ["1", "5e-5", "failed"]);
+    assert_eq!((f[0], f[2]), ("1", "failed"));
+    assert_eq!(f[1].parse::<f64>().unwrap(), 5e-5, "{}", f[1]);
     let t_fail: f64 = f[3].parse().unwrap();
     assert!(t_fail > 0.0 && t_fail < 0.4, "{t_fail}");
     assert!(rows[2].starts_with("2,0.0,failed,,,"), "{}", rows[2]);
@@ -339,6 +370,17 @@ fn a_failing_case_is_reported_and_the_others_complete() {
         "partial results of the failed run"
     );
     assert!(o.join("cases/3/timeseries.csv").is_file());
+    let page = report(&o);
+    assert!(
+        page.contains("<tr><th>failed</th><td>2</td></tr>"),
+        "{page}"
+    );
+    assert!(page.contains(&format!(
+        "<tr><td>1</td><td>{}</td><td>failed</td><td>{}</td>",
+        f[1], f[3]
+    )));
+    assert!(page.contains("<tr><td>2</td><td>0.0</td><td>failed</td><td></td>"));
+    assert!(page.contains("<tr><td>3</td><td>0.0003</td><td>completed</td>"));
     // a `--set` of a name that is no parameter stops before any case
     let r = cmech(&[
         "sweep",
