@@ -359,7 +359,12 @@ fn a_failing_case_is_reported_and_the_others_complete() {
     let rows = table_without_wall(&o);
     let f: Vec<&str> = rows[1].split(',').collect();
     assert_eq!((f[0], f[2]), ("1", "failed"));
-    assert_eq!(f[1].parse::<f64>().unwrap(), 5e-5, "{}", f[1]);
+    assert_eq!(
+        f[1].parse::<f64>().unwrap().to_bits(),
+        5e-5f64.to_bits(),
+        "{}",
+        f[1]
+    );
     let t_fail: f64 = f[3].parse().unwrap();
     assert!(t_fail > 0.0 && t_fail < 0.4, "{t_fail}");
     assert!(rows[2].starts_with("2,0.0,failed,,,"), "{}", rows[2]);
