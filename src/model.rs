@@ -245,12 +245,14 @@ pub enum Load {
     /// Torque applied to `link` at its end held by `joint` (counter-clockwise
     /// positive) \[N·m\]. At a link–link pin the other link in the joint
     /// (`reaction`) receives the opposite torque; at a ground joint the ground
-    /// does.
+    /// does. Without a joint it is an external couple on the end `on`
+    /// (`moment on LINK.END`), reacted by nothing in the mechanism.
     Torque {
         /// Source name of the input.
         name: String,
-        /// The joint.
-        joint: JointId,
+        /// The joint, or `None` for a moment on a link end
+        /// (`moment on LINK.END`, free or held), which no joint reacts.
+        joint: Option<JointId>,
         /// The driven link end.
         on: LinkEnd,
         /// The link end that takes the reaction, for link–link joints.

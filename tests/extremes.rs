@@ -407,7 +407,7 @@ fn tip_moment_rolls_up_past_a_full_circle() {
             m.initial = Initial::Static {
                 loads: vec![Load::Torque {
                     name: "M".into(),
-                    joint: JointId(0),
+                    joint: Some(JointId(0)),
                     on: end(0, End::End),
                     reaction: None,
                     value: Profile::Constant(kl * m.links[0].ei()),

@@ -62,7 +62,7 @@ fn tip_moment_gives_circular_arc() {
         let kl = std::f64::consts::TAU * frac;
         let torque = Load::Torque {
             name: "M".into(),
-            joint: JointId(0),
+            joint: Some(JointId(0)),
             on: end(0, End::End),
             reaction: None,
             value: Profile::Constant(kl * ei),

@@ -145,7 +145,7 @@ fn tip_moment_stress_is_uniform() {
         let m0 = -0.5 * m.links[0].ei();
         let torque = Load::Torque {
             name: "M".into(),
-            joint: JointId(0),
+            joint: Some(JointId(0)),
             on: end(0, End::End),
             reaction: None,
             value: Profile::Constant(m0),
@@ -479,7 +479,7 @@ fn interior_peak_between_grid_points_is_found() {
     });
     let torque = Load::Torque {
         name: "M1".into(),
-        joint: JointId(1),
+        joint: Some(JointId(1)),
         on: end(0, End::End),
         reaction: None,
         value: Profile::Constant(m1),

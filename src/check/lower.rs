@@ -1646,7 +1646,7 @@ impl Ck<'_> {
                 };
                 Some(Load::Torque {
                     name: l.name.name.clone(),
-                    joint: JointId(joint as u32),
+                    joint: Some(JointId(joint as u32)),
                     on: on_end,
                     reaction,
                     value: v?,
@@ -1665,6 +1665,45 @@ impl Ck<'_> {
                     },
                     fx: fx?,
                     fy: fy?,
+                })
+            }
+            ast::LoadSpec::Moment { on, value } => {
+                let end = self.link_end(on, false);
+                let v =
+                    self.component(value, Dim::MOMENT, preload, LoadComponent::Torque, unknowns);
+                let (l_i, is_end) = end?;
+                let e = LinkEnd {
+                    link: LinkId(l_i as u32),
+                    end: if is_end { End::End } else { End::Start },
+                };
+                // a held angle takes the couple itself: it would do no work
+                let holder = self.joints.iter().find(|j| j.ends.iter().any(|x| x.0 == e));
+                if let Some(j) = holder {
+                    let cannot_turn = match &j.kind {
+                        Some(JointKind::GroundClamp { .. }) => Some("ground clamp"),
+                        Some(JointKind::GroundSlider {
+                            angle: SliderAngle::Clamped,
+                            ..
+                        }) => Some("clamped slider"),
+                        _ => None,
+                    };
+                    if let Some(k) = cannot_turn {
+                        self.s.err(MechError::TorqueOnClamp {
+                            load: l.name.name.clone(),
+                            joint: j.name.clone(),
+                            kind: k.into(),
+                            at: l.span,
+                            joint_at: j.span,
+                        });
+                        return None;
+                    }
+                }
+                Some(Load::Torque {
+                    name: l.name.name.clone(),
+                    joint: None,
+                    on: e,
+                    reaction: None,
+                    value: v?,
                 })
             }
         }

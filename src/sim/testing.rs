@@ -265,7 +265,7 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
         ],
         vec![Load::Torque {
             name: "M".into(),
-            joint: JointId(0),
+            joint: Some(JointId(0)),
             on: end(0, End::Start),
             reaction: None,
             value: torque,
@@ -372,7 +372,7 @@ pub fn four_bar(
         ],
         vec![Load::Torque {
             name: "M".into(),
-            joint: JointId(0),
+            joint: Some(JointId(0)),
             on: end(0, End::Start),
             reaction: None,
             value: torque,

@@ -205,6 +205,13 @@ pub enum LoadSpec {
         /// Components.
         value: Vector,
     },
+    /// `moment on LINK.END = value`: a couple on one link end.
+    Moment {
+        /// The loaded end.
+        on: Path,
+        /// The profile.
+        value: Value,
+    },
 }
 
 /// The `initial` declaration.

@@ -153,6 +153,7 @@ fn describe(rule: Rule) -> Option<&'static str> {
         kw_clamped | clamped_opt => "`clamped`",
         kw_torque | torque_spec => "`torque`",
         kw_force | force_spec => "`force`",
+        kw_moment | moment_spec => "`moment`",
         kw_on => "`on`",
         kw_against | against => "`against`",
         kw_straight | initial_straight => "`straight`",
@@ -318,6 +319,7 @@ fn kids<'a>(p: Pair<'a, Rule>) -> impl Iterator<Item = Pair<'a, Rule>> {
                 | Rule::kw_clamped
                 | Rule::kw_torque
                 | Rule::kw_force
+                | Rule::kw_moment
                 | Rule::kw_on
                 | Rule::kw_against
                 | Rule::kw_straight
@@ -544,6 +546,12 @@ fn build_load(p: Pair<'_, Rule>) -> Result<LoadDecl, MechError> {
                 against,
                 value: build_value(v)?,
             }
+        }
+        Rule::moment_spec => {
+            let mut si = kids(spec);
+            let on = build_path(next(&mut si, "moment end")?)?;
+            let value = build_value(next(&mut si, "moment value")?)?;
+            LoadSpec::Moment { on, value }
         }
         _ => {
             let mut si = kids(spec);
