@@ -362,7 +362,7 @@ Every number below is computed by cmech's solver (`cmech::sim::run`) on models b
             let kl = std::f64::consts::TAU * turns;
             let torque = Load::Torque {
                 name: "M".into(),
-                joint: JointId(0),
+                joint: Some(JointId(0)),
                 on: end(0, End::End),
                 reaction: None,
                 value: Profile::Constant(kl * m.links[0].ei()),

@@ -20,6 +20,7 @@ pub mod output;
 pub mod shooting;
 pub mod sim;
 pub mod source;
+pub mod stability;
 pub mod study;
 pub mod syntax;
 

@@ -7,6 +7,7 @@ mod energy_momentum;
 mod extremes;
 mod frontend_props;
 mod mechanisms;
+mod modes;
 mod moments;
 mod physics;
 mod readme;

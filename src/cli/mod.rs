@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 pub(crate) mod check;
 pub(crate) mod compile;
+pub(crate) mod modes;
 pub(crate) mod run;
 pub(crate) mod study;
 
@@ -31,6 +32,9 @@ enum Command {
     Compile(compile::CompileArgs),
     /// Simulate a mechanism and write results.
     Run(run::RunArgs),
+    /// Natural frequencies and mode shapes about the initial state, or
+    /// (`--buckling`) the critical load factors of its preload.
+    Modes(modes::ModesArgs),
     /// Measure error against cost over a ladder of settings.
     Study(study::StudyArgs),
 }
@@ -49,6 +53,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Check(a) => check::execute(&a),
         Command::Compile(a) => compile::execute(&a),
         Command::Run(a) => run::execute(&a),
+        Command::Modes(a) => modes::execute(&a),
         Command::Study(a) => study::execute(&a),
     }
 }

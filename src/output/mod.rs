@@ -7,6 +7,7 @@
 
 use crate::sim::SimResult;
 
+pub mod modes;
 pub mod plot;
 pub mod raster;
 pub mod summary;

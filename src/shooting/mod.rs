@@ -25,6 +25,9 @@ use crate::numerics::beam::{self, Forcing, Node, Section, State, H, MOM, NQ, PSI
 use crate::numerics::newton::System;
 use serde::Serialize;
 
+mod conditions;
+pub use conditions::{EndCondition, EndTerm};
+
 /// One unknown or residual as `cmech compile` shows it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Entry {

@@ -1331,6 +1331,13 @@ impl<'m> Engine<'m> {
         e
     }
 
+    /// The grid states of the current solution (after
+    /// [`Engine::initialize`], the initial equilibrium): what the
+    /// linearized analyses of [`crate::stability`] expand about.
+    pub fn workspace(&self) -> &Workspace {
+        &self.ws
+    }
+
     /// End state of a link end (current integration).
     pub fn end_state(&self, e: LinkEnd) -> State {
         let lp = e.link.index();

@@ -1,0 +1,207 @@
+//! `cmech modes FILE [-n N] [-o DIR] [--buckling]`: natural frequencies
+//! and mode shapes about the file's initial state (preloads held), or the
+//! critical load factors of its preload.
+//!
+//! Files (names are a contract): `modes.csv` (`mode,omega,frequency,
+//! period`), `mode_shapes.csv`, `mode_<k>.svg`; with `--buckling`
+//! `buckling.csv` (`mode,load_factor,error`), `buckling_shapes.csv`,
+//! `buckling_<k>.svg`.
+//!
+//! Exit codes: 0 written; 1 the model has errors; 2 usage or I/O; 3 the
+//! analysis failed (the initial state or the eigenproblem).
+
+use super::check::{load_checked, LoadError};
+use clap::Args;
+use cmech::check::Checked;
+use cmech::output::{ground_marks, modes as writers, plot};
+use cmech::stability::{self, AnalysisError, Shape};
+use miette::{Diagnostic, LabeledSpan};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Arguments of `cmech modes`.
+#[derive(Debug, Args)]
+pub(crate) struct ModesArgs {
+    /// The `.mech` file.
+    pub(crate) file: PathBuf,
+    /// Number of modes (or load factors).
+    #[arg(short = 'n', long = "count", default_value_t = 6, value_parser = clap::value_parser!(u32).range(1..))]
+    pub(crate) count: u32,
+    /// Output folder [default: out/<file stem>/].
+    #[arg(short = 'o', long = "out", value_name = "DIR")]
+    pub(crate) out: Option<PathBuf>,
+    /// Critical load factors of the initial preload instead of frequencies.
+    #[arg(long)]
+    pub(crate) buckling: bool,
+}
+
+/// An analysis that could not run, at its declaration.
+#[derive(Debug, thiserror::Error, Diagnostic)]
+#[error("{message}")]
+#[diagnostic(code(cmech::modes::failed))]
+struct Failed {
+    message: String,
+    #[source_code]
+    src: miette::NamedSource<std::sync::Arc<str>>,
+    #[label(collection)]
+    spans: Vec<LabeledSpan>,
+    #[help]
+    help: Option<String>,
+}
+
+fn failed(e: &AnalysisError, c: &Checked, path: &Path) -> Failed {
+    let (origins, hint) = match e {
+        AnalysisError::Setup(s) => (s.origins.clone(), s.hint.clone()),
+        AnalysisError::Initial(f) => (f.origin.into_iter().collect(), f.hint.clone()),
+        AnalysisError::Analysis { hint, .. } => (Vec::new(), hint.clone()),
+    };
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let spans = origins
+        .iter()
+        .filter_map(|&o| c.spans.span(o))
+        .map(|s| LabeledSpan::new_with_span(Some("here".into()), s))
+        .collect();
+    Failed {
+        message: format!("`{}`: {e}", c.model.name),
+        src: miette::NamedSource::new(path.display().to_string(), text.into()),
+        spans,
+        help: (!hint.is_empty()).then_some(hint),
+    }
+}
+
+fn write_file(
+    dir: &Path,
+    name: &str,
+    f: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<(), String> {
+    let p = dir.join(name);
+    let mut w = BufWriter::new(File::create(&p).map_err(|e| format!("{}: {e}", p.display()))?);
+    f(&mut w)
+        .and_then(|_| w.flush())
+        .map_err(|e| format!("{}: {e}", p.display()))
+}
+
+fn drawings(
+    dir: &Path,
+    prefix: &str,
+    c: &Checked,
+    shapes: &[&Shape],
+    titles: &[String],
+) -> Result<(), String> {
+    let ground = ground_marks(&c.model);
+    for (k, (s, title)) in shapes.iter().zip(titles).enumerate() {
+        let frames = writers::shape_frames(s, 0.1);
+        let scene = plot::snapshots(&frames, &ground, frames.len(), title);
+        write_file(dir, &format!("{prefix}_{}.svg", k + 1), |w| {
+            plot::write_svg(w, &scene)
+        })?;
+    }
+    Ok(())
+}
+
+/// Run the subcommand.
+pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
+    let c = match load_checked(&args.file) {
+        Ok(c) => c,
+        Err(LoadError::Io) => return ExitCode::from(2),
+        Err(LoadError::Invalid) => return ExitCode::from(1),
+    };
+    let dir = args.out.clone().unwrap_or_else(|| {
+        let stem = args
+            .file
+            .file_stem()
+            .map_or("out".into(), |s| s.to_string_lossy().into_owned());
+        PathBuf::from("out").join(stem)
+    });
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("error: cannot create `{}`: {e}", dir.display());
+        return ExitCode::from(2);
+    }
+    let n = args.count as usize;
+    let written = if args.buckling {
+        match stability::buckling(&c.model, n) {
+            Ok(b) => {
+                println!(
+                    "critical load factors of the preload of `{}`:",
+                    c.model.name
+                );
+                for (i, (f, e)) in b.factors.iter().zip(&b.errors).enumerate() {
+                    println!("  {:>2}: {f:.9e}  (± {e:.1e})", i + 1);
+                }
+                let shapes: Vec<&Shape> = b.shapes.iter().collect();
+                let titles: Vec<String> = b
+                    .factors
+                    .iter()
+                    .enumerate()
+                    .map(|(i, f)| format!("buckling mode {}: load factor {f:.6}", i + 1))
+                    .collect();
+                write_file(&dir, "buckling.csv", |w| writers::write_buckling_csv(w, &b))
+                    .and_then(|_| {
+                        write_file(&dir, "buckling_shapes.csv", |w| {
+                            writers::write_shapes_csv(w, &b.links, &shapes)
+                        })
+                    })
+                    .and_then(|_| drawings(&dir, "buckling", &c, &shapes, &titles))
+            }
+            Err(e) => {
+                eprintln!("{:?}", miette::Report::new(failed(&e, &c, &args.file)));
+                return ExitCode::from(3);
+            }
+        }
+    } else {
+        match stability::modes(&c.model, n) {
+            Ok(r) => {
+                println!(
+                    "natural modes of `{}` about its initial state:",
+                    c.model.name
+                );
+                println!("  mode      omega [rad/s]   frequency [Hz]     period [s]");
+                for (i, m) in r.modes.iter().enumerate() {
+                    println!(
+                        "  {:>4}  {:>16.9e}  {:>15.9e}  {:>13.9e}",
+                        i + 1,
+                        m.omega,
+                        m.frequency,
+                        m.period
+                    );
+                }
+                if r.complex > 0 {
+                    println!(
+                        "  warning: {} complex eigenvalue(s) among these (not listed)",
+                        r.complex
+                    );
+                }
+                let shapes: Vec<&Shape> = r.modes.iter().map(|m| &m.shape).collect();
+                let titles: Vec<String> = r
+                    .modes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, m)| format!("mode {}: {:.6} Hz", i + 1, m.frequency))
+                    .collect();
+                write_file(&dir, "modes.csv", |w| writers::write_modes_csv(w, &r))
+                    .and_then(|_| {
+                        write_file(&dir, "mode_shapes.csv", |w| {
+                            writers::write_shapes_csv(w, &r.links, &shapes)
+                        })
+                    })
+                    .and_then(|_| drawings(&dir, "mode", &c, &shapes, &titles))
+            }
+            Err(e) => {
+                eprintln!("{:?}", miette::Report::new(failed(&e, &c, &args.file)));
+                return ExitCode::from(3);
+            }
+        }
+    };
+    match written {
+        Ok(()) => {
+            println!("wrote {}", dir.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: cannot write {e}");
+            ExitCode::from(2)
+        }
+    }
+}

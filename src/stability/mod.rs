@@ -1,0 +1,23 @@
+//! Linearized analyses about an equilibrium: natural frequencies and mode
+//! shapes with the preload held (geometric stiffness included), and the
+//! critical load factor of a preload (linearized buckling).
+//!
+//! Stage: an analysis beside the transient run (`sim`). Both share the
+//! compiled problem: the layout's unknowns, joint and end conditions
+//! ([`crate::shooting`]), the link equations and their tangent
+//! ([`crate::numerics::beam`]) and the initial state the engine solves
+//! (`sim::engine::Engine::initialize`). Returns data only; the writers
+//! live in `output` and the CLI.
+//!
+//! Method: the link ODEs are discretised on the engine's grid by the same
+//! Hermite–Simpson collocation the time steps use, written in separated
+//! form (node and midpoint states unknown), so the linearized equations
+//! are a linear pencil `(A − ω² C) δ = 0` ([`linearize`]); its finite
+//! eigenvalues come from one shifted Schur decomposition ([`eigen`]), which
+//! counts every mode of the discrete problem once.
+
+pub mod eigen;
+pub mod linearize;
+mod modes;
+
+pub use modes::{buckling, modes, AnalysisError, Buckling, Mode, Modes, Shape};

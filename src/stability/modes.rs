@@ -1,0 +1,334 @@
+//! `modes` and `buckling`: the two eigenproblems about a mechanism's
+//! initial state.
+
+use super::eigen;
+use super::linearize::{self, Pencil};
+use crate::model::{Initial, Mechanism};
+use crate::numerics::beam::{PSI, X, Y};
+use crate::shooting::Layout;
+use crate::sim::engine::Engine;
+use crate::sim::{RunOptions, SetupError, SimFailure};
+use nalgebra::DVector;
+use serde::Serialize;
+use std::f64::consts::TAU;
+
+/// A mode shape: per link (model order), per grid node start → end,
+/// `[x, y, δx, δy, δψ]`: the expanded state's centre line (m) and the
+/// perturbation, scaled so the largest `|(δx, δy)|` is 1 (m per unit
+/// amplitude; `δψ` in rad per the same unit).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Shape(pub Vec<Vec<[f64; 5]>>);
+
+/// One natural mode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mode {
+    /// `ω²` \[rad²/s²\]; negative for an unstable state (the motion grows
+    /// like `e^{√(−ω²) t}`).
+    pub omega2: f64,
+    /// `ω = sign(ω²) √|ω²|` \[rad/s\]; exactly 0 for a free motion of
+    /// the mechanism (`|ω²| < 1e-10 EI/(ρA L⁴)` of its softest link).
+    pub omega: f64,
+    /// `ω/2π` \[Hz\] (signed as `ω`).
+    pub frequency: f64,
+    /// `2π/|ω|` \[s\].
+    pub period: f64,
+    /// Estimated error of `ω²` on the halved grid (`|Δ|/15` of the
+    /// extrapolation) \[rad²/s²\].
+    pub omega2_error: f64,
+    /// The shape.
+    pub shape: Shape,
+}
+
+/// The natural modes about the initial state.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Modes {
+    /// Link names, in model order.
+    pub links: Vec<String>,
+    /// The lowest modes, ascending in `ω²`.
+    pub modes: Vec<Mode>,
+    /// Finite eigenvalues of the discrete problem that were complex (a
+    /// symmetric problem has none; counted, not silently dropped).
+    pub complex: usize,
+    /// Unknowns of the discrete problem.
+    pub unknowns: usize,
+}
+
+/// Critical load factors of the initial preload.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Buckling {
+    /// Link names, in model order.
+    pub links: Vec<String>,
+    /// Positive factors `λ`, ascending: the tangent stiffness
+    /// `K(λ) = K₀ + λ (K₁ − K₀)`, linear between the unloaded (`K₀`) and
+    /// the preloaded state (`K₁`), is singular at `λ × preload`.
+    pub factors: Vec<f64>,
+    /// Estimated error of each factor on the halved grid.
+    pub errors: Vec<f64>,
+    /// The buckling shape of each factor.
+    pub shapes: Vec<Shape>,
+    /// Complex finite eigenvalues (counted).
+    pub complex: usize,
+}
+
+/// Why an analysis could not run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnalysisError {
+    /// The mechanism did not compile.
+    Setup(SetupError),
+    /// The initial state was not found (as `cmech run` reports it).
+    Initial(Box<SimFailure>),
+    /// The linear algebra failed, or the analysis does not apply.
+    Analysis {
+        /// Plain words.
+        message: String,
+        /// What to try.
+        hint: String,
+    },
+}
+
+impl std::fmt::Display for AnalysisError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AnalysisError::Setup(e) => write!(f, "{}", e.message),
+            AnalysisError::Initial(e) => write!(f, "{}", e.reason),
+            AnalysisError::Analysis { message, .. } => write!(f, "{message}"),
+        }
+    }
+}
+
+fn analysis(message: impl Into<String>, hint: &str) -> AnalysisError {
+    AnalysisError::Analysis {
+        message: message.into(),
+        hint: hint.into(),
+    }
+}
+
+/// The engine after its initial solve.
+fn initial(m: &Mechanism) -> Result<Engine<'_>, AnalysisError> {
+    let mut eng = Engine::new(m).map_err(AnalysisError::Setup)?;
+    if eng.initialize().is_err() {
+        // the transient run's own report of the same failure
+        let mut once = m.clone();
+        once.sim.duration = 0.0;
+        let r = crate::sim::run(&once, &RunOptions::default(), &mut ());
+        return Err(match r {
+            Ok(res) => match res.failure {
+                Some(f) => AnalysisError::Initial(Box::new(f)),
+                None => analysis("the initial state was not found", "check the preload"),
+            },
+            Err(e) => AnalysisError::Setup(e),
+        });
+    }
+    Ok(eng)
+}
+
+fn states_pencil(
+    lay: &Layout,
+    m: &Mechanism,
+    st: &linearize::NodeStates,
+) -> Result<Pencil, AnalysisError> {
+    linearize::pencil(lay, m, st).map_err(|e| analysis(e.0, "check the joints"))
+}
+
+fn shape(lay: &Layout, p: &Pencil, st: &linearize::NodeStates, v: &DVector<f64>) -> Shape {
+    let mut links = Vec::new();
+    let mut big: f64 = 0.0;
+    for (lp, plan) in lay.links.iter().enumerate() {
+        let mut nodes = Vec::new();
+        for (j, (q, _)) in st[lp].iter().enumerate().take(plan.intervals() + 1) {
+            let at = |c: usize| {
+                let k = p.offset[lp] + 12 * j + c;
+                v[k] * p.scale[k]
+            };
+            let (dx, dy) = (at(X), at(Y));
+            big = big.max(dx.hypot(dy));
+            nodes.push([q[X], q[Y], dx, dy, at(PSI)]);
+        }
+        links.push(nodes);
+    }
+    if big > 0.0 {
+        for n in links.iter_mut().flatten() {
+            for x in &mut n[2..] {
+                *x /= big;
+            }
+        }
+    }
+    Shape(links)
+}
+
+/// `EI/(ρA L⁴)` of the softest link \[1/s²\]: the shift scale of the
+/// frequency problem.
+fn omega_scale(m: &Mechanism) -> f64 {
+    m.links
+        .iter()
+        .map(|l| l.ei() / (l.rho_a() * l.length.powi(4)))
+        .filter(|x| x.is_finite() && *x > 0.0)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The grid the engine chose for `m`, every interval halved: each link's
+/// `nodes` set to twice its intervals (the segments stay, so the interval
+/// count is exactly doubled).
+fn refined(m: &Mechanism, lay: &Layout) -> Mechanism {
+    let mut fine = m.clone();
+    for p in &lay.links {
+        fine.links[p.link.index()].nodes = Some(2 * p.intervals() as u32);
+        fine.links[p.link.index()].segments = Some(p.segments as u32);
+    }
+    fine
+}
+
+/// Eigenvalues on one grid and the shapes on it.
+struct Spectrum {
+    values: Vec<f64>,
+    shapes: Vec<Shape>,
+    complex: usize,
+    unknowns: usize,
+    links: Vec<String>,
+    layout: Layout,
+}
+
+/// One grid's natural modes.
+fn mode_spectrum(m: &Mechanism, count: usize) -> Result<Spectrum, AnalysisError> {
+    let eng = initial(m)?;
+    let lay = &eng.lay;
+    let st = linearize::node_states(lay, eng.workspace());
+    let p = states_pencil(lay, m, &st)?;
+    let w0 = omega_scale(m);
+    if !w0.is_finite() {
+        return Err(analysis(
+            "no link has a finite stiffness and mass",
+            "check the materials",
+        ));
+    }
+    // the pencil's s = −ω² enters as (A + s C) δ = 0: A δ = ω² C δ
+    let (pairs, complex) = eigen::smallest(&p.a, &p.c, -0.37 * w0, count, |_| true)
+        .map_err(|e| analysis(e.0, "the mechanism may be singular at its initial state"))?;
+    Ok(Spectrum {
+        values: pairs.iter().map(|e| e.value).collect(),
+        shapes: pairs
+            .iter()
+            .map(|e| shape(lay, &p, &st, &e.vector))
+            .collect(),
+        complex,
+        unknowns: p.a.nrows(),
+        links: lay.links.iter().map(|p| p.name.clone()).collect(),
+        layout: lay.clone(),
+    })
+}
+
+/// Richardson's extrapolation of a fourth-order eigenvalue from the grid
+/// (`coarse`) and the halved grid (`fine`): `fine + (fine − coarse)/15`,
+/// and `|fine − coarse|/15` as the estimate of the fine grid's error.
+fn richardson(coarse: f64, fine: f64) -> (f64, f64) {
+    let d = (fine - coarse) / 15.0;
+    (fine + d, d.abs())
+}
+
+/// Pair the two grids' values by rank; fails when they disagree in count
+/// or by more than 5 % (a mode the coarse grid does not resolve).
+fn pair(coarse: &Spectrum, fine: &Spectrum) -> Result<Vec<(f64, f64)>, AnalysisError> {
+    let n = coarse.values.len().min(fine.values.len());
+    let mut out = Vec::new();
+    for i in 0..n {
+        let (a, b) = (coarse.values[i], fine.values[i]);
+        let scale = a.abs().max(b.abs()).max(f64::MIN_POSITIVE);
+        if (a - b).abs() > 0.05 * scale && scale > 1e-9 * fine.values[n - 1].abs() {
+            return Err(analysis(
+                format!(
+                    "mode {}: the grid and the halved grid disagree ({a:.6e} vs {b:.6e})",
+                    i + 1
+                ),
+                "ask for fewer modes or set more `nodes`",
+            ));
+        }
+        out.push(richardson(a, b));
+    }
+    Ok(out)
+}
+
+/// The `count` lowest natural modes of `m` about its initial state (its
+/// preload and gravity held; damping left out). Each `ω²` is extrapolated
+/// from the engine's grid and the grid with every interval halved
+/// (Richardson, fourth order); shapes are the halved grid's.
+pub fn modes(m: &Mechanism, count: usize) -> Result<Modes, AnalysisError> {
+    let coarse = mode_spectrum(m, count)?;
+    let fine = mode_spectrum(&refined(m, &coarse.layout), count)?;
+    let w0 = omega_scale(m);
+    let pairs = pair(&coarse, &fine)?;
+    let modes = pairs
+        .iter()
+        .zip(&fine.shapes)
+        .map(|(&(value, err), shape)| {
+            // a mechanism's free motion (a crank on its pivot): ω² = 0 to
+            // roundoff, written as 0
+            let value = if value.abs() < 1e-10 * w0 { 0.0 } else { value };
+            let omega = value.signum() * value.abs().sqrt();
+            Mode {
+                omega2: value,
+                omega,
+                frequency: omega / TAU,
+                period: TAU / omega.abs(),
+                omega2_error: err,
+                shape: shape.clone(),
+            }
+        })
+        .collect();
+    Ok(Modes {
+        links: fine.links,
+        modes,
+        complex: fine.complex.max(coarse.complex),
+        unknowns: fine.unknowns,
+    })
+}
+
+/// One grid's critical load factors.
+fn buckling_spectrum(m: &Mechanism, count: usize) -> Result<Spectrum, AnalysisError> {
+    let eng = initial(m)?;
+    let lay = &eng.lay;
+    let st1 = linearize::node_states(lay, eng.workspace());
+    let st0 = linearize::straight_states(lay, m)
+        .map_err(|e| analysis(format!("the unloaded state: {e}"), "check the links"))?;
+    let k0 = states_pencil(lay, m, &st0)?;
+    let k1 = states_pencil(lay, m, &st1)?;
+    // K(λ) = K₀ + λ (K₁ − K₀) singular: K₀ v = λ (K₀ − K₁) v
+    let d = &k0.a - &k1.a;
+    let (pairs, complex) = eigen::smallest(&k0.a, &d, -0.37, count, |l| l > 0.0).map_err(|e| {
+        analysis(
+            e.0,
+            "the unloaded mechanism has a zero-stiffness motion: hold it",
+        )
+    })?;
+    Ok(Spectrum {
+        values: pairs.iter().map(|e| e.value).collect(),
+        shapes: pairs
+            .iter()
+            .map(|e| shape(lay, &k1, &st1, &e.vector))
+            .collect(),
+        complex,
+        unknowns: k0.a.nrows(),
+        links: lay.links.iter().map(|p| p.name.clone()).collect(),
+        layout: lay.clone(),
+    })
+}
+
+/// The `count` lowest positive critical load factors of `m`'s preload
+/// (extrapolated as the frequencies of [`modes`] are).
+pub fn buckling(m: &Mechanism, count: usize) -> Result<Buckling, AnalysisError> {
+    if matches!(m.initial, Initial::Straight) && m.gravity == [0.0, 0.0] {
+        return Err(analysis(
+            "buckling needs a preload: the initial state is straight and unloaded",
+            "write `initial static { load P = force on LINK.END = (...) }`",
+        ));
+    }
+    let coarse = buckling_spectrum(m, count)?;
+    let fine = buckling_spectrum(&refined(m, &coarse.layout), count)?;
+    let pairs = pair(&coarse, &fine)?;
+    Ok(Buckling {
+        links: fine.links,
+        factors: pairs.iter().map(|p| p.0).collect(),
+        errors: pairs.iter().map(|p| p.1).collect(),
+        shapes: fine.shapes,
+        complex: fine.complex.max(coarse.complex),
+    })
+}

@@ -1,0 +1,209 @@
+//! Linearized vibration and buckling (`cmech modes`, `--buckling`)
+//! against exact references: the cantilever's βL, a column's frequency
+//! under axial load, the paper's rod, and Euler's loads.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+use cmech::check::{check, NoLibraries};
+use cmech::model::Mechanism;
+use cmech::stability::{buckling, modes};
+use cmech::SourceFile;
+use std::f64::consts::PI;
+
+/// E = 200 GPa, ρ = 7850 kg/m³, 20 mm × 2 mm: `EI` \[N·m²\], `ρA` \[kg/m\].
+const EI: f64 = 200e9 * 0.02 * 0.002 * 0.002 * 0.002 / 12.0;
+const RHO_A: f64 = 7850.0 * 0.02 * 0.002;
+
+/// A 1 m Euler–Bernoulli steel strip along +x from the origin (no rotary
+/// inertia) on `nodes` intervals, held by `holds` (ground declarations
+/// naming `bar.start`/`bar.end`), with `extra` appended. The time step is
+/// long so that the grid is the one requested.
+pub fn strip(nodes: u32, holds: &str, extra: &str) -> Mechanism {
+    let text = format!(
+        "mechanism strip
+material steel {{ E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }}
+link bar {{
+    length = 1 m; section = rect(width = 20 mm, thickness = 2 mm); angle = 0 deg
+    material = steel; model = euler_bernoulli; rotary_inertia = off; nodes = {nodes}
+}}
+{holds}
+simulate {{ duration = 1 s; step = 1 s; tolerance = 1e-12 }}
+{extra}"
+    );
+    match check(&SourceFile::new("strip.mech", text), &NoLibraries) {
+        Ok(c) => c.model,
+        Err(d) => panic!("{d:?}"),
+    }
+}
+
+const CLAMPED: &str = "ground base = clamp at (0 m, 0 m) angle 0 deg holds bar.start";
+
+#[test]
+fn cantilever_frequencies_give_the_textbook_beta_l_on_default_nodes() {
+    // ω_k = (β_k L)² √(EI/(ρA L⁴)), β_k L the roots of cos βL cosh βL = −1.
+    // Measured errors of βL (20 intervals and 40, extrapolated): −2.9e-10,
+    // 3.3e-9, 1.2e-7 (20 intervals alone: 2.0e-7, 2.0e-5, 1.3e-4).
+    let m = strip(20, CLAMPED, "");
+    let r = modes(&m, 3).unwrap();
+    let w0 = (EI / RHO_A).sqrt();
+    let exact = [1.875104069, 4.694091133, 7.854757438];
+    assert_eq!(r.modes.len(), 3);
+    assert_eq!(r.complex, 0, "complex eigenvalues among the lowest");
+    for (md, b) in r.modes.iter().zip(exact) {
+        let bl = (md.omega / w0).sqrt();
+        assert!((bl - b).abs() < 1e-5, "βL = {bl}, exact {b}");
+    }
+}
+
+const PINNED_ROLLER: &str = "ground left = revolute at (0 m, 0 m) holds bar.start
+ground right = slider along x at (1 m, 0 m) holds bar.end";
+const CLAMPED_GUIDED: &str = "ground left = clamp at (0 m, 0 m) angle 0 deg holds bar.start
+ground right = slider along x at (1 m, 0 m) clamped holds bar.end";
+
+/// `initial static` with an axial end force `−P` on `bar.end`.
+fn pushed(p: f64) -> String {
+    format!(
+        "initial static {{ load P = force on bar.end = ({:.17e} N, 0 N) }}",
+        -p
+    )
+}
+
+#[test]
+fn euler_loads_of_three_columns_from_the_critical_load_factor() {
+    // A unit push: the critical factor is the Euler load in newtons.
+    // Measured relative errors on 20 intervals (extrapolated with 40):
+    // 1.2e-10, 1.9e-12, 7.8e-9.
+    let pe = PI * PI * EI;
+    for (holds, exact, what) in [
+        (PINNED_ROLLER, pe, "pinned–pinned"),
+        (CLAMPED, pe / 4.0, "clamped–free"),
+        (CLAMPED_GUIDED, 4.0 * pe, "clamped–clamped"),
+    ] {
+        let m = strip(20, holds, &pushed(1.0));
+        let b = buckling(&m, 2).unwrap();
+        let lam = b.factors[0];
+        assert!(
+            (lam / exact - 1.0).abs() < 1e-6,
+            "{what}: P_cr = {lam}, exact {exact}"
+        );
+        assert!(
+            b.factors[1] > 1.9 * lam,
+            "{what}: second factor {}",
+            b.factors[1]
+        );
+    }
+}
+
+#[test]
+fn axial_compression_lowers_the_first_frequency_squared_by_one_minus_p_over_pe() {
+    // Pinned–pinned Euler–Bernoulli column: ω₁² = (π/L)⁴ EI/ρA (1 − P/P_E)
+    // exactly (the preload is held: geometric stiffness). Measured: the
+    // ratios within 1.2e-10.
+    let pe = PI * PI * EI;
+    let w2 = |p: f64| {
+        let m = strip(20, PINNED_ROLLER, &pushed(p));
+        modes(&m, 1).unwrap().modes[0].omega2
+    };
+    let free = w2(0.0);
+    let exact = PI.powi(4) * EI / RHO_A;
+    assert!(
+        (free / exact - 1.0).abs() < 1e-8,
+        "ω₁² = {free}, exact {exact}"
+    );
+    for f in [0.25, 0.5, 0.9] {
+        let r = w2(f * pe) / free;
+        assert!((r - (1.0 - f)).abs() < 1e-7, "P/P_E = {f}: ratio {r}");
+    }
+    // in tension the column stiffens by the same law
+    let r = w2(-0.5 * pe) / free;
+    assert!((r - 1.5).abs() < 1e-7, "tension: ratio {r}");
+}
+
+#[test]
+fn papers_rod_first_period_about_the_straight_and_the_tip_loaded_state() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/mechanisms/steel_rod.mech"
+    ))
+    .unwrap();
+    let mut m = check(&SourceFile::new("steel_rod.mech", text), &NoLibraries)
+        .unwrap()
+        .model;
+    let loaded = modes(&m, 2).unwrap();
+    let with_find = m.clone();
+    m.initial = cmech::model::Initial::Straight;
+    let straight = modes(&m, 2).unwrap();
+    // Euler–Bernoulli: T₁ = 2π/(1.875104² √(EI/ρAL⁴)) = 0.4722 s; the
+    // rod is Timoshenko with rotary inertia, slender (t/L = 0.0029): the
+    // shift is O((βr)²) ~ 1e-6 (measured T₁ = 0.4722134 s, +6.4e-6)
+    let l = &m.links[0];
+    let w0 = (l.ei() / (l.rho_a() * l.length.powi(4))).sqrt();
+    let t_eb = std::f64::consts::TAU / (1.875104069f64.powi(2) * w0);
+    let t = straight.modes[0].period;
+    assert!((t_eb - 0.4722).abs() < 5e-5, "reference {t_eb}");
+    assert!(
+        (t / t_eb - 1.0).abs() < 1e-5,
+        "T₁ = {t}, Euler–Bernoulli {t_eb}"
+    );
+    // The tip-loaded state with its load held (tip at y = 0.4061 m): the
+    // dead load softens the first mode. Reference: transient runs under
+    // the found load raised by 1e-3, which oscillate about the shifted
+    // equilibrium with the linearized period. Their period read from the
+    // crossings carries a bias of its own (1.4e-3 of T at Δt = 1.25 ms
+    // against the straight rod's 0.472213 s, converged in Δt), the same
+    // under both loads, so the ratio of the loaded to the (nearly)
+    // unloaded period is compared: measured 0.90137 (modes) against
+    // 0.90172 (runs at 1.25 ms).
+    let tl = loaded.modes[0].period;
+    let ratio_run = held_load_period(&with_find, 1.0) / held_load_period(&with_find, 1e-3);
+    let ratio = tl / t;
+    assert!(
+        (ratio / ratio_run - 1.0).abs() < 1e-3,
+        "loaded T₁ = {tl}: ratio {ratio} vs {ratio_run}"
+    );
+}
+
+/// The period of the rod's small oscillation about its state under
+/// `scale` × the found tip load, held, from a transient run (the load
+/// raised by 1e-3 at t = 0⁺; upward crossings of the mean).
+fn held_load_period(rod: &Mechanism, scale: f64) -> f64 {
+    use cmech::model::{End, Initial, LinkEnd, LinkId, Load, Profile, Scheme};
+    let mut once = rod.clone();
+    once.sim.duration = 0.0;
+    let p = cmech::sim::run(&once, &Default::default(), &mut ())
+        .unwrap()
+        .found_load
+        .unwrap()
+        * scale;
+    let force = |name: &str, fy: f64| Load::Force {
+        name: name.into(),
+        on: LinkEnd {
+            link: LinkId(0),
+            end: End::End,
+        },
+        fx: Profile::Constant(0.0),
+        fy: Profile::Constant(fy),
+    };
+    let mut m = rod.clone();
+    m.initial = Initial::Static {
+        loads: vec![force("F", p)],
+        find: None,
+    };
+    m.loads.push(force("G", p * 1.001));
+    m.sim.scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+    m.sim.step = 0.00125;
+    m.sim.duration = 2.0;
+    let r = cmech::sim::run(&m, &Default::default(), &mut ()).unwrap();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let k = r.columns.iter().position(|c| c.name == "tip.y").unwrap();
+    let y: Vec<f64> = r.rows.iter().map(|row| row[k]).collect();
+    let mean = y.iter().sum::<f64>() / y.len() as f64;
+    let mut ups = Vec::new();
+    for i in 1..y.len() {
+        let (a, b) = (y[i - 1] - mean, y[i] - mean);
+        if a < 0.0 && b >= 0.0 {
+            ups.push(r.times[i - 1] + (r.times[i] - r.times[i - 1]) * a / (a - b));
+        }
+    }
+    assert!(ups.len() >= 3, "crossings {ups:?}");
+    (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64
+}
