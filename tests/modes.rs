@@ -207,3 +207,121 @@ fn held_load_period(rod: &Mechanism, scale: f64) -> f64 {
     assert!(ups.len() >= 3, "crossings {ups:?}");
     (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64
 }
+
+#[test]
+fn thick_pinned_beam_has_the_timoshenko_frequencies() {
+    // Simply supported Timoshenko beam (shear and rotary inertia), mode
+    // w ∝ sin(kx), k = nπ/L: the bending root of
+    // EI k⁴ − ρA ω² − ρI (1 + E/κG) k² ω² + (ρ² I/κG) ω⁴ = 0.
+    // Thick: L/t = 10 (E = 200 GPa, ν = 0.3, κ = 5/6, 20 × 100 mm): the
+    // shift below Euler–Bernoulli is 3.3 % (mode 1) and 12 % (mode 2);
+    // measured errors 2.4e-10 and 1.5e-8.
+    let text = "mechanism thick
+material steel { E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }
+link bar {
+    length = 1 m; section = rect(width = 20 mm, thickness = 100 mm); angle = 0 deg
+    material = steel; model = timoshenko; rotary_inertia = on; nodes = 20
+}
+ground left = revolute at (0 m, 0 m) holds bar.start
+ground right = slider along x at (1 m, 0 m) holds bar.end
+simulate { duration = 1 s; step = 1 s; tolerance = 1e-12 }";
+    let m = check(&SourceFile::new("thick.mech", text), &NoLibraries)
+        .unwrap()
+        .model;
+    let l = &m.links[0];
+    let (e, rho) = (l.youngs_modulus, l.density);
+    let (ei, ra, ri, kg) = (l.ei(), l.rho_a(), l.rho_i(), l.kga() / l.area);
+    let r = modes(&m, 2).unwrap();
+    for (n, md) in r.modes.iter().enumerate() {
+        let k = (n + 1) as f64 * PI;
+        // a x² + b x + c = 0 in x = ω²
+        let a = rho * ri / kg;
+        let b = -(ra + ri * (1.0 + e / kg) * k * k);
+        let c = ei * k.powi(4);
+        let x = (-b - (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
+        let eb = ei * k.powi(4) / ra;
+        assert!(
+            (md.omega2 / x - 1.0).abs() < 1e-6,
+            "mode {}: ω² = {}, Timoshenko {x}",
+            n + 1,
+            md.omega2
+        );
+        // the shift from Euler–Bernoulli is what is being tested
+        assert!(x / eb < 0.97, "shift {}", x / eb);
+    }
+}
+
+#[test]
+fn cli_writes_the_modes_and_buckling_files_of_the_guided_blade() {
+    use std::process::Command;
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/mechanisms/guided_blade.mech");
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_cmech"))
+        .args(["modes", file, "-n", "3", "-o"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("modes.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("mode,omega,frequency,period"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 3);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], (i + 1) as f64);
+        assert!((r[2] - r[1] / (2.0 * PI)).abs() < 1e-9 * r[1]);
+        assert!((r[3] * r[2] - 1.0).abs() < 1e-12);
+        if i > 0 {
+            assert!(r[1] > rows[i - 1][1]);
+        }
+    }
+    let shapes = std::fs::read_to_string(dir.path().join("mode_shapes.csv")).unwrap();
+    assert!(shapes.starts_with("mode,link,i,x,y,dx,dy,dpsi\n"));
+    for k in 1..=3 {
+        assert!(dir.path().join(format!("mode_{k}.svg")).exists());
+    }
+    // buckling: 4π²EI/L² against the 10 N preload (Euler–Bernoulli; the
+    // blade is Timoshenko, whose shear lowers it by O(P/κGA) ~ 1e-4)
+    let out = Command::new(env!("CARGO_BIN_EXE_cmech"))
+        .args(["modes", file, "--buckling", "-n", "1", "-o"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("buckling.csv")).unwrap();
+    let f: f64 = csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
+    let ei = 205e9 * 0.01 * 0.2e-3f64.powi(3) / 12.0;
+    let exact = 4.0 * PI * PI * ei / (0.05f64.powi(2) * 10.0);
+    assert!((f / exact - 1.0).abs() < 3e-4, "factor {f}, Euler {exact}");
+}
+
+#[test]
+fn buckling_without_a_preload_is_refused_with_a_hint() {
+    let m = strip(20, CLAMPED, "");
+    let e = buckling(&m, 1).unwrap_err();
+    match e {
+        cmech::stability::AnalysisError::Analysis { message, hint } => {
+            assert!(message.contains("preload"), "{message}");
+            assert!(hint.contains("initial static"), "{hint}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -25,6 +25,11 @@ pub const REAL_TOLERANCE: f64 = 1e-6;
 /// 2.6e-4. The bound keeps every mode with `λ − σ < 1e7 (λ₁ − σ)`.
 pub const INFINITE_TOLERANCE: f64 = 1e-7;
 
+/// Largest relative residual `‖(A − λC)v‖∞ / ((‖A‖∞ + |λ|‖C‖∞)‖v‖∞)`
+/// of an accepted eigenpair (genuine pairs after the inverse iteration:
+/// 1e-16–1e-12).
+pub const RESIDUAL_TOLERANCE: f64 = 1e-8;
+
 /// One eigenpair.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Eigenpair {
@@ -84,11 +89,27 @@ pub fn smallest(
         .unwrap_or(f64::NEG_INFINITY);
     let complex = complex.iter().filter(|&&x| x <= top).count();
     let mut out = Vec::new();
-    for &lam in real.iter().take(count) {
-        out.push(Eigenpair {
-            value: lam,
-            vector: vector(a, c, lam, sigma.abs())?,
-        });
+    let norm = |m: &DMatrix<f64>| {
+        m.row_iter()
+            .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+    let (na, nc) = (norm(a), norm(c));
+    for &lam in &real {
+        if out.len() == count {
+            break;
+        }
+        // a value from the rounding cloud of the infinite eigenvalues has
+        // no eigenvector: inverse iteration lands on another eigenvalue's
+        // (or on C's null space), and the residual shows it
+        let v = vector(a, c, lam, sigma.abs())?;
+        let r = (a * &v - c * &v * lam).amax() / ((na + lam.abs() * nc) * v.amax());
+        if r <= RESIDUAL_TOLERANCE {
+            out.push(Eigenpair {
+                value: lam,
+                vector: v,
+            });
+        }
     }
     Ok((out, complex))
 }
