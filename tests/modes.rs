@@ -3,9 +3,9 @@
 //! under axial load, the paper's rod, and Euler's loads.
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
+use cmech::analysis::modes::{buckling, modes};
 use cmech::check::{check, NoLibraries};
 use cmech::model::Mechanism;
-use cmech::stability::{buckling, modes};
 use cmech::SourceFile;
 use std::f64::consts::PI;
 
@@ -169,7 +169,7 @@ fn held_load_period(rod: &Mechanism, scale: f64) -> f64 {
     use cmech::model::{End, Initial, LinkEnd, LinkId, Load, Profile, Scheme};
     let mut once = rod.clone();
     once.sim.duration = 0.0;
-    let p = cmech::sim::run(&once, &Default::default(), &mut ())
+    let p = cmech::analysis::transient::run(&once, &Default::default(), &mut ())
         .unwrap()
         .found_load
         .unwrap()
@@ -192,7 +192,7 @@ fn held_load_period(rod: &Mechanism, scale: f64) -> f64 {
     m.sim.scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
     m.sim.step = 0.00125;
     m.sim.duration = 2.0;
-    let r = cmech::sim::run(&m, &Default::default(), &mut ()).unwrap();
+    let r = cmech::analysis::transient::run(&m, &Default::default(), &mut ()).unwrap();
     assert!(r.failure.is_none(), "{:?}", r.failure);
     let k = r.columns.iter().position(|c| c.name == "tip.y").unwrap();
     let y: Vec<f64> = r.rows.iter().map(|row| row[k]).collect();
@@ -274,7 +274,7 @@ fn cli_writes_the_modes_and_buckling_files_of_the_guided_blade() {
         .collect();
     assert_eq!(rows.len(), 3);
     for (i, r) in rows.iter().enumerate() {
-        assert_eq!(r[0], (i + 1) as f64);
+        assert_eq!(r[0] as usize, i + 1);
         assert!((r[2] - r[1] / (2.0 * PI)).abs() < 1e-9 * r[1]);
         assert!((r[3] * r[2] - 1.0).abs() < 1e-12);
         if i > 0 {
@@ -318,7 +318,7 @@ fn buckling_without_a_preload_is_refused_with_a_hint() {
     let m = strip(20, CLAMPED, "");
     let e = buckling(&m, 1).unwrap_err();
     match e {
-        cmech::stability::AnalysisError::Analysis { message, hint } => {
+        cmech::analysis::modes::AnalysisError::Analysis { message, hint } => {
             assert!(message.contains("preload"), "{message}");
             assert!(hint.contains("initial static"), "{hint}");
         }

@@ -12,9 +12,9 @@
 
 use super::check::{load_checked, LoadError};
 use clap::Args;
+use cmech::analysis::modes::{self as stability, AnalysisError, Shape};
 use cmech::check::Checked;
 use cmech::output::{ground_marks, modes as writers, plot};
-use cmech::stability::{self, AnalysisError, Shape};
 use miette::{Diagnostic, LabeledSpan};
 use std::fs::File;
 use std::io::{BufWriter, Write};

@@ -1,8 +1,8 @@
 //! Writers of the linearized analyses (`cmech modes`): `modes.csv`,
 //! `mode_shapes.csv`, `buckling.csv` and the frames of the shape drawings.
 
-use crate::sim::ShapeFrame;
-use crate::stability::{Buckling, Modes, Shape};
+use crate::analysis::modes::{Buckling, Modes, Shape};
+use crate::analysis::transient::ShapeFrame;
 use std::io::{self, Write};
 
 /// `modes.csv`: `mode,omega,frequency,period` (rad/s, Hz, s), one row per

@@ -2,12 +2,13 @@
 //! shapes with the preload held (geometric stiffness included), and the
 //! critical load factor of a preload (linearized buckling).
 //!
-//! Stage: an analysis beside the transient run (`sim`). Both share the
-//! compiled problem: the layout's unknowns, joint and end conditions
-//! ([`crate::shooting`]), the link equations and their tangent
-//! ([`crate::numerics::beam`]) and the initial state the engine solves
-//! (`sim::engine::Engine::initialize`). Returns data only; the writers
-//! live in `output` and the CLI.
+//! Stage: an analysis, a peer of [`crate::analysis::transient`] and
+//! [`crate::analysis::statics`]. All share the compiled problem: the
+//! engine ([`crate::analysis::transient::engine::Engine`]: the layout's
+//! unknowns, joint and end conditions from [`crate::shooting`]), the link
+//! equations and their tangent ([`crate::numerics::beam`]) and the
+//! initial state the statics analysis solves for it. Returns data only;
+//! the writers live in `output` and the CLI.
 //!
 //! Method: the link ODEs are discretised on the engine's grid by the same
 //! Hermite–Simpson collocation the time steps use, written in separated
@@ -18,6 +19,6 @@
 
 pub mod eigen;
 pub mod linearize;
-mod modes;
+mod solve;
 
-pub use modes::{buckling, modes, AnalysisError, Buckling, Mode, Modes, Shape};
+pub use solve::{buckling, modes, AnalysisError, Buckling, Mode, Modes, Shape};

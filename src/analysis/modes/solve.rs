@@ -3,11 +3,12 @@
 
 use super::eigen;
 use super::linearize::{self, Pencil};
+use crate::analysis::failure::{SetupError, SimFailure};
+use crate::analysis::transient::engine::Engine;
+use crate::analysis::transient::RunOptions;
 use crate::model::{Initial, Mechanism};
 use crate::numerics::beam::{PSI, X, Y};
 use crate::shooting::Layout;
-use crate::sim::engine::Engine;
-use crate::sim::{RunOptions, SetupError, SimFailure};
 use nalgebra::DVector;
 use serde::Serialize;
 use std::f64::consts::TAU;
@@ -110,7 +111,7 @@ fn initial(m: &Mechanism) -> Result<Engine<'_>, AnalysisError> {
         // the transient run's own report of the same failure
         let mut once = m.clone();
         once.sim.duration = 0.0;
-        let r = crate::sim::run(&once, &RunOptions::default(), &mut ());
+        let r = crate::analysis::transient::run(&once, &RunOptions::default(), &mut ());
         return Err(match r {
             Ok(res) => match res.failure {
                 Some(f) => AnalysisError::Initial(Box::new(f)),
@@ -192,7 +193,7 @@ struct Spectrum {
 fn mode_spectrum(m: &Mechanism, count: usize) -> Result<Spectrum, AnalysisError> {
     let eng = initial(m)?;
     let lay = &eng.lay;
-    let st = linearize::node_states(lay, eng.workspace());
+    let st = linearize::node_states(lay, &eng.ws);
     let p = states_pencil(lay, m, &st)?;
     let w0 = omega_scale(m);
     if !w0.is_finite() {
@@ -286,7 +287,7 @@ pub fn modes(m: &Mechanism, count: usize) -> Result<Modes, AnalysisError> {
 fn buckling_spectrum(m: &Mechanism, count: usize) -> Result<Spectrum, AnalysisError> {
     let eng = initial(m)?;
     let lay = &eng.lay;
-    let st1 = linearize::node_states(lay, eng.workspace());
+    let st1 = linearize::node_states(lay, &eng.ws);
     let st0 = linearize::straight_states(lay, m)
         .map_err(|e| analysis(format!("the unloaded state: {e}"), "check the links"))?;
     let k0 = states_pencil(lay, m, &st0)?;
