@@ -3,6 +3,7 @@
 mod cli;
 mod common;
 mod diagnostics;
+mod elastica;
 mod energy_momentum;
 mod extremes;
 mod frontend_props;

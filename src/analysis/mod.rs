@@ -21,6 +21,7 @@
 //! - the failure records: [`failure::SetupError`] (before any solve) and
 //!   [`failure::SimFailure`] built by [`failure::record`].
 
+mod branch;
 pub mod failure;
 pub mod modes;
 pub mod statics;

@@ -118,6 +118,8 @@ impl<'m> Engine<'m> {
         let mut hist: Vec<(f64, Vec<f64>)> = Vec::new();
         let mut dl: f64 = 1.0;
         let mut first = true;
+        // the search restarted on a buckled branch (crate::analysis::branch)
+        let mut seeded = false;
         loop {
             let target = if first { 0.0 } else { (lam + dl).min(1.0) };
             let mut guess = z.clone();
@@ -128,7 +130,7 @@ impl<'m> Engine<'m> {
                 for i in 0..guess.len() {
                     guess[i] = z1[i] + w * (z1[i] - z0[i]);
                 }
-            } else if !first {
+            } else if !first && !seeded {
                 if let (Some(v), true) = (found_first, hist.len() == 1) {
                     let n = guess.len();
                     guess[n - 1] = v * target;
@@ -171,6 +173,30 @@ impl<'m> Engine<'m> {
                 }
                 dl = (dl * 2.0).min(1.0);
             } else {
+                let singular = matches!(rep.termination, Termination::Singular { .. });
+                // no progress beyond the assembled shape: on a bifurcation?
+                if lam == 0.0 && singular && slay.has_found && !seeded {
+                    seeded = true;
+                    let seed = match (&self.m.initial, found_first) {
+                        (Initial::Static { find: Some(f), .. }, Some(v)) => {
+                            let n = slay.dim();
+                            crate::analysis::branch::seed(
+                                self.m,
+                                &slay,
+                                f,
+                                v * slay.unknowns[n - 1].scale,
+                            )
+                        }
+                        _ => None,
+                    };
+                    if let Some(zs) = seed {
+                        z = zs;
+                        first = false;
+                        hist.clear();
+                        dl = crate::analysis::branch::SEED_FRACTION;
+                        continue;
+                    }
+                }
                 if first
                     || dl < 1e-4
                     || matches!(rep.termination, Termination::Singular { .. }) && dl < 1e-2

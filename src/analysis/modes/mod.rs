@@ -21,4 +21,5 @@ pub mod eigen;
 pub mod linearize;
 mod solve;
 
+pub(crate) use solve::critical_mode;
 pub use solve::{buckling, modes, AnalysisError, Buckling, Mode, Modes, Shape};

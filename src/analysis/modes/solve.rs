@@ -333,3 +333,77 @@ pub fn buckling(m: &Mechanism, count: usize) -> Result<Buckling, AnalysisError> 
         complex: fine.complex.max(coarse.complex),
     })
 }
+
+/// The first critical state of a preload on the engine's grid: the factor
+/// `λ`, the straight state under `λ ×` the preload (`K₀`'s state plus `λ`
+/// times the preload's change of it: exact for a prebuckling state linear
+/// in the load) and the buckling mode, per link and node, in SI.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct CriticalMode {
+    /// Critical load factor.
+    pub(crate) factor: f64,
+    /// The state at the bifurcation.
+    pub(crate) base: linearize::NodeStates,
+    /// The mode `δq` (largest `|(δx, δy)|` not normalised).
+    pub(crate) mode: Vec<Vec<crate::numerics::beam::State>>,
+    /// The grid it was computed on.
+    pub(crate) layout: Layout,
+}
+
+/// The lowest positive critical load factor of `m`'s preload with its
+/// mode (one grid, no extrapolation).
+pub(crate) fn critical_mode(m: &Mechanism) -> Result<CriticalMode, AnalysisError> {
+    let eng = initial(m)?;
+    let lay = &eng.lay;
+    let st1 = linearize::node_states(lay, &eng.ws);
+    let st0 = linearize::straight_states(lay, m)
+        .map_err(|e| analysis(format!("the unloaded state: {e}"), "check the links"))?;
+    let k0 = states_pencil(lay, m, &st0)?;
+    let k1 = states_pencil(lay, m, &st1)?;
+    let d = &k0.a - &k1.a;
+    let (pairs, _) = eigen::smallest(&k0.a, &d, -0.37, 1, |l| l > 0.0)
+        .map_err(|e| analysis(e.0, "the unloaded mechanism has a zero-stiffness motion"))?;
+    let Some(first) = pairs.first() else {
+        return Err(analysis(
+            "the preload has no critical factor",
+            "check the preload",
+        ));
+    };
+    let lam = first.value;
+    let base = st0
+        .iter()
+        .zip(&st1)
+        .map(|(a, b)| {
+            a.iter()
+                .zip(b)
+                .map(|((q0, f0), (q1, f1))| {
+                    (
+                        std::array::from_fn(|i| q0[i] + lam * (q1[i] - q0[i])),
+                        std::array::from_fn(|i| f0[i] + lam * (f1[i] - f0[i])),
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let mode = lay
+        .links
+        .iter()
+        .enumerate()
+        .map(|(lp, p)| {
+            (0..=p.intervals())
+                .map(|j| {
+                    std::array::from_fn(|c| {
+                        let k = k1.offset[lp] + 12 * j + c;
+                        first.vector[k] * k1.scale[k]
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    Ok(CriticalMode {
+        factor: lam,
+        base,
+        mode,
+        layout: lay.clone(),
+    })
+}

@@ -1,0 +1,108 @@
+//! `find` across a bifurcation: the pinned–roller column asked for a
+//! post-buckled shape solves on the buckled branch (seeded from the first
+//! buckling mode), against Euler's elastica.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+use cmech::analysis::transient::run;
+use cmech::check::{check, NoLibraries};
+use std::f64::consts::PI;
+
+/// `K(m)` and `E(m)`, complete elliptic integrals of the parameter `m`,
+/// by the arithmetic–geometric mean (to roundoff).
+fn elliptic(m: f64) -> (f64, f64) {
+    let (mut a, mut g) = (1.0f64, (1.0 - m).sqrt());
+    let mut sum = 0.5 * m;
+    let mut p = 0.5;
+    for _ in 0..30 {
+        let an = 0.5 * (a + g);
+        let cn = 0.5 * (a - g);
+        g = (a * g).sqrt();
+        a = an;
+        p *= 2.0;
+        let c2 = cn * cn;
+        sum += p * c2;
+        if c2 < 1e-32 {
+            break;
+        }
+    }
+    let k = PI / (2.0 * a);
+    (k, k * (1.0 - sum))
+}
+
+#[test]
+fn post_buckled_pinned_column_found_by_its_mid_deflection_is_the_elastica() {
+    // EI = 200 GPa · 20 mm · (2 mm)³/12, L = 1 m; end rotation α,
+    // k = sin(α/2), m = k²: P/P_E = (2K/π)², mid deflection kL/K, end
+    // shortening 2L(1 − E/K).
+    let (k0, e0) = elliptic(0.25);
+    assert!((k0 - 1.685750354812596).abs() < 1e-14 && (e0 - 1.467462209339427).abs() < 1e-14);
+    let ei = 200e9 * 0.02 * 0.002f64.powi(3) / 12.0;
+    let pe = PI * PI * ei;
+    // Measured on 40 intervals: P/P_E within 2.4e-7, shortening 2.9e-7 L,
+    // end rotation 2.2e-7 rad, mid deflection 2.3e-8 L.
+    // Found by the mid deflection (the issue's form; k/K(m) flattens near
+    // its maximum at α ≈ 130°, where two shapes share a deflection) up to
+    // 90°, and by the end rotation at every angle.
+    let cases = [10.0f64, 30.0, 60.0, 90.0]
+        .map(|d| (d, true))
+        .into_iter()
+        .chain([10.0f64, 30.0, 60.0, 90.0, 120.0].map(|d| (d, false)));
+    for (deg, by_mid) in cases {
+        let k = (deg.to_radians() / 2.0).sin();
+        let (kk, ee) = elliptic(k * k);
+        let mid = k / kk;
+        let target = if by_mid {
+            format!("col.mid.y = {mid:.17e} m")
+        } else {
+            format!("col.start.angle = {:.17e} rad", deg.to_radians())
+        };
+        let text = format!(
+            "mechanism column
+material steel {{ E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }}
+link col {{
+    length = 1 m; section = rect(width = 20 mm, thickness = 2 mm); angle = 0 deg
+    material = steel; model = euler_bernoulli; nodes = 40
+}}
+ground left = revolute at (0 m, 0 m) holds col.start
+ground right = slider along x at (1 m, 0 m) holds col.end
+initial static {{
+    load F = force on col.end = (P, 0 N)
+    find P from -11 N such that {target}
+}}
+simulate {{ duration = 1 s; step = 1 s; tolerance = 1e-12 }}
+probe tip = point(col.end)
+probe turn = angle(col.start)
+probe centre = point(col.mid)"
+        );
+        let mut m = check(&cmech::SourceFile::new("column.mech", text), &NoLibraries)
+            .unwrap()
+            .model;
+        m.sim.duration = 0.0;
+        let r = run(&m, &Default::default(), &mut ()).unwrap();
+        assert!(r.failure.is_none(), "{deg}°: {:?}", r.failure);
+        let p = -r.found_load.unwrap();
+        let row = &r.rows[0];
+        let col = |n: &str| row[r.columns.iter().position(|c| c.name == n).unwrap()];
+        let short = 1.0 - col("tip.x");
+        let turn = col("turn.angle");
+        let centre = col("centre.y");
+        let (p_ref, s_ref) = ((2.0 * kk / PI).powi(2), 2.0 * (1.0 - ee / kk));
+        assert!(
+            (p / pe - p_ref).abs() < 1e-6,
+            "{deg}°: P/P_E = {}, elastica {p_ref}",
+            p / pe
+        );
+        assert!(
+            (short - s_ref).abs() < 1e-6,
+            "{deg}°: shortening {short}, elastica {s_ref}"
+        );
+        assert!(
+            (turn.abs() - deg.to_radians()).abs() < 1e-6,
+            "{deg}°: end rotation {turn}"
+        );
+        assert!(
+            (centre.abs() - mid).abs() < 1e-6,
+            "{deg}°: mid deflection {centre}"
+        );
+    }
+}
