@@ -106,3 +106,60 @@ probe centre = point(col.mid)"
         );
     }
 }
+
+#[test]
+fn shipped_bistable_arch_is_the_clamped_clamped_elastica() {
+    // mechanisms/bistable_beam.mech: a clamped–clamped strip found by its
+    // apex δ = 3 mm (L = 60 mm). Four quarter-waves of the elastica:
+    // δ = kL/K(m), P = (2K/π)² · 4π²EI/L². The strip is Timoshenko
+    // (L/t = 200): shear lowers P by about P/κGA = 2.5e-4 (measured
+    // 2.4e-4 on the shipped grid); the Euler–Bernoulli strip is compared
+    // (on 40 intervals 1.4e-6 from the elastica, on 80 below 1e-6).
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/mechanisms/bistable_beam.mech"
+    ))
+    .unwrap();
+    let shipped = check(
+        &cmech::SourceFile::new("bistable_beam.mech", text),
+        &NoLibraries,
+    )
+    .unwrap()
+    .model;
+    let push = |theory: cmech::model::Theory| {
+        let mut m = shipped.clone();
+        m.sim.duration = 0.0;
+        m.sim.newton_tol = 1e-12;
+        m.links[0].fidelity.theory = theory;
+        m.links[0].nodes = Some(80);
+        let r = run(&m, &Default::default(), &mut ()).unwrap();
+        assert!(r.failure.is_none(), "{:?}", r.failure);
+        let row = &r.rows[0];
+        let apex = row[r.columns.iter().position(|c| c.name == "apex.y").unwrap()];
+        assert!((apex - 3e-3).abs() < 1e-12, "apex {apex}");
+        -r.found_load.unwrap()
+    };
+    let l = &shipped.links[0];
+    let (ll, ei, kga) = (l.length, l.ei(), l.kga());
+    // k from kL/K = δ by bisection (k/K rises with k up to α ≈ 130°)
+    let (mut lo, mut hi) = (1e-6f64, 0.8f64);
+    for _ in 0..100 {
+        let k = 0.5 * (lo + hi);
+        if k * ll / elliptic(k * k).0 < 3e-3 {
+            lo = k;
+        } else {
+            hi = k;
+        }
+    }
+    let kk = elliptic(lo * lo).0;
+    let exact = (2.0 * kk / PI).powi(2) * 4.0 * PI * PI * ei / (ll * ll);
+    let p = push(cmech::model::Theory::EulerBernoulli);
+    assert!(
+        (p / exact - 1.0).abs() < 1e-6,
+        "push {p} N, elastica {exact} N"
+    );
+    // the shipped Timoshenko strip: lower by about P/κGA (2.5e-4)
+    let pt = push(cmech::model::Theory::Timoshenko);
+    let shift = (p - pt) / p / (p / kga);
+    assert!((0.5..1.5).contains(&shift), "shear shift {shift} × P/κGA");
+}
