@@ -14,7 +14,9 @@ use super::check::{load_checked, LoadError};
 use clap::Args;
 use cmech::analysis::modes::{self as stability, AnalysisError, Shape};
 use cmech::check::Checked;
-use cmech::output::{ground_marks, modes as writers, plot};
+use cmech::output::figure;
+use cmech::output::mechanism::Snapshots;
+use cmech::output::{ground_marks, modes as writers};
 use miette::{Diagnostic, LabeledSpan};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -93,9 +95,14 @@ fn drawings(
     let ground = ground_marks(&c.model);
     for (k, (s, title)) in shapes.iter().zip(titles).enumerate() {
         let frames = writers::shape_frames(s, 0.1);
-        let scene = plot::snapshots(&frames, &ground, frames.len(), title);
+        let fig = Snapshots {
+            frames: &frames,
+            ground: &ground,
+            max_frames: frames.len(),
+            title,
+        };
         write_file(dir, &format!("{prefix}_{}.svg", k + 1), |w| {
-            plot::write_svg(w, &scene)
+            figure::write_svg(w, &fig)
         })?;
     }
     Ok(())

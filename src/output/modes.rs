@@ -59,7 +59,8 @@ pub fn write_shapes_csv(w: &mut impl Write, links: &[String], shapes: &[&Shape])
 
 /// Frames for a drawing of one shape: the expanded state displaced by
 /// `−a, −a/2, 0, a/2, a` × the shape, `a` = `fraction` of the largest
-/// extent of the mechanism (m).
+/// extent of the mechanism (m); each frame's `t` is its multiple of `a`
+/// (`−1 … 1`), which the snapshot legend shows.
 pub fn shape_frames(s: &Shape, fraction: f64) -> Vec<ShapeFrame> {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for n in s.0.iter().flatten() {
@@ -72,9 +73,8 @@ pub fn shape_frames(s: &Shape, fraction: f64) -> Vec<ShapeFrame> {
     let a = fraction * size;
     [-1.0, -0.5, 0.0, 0.5, 1.0]
         .iter()
-        .enumerate()
-        .map(|(k, f)| ShapeFrame {
-            t: k as f64,
+        .map(|f| ShapeFrame {
+            t: *f,
             links: s
                 .0
                 .iter()

@@ -3,9 +3,10 @@
 //!
 //! Files (names are a contract): `timeseries.csv`, `shapes.csv`,
 //! `summary.json` (or `summary.yaml`), `probe_<name>.svg` per probe,
-//! `energy.svg`, `snapshots.svg`, `motion.svg` (SMIL animation), and with
-//! `--png` also a `.png` of every static plot. Results computed before a
-//! solver failure or Ctrl-C are always written.
+//! `energy.svg`, `snapshots.svg`, `motion.svg` (SMIL animation),
+//! `report.html` (all of it on one page), and with `--png` also a `.png`
+//! of every static plot. Results computed before a solver failure or
+//! Ctrl-C are always written.
 //!
 //! This module is the dispatch: read and check the file, apply the
 //! overrides (`args`), call [`cmech::analysis::transient::run`] with a
@@ -19,7 +20,7 @@ use cmech::analysis::failure::{SetupError, SimFailure};
 use cmech::analysis::transient::{self, Observer, RunOptions, SimResult};
 use cmech::model::{Mechanism, Origin, Scheme, Theory};
 use cmech::output::summary::{self, Overrides, Summary};
-use cmech::output::{energy_chart, plot, probe_charts, raster, table};
+use cmech::output::table;
 use cmech::{Checked, SourceFile};
 use indicatif::{ProgressBar, ProgressStyle};
 use miette::{Diagnostic, LabeledSpan, NamedSource, SourceSpan};
@@ -233,6 +234,14 @@ fn estimate_error(
         eprintln!("error: cannot write `{}`: {e}", path.display());
         return ExitCode::from(2);
     }
+    let page = dir.join("report.html");
+    let filled = std::fs::read_to_string(&page)
+        .ok()
+        .and_then(|h| cmech::output::run_report::with_error_estimate(&h, &est));
+    if let Some(Err(e)) = filled.map(|h| std::fs::write(&page, h)) {
+        eprintln!("error: cannot write `{}`: {e}", page.display());
+        return ExitCode::from(2);
+    }
     eprintln!(
         "estimated time-discretisation error (order {}, from a run at Δt/2):",
         est.order
@@ -443,6 +452,7 @@ mod tests {
             "snapshots.svg",
             "snapshots.png",
             "motion.svg",
+            "report.html",
             "summary.yaml",
         ];
         assert_eq!(out.files, want);
