@@ -5,6 +5,7 @@
 //! |---|---|
 //! | [`transient`] | the time-stepping run: [`transient::run`] → [`transient::SimResult`] |
 //! | [`statics`] | the static initial state (load continuation, target finding) |
+//! | [`modes`] | natural frequencies and mode shapes about the initial state (preload held), critical load factors |
 //! | [`study`] | the speed/accuracy study and the run's own error estimate |
 //! | [`sweep`] | design sweeps: cases of a parameter grid, shards, the concurrent case runner, per-case rows |
 //! | [`failure`] | the failure records every analysis returns, and the one function that turns a solver failure into one |
@@ -27,7 +28,9 @@
 pub mod accuracy;
 pub mod adaptive;
 pub mod advise;
+mod branch;
 pub mod failure;
+pub mod modes;
 pub mod resample;
 pub mod statics;
 pub mod study;

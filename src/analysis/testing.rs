@@ -266,7 +266,7 @@ pub fn slider_crank(step: f64, duration: f64, scheme: Scheme, nodes: u32) -> Mec
         ],
         vec![Load::Torque {
             name: "M".into(),
-            joint: JointId(0),
+            joint: Some(JointId(0)),
             on: end(0, End::Start),
             reaction: None,
             value: torque,
@@ -373,7 +373,7 @@ pub fn four_bar(
         ],
         vec![Load::Torque {
             name: "M".into(),
-            joint: JointId(0),
+            joint: Some(JointId(0)),
             on: end(0, End::Start),
             reaction: None,
             value: torque,

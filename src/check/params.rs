@@ -385,6 +385,10 @@ impl Subst<'_> {
                 self.path(on);
                 self.vector(value);
             }
+            LoadSpec::Moment { on, value } => {
+                self.path(on);
+                self.value(value);
+            }
         }
     }
 

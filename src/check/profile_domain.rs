@@ -65,7 +65,9 @@ pub(crate) fn audit(file: &ast::File, duration: f64, step: f64) -> Vec<MechError
 fn load(l: &ast::LoadDecl, kind: &str, duration: f64, one: &mut impl FnMut(String, &Value, f64)) {
     let name = &l.name.name;
     match &l.spec {
-        LoadSpec::Torque { value, .. } => one(format!("{kind} `{name}`"), value, duration),
+        LoadSpec::Torque { value, .. } | LoadSpec::Moment { value, .. } => {
+            one(format!("{kind} `{name}`"), value, duration)
+        }
         LoadSpec::Force { value, .. } => {
             one(format!("{kind} `{name}` (x)"), &value.x, duration);
             one(format!("{kind} `{name}` (y)"), &value.y, duration);

@@ -12,6 +12,7 @@ pub(crate) mod pipe;
 pub(crate) mod advise;
 pub(crate) mod check;
 pub(crate) mod compile;
+pub(crate) mod modes;
 pub(crate) mod run;
 pub(crate) mod study;
 pub(crate) mod sweep;
@@ -36,6 +37,9 @@ enum Command {
     Compile(compile::CompileArgs),
     /// Simulate a mechanism and write results.
     Run(run::RunArgs),
+    /// Natural frequencies and mode shapes about the initial state, or
+    /// (`--buckling`) the critical load factors of its preload.
+    Modes(modes::ModesArgs),
     /// Measure error against cost over a ladder of settings.
     Study(study::StudyArgs),
     /// Which effects does the scene need? Toggle each, compare, recommend.
@@ -60,6 +64,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Check(a) => check::execute(&a),
         Command::Compile(a) => compile::execute(&a),
         Command::Run(a) => run::execute(&a),
+        Command::Modes(a) => modes::execute(&a),
         Command::Study(a) => study::execute(&a),
         Command::Advise(a) => advise::execute(&a),
         Command::Sweep(a) => sweep::execute(&a),

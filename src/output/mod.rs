@@ -14,6 +14,7 @@ pub mod advise_report;
 pub mod chart;
 pub mod figure;
 pub mod mechanism;
+pub mod modes;
 pub mod motion;
 pub mod report;
 pub mod run_report;

@@ -43,6 +43,9 @@ use crate::model::{LinkId, Load, LoadComponent, Mechanism, Origin, Profile};
 use crate::numerics::beam::{Section, State};
 use serde::Serialize;
 
+mod conditions;
+pub use conditions::{EndCondition, EndTerm};
+
 /// One unknown or residual as `cmech compile` shows it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Entry {

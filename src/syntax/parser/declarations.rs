@@ -201,6 +201,12 @@ pub(super) fn build_load(p: Pair<'_, Rule>) -> Result<LoadDecl, MechError> {
                 value: build_value(v)?,
             }
         }
+        Rule::moment_spec => {
+            let mut si = kids(spec);
+            let on = build_path(next(&mut si, "moment end")?)?;
+            let value = build_value(next(&mut si, "moment value")?)?;
+            LoadSpec::Moment { on, value }
+        }
         _ => {
             let mut si = kids(spec);
             let on = build_path(next(&mut si, "force end")?)?;

@@ -51,6 +51,7 @@ pub(super) fn describe(rule: Rule) -> Option<&'static str> {
         kw_clamped | clamped_opt => "`clamped`",
         kw_torque | torque_spec => "`torque`",
         kw_force | force_spec => "`force`",
+        kw_moment | moment_spec => "`moment`",
         kw_on => "`on`",
         kw_against | against => "`against`",
         kw_straight | initial_straight => "`straight`",

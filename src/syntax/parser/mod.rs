@@ -162,6 +162,7 @@ fn kids<'a>(p: Pair<'a, Rule>) -> impl Iterator<Item = Pair<'a, Rule>> {
                 | Rule::kw_clamped
                 | Rule::kw_torque
                 | Rule::kw_force
+                | Rule::kw_moment
                 | Rule::kw_on
                 | Rule::kw_against
                 | Rule::kw_straight
