@@ -214,20 +214,22 @@ fn a_singular_jacobian_is_named_and_explained() {
         .unwrap();
         (err, summary["failure"].clone())
     };
-    let (err, f) = go("singular_column");
-    let reason = f["reason"].as_str().unwrap();
-    assert!(
-        reason.contains(
-            "the Jacobian is singular: unknown `initial: found load` (the `initial` block) is not determined by residual `initial: target`"
-        ),
-        "{reason}"
-    );
-    assert!(
-        err.contains("singular_column.mech:14:1"),
-        "the initial block: {err}"
-    );
-    assert!(err.contains("usually a bifurcation"), "{err}");
-    assert!(f["hint"].as_str().unwrap().contains("bifurcation"), "{f}");
+    // Issue 14's column at its bifurcation no longer fails: the target
+    // search restarts on the buckled branch (`analysis::branch`) and finds
+    // the elastica's load, P = -1.1517 P_E (P_E = pi^2 EI / L^2 = 1.6449 N).
+    let col = dir.path().join("singular_column");
+    let o = cmech(&[
+        "run",
+        fixture("run/singular_column.mech").to_str().unwrap(),
+        "-o",
+        col.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(col.join("summary.json")).unwrap()).unwrap();
+    let p_e = std::f64::consts::PI.powi(2) * 200e9 * (0.010 * 0.001f64.powi(3) / 12.0);
+    let p = summary["found_load"].as_f64().unwrap();
+    assert!((p / p_e + 1.1517).abs() < 1e-3, "P / P_E = {}", p / p_e);
     let (err, f) = go("singular_locked");
     let reason = f["reason"].as_str().unwrap();
     assert!(

@@ -45,8 +45,8 @@
 //! 871–887.
 
 use crate::analysis::failure::{self, SetupError, Solve};
-use crate::analysis::transient::engine::{self, Engine};
-use crate::analysis::transient::{Observer, PeakTracker, RunOptions, SimResult, SimStats};
+use crate::analysis::transient::engine::Engine;
+use crate::analysis::transient::{self, Observer, PeakTracker, RunOptions, SimResult};
 use crate::model::{JointKind, Load, Mechanism, Profile};
 use serde::Serialize;
 
@@ -72,7 +72,7 @@ pub struct AdaptiveSettings {
 }
 
 /// The shooting segments of an adaptive run are sized for
-/// `dt_max / SEGMENT_RANGE` (then [`engine::SEGMENT_HALVINGS`] more
+/// `dt_max / SEGMENT_RANGE` (then [`crate::analysis::transient::engine::SEGMENT_HALVINGS`] more
 /// halvings): steps down to `dt_max / MIN_STEP_RANGE` keep the growth per
 /// segment within its design value (sized for `dt_max / 4` only, the
 /// released rod's Newton failed at `dt_max / 64`).
@@ -244,44 +244,19 @@ pub fn run(
     observer: &mut dyn Observer,
 ) -> Result<AdaptiveResult, SetupError> {
     let mut eng = Engine::sized(mech, set.size_nodes, set.size_segments)?;
-    let mut res = SimResult {
-        columns: engine::columns(mech),
-        times: Vec::new(),
-        rows: Vec::new(),
-        shapes: Vec::new(),
-        found_load: None,
-        stats: SimStats::default(),
-        failure: None,
-        interrupted: false,
-        peak_stress: Vec::new(),
-    };
     let mut steps = StepStats {
         smallest: f64::INFINITY,
         ..StepStats::default()
     };
-    let mut peaks = PeakTracker::new(mech);
-    if let Err((f, worst)) = eng.initialize() {
-        res.stats = eng.stats;
-        res.failure = Some(failure::record(
-            &eng,
-            Solve::Initial {
-                load_factor: f.lambda,
-            },
-            &f.report,
-            worst,
-        ));
-        return Ok(AdaptiveResult {
-            result: res,
-            steps: finish(steps),
-        });
-    }
-    res.found_load = eng.found_load;
-    res.times.push(0.0);
-    res.rows.push(eng.row());
-    peaks.record(&eng);
-    if opts.shapes_every.is_some() {
-        res.shapes.push(eng.shape());
-    }
+    let (mut res, mut peaks) = match transient::begin(&mut eng, mech, opts) {
+        Ok(started) => started,
+        Err(failed) => {
+            return Ok(AdaptiveResult {
+                result: failed,
+                steps: finish(steps),
+            })
+        }
+    };
     let duration = mech.sim.duration;
     let bps = breakpoints(mech);
     let length = mech

@@ -179,37 +179,10 @@ pub fn run(
     observer: &mut dyn Observer,
 ) -> Result<SimResult, SetupError> {
     let mut eng = engine::Engine::new(mech)?;
-    let mut res = SimResult {
-        columns: engine::columns(mech),
-        times: Vec::new(),
-        rows: Vec::new(),
-        shapes: Vec::new(),
-        found_load: None,
-        stats: SimStats::default(),
-        failure: None,
-        interrupted: false,
-        peak_stress: Vec::new(),
+    let (mut res, mut peaks) = match begin(&mut eng, mech, opts) {
+        Ok(started) => started,
+        Err(failed) => return Ok(failed),
     };
-    let mut peaks = PeakTracker::new(mech);
-    if let Err((f, worst)) = eng.initialize() {
-        res.stats = eng.stats;
-        res.failure = Some(failure::record(
-            &eng,
-            Solve::Initial {
-                load_factor: f.lambda,
-            },
-            &f.report,
-            worst,
-        ));
-        return Ok(res);
-    }
-    res.found_load = eng.found_load;
-    res.times.push(0.0);
-    res.rows.push(eng.row());
-    peaks.record(&eng);
-    if opts.shapes_every.is_some() {
-        res.shapes.push(eng.shape());
-    }
     let total = eng.total_steps();
     for step in 1..=total {
         match eng.step() {
@@ -241,6 +214,49 @@ pub fn run(
     res.stats = eng.stats;
     res.peak_stress = peaks.finish();
     Ok(res)
+}
+
+/// The start every time-stepping run shares: an empty result, the initial
+/// state solved and recorded as the first row (and shape), the stress
+/// peaks begun. `Err` is the result with the initial state's failure
+/// recorded (the run stops there).
+pub(crate) fn begin(
+    eng: &mut engine::Engine<'_>,
+    mech: &crate::model::Mechanism,
+    opts: &RunOptions,
+) -> Result<(SimResult, PeakTracker), SimResult> {
+    let mut res = SimResult {
+        columns: engine::columns(mech),
+        times: Vec::new(),
+        rows: Vec::new(),
+        shapes: Vec::new(),
+        found_load: None,
+        stats: SimStats::default(),
+        failure: None,
+        interrupted: false,
+        peak_stress: Vec::new(),
+    };
+    let mut peaks = PeakTracker::new(mech);
+    if let Err((f, worst)) = eng.initialize() {
+        res.stats = eng.stats;
+        res.failure = Some(failure::record(
+            eng,
+            Solve::Initial {
+                load_factor: f.lambda,
+            },
+            &f.report,
+            worst,
+        ));
+        return Err(res);
+    }
+    res.found_load = eng.found_load;
+    res.times.push(0.0);
+    res.rows.push(eng.row());
+    peaks.record(eng);
+    if opts.shapes_every.is_some() {
+        res.shapes.push(eng.shape());
+    }
+    Ok((res, peaks))
 }
 
 /// Running maximum of each link's normal stress over the recorded times.
