@@ -252,7 +252,7 @@ pub fn run(
         Ok(started) => started,
         Err(failed) => {
             return Ok(AdaptiveResult {
-                result: failed,
+                result: *failed,
                 steps: finish(steps),
             })
         }

@@ -181,7 +181,7 @@ pub fn run(
     let mut eng = engine::Engine::new(mech)?;
     let (mut res, mut peaks) = match begin(&mut eng, mech, opts) {
         Ok(started) => started,
-        Err(failed) => return Ok(failed),
+        Err(failed) => return Ok(*failed),
     };
     let total = eng.total_steps();
     for step in 1..=total {
@@ -224,7 +224,7 @@ pub(crate) fn begin(
     eng: &mut engine::Engine<'_>,
     mech: &crate::model::Mechanism,
     opts: &RunOptions,
-) -> Result<(SimResult, PeakTracker), SimResult> {
+) -> Result<(SimResult, PeakTracker), Box<SimResult>> {
     let mut res = SimResult {
         columns: engine::columns(mech),
         times: Vec::new(),
@@ -247,7 +247,7 @@ pub(crate) fn begin(
             &f.report,
             worst,
         ));
-        return Err(res);
+        return Err(Box::new(res));
     }
     res.found_load = eng.found_load;
     res.times.push(0.0);
