@@ -283,6 +283,21 @@ fn cli_writes_the_modes_and_buckling_files_of_the_guided_blade() {
     }
     let shapes = std::fs::read_to_string(dir.path().join("mode_shapes.csv")).unwrap();
     assert!(shapes.starts_with("mode,link,i,x,y,dx,dy,dpsi\n"));
+    // report.html: self-contained, the table's frequencies as printed, every
+    // shape drawing inline (issue 16)
+    let page = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    assert!(
+        !page.contains("src=\"http") && !page.contains(" src="),
+        "loads nothing"
+    );
+    assert_eq!(page.matches("<svg").count(), 3, "one drawing per mode");
+    for r in &rows {
+        assert!(
+            page.contains(&format!("{:.9e}", r[2])),
+            "frequency {} on the page",
+            r[2]
+        );
+    }
     for k in 1..=3 {
         assert!(dir.path().join(format!("mode_{k}.svg")).exists());
     }

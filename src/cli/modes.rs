@@ -5,7 +5,8 @@
 //! Files (names are a contract): `modes.csv` (`mode,omega,frequency,
 //! period`), `mode_shapes.csv`, `mode_<k>.svg`; with `--buckling`
 //! `buckling.csv` (`mode,load_factor,error`), `buckling_shapes.csv`,
-//! `buckling_<k>.svg`.
+//! `buckling_<k>.svg`; and `report.html`, the table and every drawing on
+//! one self-contained page.
 //!
 //! Exit codes: 0 written; 1 the model has errors; 2 usage or I/O; 3 the
 //! analysis failed (the initial state or the eigenproblem).
@@ -16,6 +17,7 @@ use cmech::analysis::modes::{self as stability, AnalysisError, Shape};
 use cmech::check::Checked;
 use cmech::output::figure;
 use cmech::output::mechanism::Snapshots;
+use cmech::output::report::{Body, Report};
 use cmech::output::{ground_marks, modes as writers};
 use miette::{Diagnostic, LabeledSpan};
 use std::fs::File;
@@ -85,14 +87,17 @@ fn write_file(
         .map_err(|e| format!("{}: {e}", p.display()))
 }
 
+/// Draw each shape to `<prefix>_<k>.svg`; returns `(file name, svg)` of
+/// each, for the page.
 fn drawings(
     dir: &Path,
     prefix: &str,
     c: &Checked,
     shapes: &[&Shape],
     titles: &[String],
-) -> Result<(), String> {
+) -> Result<Vec<(String, String)>, String> {
     let ground = ground_marks(&c.model);
+    let mut svgs = Vec::new();
     for (k, (s, title)) in shapes.iter().zip(titles).enumerate() {
         let frames = writers::shape_frames(s, 0.1);
         let fig = Snapshots {
@@ -101,11 +106,42 @@ fn drawings(
             max_frames: frames.len(),
             title,
         };
-        write_file(dir, &format!("{prefix}_{}.svg", k + 1), |w| {
-            figure::write_svg(w, &fig)
-        })?;
+        let name = format!("{prefix}_{}.svg", k + 1);
+        let svg = figure::svg_string(&fig).map_err(|e| format!("{name}: {e}"))?;
+        write_file(dir, &name, |w| w.write_all(svg.as_bytes()))?;
+        svgs.push((name, svg));
     }
-    Ok(())
+    Ok(svgs)
+}
+
+/// `report.html`: the table and every shape drawing on one page.
+fn page(
+    dir: &Path,
+    c: &Checked,
+    file: &Path,
+    what: &str,
+    table: Body,
+    svgs: Vec<(String, String)>,
+) -> Result<(), String> {
+    let title = c
+        .model
+        .title
+        .clone()
+        .unwrap_or_else(|| c.model.name.clone());
+    let mut r = Report::new(&title, &file.display().to_string(), what).section(
+        "results",
+        if what == "buckling" {
+            "Critical load factors of the preload"
+        } else {
+            "Natural modes about the initial state (preloads held)"
+        },
+        table,
+    );
+    for (name, svg) in svgs {
+        r = r.plot(&name, svg);
+    }
+    let html = r.html().map_err(|e| format!("report.html: {e}"))?;
+    write_file(dir, "report.html", |w| w.write_all(html.as_bytes()))
 }
 
 /// Run the subcommand.
@@ -151,6 +187,26 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
                         })
                     })
                     .and_then(|_| drawings(&dir, "buckling", &c, &shapes, &titles))
+                    .and_then(|svgs| {
+                        let rows = b
+                            .factors
+                            .iter()
+                            .zip(&b.errors)
+                            .enumerate()
+                            .map(|(i, (f, e))| {
+                                vec![(i + 1).to_string(), format!("{f:.9e}"), format!("{e:.1e}")]
+                            })
+                            .collect();
+                        let header = ["mode", "load factor", "error"].map(String::from).to_vec();
+                        page(
+                            &dir,
+                            &c,
+                            &args.file,
+                            "buckling",
+                            Body::Table { header, rows },
+                            svgs,
+                        )
+                    })
             }
             Err(e) => {
                 eprintln!("{:?}", miette::Report::new(failed(&e, &c, &args.file)));
@@ -194,6 +250,32 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
                         })
                     })
                     .and_then(|_| drawings(&dir, "mode", &c, &shapes, &titles))
+                    .and_then(|svgs| {
+                        let rows = r
+                            .modes
+                            .iter()
+                            .enumerate()
+                            .map(|(i, m)| {
+                                vec![
+                                    (i + 1).to_string(),
+                                    format!("{:.9e}", m.omega),
+                                    format!("{:.9e}", m.frequency),
+                                    format!("{:.9e}", m.period),
+                                ]
+                            })
+                            .collect();
+                        let header = ["mode", "omega [rad/s]", "frequency [Hz]", "period [s]"]
+                            .map(String::from)
+                            .to_vec();
+                        page(
+                            &dir,
+                            &c,
+                            &args.file,
+                            "modes",
+                            Body::Table { header, rows },
+                            svgs,
+                        )
+                    })
             }
             Err(e) => {
                 eprintln!("{:?}", miette::Report::new(failed(&e, &c, &args.file)));
