@@ -21,6 +21,25 @@ pub(crate) mod sweep;
 /// subcommands).
 pub(crate) use check::FsLoader;
 
+/// Install the Ctrl-C handler of a long-running subcommand: the first
+/// Ctrl-C sets the returned flag (the caller stops and writes what exists),
+/// a second quits at once with 130. `unsaved` says, in a warning, what is
+/// lost if the handler cannot be installed.
+pub(crate) fn stop_on_ctrl_c(unsaved: &str) -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let installed = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    if let Err(e) = installed {
+        eprintln!("warning: {unsaved} ({e})");
+    }
+    stop
+}
+
 /// Compiler and simulator for planar mechanisms with highly compliant links.
 #[derive(Debug, Parser)]
 #[command(name = "cmech", version, about, long_about = None)]

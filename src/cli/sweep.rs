@@ -102,18 +102,7 @@ struct Done {
 
 /// Run the subcommand.
 pub(crate) fn execute(args: &SweepArgs) -> ExitCode {
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let installed = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
-        if let Err(e) = installed {
-            eprintln!("warning: Ctrl-C will not stop the sweep cleanly ({e})");
-        }
-    }
+    let stop = crate::cli::stop_on_ctrl_c("Ctrl-C will not stop the sweep cleanly");
     let path = &args.file;
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,

@@ -58,19 +58,7 @@ const ENERGY_GAIN_WARNING: f64 = 1e-2;
 /// Run the subcommand.
 pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     // Installed first, so that Ctrl-C at any point is ours to handle.
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second Ctrl-C quits at once.
-        let installed = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
-        if let Err(e) = installed {
-            eprintln!("warning: Ctrl-C will not save partial results ({e})");
-        }
-    }
+    let stop = crate::cli::stop_on_ctrl_c("Ctrl-C will not save partial results");
     let path = &args.file;
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
