@@ -94,6 +94,103 @@ probe tip = point(b[u = 0.5])
     );
 }
 
+/// Parameters inside `piecewise` and `formula` expressions stand for their
+/// number in the profile's units (an amplitude in the value unit, a rate
+/// per time unit, a slope in value per time, a pure number): the profiles
+/// equal the ones written out, at every sampled time, to round-off; and a
+/// `--set` of a rate changes the profile as a written rate would.
+#[test]
+fn parameters_in_piecewise_and_formula_profiles_are_read_in_the_heads_units() {
+    let frame = |torque: &str, twist: &str, params: &str| {
+        format!(
+            r#"
+mechanism m
+{params}
+material alu {{ E = 70 GPa; nu = 0.3; rho = 2700 kg/m^3 }}
+link a {{ length = 0.5 m; material = alu; section = rect(width = 12 mm, thickness = 3 mm) }}
+ground g = clamp at (0 m, 0 m) angle 0 deg rotation = {twist} holds a.start
+input push = moment on a.end = {torque}
+simulate {{ duration = 1 s; step = 10 ms }}
+probe tip = point(a.end)
+"#
+        )
+    };
+    let with = frame(
+        "piecewise(t [ms]) [mN*m] { 0 <= t < 500 : slope t  500 <= t : M0 (1 + 0.5 sin(w t)) }",
+        "formula(t [s]) [deg] { A sin(w t) + k t }",
+        "param slope = 0.02 N*m/s\nparam M0 = 10 mN*m\nparam w = 2 rad/s\nparam A = 0.5 rad\nparam k = 3 deg/s",
+    );
+    let without = frame(
+        "piecewise(t [ms]) [mN*m] { 0 <= t < 500 : 0.02 t  500 <= t : 10 (1 + 0.5 sin(0.002 t)) }",
+        "formula(t [s]) [deg] { 28.64788975654116 sin(2 t) + 3 t }",
+        "",
+    );
+    let profiles = |m: &cmech::model::Mechanism| {
+        let torque = match &m.loads[0] {
+            cmech::model::Load::Torque { value, .. } => value.clone(),
+            other => panic!("{other:?}"),
+        };
+        let twist = m
+            .joints
+            .iter()
+            .find_map(|j| match &j.kind {
+                cmech::model::JointKind::GroundClamp { rotation, .. } => Some(rotation.clone()),
+                _ => None,
+            })
+            .unwrap();
+        (torque, twist)
+    };
+    let (a, b) = (checked(&with, &[]), checked(&without, &[]));
+    let ((ta, ra), (tb, rb)) = (profiles(&a), profiles(&b));
+    for i in 0..=1000 {
+        let t = 1e-3 * f64::from(i);
+        // (round-off of the unit conversions, against each profile's peak)
+        for (x, y, peak) in [
+            (ta.eval(t), tb.eval(t), 0.015),
+            (ra.eval(t), rb.eval(t), 0.6),
+        ] {
+            assert!((x - y).abs() <= 1e-14 * peak, "t = {t}: {x} vs {y}");
+        }
+    }
+    // the torque reaches 10 mN·m at 0.5 s, the twist 0.5 sin(2) rad + 3° at 1 s
+    assert!((ta.eval(0.5) - 0.01 * (1.0 + 0.5 * 1f64.sin())).abs() < 1e-15);
+    let twist_1s = 0.5 * 2f64.sin() + 3f64.to_radians();
+    assert!((ra.eval(1.0) - twist_1s).abs() < 1e-14, "{}", ra.eval(1.0));
+    // a --set of the rate: the profile as if 4 were written
+    let c = checked(&with, &[ParamSet::parse("w", "4 rad/s").unwrap()]);
+    let (_, rc) = profiles(&c);
+    let want = 0.5 * 4f64.sin() + 3f64.to_radians();
+    assert!((rc.eval(1.0) - want).abs() < 1e-14, "{}", rc.eval(1.0));
+}
+
+/// A parameter of a dimension no number of the profile can have, and a
+/// name that is no parameter, are errors at the name, with a hint.
+#[test]
+fn a_parameter_of_the_wrong_dimension_in_a_profile_is_an_error_at_its_use() {
+    let text = r#"
+mechanism m
+param F = 2 N
+material alu { E = 70 GPa; nu = 0.3; rho = 2700 kg/m^3 }
+link a { length = 0.5 m; material = alu; section = rect(width = 12 mm, thickness = 3 mm) }
+ground g = clamp at (0 m, 0 m) angle 0 deg holds a.start
+input push = moment on a.end = formula(t [s]) [N*m] { F sin(2 t) + Fo }
+simulate { duration = 1 s; step = 10 ms }
+probe tip = point(a.end)
+"#;
+    let Err(d) = check_with(&SourceFile::new("p.mech", text), &NoLibraries, &[]) else {
+        panic!("accepted a force in a torque profile");
+    };
+    let shown = format!("{:?}", miette::Report::new(d));
+    assert!(shown.contains("this parameter is a force"), "{shown}");
+    assert!(
+        shown.contains("a parameter is a pure number, [N*m]"),
+        "{shown}"
+    );
+    assert!(shown.contains("unknown parameter `Fo`"), "{shown}");
+    assert!(shown.contains("did you mean `F`?"), "{shown}");
+    assert_eq!(shown.matches("× ").count(), 3, "{shown}"); // header + 2, none twice
+}
+
 /// The shipped flexure's thickness is a `param t`: the file with it and
 /// the one with `0.3 mm` written out give the same model.
 #[test]

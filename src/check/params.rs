@@ -114,11 +114,15 @@ pub(crate) fn bind(file: &File, sets: &[ParamSet], s: &mut Sink) -> File {
         let mut sub = Subst {
             params: &mut params,
             uses: Vec::new(),
+            errs: Vec::new(),
         };
         for item in &mut out.items {
             sub.item(item);
         }
         s.param_uses = sub.uses;
+        for e in sub.errs {
+            s.err(e);
+        }
     }
     for p in params.iter().filter(|p| !p.used && p.value.is_some()) {
         s.warns.push(MechError::Suspicious {
@@ -315,6 +319,9 @@ struct Subst<'p> {
     params: &'p mut [Param],
     /// Where a parameter was substituted, and which.
     uses: Vec<(Span, String)>,
+    /// Problems found while substituting (a parameter's dimension that no
+    /// number of a profile expression can have).
+    errs: Vec<MechError>,
 }
 
 impl Subst<'_> {
@@ -451,7 +458,154 @@ impl Subst<'_> {
                     self.quantity(y);
                 }
             }
-            ValueKind::Str(_) | ValueKind::Piecewise(..) | ValueKind::Formula(..) => {}
+            ValueKind::Piecewise(head, pieces) => {
+                let head = head.clone();
+                for piece in pieces {
+                    self.expr(&mut piece.value, &head, false);
+                }
+            }
+            ValueKind::Formula(head, e) => {
+                let head = head.clone();
+                self.expr(e, &head, false);
+            }
+            ValueKind::Str(_) => {}
         }
+    }
+
+    /// Every parameter in a profile's expression becomes its number in
+    /// the head's units (see [`in_head_units`]); inside a function's
+    /// argument or an exponent (`inner`), where numbers are radians and
+    /// pure numbers, it never takes the value unit. A name that is no
+    /// parameter is left for `check::profile` to report.
+    fn expr(&mut self, e: &mut Expr, head: &ProfileHead, inner: bool) {
+        match &mut e.kind {
+            ExprKind::Param(name) => {
+                let name = name.clone();
+                if let Some(q) = self.lookup(&name, 1.0, e.span) {
+                    match in_head_units(&q, head, inner) {
+                        Ok(Some(x)) => e.kind = ExprKind::Num(x),
+                        Ok(None) => {}
+                        Err(err) => {
+                            self.errs.push(err);
+                            // (reported once: not again as an unknown name)
+                            e.kind = ExprKind::Num(0.0);
+                        }
+                    }
+                }
+            }
+            ExprKind::Num(_) | ExprKind::T => {}
+            ExprKind::Neg(a) => self.expr(a, head, inner),
+            ExprKind::Call(_, a) => self.expr(a, head, true),
+            ExprKind::Bin(BinOp::Pow, x, y) => {
+                self.expr(x, head, inner);
+                self.expr(y, head, true);
+            }
+            ExprKind::Bin(_, x, y) => {
+                self.expr(x, head, inner);
+                self.expr(y, head, inner);
+            }
+        }
+    }
+}
+
+/// A parameter's quantity `q` as a number of a profile expression with
+/// `head`: its SI value divided by `V^a · T^b`, where `V` and `T` are the
+/// SI scales of the head's value and time units and `(a, b)` the one pair
+/// with `a ∈ {0, 1}`, `|b| ≤ 4` such that the parameter's dimension is
+/// `dim(V)^a · time^b` (a pure number: `(0, 0)`; an amplitude: `(1, 0)`; a
+/// rate `w` in `sin(w t)`: `(0, −1)`; a slope in N·m/s: `(1, −1)`). The
+/// radian counts as the pure number it is in SI where no exact pair fits,
+/// and always `inner` (in a function's argument or an exponent, where
+/// `a = 0`: `w = 2 rad/s` in `sin(w t)` is 2 per second in any profile).
+/// `Ok(None)`: a unit of the head or the parameter does not parse (the
+/// passes report it). `Err`: no pair, or more than one, fits.
+fn in_head_units(q: &Quantity, head: &ProfileHead, inner: bool) -> Result<Option<f64>, MechError> {
+    let (Ok(tu), Ok(vu)) = (
+        units::parse_unit(&head.time_unit.0),
+        units::parse_unit(&head.value_unit.0),
+    ) else {
+        return Ok(None);
+    };
+    let (si, dim) = match &q.unit {
+        None => (q.value, Dim::DIMENSIONLESS),
+        Some((text, _)) => match units::parse_unit(text) {
+            Ok(u) => (units::to_si(q.value, &u), u.dim),
+            Err(_) => return Ok(None),
+        },
+    };
+    // Exactly first; then with the radian as the pure number it is in SI
+    // (`w = 2 rad/s` in `sin(w t)` of a torque profile).
+    let fits_with = |same: &dyn Fn(Dim, Dim) -> bool| {
+        let mut fits = Vec::new();
+        for a in 0..=i8::from(!inner) {
+            for b in -4..=4i8 {
+                let d = vu
+                    .dim
+                    .checked_powi(a)
+                    .and_then(|v| Some((v, Dim::TIME.checked_powi(b)?)))
+                    .and_then(|(v, t)| v.checked_mul(t));
+                if d.is_some_and(|d| same(d, dim)) {
+                    fits.push((a, b));
+                }
+            }
+        }
+        fits
+    };
+    let mut fits = fits_with(&|x, y| x == y);
+    if fits.is_empty() || inner {
+        fits = fits_with(&|x, y| x.without_angle() == y.without_angle());
+    }
+    let unit_text = |(a, b): (i8, i8)| {
+        let v = (a == 1).then(|| head.value_unit.0.clone());
+        let t = match b {
+            0 => None,
+            1 => Some(head.time_unit.0.clone()),
+            _ => Some(format!("{}^{b}", head.time_unit.0)),
+        };
+        match (v, t) {
+            (None, None) => "a pure number".to_string(),
+            (Some(v), None) => v,
+            (None, Some(t)) => t,
+            (Some(v), Some(t)) => format!("{v}*{t}"),
+        }
+    };
+    match fits.as_slice() {
+        [(a, b)] => {
+            let scale = vu.scale.powi(i32::from(*a)) * tu.scale.powi(i32::from(*b));
+            Ok(Some(si / scale))
+        }
+        [] => Err(MechError::WrongDimension {
+            message: format!(
+                "this parameter is {}, which no number of this profile can be",
+                dim.describe()
+            ),
+            found: dim.describe(),
+            at: q.span,
+            help: Some(if inner {
+                format!(
+                    "in a function's argument or an exponent a parameter is a pure number, an angle, or per or times a power of [{}] (a rate)",
+                    head.time_unit.0
+                )
+            } else {
+                format!(
+                    "in `(t [{}]) [{}]` a parameter is a pure number, [{}] (an amplitude), or either per or times a power of [{}] (a rate, a slope)",
+                    head.time_unit.0, head.value_unit.0, head.value_unit.0, head.time_unit.0
+                )
+            }),
+        }),
+        several => Err(MechError::WrongDimension {
+            message: format!(
+                "this parameter ({}) could be read as {} in this profile",
+                dim.describe(),
+                several
+                    .iter()
+                    .map(|&f| unit_text(f))
+                    .collect::<Vec<_>>()
+                    .join(" or ")
+            ),
+            found: dim.describe(),
+            at: q.span,
+            help: Some("write the number in the profile's units here instead".to_string()),
+        }),
     }
 }

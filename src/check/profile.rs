@@ -17,10 +17,20 @@ impl Sink {
             ValueKind::Quantity(q) => self.qty(q, dim).map(Profile::Constant),
             ValueKind::Piecewise(head, pieces) => {
                 let (ts, vs) = self.head(head, dim)?;
+                let mut bound = true;
+                for p in pieces {
+                    bound &= self.names_bound(&p.value);
+                }
+                if !bound {
+                    return None;
+                }
                 self.piecewise(pieces, ts, vs)
             }
             ValueKind::Formula(head, e) => {
                 let (ts, vs) = self.head(head, dim)?;
+                if !self.names_bound(e) {
+                    return None;
+                }
                 Some(Profile::Expr(scaled(lower_expr(e), ts, vs)))
             }
             ValueKind::Table(points) => self.table(points, v, dim),
@@ -138,6 +148,33 @@ impl Sink {
                 self.wrong_value(v, &expected, help);
                 None
             }
+        }
+    }
+
+    /// Whether every name in `e` was a parameter (substituted by
+    /// `check::params`); each one that was not is reported.
+    fn names_bound(&mut self, e: &ast::Expr) -> bool {
+        match &e.kind {
+            ExprKind::Param(name) => {
+                if !self.broken_params.contains(name) {
+                    let help = match suggest::closest(name, self.params.iter().map(String::as_str)) {
+                        Some(p) => format!("did you mean `{p}`?"),
+                        None => format!(
+                            "an expression knows `t`, `pi`, sin, cos, tan, exp, ln, sqrt, abs and the file's parameters; declare it at top level, e.g. `param {name} = 2`"
+                        ),
+                    };
+                    self.err(MechError::UnknownName {
+                        kind: "parameter".to_string(),
+                        name: name.clone(),
+                        at: e.span,
+                        help: Some(help),
+                    });
+                }
+                false
+            }
+            ExprKind::Num(_) | ExprKind::T => true,
+            ExprKind::Neg(a) | ExprKind::Call(_, a) => self.names_bound(a),
+            ExprKind::Bin(_, x, y) => self.names_bound(x) & self.names_bound(y),
         }
     }
 
@@ -305,6 +342,8 @@ pub(crate) fn lower_expr(e: &ast::Expr) -> Expr {
     let b = |x: &ast::Expr| Box::new(lower_expr(x));
     match &e.kind {
         ExprKind::Num(x) => Expr::Num(*x),
+        // (reported by `names_bound` before any expression is lowered)
+        ExprKind::Param(_) => Expr::Num(f64::NAN),
         ExprKind::T => Expr::T,
         ExprKind::Neg(a) => Expr::Neg(b(a)),
         ExprKind::Bin(op, x, y) => match op {

@@ -186,6 +186,8 @@ fn eval(e: &ast::Expr, t: f64) -> Result<f64, Fault<'_>> {
         ExprKind::Num(x) if x.is_finite() => Ok(*x),
         ExprKind::Num(_) => fault(e, Kind::Overflow),
         ExprKind::T => Ok(t),
+        // (bound before the audit runs; an unknown name is an error then)
+        ExprKind::Param(_) => Ok(0.0),
         ExprKind::Neg(a) => Ok(-eval(a, t)?),
         ExprKind::Bin(op, x, y) => {
             let (a, b) = (eval(x, t)?, eval(y, t)?);
@@ -265,7 +267,7 @@ fn examine<'e>(iv: &Interval<'e>) -> Option<Fault<'e>> {
 fn visit<'e>(e: &'e ast::Expr, f: &mut impl FnMut(&'e ast::Expr)) {
     f(e);
     match &e.kind {
-        ExprKind::Num(_) | ExprKind::T => {}
+        ExprKind::Num(_) | ExprKind::T | ExprKind::Param(_) => {}
         ExprKind::Neg(a) | ExprKind::Call(_, a) => visit(a, f),
         ExprKind::Bin(_, x, y) => {
             visit(x, f);

@@ -430,6 +430,9 @@ pub enum ExprKind {
     Bin(BinOp, Box<Expr>, Box<Expr>),
     /// `f(a)`.
     Call(String, Box<Expr>),
+    /// A name: a `param`, replaced by its number in the profile's units
+    /// before the passes read the tree (`check::params`).
+    Param(String),
 }
 
 /// Binary operators.

@@ -156,6 +156,12 @@ impl Dim {
         ))
     }
 
+    /// The same dimension with the radian counted as the pure number it
+    /// is in SI (rad/s → 1/s).
+    pub fn without_angle(self) -> Dim {
+        Dim { angle: 0, ..self }
+    }
+
     /// Whether this is [`Dim::DIMENSIONLESS`].
     pub fn is_dimensionless(self) -> bool {
         self == Dim::DIMENSIONLESS

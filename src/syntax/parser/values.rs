@@ -317,6 +317,10 @@ pub(super) fn build_expr(p: Pair<'_, Rule>) -> Result<Expr, MechError> {
             kind: ExprKind::Num(std::f64::consts::PI),
             span,
         }),
+        Rule::param_ref => Ok(Expr {
+            kind: ExprKind::Param(p.as_str().to_string()),
+            span,
+        }),
         Rule::func_call => {
             let mut it = kids(p);
             let f = next(&mut it, "func name")?.as_str().to_string();
