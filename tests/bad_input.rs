@@ -108,6 +108,49 @@ fn implausible_values_warn_and_keep_exit_code_0() {
     }
 }
 
+/// A user library's implausible values warn too, at the reference to the
+/// material, naming the library, the material and the value; a sane one
+/// of the same library does not.
+#[test]
+fn implausible_library_values_warn_at_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("shop.yaml"),
+        "slip:\n  E: 2.1e-11 Pa\n  nu: 0.3\n  rho: 7850 g/cm^3\n  source: \"typo\"\n\
+         fine:\n  E: 2.1 GPa\n  nu: 0.38\n  rho: 1270 kg/m^3\n  source: \"datasheet\"\n",
+    )
+    .unwrap();
+    let rod = std::fs::read_to_string(root().join("mechanisms/steel_rod.mech")).unwrap();
+    let i = rod.find("material").unwrap();
+    let line_end = i + rod[i..].find('}').unwrap() + 1;
+    let with = |m: &str| {
+        format!(
+            "{}library shop = \"shop.yaml\"\nmaterial steel = shop.{m}{}",
+            &rod[..i],
+            &rod[line_end..]
+        )
+    };
+    let file = dir.path().join("rod.mech");
+    std::fs::write(&file, with("slip")).unwrap();
+    let o = cmech(&["check", file.to_str().unwrap()]);
+    let (out, err) = (text(&o.stdout), text(&o.stderr));
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(out.contains("2 warning(s)"), "{out}\n{err}");
+    for want in [
+        // (miette wraps at 80 columns)
+        "library `shop` gives material `slip` Young's modulus 2.100e-11 Pa,",
+        "library `shop` gives material `slip` the density 7850000 kg/m^3,",
+        "a slip of the exponent or the unit in the library file?",
+        "rod.mech:8:18",
+    ] {
+        assert!(err.contains(want), "missing `{want}` in\n{err}");
+    }
+    std::fs::write(&file, with("fine")).unwrap();
+    let o = cmech(&["check", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(!text(&o.stdout).contains("warning"), "{}", text(&o.stdout));
+}
+
 #[test]
 fn run_prints_the_warnings_and_succeeds() {
     let dir = tempfile::tempdir().unwrap();

@@ -147,6 +147,45 @@ pub(crate) fn audit(file: &ast::File) -> Vec<MechError> {
     out
 }
 
+/// The suspicious values of material `name` of YAML library `lib`, as
+/// used at `at` (the reference `lib.name` in the file): E, G, ρ in SI and
+/// ν (NaN: not given), each against the rules a material written in the
+/// file meets.
+pub(crate) fn library_material(
+    lib: &str,
+    name: &str,
+    values: [(&str, f64); 4],
+    at: crate::source::Span,
+) -> Vec<MechError> {
+    let mut out = Vec::new();
+    for (key, x) in values {
+        let Some(r) = MATERIAL.iter().find(|r| r.keys.contains(&key)) else {
+            continue;
+        };
+        if !x.is_finite() || (x >= r.lo && x <= r.hi) {
+            continue;
+        }
+        let shown = if r.dim.is_dimensionless() {
+            num(x)
+        } else {
+            units::pretty(x, r.dim)
+        };
+        out.push(MechError::Suspicious {
+            message: format!(
+                "library `{lib}` gives material `{name}` {} {shown}, far outside the usual range",
+                r.what
+            ),
+            at,
+            label: format!("usual range {}", r.range),
+            help: Some(format!(
+                "a slip of the exponent or the unit in the library file? typical: {}",
+                r.typical
+            )),
+        });
+    }
+    out
+}
+
 fn call(c: &ast::Call, out: &mut Vec<MechError>) {
     for a in &c.args {
         if let Some(k) = &a.key {

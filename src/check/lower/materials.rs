@@ -10,9 +10,9 @@
 
 use super::context::{dup, Ck, Mat};
 use crate::check::materials::{self, MaterialSpec};
-use crate::check::suggest;
 use crate::check::units::Dim;
 use crate::check::values::num;
+use crate::check::{suggest, suspicious};
 use crate::diag::MechError;
 use crate::source::Span;
 use crate::syntax::ast::{self, PathPart, Value, ValueKind};
@@ -179,7 +179,24 @@ impl Ck<'_> {
                     }
                 }?;
                 match specs.iter().find(|m| m.name == mat.name) {
-                    Some(m) => Some((m.youngs_modulus, m.shear(), m.poisson(), m.density)),
+                    Some(m) => {
+                        let (e, g, nu, rho) = (m.youngs_modulus, m.shear(), m.poisson(), m.density);
+                        // (the values the library gives; a derived G or ν
+                        // is only as odd as what it is derived from)
+                        let given = |x: Option<f64>| x.unwrap_or(f64::NAN);
+                        self.s.warns.extend(suspicious::library_material(
+                            &lib.name,
+                            &mat.name,
+                            [
+                                ("E", e),
+                                ("G", given(m.shear_modulus)),
+                                ("nu", given(m.poisson_ratio)),
+                                ("rho", rho),
+                            ],
+                            path.span,
+                        ));
+                        Some((e, g, nu, rho))
+                    }
                     None => {
                         let cands: Vec<&str> = specs.iter().map(|m| m.name.as_str()).collect();
                         self.s.err(MechError::UnknownName {
