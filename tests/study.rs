@@ -139,7 +139,7 @@ fn quick_study_of_the_rod_finds_reference_front_and_writes_files() {
         .lines()
         .next()
         .is_some_and(|h| h.contains("tip.y.rel_error")));
-    let svg = study::pareto_svg(&s, "rod");
+    let svg = cmech::output::pareto::svg(&s, "rod").unwrap();
     assert!(
         svg.starts_with("<svg") && svg.contains("<circle") && svg.trim_end().ends_with("</svg>")
     );

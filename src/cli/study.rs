@@ -120,7 +120,13 @@ fn study_file(args: &StudyArgs, file: &Path) -> u8 {
         return 2;
     }
     let title = format!("{}: error against wall time", m.name);
-    let pareto = study::pareto_svg(&s, &title);
+    let pareto = match cmech::output::pareto::svg(&s, &title) {
+        Ok(svg) => svg,
+        Err(e) => {
+            eprintln!("error: cannot draw study_pareto.svg: {e}");
+            return 2;
+        }
+    };
     let page = match study_report(args, file, &m, &s, &title, pareto.clone()) {
         Ok(p) => p,
         Err(e) => {

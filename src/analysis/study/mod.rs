@@ -51,7 +51,7 @@ use measure::difference;
 pub use measure::{
     column_errors, extrapolate, interpolate, probe_columns, richardson, scales, ColumnError,
 };
-pub use report::{pareto_svg, to_csv, to_table};
+pub use report::{to_csv, to_table};
 
 /// One run of the ladder.
 #[derive(Debug, Clone, PartialEq, Serialize)]
