@@ -2,12 +2,12 @@
 //! the time axis, each with its own y axis (label with unit) and a legend in
 //! a column of its own to the right, so that it never covers a curve.
 
+use crate::output::figure::titled;
 use crate::output::figure::{
     draw_legend, finite_range, font, format_tick, legend_width, px, Figure, AXIS, GRID, PALETTE,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// One curve of a chart.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,14 +79,7 @@ impl Figure for Chart {
         root: &DrawingArea<DB, Shift>,
         s: f64,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        root.fill(&WHITE)?;
-        let (title, body) = root.split_vertically(px(TITLE_H, s));
-        let (tw, th) = title.dim_in_pixel();
-        title.draw(&Text::new(
-            self.title.clone(),
-            ((tw / 2) as i32, (th / 2) as i32),
-            font(20.0, s, AXIS).pos(Pos::new(HPos::Center, VPos::Center)),
-        ))?;
+        let body = titled(root, &self.title, TITLE_H, s)?;
         let all_x = self
             .panels
             .iter()

@@ -105,6 +105,25 @@ pub fn write_png(w: &mut impl Write, fig: &impl Figure, scale: f64) -> io::Resul
     out.finish().map_err(io::Error::other)
 }
 
+/// Fill `root` white, centre `title` in a band `title_h` \[px at 1×\] high
+/// at its top, and return the area below the band.
+pub fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    title_h: f64,
+    s: f64,
+) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let (band, body) = root.split_vertically(px(title_h, s));
+    let (tw, th) = band.dim_in_pixel();
+    band.draw(&Text::new(
+        title.to_string(),
+        ((tw / 2) as i32, (th / 2) as i32),
+        font(20.0, s, AXIS).pos(Pos::new(HPos::Center, VPos::Center)),
+    ))?;
+    Ok(body)
+}
+
 /// A text style of `size` \[px at 1×\] in the figure font.
 pub fn font(size: f64, scale: f64, color: RGBColor) -> TextStyle<'static> {
     let mut t = TextStyle::from((FAMILY, size * scale).into_font());

@@ -6,13 +6,13 @@
 //! writes `(x, −y)`.
 
 use crate::analysis::transient::ShapeFrame;
+use crate::output::figure::titled;
 use crate::output::figure::{
     draw_legend, finite_range, font, format_tick, legend_width, pick_frames, px, short, Figure,
     AXIS, GRID,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::fmt::Write as _;
 
 /// A ground support, drawn behind the links.
@@ -130,14 +130,7 @@ impl Figure for Snapshots<'_> {
         root: &DrawingArea<DB, Shift>,
         s: f64,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        root.fill(&WHITE)?;
-        let (title, body) = root.split_vertically(px(TITLE_H, s));
-        let (tw, th) = title.dim_in_pixel();
-        title.draw(&Text::new(
-            self.title.to_string(),
-            ((tw / 2) as i32, (th / 2) as i32),
-            font(20.0, s, AXIS).pos(Pos::new(HPos::Center, VPos::Center)),
-        ))?;
+        let body = titled(root, self.title, TITLE_H, s)?;
         let (plot, legend) = body.split_horizontally(px(SNAP_W, s));
         let chosen = self.chosen();
         // Equal scales: widen the shorter side of the box to the plotting

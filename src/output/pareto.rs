@@ -3,6 +3,7 @@
 //! on log–log axes, the Pareto front joined and its runs named.
 
 use crate::analysis::study::Study;
+use crate::output::figure::titled;
 use crate::output::figure::{draw_legend, font, legend_width, px, svg_string, Figure, AXIS, GRID};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -74,14 +75,7 @@ impl Figure for Pareto {
         root: &DrawingArea<DB, Shift>,
         s: f64,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-        root.fill(&WHITE)?;
-        let (title, body) = root.split_vertically(px(TITLE_H, s));
-        let (tw, th) = title.dim_in_pixel();
-        title.draw(&Text::new(
-            self.title.clone(),
-            ((tw / 2) as i32, (th / 2) as i32),
-            font(20.0, s, AXIS).pos(Pos::new(HPos::Center, VPos::Center)),
-        ))?;
+        let body = titled(root, &self.title, TITLE_H, s)?;
         let (plot, legend) = body.split_horizontally(px(PLOT.0, s));
         if self.runs.is_empty() {
             let (w, h) = plot.dim_in_pixel();

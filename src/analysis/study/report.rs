@@ -102,4 +102,3 @@ pub fn to_table(s: &Study) -> String {
     }
     out
 }
-
