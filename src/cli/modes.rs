@@ -13,7 +13,7 @@
 
 use super::check::{load_checked, LoadError};
 use clap::Args;
-use cmech::analysis::modes::{self as stability, AnalysisError, Shape};
+use cmech::analysis::modes::{self as stability, AnalysisError, ModeCount, Shape};
 use cmech::check::Checked;
 use cmech::output::figure;
 use cmech::output::mechanism::Snapshots;
@@ -144,6 +144,19 @@ fn page(
     write_file(dir, "report.html", |w| w.write_all(html.as_bytes()))
 }
 
+/// The eigenvalue counts, one line per grid, then any warning.
+fn print_counts(counts: &[ModeCount], what: &str, warnings: &[String]) {
+    for c in counts {
+        println!(
+            "  count on {} intervals: {} eigenvalue(s) with {what} in ({:.3e}, {:.3e}), {} found ({} Krylov vectors)",
+            c.intervals, c.counted, c.span[0], c.span[1], c.found, c.krylov
+        );
+    }
+    for w in warnings {
+        println!("  warning: {w}");
+    }
+}
+
 /// Run the subcommand.
 pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
     let c = match load_checked(&args.file) {
@@ -173,6 +186,7 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
                 for (i, (f, e)) in b.factors.iter().zip(&b.errors).enumerate() {
                     println!("  {:>2}: {f:.9e}  (± {e:.1e})", i + 1);
                 }
+                print_counts(&b.counts, "load factor", &b.warnings);
                 let shapes: Vec<&Shape> = b.shapes.iter().collect();
                 let titles: Vec<String> = b
                     .factors
@@ -236,6 +250,7 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
                         r.complex
                     );
                 }
+                print_counts(&r.counts, "ω²", &r.warnings);
                 let shapes: Vec<&Shape> = r.modes.iter().map(|m| &m.shape).collect();
                 let titles: Vec<String> = r
                     .modes

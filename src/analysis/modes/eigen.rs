@@ -1,28 +1,37 @@
-//! Finite eigenvalues of a real matrix pencil `A v = λ C v` with a
-//! singular `C`, by a shift-and-invert standard eigenproblem.
+//! Finite eigenvalues of a real sparse pencil `A v = λ C v` with a
+//! singular `C`, nearest a shift, by shift-and-invert Arnoldi; and their
+//! count in a disk by the argument principle.
 //!
 //! With `K = A − σ C` regular, `A v = λ C v` ⇔ `K⁻¹ C v = μ v`,
 //! `μ = 1/(λ − σ)`: the infinite eigenvalues (the null space of `C`:
-//! midpoint and constraint unknowns without inertia) become `μ = 0` and
-//! drop out, every finite one is a nonzero `μ`. All eigenvalues of the
-//! dense `K⁻¹ C` come from one real Schur decomposition, so none is
-//! missed or counted twice (there is no root search that could skip one);
-//! a real `λ` is one whose `μ` has an imaginary part below
-//! [`REAL_TOLERANCE`] of `|μ|`. The shift `σ` must not be an eigenvalue
-//! itself (a zero-stiffness mechanism motion at `σ = 0`): callers take it
-//! below the spectrum they look for.
+//! midpoint and constraint unknowns without inertia) become `μ = 0`, the
+//! eigenvalues nearest `σ` the largest `|μ|`, which a Krylov space of
+//! `K⁻¹C` finds first. `K` is factored once by the sparse banded QR
+//! ([`crate::numerics::sparse`]), so one Arnoldi step costs a sparse
+//! product and a banded solve: linear in the unknowns. The Krylov space
+//! grows until the wanted Ritz values agree between two sizes to
+//! [`RITZ_TOLERANCE`] (or it spans everything, when they are exact);
+//! each eigenvector then comes from inverse iteration on the pencil and
+//! is accepted on its residual ([`RESIDUAL_TOLERANCE`]).
+//!
+//! An iteration cannot prove it missed nothing, so [`count_in_disk`]
+//! counts independently: the eigenvalues inside a circle are the winding
+//! number of `det(A − zC)` along it (argument principle), each
+//! determinant's phase from a banded LU of the complex matrix
+//! ([`crate::numerics::sparse::SparseLu::determinant_phase`]). The caller
+//! compares the count with what it found.
 
-use nalgebra::{DMatrix, DVector};
+use super::linearize::Sparse;
+use crate::numerics::sparse::SparseLu;
+use nalgebra::{Complex, DMatrix};
 
 /// `|Im μ| ≤ REAL_TOLERANCE |μ|` counts as real.
 pub const REAL_TOLERANCE: f64 = 1e-6;
 
-/// `|μ| ≤ INFINITE_TOLERANCE max |μ|` counts as an infinite eigenvalue.
-/// The zero eigenvalue of `(A − σC)⁻¹C` is defective (Jordan blocks from
-/// the massless unknowns), so rounding scatters it into a cloud of radius
-/// `ε^{1/k} ‖·‖`; measured on the 20-interval cantilever, the cloud's
-/// largest `|μ|` is 3e-13 of the fundamental's, the 20th bending mode's
-/// 2.6e-4. The bound keeps every mode with `λ − σ < 1e7 (λ₁ − σ)`.
+/// `|μ| ≤ INFINITE_TOLERANCE max |μ|` counts as an infinite eigenvalue
+/// (the defective zero eigenvalue of `K⁻¹C` scatters into a rounding
+/// cloud of this order; on the 20-interval cantilever 3e-13 of the
+/// fundamental's `|μ|`, the 20th bending mode's 2.6e-4).
 pub const INFINITE_TOLERANCE: f64 = 1e-7;
 
 /// Largest relative residual `‖(A − λC)v‖∞ / ((‖A‖∞ + |λ|‖C‖∞)‖v‖∞)`
@@ -30,119 +39,366 @@ pub const INFINITE_TOLERANCE: f64 = 1e-7;
 /// 1e-16–1e-12).
 pub const RESIDUAL_TOLERANCE: f64 = 1e-8;
 
+/// Two Krylov sizes agree on a wanted Ritz value `μ` when it moved by
+/// less than this times the largest `|μ|`.
+pub const RITZ_TOLERANCE: f64 = 1e-13;
+
+/// Krylov vectors added between two convergence checks.
+const KRYLOV_STEP: usize = 10;
+
 /// One eigenpair.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Eigenpair {
     /// `λ`.
     pub value: f64,
     /// `v` (unit ∞-norm, largest entry positive).
-    pub vector: DVector<f64>,
+    pub vector: Vec<f64>,
+}
+
+/// What [`smallest`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found {
+    /// The accepted eigenpairs, ascending.
+    pub pairs: Vec<Eigenpair>,
+    /// Complex finite eigenvalues with a real part below the last pair's
+    /// (high discrete modes of the collocated, non-symmetric pencil may
+    /// pair up as complex; among the wanted range there should be none).
+    pub complex: usize,
+    /// Radius of the disk about `σ` whose every eigenvalue was found
+    /// (half-way to the next one beyond), for [`count_in_disk`].
+    pub radius: f64,
+    /// Finite eigenvalues (real or complex, kept or not) in that disk.
+    pub in_disk: usize,
+    /// Krylov vectors used.
+    pub krylov: usize,
 }
 
 /// Why the eigenproblem failed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EigenError(pub String);
 
-/// The real finite eigenvalues of `A v = λ C v` that `keep` accepts,
-/// ascending, the first `count` with eigenvectors, and how many complex
-/// finite eigenvalues have a real part below the last one returned (high
-/// discrete modes of the collocated, non-symmetric pencil may pair up as
-/// complex; among the returned range there should be none).
+/// `A − z C` in the pattern `A ∪ C` (A's entries first).
+fn pattern(a: &Sparse, c: &Sparse) -> Vec<(usize, usize)> {
+    a.entries
+        .iter()
+        .chain(&c.entries)
+        .map(|&(r, k, _)| (r, k))
+        .collect()
+}
+
+fn shifted(a: &Sparse, c: &Sparse, z: f64) -> Vec<f64> {
+    a.entries
+        .iter()
+        .map(|e| e.2)
+        .chain(c.entries.iter().map(|e| -z * e.2))
+        .collect()
+}
+
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).map(|(a, b)| a * b).sum()
+}
+
+/// The finite eigenvalues of `K⁻¹C` that are not rounding noise, as
+/// `(μ, λ = σ + 1/μ)`, nearest `σ` first.
+fn ritz(h: &[Vec<f64>], sigma: f64) -> Vec<(Complex<f64>, Complex<f64>)> {
+    let k = h.len();
+    let mu =
+        DMatrix::from_fn(k, k, |i, j| h[j].get(i).copied().unwrap_or(0.0)).complex_eigenvalues();
+    let big = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let mut out: Vec<_> = mu
+        .iter()
+        .filter(|z| z.norm() > INFINITE_TOLERANCE * big)
+        .map(|&z| (z, Complex::new(sigma, 0.0) + Complex::new(1.0, 0.0) / z))
+        .collect();
+    out.sort_by(|a, b| {
+        b.0.norm()
+            .total_cmp(&a.0.norm())
+            .then(a.0.im.total_cmp(&b.0.im))
+    });
+    out
+}
+
+/// Every value of `new` within `tol` of one of `old`.
+fn settled(
+    new: &[(Complex<f64>, Complex<f64>)],
+    old: &[(Complex<f64>, Complex<f64>)],
+    tol: f64,
+) -> bool {
+    new.iter()
+        .all(|x| old.iter().any(|y| (x.0 - y.0).norm() <= tol))
+}
+
+/// How many of the nearest Ritz values (in `ritz` order) are wanted: up
+/// to and including the `count + 1`-th real one `keep` accepts (the one
+/// beyond bounds the disk), or all.
+fn wanted(r: &[(Complex<f64>, Complex<f64>)], count: usize, keep: &impl Fn(f64) -> bool) -> usize {
+    let mut kept = 0;
+    for (i, (mu, lam)) in r.iter().enumerate() {
+        if mu.im.abs() <= REAL_TOLERANCE * mu.norm() && keep(lam.re) {
+            kept += 1;
+            if kept == count + 1 {
+                return i + 1;
+            }
+        }
+    }
+    r.len()
+}
+
+/// The `count` lowest real finite eigenvalues of `A v = λ C v` that
+/// `keep` accepts, among those nearest `σ` (take `σ` below the spectrum
+/// looked for, and not an eigenvalue itself: a zero-stiffness motion at
+/// `σ = 0`), with eigenvectors.
 pub fn smallest(
-    a: &DMatrix<f64>,
-    c: &DMatrix<f64>,
+    a: &Sparse,
+    c: &Sparse,
     sigma: f64,
     count: usize,
     keep: impl Fn(f64) -> bool,
-) -> Result<(Vec<Eigenpair>, usize), EigenError> {
-    let k = a - c * sigma;
-    let lu = k.clone().lu();
-    let t = lu.solve(c).ok_or_else(|| {
+) -> Result<Found, EigenError> {
+    let n = a.n;
+    let pat = pattern(a, c);
+    let singular = |e| {
         EigenError(format!(
-            "the shifted matrix A − σC (σ = {sigma:e}) is singular: σ is an eigenvalue"
+            "the shifted matrix A − σC (σ = {sigma:e}) is singular: σ is an eigenvalue ({e})"
         ))
-    })?;
-    if t.iter().any(|x| !x.is_finite()) {
-        return Err(EigenError("non-finite entries in (A − σC)⁻¹C".into()));
+    };
+    let mut k = SparseLu::analyse(n, &pat).map_err(singular)?;
+    k.factor(&shifted(a, c, sigma)).map_err(singular)?;
+    let mut tmp = vec![0.0; n];
+    let mut op = |x: &[f64], y: &mut Vec<f64>| -> Result<(), EigenError> {
+        c.mul(x, &mut tmp);
+        y.clone_from(&tmp);
+        k.solve(y)
+            .map_err(|e| EigenError(format!("solving with A − σC: {e}")))
+    };
+    // start in the range of K⁻¹C (purges the infinite eigenvalues' part)
+    let start: Vec<f64> = (0..n)
+        .map(|i| 1.0 + 0.1 * ((i * 7919 % 17) as f64 / 17.0))
+        .collect();
+    let mut v0 = vec![0.0; n];
+    op(&start, &mut v0)?;
+    let nv = dot(&v0, &v0).sqrt();
+    if !(nv.is_finite() && nv > 0.0) {
+        return Err(EigenError("the mass matrix C is zero".into()));
     }
-    let mu = t.complex_eigenvalues();
-    let big = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    let mut real = Vec::new();
-    let mut complex = Vec::new();
-    for z in mu.iter() {
-        if z.norm() <= INFINITE_TOLERANCE * big {
-            continue;
+    v0.iter_mut().for_each(|x| *x /= nv);
+    let mut basis = vec![v0];
+    let cap = n;
+    // the Hessenberg matrix by columns (column j has j + 2 rows)
+    let mut h: Vec<Vec<f64>> = Vec::new();
+    let mut check = (2 * count + 20).min(cap);
+    let mut previous: Option<Vec<(Complex<f64>, Complex<f64>)>> = None;
+    let mut w = vec![0.0; n];
+    let (values, dim) = loop {
+        let j = basis.len() - 1;
+        op(&basis[j], &mut w)?;
+        let mut col = vec![0.0; j + 2];
+        // Gram–Schmidt, twice (full reorthogonalization)
+        for _ in 0..2 {
+            for (i, b) in basis.iter().enumerate() {
+                let d = dot(&w, b);
+                col[i] += d;
+                w.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
+            }
         }
-        if z.im.abs() <= REAL_TOLERANCE * z.norm() {
-            let lam = sigma + 1.0 / z.re;
-            if keep(lam) {
-                real.push(lam);
+        let norm = dot(&w, &w).sqrt();
+        col[j + 1] = norm;
+        h.push(col);
+        let size = j + 1;
+        // an invariant subspace (or the whole space): the values are exact
+        let done = size == cap || norm <= 1e-14 * h[0][0].abs().max(1e-300);
+        if size >= check || done {
+            let r = ritz(&h, sigma);
+            if done {
+                break (r, size);
+            }
+            let m = wanted(&r, count, &keep);
+            let big = r.first().map_or(0.0, |z| z.0.norm());
+            if let Some(p) = &previous {
+                let m_prev = wanted(p, count, &keep);
+                if m == m_prev && m < r.len() && settled(&r[..m], &p[..m], RITZ_TOLERANCE * big) {
+                    break (r, size);
+                }
+            }
+            previous = Some(r);
+            check = (check + KRYLOV_STEP).min(cap);
+        }
+        basis.push(w.iter().map(|x| x / norm).collect());
+    };
+    let m = wanted(&values, count, &keep);
+    let dist = |i: usize| (values[i].1 - sigma).norm();
+    let reals = values[..m]
+        .iter()
+        .filter(|v| v.0.im.abs() <= REAL_TOLERANCE * v.0.norm() && keep(v.1.re))
+        .count();
+    // half-way between the last reported and the next one; with fewer
+    // eigenvalues than asked (the space exhausted), beyond them all
+    let radius = if reals == count + 1 && m >= 2 {
+        0.5 * (dist(m - 2) + dist(m - 1))
+    } else if m > 0 {
+        2.0 * dist(m - 1)
+    } else {
+        0.0
+    };
+    let in_disk = values
+        .iter()
+        .filter(|v| (v.1 - sigma).norm() < radius)
+        .count();
+    let mut real: Vec<f64> = Vec::new();
+    let mut complex = Vec::new();
+    for (mu, lam) in &values[..m] {
+        if mu.im.abs() <= REAL_TOLERANCE * mu.norm() {
+            if keep(lam.re) {
+                real.push(lam.re);
             }
         } else {
-            complex.push(sigma + (1.0 / *z).re);
+            complex.push(lam.re);
         }
     }
     real.sort_by(f64::total_cmp);
-    let top = real
-        .get(count.min(real.len()).saturating_sub(1))
-        .copied()
-        .unwrap_or(f64::NEG_INFINITY);
+    real.truncate(count);
+    let top = real.last().copied().unwrap_or(f64::NEG_INFINITY);
     let complex = complex.iter().filter(|&&x| x <= top).count();
-    let mut out = Vec::new();
-    let norm = |m: &DMatrix<f64>| {
-        m.row_iter()
-            .map(|r| r.iter().map(|x| x.abs()).sum::<f64>())
-            .fold(0.0, f64::max)
-    };
-    let (na, nc) = (norm(a), norm(c));
+    let (na, nc) = (a.norm_inf(), c.norm_inf());
+    let mut pairs = Vec::new();
+    let mut lu = SparseLu::analyse(n, &pat).map_err(singular)?;
+    lu.set_pivot_tolerance(0.0);
     for &lam in &real {
-        if out.len() == count {
-            break;
-        }
-        // a value from the rounding cloud of the infinite eigenvalues has
-        // no eigenvector: inverse iteration lands on another eigenvalue's
-        // (or on C's null space), and the residual shows it
-        let v = vector(a, c, lam, sigma.abs())?;
-        let r = (a * &v - c * &v * lam).amax() / ((na + lam.abs() * nc) * v.amax());
-        if r <= RESIDUAL_TOLERANCE {
-            out.push(Eigenpair {
+        let v = vector(a, c, &mut lu, lam, sigma.abs())?;
+        let mut av = vec![0.0; n];
+        let mut cv = vec![0.0; n];
+        a.mul(&v, &mut av);
+        c.mul(&v, &mut cv);
+        let res = av
+            .iter()
+            .zip(&cv)
+            .map(|(x, y)| (x - lam * y).abs())
+            .fold(0.0, f64::max);
+        let vmax = v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+        if res / ((na + lam.abs() * nc) * vmax) <= RESIDUAL_TOLERANCE {
+            pairs.push(Eigenpair {
                 value: lam,
                 vector: v,
             });
         }
     }
-    Ok((out, complex))
+    Ok(Found {
+        pairs,
+        complex,
+        radius,
+        in_disk,
+        krylov: dim,
+    })
 }
 
 /// An eigenvector of `λ` by inverse iteration on `A − (λ + δ) C`,
-/// `δ = 1e-9 (|λ| + scale)`.
+/// `δ = 1e-9 (|λ| + scale)`, factored in `lu` (the pattern `A ∪ C`).
 fn vector(
-    a: &DMatrix<f64>,
-    c: &DMatrix<f64>,
+    a: &Sparse,
+    c: &Sparse,
+    lu: &mut SparseLu,
     lam: f64,
     scale: f64,
-) -> Result<DVector<f64>, EigenError> {
-    let n = a.nrows();
+) -> Result<Vec<f64>, EigenError> {
+    let n = a.n;
     let shift = lam + 1e-9 * (lam.abs() + scale);
-    let lu = (a - c * shift).lu();
-    let mut x = DVector::from_fn(n, |i, _| 1.0 + 0.1 * ((i * 7919 % 17) as f64 / 17.0));
+    lu.factor(&shifted(a, c, shift))
+        .map_err(|e| EigenError(format!("inverse iteration at λ = {lam:e}: {e}")))?;
+    let mut x: Vec<f64> = (0..n)
+        .map(|i| 1.0 + 0.1 * ((i * 7919 % 17) as f64 / 17.0))
+        .collect();
+    let mut y = vec![0.0; n];
     for _ in 0..4 {
-        let y = lu
-            .solve(&(c * &x))
-            .ok_or_else(|| EigenError("inverse iteration hit a singular matrix".into()))?;
-        let m = y.amax();
+        c.mul(&x, &mut y);
+        lu.solve(&mut y)
+            .map_err(|e| EigenError(format!("inverse iteration at λ = {lam:e}: {e}")))?;
+        let m = y.iter().map(|v| v.abs()).fold(0.0, f64::max);
         if !(m.is_finite() && m > 0.0) {
             return Err(EigenError("inverse iteration did not converge".into()));
         }
-        x = y / m;
+        x.iter_mut().zip(&y).for_each(|(a, b)| *a = b / m);
     }
-    let (imax, _) =
-        x.iter().enumerate().fold(
-            (0, 0.0),
-            |(bi, bv), (i, v)| if v.abs() > bv { (i, v.abs()) } else { (bi, bv) },
-        );
+    let imax = (0..n).fold(0, |b, i| if x[i].abs() > x[b].abs() { i } else { b });
     if x[imax] < 0.0 {
-        x = -x;
+        x.iter_mut().for_each(|v| *v = -*v);
     }
     Ok(x)
+}
+
+/// Samples of the half circle to start the winding count with.
+const COUNT_SAMPLES: usize = 48;
+
+/// Largest phase change accepted between two samples (rad); a larger one
+/// is bisected.
+const COUNT_STEP: f64 = std::f64::consts::FRAC_PI_4;
+
+/// Determinants allowed per count.
+const COUNT_BUDGET: usize = 4000;
+
+/// The number of finite eigenvalues of `A v = λ C v` inside the circle
+/// `|z − centre| = radius`: the winding number of `det(A − zC)` along it.
+/// `A` and `C` are real, so `det(A − z̄C)` is the conjugate of
+/// `det(A − zC)` and the upper half circle, traced from `centre + radius`
+/// to `centre − radius`, turns the phase by `π` per eigenvalue. The
+/// circle must pass between eigenvalues (`radius` half-way between two).
+pub fn count_in_disk(
+    a: &Sparse,
+    c: &Sparse,
+    centre: f64,
+    radius: f64,
+) -> Result<usize, EigenError> {
+    let pat = pattern(a, c);
+    let lu = SparseLu::analyse(a.n, &pat).map_err(|e| EigenError(format!("count: {e}")))?;
+    let mut evaluations = 0;
+    let mut phase = |theta: f64| -> Result<f64, EigenError> {
+        evaluations += 1;
+        if evaluations > COUNT_BUDGET {
+            return Err(EigenError(format!(
+                "count: the phase of det(A − zC) did not settle in {COUNT_BUDGET} evaluations \
+                 (an eigenvalue on the circle |z − {centre:e}| = {radius:e})"
+            )));
+        }
+        let z = Complex::new(centre, 0.0) + Complex::from_polar(radius, theta);
+        let values: Vec<Complex<f64>> = a
+            .entries
+            .iter()
+            .map(|e| Complex::new(e.2, 0.0))
+            .chain(c.entries.iter().map(|e| -z * e.2))
+            .collect();
+        lu.determinant_phase(&values)
+            .map(|p| p.0)
+            .map_err(|e| EigenError(format!("count: det(A − zC) at z = {z}: {e}")))
+    };
+    let wrap = |d: f64| d - std::f64::consts::TAU * (d / std::f64::consts::TAU).round();
+    let pi = std::f64::consts::PI;
+    let mut total = 0.0;
+    let mut stack: Vec<(f64, f64, f64, f64)> = Vec::new();
+    let mut t0 = 0.0;
+    let mut p0 = phase(0.0)?;
+    for i in 1..=COUNT_SAMPLES {
+        let t1 = pi * i as f64 / COUNT_SAMPLES as f64;
+        let p1 = phase(t1)?;
+        stack.push((t0, p0, t1, p1));
+        while let Some((ta, pa, tb, pb)) = stack.pop() {
+            let d = wrap(pb - pa);
+            if d.abs() <= COUNT_STEP {
+                total += d;
+                continue;
+            }
+            let tm = 0.5 * (ta + tb);
+            let pm = phase(tm)?;
+            // the later half first onto the stack: the earlier is summed next
+            stack.push((tm, pm, tb, pb));
+            stack.push((ta, pa, tm, pm));
+        }
+        (t0, p0) = (t1, p1);
+    }
+    let turns = total / pi;
+    let k = turns.round();
+    if (turns - k).abs() > 0.1 || k < 0.0 {
+        return Err(EigenError(format!(
+            "count: the phase of det(A − zC) turned by {turns:.3} π, not a whole number"
+        )));
+    }
+    Ok(k as usize)
 }

@@ -1,5 +1,6 @@
-//! The link equations linearized about a solution, as one sparse-in-
-//! structure, dense-in-storage matrix pencil `A + s C`.
+//! The link equations linearized about a solution, as one sparse matrix
+//! pencil `A + s C` (triplets: a chain of interval blocks closed by the
+//! joint and end conditions).
 //!
 //! Every link is discretised on its own grid by Hermite–Simpson
 //! collocation in separated form: unknowns are the node states `δq_j` and
@@ -30,13 +31,58 @@ use nalgebra::DMatrix;
 /// Per link plan, the expanded solution at its grid nodes: `(q, q')`.
 pub type NodeStates = Vec<Vec<(State, State)>>;
 
+/// A square sparse matrix as triplets `(row, column, value)` (duplicates
+/// allowed, summed; no exact zeros stored).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Sparse {
+    /// Rows = columns.
+    pub n: usize,
+    /// The entries.
+    pub entries: Vec<(usize, usize, f64)>,
+}
+
+impl Sparse {
+    /// `y = M x`.
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.fill(0.0);
+        for &(r, c, v) in &self.entries {
+            y[r] += v * x[c];
+        }
+    }
+
+    /// `‖M‖∞`, the largest row sum of `|m_ij|`.
+    pub fn norm_inf(&self) -> f64 {
+        let mut rows = vec![0.0; self.n];
+        for &(r, _, v) in &self.entries {
+            rows[r] += v.abs();
+        }
+        rows.into_iter().fold(0.0, f64::max)
+    }
+
+    /// `self − other` (entries concatenated).
+    pub fn minus(&self, other: &Sparse) -> Sparse {
+        let mut entries = self.entries.clone();
+        entries.extend(other.entries.iter().map(|&(r, c, v)| (r, c, -v)));
+        Sparse { n: self.n, entries }
+    }
+
+    /// The dense matrix (for tests and small cross-checks).
+    pub fn dense(&self) -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(self.n, self.n);
+        for &(r, c, v) in &self.entries {
+            m[(r, c)] += v;
+        }
+        m
+    }
+}
+
 /// The linearized, scaled system `(A + s C) δ = 0`.
 #[derive(Debug, Clone)]
 pub struct Pencil {
     /// `∂R/∂δ` at `s = 0` (scaled): the tangent stiffness.
-    pub a: DMatrix<f64>,
+    pub a: Sparse,
     /// `∂R/∂s ∂δ` (scaled): the mass.
-    pub c: DMatrix<f64>,
+    pub c: Sparse,
     /// Per link plan, the index of node 0's first unknown; node `j` is at
     /// `offset + 12 j`, its following midpoint at `offset + 12 j + 6`.
     pub offset: Vec<usize>,
@@ -124,8 +170,10 @@ pub fn pencil(lay: &Layout, m: &Mechanism, states: &NodeStates) -> Result<Pencil
             }
         }
     }
-    let mut a = DMatrix::<f64>::zeros(n_unk, n_unk);
-    let mut cm = DMatrix::<f64>::zeros(n_unk, n_unk);
+    let mut a = Vec::new();
+    let mut cm = Vec::new();
+    // each row's divisor: the scale of its component
+    let mut row_scale = vec![1.0; n_unk];
     let mut row = 0;
     for (lp, p) in lay.links.iter().enumerate() {
         let l = &m.links[p.link.index()];
@@ -168,66 +216,61 @@ pub fn pencil(lay: &Layout, m: &Mechanism, states: &NodeStates) -> Result<Pencil
             let cmid = c0 + NQ;
             let c1 = c0 + 12;
             // δf at a point contributes w·(J δq + s·mass δq) to a row
-            let add_f = |a: &mut DMatrix<f64>,
-                         cm: &mut DMatrix<f64>,
+            let add_f = |a: &mut Vec<(usize, usize, f64)>,
+                         cm: &mut Vec<(usize, usize, f64)>,
                          r: usize,
                          i: usize,
                          col: usize,
                          jac: &[[f64; NQ]; NQ],
                          w: f64| {
                 for c in 0..NQ {
-                    a[(r, col + c)] += w * jac[i][c];
+                    a.push((r, col + c, w * jac[i][c]));
                 }
                 for (mi, mc, mv) in mass {
                     if mi == i {
-                        cm[(r, col + mc)] += w * mv;
+                        cm.push((r, col + mc, w * mv));
                     }
                 }
             };
             for i in 0..NQ {
                 // midpoint definition
                 let r = row + i;
-                a[(r, cmid + i)] += 1.0;
-                a[(r, c0 + i)] -= 0.5;
-                a[(r, c1 + i)] -= 0.5;
+                a.extend([(r, cmid + i, 1.0), (r, c0 + i, -0.5), (r, c1 + i, -0.5)]);
                 add_f(&mut a, &mut cm, r, i, c0, &jn[j], -du / 8.0);
                 add_f(&mut a, &mut cm, r, i, c1, &jn[j + 1], du / 8.0);
                 // Simpson's rule
                 let r = row + NQ + i;
-                a[(r, c1 + i)] += 1.0;
-                a[(r, c0 + i)] -= 1.0;
+                a.extend([(r, c1 + i, 1.0), (r, c0 + i, -1.0)]);
                 add_f(&mut a, &mut cm, r, i, c0, &jn[j], -du / 6.0);
                 add_f(&mut a, &mut cm, r, i, cmid, &jm, -4.0 * du / 6.0);
                 add_f(&mut a, &mut cm, r, i, c1, &jn[j + 1], -du / 6.0);
             }
             // row scales: the component's
             for i in 0..2 * NQ {
-                let s = p.scale[i % NQ];
-                for c in 0..n_unk {
-                    a[(row + i, c)] /= s;
-                    cm[(row + i, c)] /= s;
-                }
+                row_scale[row + i] = p.scale[i % NQ];
             }
             row += 12;
         }
     }
     for cond in &conds {
         for t in &cond.terms {
-            a[(row, offset[t.plan] + 12 * t.node + t.comp)] += t.coef / cond.scale;
+            a.push((row, offset[t.plan] + 12 * t.node + t.comp, t.coef));
         }
+        row_scale[row] = cond.scale;
         row += 1;
     }
-    // unknown scales
-    for c in 0..n_unk {
-        let s = scale[c];
-        for r in 0..n_unk {
-            a[(r, c)] *= s;
-            cm[(r, c)] *= s;
-        }
-    }
+    // row and unknown scales; exact zeros dropped
+    let finish = |e: Vec<(usize, usize, f64)>| Sparse {
+        n: n_unk,
+        entries: e
+            .into_iter()
+            .filter(|t| t.2 != 0.0)
+            .map(|(r, c, v)| (r, c, v / row_scale[r] * scale[c]))
+            .collect(),
+    };
     Ok(Pencil {
-        a,
-        c: cm,
+        a: finish(a),
+        c: finish(cm),
         offset,
         scale,
     })

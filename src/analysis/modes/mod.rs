@@ -22,4 +22,4 @@ pub mod linearize;
 mod solve;
 
 pub(crate) use solve::critical_mode;
-pub use solve::{buckling, modes, AnalysisError, Buckling, Mode, Modes, Shape};
+pub use solve::{buckling, modes, AnalysisError, Buckling, Mode, ModeCount, Modes, Shape};

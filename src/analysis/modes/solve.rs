@@ -9,7 +9,6 @@ use crate::analysis::transient::RunOptions;
 use crate::model::{Initial, Mechanism};
 use crate::numerics::beam::{PSI, X, Y};
 use crate::shooting::Layout;
-use nalgebra::DVector;
 use serde::Serialize;
 use std::f64::consts::TAU;
 
@@ -52,6 +51,30 @@ pub struct Modes {
     pub complex: usize,
     /// Unknowns of the discrete problem.
     pub unknowns: usize,
+    /// The independent counts of the eigenvalues near the shift, on the
+    /// engine's grid and on the halved grid.
+    pub counts: Vec<ModeCount>,
+    /// Plain-words warnings (a count that disagrees with the modes found).
+    pub warnings: Vec<String>,
+}
+
+/// An eigenvalue count by the argument principle
+/// ([`eigen::count_in_disk`]) against the eigenvalues the iteration found
+/// in the same disk of the `ω²` plane.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModeCount {
+    /// Intervals of the grid counted on (all links).
+    pub intervals: usize,
+    /// The disk's real span, `σ ± r` \[rad²/s²\] (the lower end below
+    /// every mode of a stable state; the upper half-way between the last
+    /// mode reported and the next).
+    pub span: [f64; 2],
+    /// Eigenvalues counted inside.
+    pub counted: usize,
+    /// Eigenvalues the iteration found inside (real and complex).
+    pub found: usize,
+    /// Krylov vectors the iteration used.
+    pub krylov: usize,
 }
 
 /// Critical load factors of the initial preload.
@@ -69,6 +92,10 @@ pub struct Buckling {
     pub shapes: Vec<Shape>,
     /// Complex finite eigenvalues (counted).
     pub complex: usize,
+    /// The independent counts (see [`Modes::counts`]).
+    pub counts: Vec<ModeCount>,
+    /// Plain-words warnings.
+    pub warnings: Vec<String>,
 }
 
 /// Why an analysis could not run.
@@ -131,7 +158,7 @@ fn states_pencil(
     linearize::pencil(lay, m, st).map_err(|e| analysis(e.0, "check the joints"))
 }
 
-fn shape(lay: &Layout, p: &Pencil, st: &linearize::NodeStates, v: &DVector<f64>) -> Shape {
+fn shape(lay: &Layout, p: &Pencil, st: &linearize::NodeStates, v: &[f64]) -> Shape {
     let mut links = Vec::new();
     let mut big: f64 = 0.0;
     for (lp, plan) in lay.links.iter().enumerate() {
@@ -187,6 +214,46 @@ struct Spectrum {
     unknowns: usize,
     links: Vec<String>,
     layout: Layout,
+    count: ModeCount,
+}
+
+/// The eigenvalues of `(a, c)` nearest `sigma` and their independent
+/// count (see [`ModeCount`]).
+fn solve_counted(
+    lay: &Layout,
+    a: &linearize::Sparse,
+    c: &linearize::Sparse,
+    sigma: f64,
+    count: usize,
+    keep: impl Fn(f64) -> bool,
+    hint: &str,
+) -> Result<(eigen::Found, ModeCount), AnalysisError> {
+    let found = eigen::smallest(a, c, sigma, count, keep).map_err(|e| analysis(e.0, hint))?;
+    let counted = if found.radius > 0.0 {
+        eigen::count_in_disk(a, c, sigma, found.radius)
+            .map_err(|e| analysis(e.0, "ask for a different number of modes"))?
+    } else {
+        0
+    };
+    let mc = ModeCount {
+        intervals: lay.links.iter().map(|p| p.intervals()).sum(),
+        span: [sigma - found.radius, sigma + found.radius],
+        counted,
+        found: found.in_disk,
+        krylov: found.krylov,
+    };
+    Ok((found, mc))
+}
+
+/// The warning of a count that disagrees, if it does.
+fn count_warning(what: &str, c: &ModeCount) -> Option<String> {
+    (c.counted != c.found).then(|| {
+        format!(
+            "on the grid of {} intervals, {} eigenvalues lie in {what} ∈ ({:.6e}, {:.6e}) \
+             but {} were found: a mode may be missing or doubled",
+            c.intervals, c.counted, c.span[0], c.span[1], c.found
+        )
+    })
 }
 
 /// One grid's natural modes.
@@ -203,8 +270,16 @@ fn mode_spectrum(m: &Mechanism, count: usize) -> Result<Spectrum, AnalysisError>
         ));
     }
     // the pencil's s = −ω² enters as (A + s C) δ = 0: A δ = ω² C δ
-    let (pairs, complex) = eigen::smallest(&p.a, &p.c, -0.37 * w0, count, |_| true)
-        .map_err(|e| analysis(e.0, "the mechanism may be singular at its initial state"))?;
+    let (found, count) = solve_counted(
+        lay,
+        &p.a,
+        &p.c,
+        -0.37 * w0,
+        count,
+        |_| true,
+        "the mechanism may be singular at its initial state",
+    )?;
+    let (pairs, complex) = (found.pairs, found.complex);
     Ok(Spectrum {
         values: pairs.iter().map(|e| e.value).collect(),
         shapes: pairs
@@ -212,9 +287,10 @@ fn mode_spectrum(m: &Mechanism, count: usize) -> Result<Spectrum, AnalysisError>
             .map(|e| shape(lay, &p, &st, &e.vector))
             .collect(),
         complex,
-        unknowns: p.a.nrows(),
+        unknowns: p.a.n,
         links: lay.links.iter().map(|p| p.name.clone()).collect(),
         layout: lay.clone(),
+        count,
     })
 }
 
@@ -275,11 +351,17 @@ pub fn modes(m: &Mechanism, count: usize) -> Result<Modes, AnalysisError> {
             }
         })
         .collect();
+    let counts = vec![coarse.count, fine.count];
     Ok(Modes {
         links: fine.links,
         modes,
         complex: fine.complex.max(coarse.complex),
         unknowns: fine.unknowns,
+        warnings: counts
+            .iter()
+            .filter_map(|c| count_warning("ω²", c))
+            .collect(),
+        counts,
     })
 }
 
@@ -293,13 +375,17 @@ fn buckling_spectrum(m: &Mechanism, count: usize) -> Result<Spectrum, AnalysisEr
     let k0 = states_pencil(lay, m, &st0)?;
     let k1 = states_pencil(lay, m, &st1)?;
     // K(λ) = K₀ + λ (K₁ − K₀) singular: K₀ v = λ (K₀ − K₁) v
-    let d = &k0.a - &k1.a;
-    let (pairs, complex) = eigen::smallest(&k0.a, &d, -0.37, count, |l| l > 0.0).map_err(|e| {
-        analysis(
-            e.0,
-            "the unloaded mechanism has a zero-stiffness motion: hold it",
-        )
-    })?;
+    let d = k0.a.minus(&k1.a);
+    let (found, count) = solve_counted(
+        lay,
+        &k0.a,
+        &d,
+        -0.37,
+        count,
+        |l| l > 0.0,
+        "the unloaded mechanism has a zero-stiffness motion: hold it",
+    )?;
+    let (pairs, complex) = (found.pairs, found.complex);
     Ok(Spectrum {
         values: pairs.iter().map(|e| e.value).collect(),
         shapes: pairs
@@ -307,9 +393,10 @@ fn buckling_spectrum(m: &Mechanism, count: usize) -> Result<Spectrum, AnalysisEr
             .map(|e| shape(lay, &k1, &st1, &e.vector))
             .collect(),
         complex,
-        unknowns: k0.a.nrows(),
+        unknowns: k0.a.n,
         links: lay.links.iter().map(|p| p.name.clone()).collect(),
         layout: lay.clone(),
+        count,
     })
 }
 
@@ -325,12 +412,18 @@ pub fn buckling(m: &Mechanism, count: usize) -> Result<Buckling, AnalysisError> 
     let coarse = buckling_spectrum(m, count)?;
     let fine = buckling_spectrum(&refined(m, &coarse.layout), count)?;
     let pairs = pair(&coarse, &fine)?;
+    let counts = vec![coarse.count, fine.count];
     Ok(Buckling {
         links: fine.links,
         factors: pairs.iter().map(|p| p.0).collect(),
         errors: pairs.iter().map(|p| p.1).collect(),
         shapes: fine.shapes,
         complex: fine.complex.max(coarse.complex),
+        warnings: counts
+            .iter()
+            .filter_map(|c| count_warning("the load factor", c))
+            .collect(),
+        counts,
     })
 }
 
@@ -360,9 +453,10 @@ pub(crate) fn critical_mode(m: &Mechanism) -> Result<CriticalMode, AnalysisError
         .map_err(|e| analysis(format!("the unloaded state: {e}"), "check the links"))?;
     let k0 = states_pencil(lay, m, &st0)?;
     let k1 = states_pencil(lay, m, &st1)?;
-    let d = &k0.a - &k1.a;
-    let (pairs, _) = eigen::smallest(&k0.a, &d, -0.37, 1, |l| l > 0.0)
-        .map_err(|e| analysis(e.0, "the unloaded mechanism has a zero-stiffness motion"))?;
+    let d = k0.a.minus(&k1.a);
+    let pairs = eigen::smallest(&k0.a, &d, -0.37, 1, |l| l > 0.0)
+        .map_err(|e| analysis(e.0, "the unloaded mechanism has a zero-stiffness motion"))?
+        .pairs;
     let Some(first) = pairs.first() else {
         return Err(analysis(
             "the preload has no critical factor",

@@ -2,7 +2,8 @@
 //! method: square, nonsymmetric, structurally nonsingular matrices whose
 //! graph is a chain of small dense blocks, possibly closed into a few loops.
 //!
-//! Stage: numerics (no I/O, no spans). Imports only `thiserror`.
+//! Stage: numerics (no I/O, no spans). Imports only `thiserror` (and
+//! nalgebra's `Complex` for [`band_det`]).
 //!
 //! Newton uses it above [`crate::numerics::newton::DENSE_MAX`] unknowns
 //! and, below, where the pattern-aware LU shows large element growth
@@ -65,8 +66,11 @@
 //! - [`ordering`]: the symbolic analysis: matching, Dulmage–Mendelsohn
 //!   diagnosis, reverse Cuthill–McKee, band extent and permutations;
 //! - [`band_qr`]: the numeric factorisation (equilibration, banded
-//!   Householder QR) and the solve.
+//!   Householder QR) and the solve;
+//! - [`band_det`]: the phase of a complex determinant on the same ordering
+//!   (banded LU with partial pivoting), for eigenvalue counts.
 
+pub mod band_det;
 pub mod band_qr;
 pub mod ordering;
 #[cfg(test)]
