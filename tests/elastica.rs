@@ -40,9 +40,10 @@ fn post_buckled_pinned_column_found_by_its_mid_deflection_is_the_elastica() {
     let pe = PI * PI * ei;
     // Measured on 40 intervals: P/P_E within 2.4e-7, shortening 2.9e-7 L,
     // end rotation 2.2e-7 rad, mid deflection 2.3e-8 L.
-    // Found by the mid deflection (the issue's form; k/K(m) flattens near
-    // its maximum at α ≈ 130°, where two shapes share a deflection) up to
-    // 90°, and by the end rotation at every angle.
+    // Found by the mid deflection (the issue's form) up to 90°, and by the
+    // end rotation at every angle: the mid deflection kL/K(m) peaks at
+    // α = 113.7° (0.40314 L), so from there on two shapes share one (see
+    // the test below).
     let cases = [10.0f64, 30.0, 60.0, 90.0]
         .map(|d| (d, true))
         .into_iter()
@@ -105,6 +106,81 @@ probe centre = point(col.mid)"
             "{deg}°: mid deflection {centre}"
         );
     }
+}
+
+/// The post-buckled pinned–roller column of [`post_buckled_pinned_column_found_by_its_mid_deflection_is_the_elastica`]
+/// found by `target`: `(P/P_E, end shortening / L, end rotation)`.
+fn column_found_by(target: &str) -> (f64, f64, f64) {
+    let text = format!(
+        "mechanism column
+material steel {{ E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }}
+link col {{
+    length = 1 m; section = rect(width = 20 mm, thickness = 2 mm); angle = 0 deg
+    material = steel; model = euler_bernoulli; nodes = 40
+}}
+ground left = revolute at (0 m, 0 m) holds col.start
+ground right = slider along x at (1 m, 0 m) holds col.end
+initial static {{
+    load F = force on col.end = (P, 0 N)
+    find P from -11 N such that {target}
+}}
+simulate {{ duration = 1 s; step = 1 s; tolerance = 1e-12 }}
+probe tip = point(col.end)
+probe turn = angle(col.start)"
+    );
+    let mut m = check(&cmech::SourceFile::new("column.mech", text), &NoLibraries)
+        .unwrap()
+        .model;
+    m.sim.duration = 0.0;
+    let r = run(&m, &Default::default(), &mut ()).unwrap();
+    assert!(r.failure.is_none(), "{target}: {:?}", r.failure);
+    let pe = PI * PI * 200e9 * 0.02 * 0.002f64.powi(3) / 12.0;
+    let row = &r.rows[0];
+    let col = |n: &str| row[r.columns.iter().position(|c| c.name == n).unwrap()];
+    (
+        -r.found_load.unwrap() / pe,
+        1.0 - col("tip.x"),
+        col("turn.angle").abs(),
+    )
+}
+
+#[test]
+fn a_mid_deflection_two_elastica_share_gives_the_first_along_the_branch() {
+    // The 120° elastica's mid deflection kL/K = 0.4015855 L is also that
+    // of the 107.45° one (the deflection peaks at 113.7°). The search
+    // follows the buckled branch from the bifurcation with the target
+    // ramped from 0, so it stops at the first shape with that deflection:
+    // the 107.45° elastica, exactly (k from kL/K by bisection below the
+    // peak). The 120° shape is reached by its end rotation (above).
+    let k120 = (60.0f64.to_radians()).sin();
+    let mid = k120 / elliptic(k120 * k120).0;
+    let peak = (113.7f64.to_radians() / 2.0).sin();
+    let (mut lo, mut hi) = (0.1f64, peak);
+    for _ in 0..100 {
+        let k = 0.5 * (lo + hi);
+        if k / elliptic(k * k).0 < mid {
+            lo = k;
+        } else {
+            hi = k;
+        }
+    }
+    let (kk, ee) = elliptic(lo * lo);
+    let alpha = 2.0 * lo.asin();
+    assert!(
+        (alpha.to_degrees() - 107.45).abs() < 0.01,
+        "{}",
+        alpha.to_degrees()
+    );
+    let (p, short, turn) = column_found_by(&format!("col.mid.y = {mid:.17e} m"));
+    assert!((p - (2.0 * kk / PI).powi(2)).abs() < 1e-6, "P/P_E = {p}");
+    assert!(
+        (short - 2.0 * (1.0 - ee / kk)).abs() < 1e-6,
+        "shortening {short}"
+    );
+    assert!(
+        (turn - alpha).abs() < 1e-6,
+        "end rotation {turn}, elastica {alpha}"
+    );
 }
 
 #[test]

@@ -299,7 +299,13 @@ fn cli_writes_the_modes_and_buckling_files_of_the_guided_blade() {
         );
     }
     for k in 1..=3 {
-        assert!(dir.path().join(format!("mode_{k}.svg")).exists());
+        // the legend names the mode, its frequency and the amplitude drawn
+        // (not the time of a transient run)
+        let svg = std::fs::read_to_string(dir.path().join(format!("mode_{k}.svg"))).unwrap();
+        let name = format!("mode {k}, {:.6} Hz", rows[k - 1][2]);
+        assert!(svg.contains(&format!("{name}: +10 %")), "mode {k} legend");
+        assert!(svg.contains(&format!("{name}: at rest")), "mode {k} legend");
+        assert!(!svg.contains("t = "), "mode {k}: a time in the legend");
     }
     // buckling: 4π²EI/L² against the 10 N preload (Euler–Bernoulli; the
     // blade is Timoshenko, whose shear lowers it by O(P/κGA) ~ 1e-4)
@@ -339,4 +345,177 @@ fn buckling_without_a_preload_is_refused_with_a_hint() {
         }
         other => panic!("{other:?}"),
     }
+}
+
+/// `ω_k²` of the 1 m steel cantilever from the textbook `β_k L`.
+fn cantilever_omega2(k: usize) -> f64 {
+    let bl: f64 = [
+        1.875104069,
+        4.694091133,
+        7.854757438,
+        10.99554073,
+        14.13716839,
+    ][k];
+    bl.powi(4) * EI / RHO_A
+}
+
+#[test]
+fn the_count_below_a_shift_between_two_cantilever_frequencies_is_the_mode_index() {
+    // The argument principle on det(A − ω²C), independent of the Arnoldi
+    // iteration: the disk with diameter (−ω₁²/2, (ω_k² + ω_{k+1}²)/2)
+    // holds exactly the first k eigenvalues of the 20-interval pencil
+    // (whose own error is below 1e-4 of these gaps).
+    let m = strip(20, CLAMPED, "");
+    let lo = -0.5 * cantilever_omega2(0);
+    for k in 1..=4 {
+        let hi = 0.5 * (cantilever_omega2(k - 1) + cantilever_omega2(k));
+        assert_eq!(
+            cmech::analysis::modes::count_modes(&m, lo, hi).unwrap(),
+            k,
+            "below mode {}",
+            k + 1
+        );
+    }
+    // and modes() reports the same agreement on both of its grids
+    let r = modes(&m, 4).unwrap();
+    assert_eq!(r.counts.len(), 2);
+    for c in &r.counts {
+        assert_eq!(c.counted, c.found, "{c:?}");
+        assert!(c.counted >= 4, "{c:?}");
+    }
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+}
+
+#[test]
+fn twin_cantilevers_have_every_double_frequency_twice() {
+    // Two identical, unconnected cantilevers: every frequency is exactly
+    // double. A single Krylov sequence sees one vector of each double
+    // eigenspace in exact arithmetic; the count must show two, and both
+    // must be found, each at the cantilever's βL (to 1e-5, as the single
+    // strip).
+    let text = "mechanism twin
+material steel { E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }
+link a {
+    length = 1 m; section = rect(width = 20 mm, thickness = 2 mm); angle = 0 deg
+    material = steel; model = euler_bernoulli; rotary_inertia = off; nodes = 20
+}
+link b {
+    length = 1 m; section = rect(width = 20 mm, thickness = 2 mm); angle = 0 deg
+    material = steel; model = euler_bernoulli; rotary_inertia = off; nodes = 20
+}
+ground ga = clamp at (0 m, 0 m) angle 0 deg holds a.start
+ground gb = clamp at (0 m, 1 m) angle 0 deg holds b.start
+simulate { duration = 1 s; step = 1 s; tolerance = 1e-12 }";
+    let m = check(&SourceFile::new("twin.mech", text), &NoLibraries)
+        .unwrap()
+        .model;
+    let r = modes(&m, 6).unwrap();
+    assert_eq!(r.modes.len(), 6);
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    let w0 = (EI / RHO_A).sqrt();
+    for (i, md) in r.modes.iter().enumerate() {
+        let exact = cantilever_omega2(i / 2).sqrt();
+        assert!(
+            ((md.omega / w0).sqrt() / (exact / w0).sqrt() - 1.0).abs() < 1e-5,
+            "mode {}: ω = {}, cantilever {exact}",
+            i + 1,
+            md.omega
+        );
+    }
+    // the two shapes of a pair are independent (not one vector twice)
+    for k in [0, 2, 4] {
+        let dy = |s: &cmech::analysis::modes::Shape| -> Vec<f64> {
+            s.0.iter().flatten().map(|n| n[3]).collect()
+        };
+        let (u, v) = (dy(&r.modes[k].shape), dy(&r.modes[k + 1].shape));
+        let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        let cos = dot(&u, &v) / (dot(&u, &u) * dot(&v, &v)).sqrt();
+        assert!(
+            cos.abs() < 0.99,
+            "modes {} and {}: cos = {cos}",
+            k + 1,
+            k + 2
+        );
+    }
+    let lo = -0.5 * cantilever_omega2(0);
+    let hi = 0.5 * (cantilever_omega2(0) + cantilever_omega2(1));
+    assert_eq!(cmech::analysis::modes::count_modes(&m, lo, hi).unwrap(), 2);
+}
+
+#[test]
+fn every_shipped_mechanism_has_counted_modes_and_its_free_motions_at_zero() {
+    // Rigid and flexible links, every joint kind (ground revolute, clamp,
+    // slider free and clamped, prescribed rotation; link pins and clamps),
+    // closed chains. The four-bar and the slider-crank move on one degree
+    // of freedom (a crank on its pivot): exactly one ω = 0. Every other
+    // file is held: no zero. On both grids the count agrees with the modes
+    // found, no complex eigenvalue is among them, ω rises, and each ω² is
+    // extrapolated with an estimated error below 1e-4 of it.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/mechanisms");
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mech"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 7, "{files:?}");
+    for path in files {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let m = check(&SourceFile::new(&name, text), &NoLibraries)
+            .unwrap()
+            .model;
+        let r = modes(&m, 4).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(r.modes.len(), 4, "{name}");
+        assert_eq!(r.complex, 0, "{name}");
+        assert!(r.warnings.is_empty(), "{name}: {:?}", r.warnings);
+        for c in &r.counts {
+            assert_eq!(c.counted, c.found, "{name}: {c:?}");
+        }
+        let zeros = r.modes.iter().filter(|md| md.omega == 0.0).count();
+        let free = matches!(name.as_str(), "four_bar" | "slider_crank");
+        assert_eq!(zeros, usize::from(free), "{name}: {zeros} zero frequencies");
+        for (i, md) in r.modes.iter().enumerate() {
+            assert!(md.omega >= 0.0 && md.omega.is_finite(), "{name}: {md:?}");
+            if i > 0 {
+                assert!(md.omega > r.modes[i - 1].omega, "{name}: mode {}", i + 1);
+            }
+            if md.omega > 0.0 {
+                assert!(md.omega2_error < 1e-4 * md.omega2, "{name}: mode {}", i + 1);
+                assert!((md.period * md.frequency - 1.0).abs() < 1e-12, "{name}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_double_eigenvalue_is_found_twice_and_counted() {
+    // A v = λ v with A = diag(1, 1, 2, 3, …). In exact arithmetic one
+    // Krylov sequence holds a single vector of the double eigenvalue's
+    // plane; in floating point the second copy grows out of rounding
+    // (measured: found from the first start vector). Either way it must be
+    // listed twice, and the count in the disk up to (3 + 4)/2 must agree:
+    // 4 (a deficit would bring in another start vector, `seeds`).
+    use cmech::analysis::modes::eigen::smallest;
+    use cmech::analysis::modes::linearize::Sparse;
+    let n = 40;
+    let d: Vec<f64> = (0..n)
+        .map(|i| if i == 0 { 1.0 } else { i as f64 })
+        .collect();
+    let a = Sparse {
+        n,
+        entries: (0..n).map(|i| (i, i, d[i])).collect(),
+    };
+    let c = Sparse {
+        n,
+        entries: (0..n).map(|i| (i, i, 1.0)).collect(),
+    };
+    let f = smallest(&a, &c, 0.0, 4, |_| true).unwrap();
+    let values: Vec<f64> = f.pairs.iter().map(|p| p.value).collect();
+    assert_eq!(values.len(), 4, "{values:?}");
+    for (v, want) in values.iter().zip([1.0, 1.0, 2.0, 3.0]) {
+        assert!((v - want).abs() < 1e-10, "{values:?}");
+    }
+    assert!((1..=5).contains(&f.seeds), "{} start vectors", f.seeds);
+    assert_eq!((f.counted, f.in_disk), (4, 4));
 }

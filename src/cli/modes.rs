@@ -87,24 +87,51 @@ fn write_file(
         .map_err(|e| format!("{}: {e}", p.display()))
 }
 
+/// Fraction of the mechanism's size the largest displacement of a drawn
+/// shape is scaled to.
+const DRAWN_AMPLITUDE: f64 = 0.1;
+
+/// The legend of a drawn shape's frames: the mode named (`name`, e.g.
+/// `mode 2, 310.13 Hz`) and each frame's amplitude.
+fn frame_labels(name: &str, frames: &[cmech::analysis::transient::ShapeFrame]) -> Vec<String> {
+    frames
+        .iter()
+        .map(|f| {
+            let pct = f.t * DRAWN_AMPLITUDE * 100.0;
+            if pct == 0.0 {
+                format!("{name}: at rest")
+            } else {
+                format!("{name}: {pct:+.0} %")
+            }
+        })
+        .collect()
+}
+
 /// Draw each shape to `<prefix>_<k>.svg`; returns `(file name, svg)` of
-/// each, for the page.
+/// each, for the page. `names` name each mode (and its frequency or
+/// factor) in the title and the legend.
 fn drawings(
     dir: &Path,
     prefix: &str,
     c: &Checked,
     shapes: &[&Shape],
-    titles: &[String],
+    names: &[String],
 ) -> Result<Vec<(String, String)>, String> {
     let ground = ground_marks(&c.model);
     let mut svgs = Vec::new();
-    for (k, (s, title)) in shapes.iter().zip(titles).enumerate() {
-        let frames = writers::shape_frames(s, 0.1);
+    for (k, (s, name)) in shapes.iter().zip(names).enumerate() {
+        let frames = writers::shape_frames(s, DRAWN_AMPLITUDE);
+        let labels = frame_labels(name, &frames);
+        let title = format!(
+            "{name} (shape at ±{:.0} % of the size)",
+            DRAWN_AMPLITUDE * 100.0
+        );
         let fig = Snapshots {
             frames: &frames,
             ground: &ground,
             max_frames: frames.len(),
-            title,
+            title: &title,
+            labels: Some(&labels),
         };
         let name = format!("{prefix}_{}.svg", k + 1);
         let svg = figure::svg_string(&fig).map_err(|e| format!("{name}: {e}"))?;
@@ -148,8 +175,8 @@ fn page(
 fn print_counts(counts: &[ModeCount], what: &str, warnings: &[String]) {
     for c in counts {
         println!(
-            "  count on {} intervals: {} eigenvalue(s) with {what} in ({:.3e}, {:.3e}), {} found ({} Krylov vectors)",
-            c.intervals, c.counted, c.span[0], c.span[1], c.found, c.krylov
+            "  count on {} intervals: {} eigenvalue(s) with {what} in ({:.3e}, {:.3e}), {} found ({} Krylov vectors, {} start vector(s))",
+            c.intervals, c.counted, c.span[0], c.span[1], c.found, c.krylov, c.seeds
         );
     }
     for w in warnings {
@@ -192,7 +219,7 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
                     .factors
                     .iter()
                     .enumerate()
-                    .map(|(i, f)| format!("buckling mode {}: load factor {f:.6}", i + 1))
+                    .map(|(i, f)| format!("buckling mode {}, load factor {f:.6}", i + 1))
                     .collect();
                 write_file(&dir, "buckling.csv", |w| writers::write_buckling_csv(w, &b))
                     .and_then(|_| {
@@ -256,7 +283,7 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
                     .modes
                     .iter()
                     .enumerate()
-                    .map(|(i, m)| format!("mode {}: {:.6} Hz", i + 1, m.frequency))
+                    .map(|(i, m)| format!("mode {}, {:.6} Hz", i + 1, m.frequency))
                     .collect();
                 write_file(&dir, "modes.csv", |w| writers::write_modes_csv(w, &r))
                     .and_then(|_| {

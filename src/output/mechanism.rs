@@ -95,6 +95,9 @@ pub struct Snapshots<'a> {
     pub max_frames: usize,
     /// Title.
     pub title: &'a str,
+    /// The legend's text per frame (as many as `frames`); `None`: each
+    /// frame's time, `t = … s`.
+    pub labels: Option<&'a [String]>,
 }
 
 const SNAP_W: f64 = 800.0;
@@ -112,10 +115,17 @@ impl Snapshots<'_> {
             .collect()
     }
     fn labels(&self) -> Vec<String> {
-        self.chosen()
-            .iter()
-            .map(|f| format!("t = {} s", short(f.t)))
-            .collect()
+        let chosen = pick_frames(self.frames.len(), self.max_frames);
+        match self.labels {
+            Some(l) => chosen
+                .into_iter()
+                .map(|i| l.get(i).cloned().unwrap_or_default())
+                .collect(),
+            None => chosen
+                .into_iter()
+                .map(|i| format!("t = {} s", short(self.frames[i].t)))
+                .collect(),
+        }
     }
 }
 
@@ -209,8 +219,9 @@ impl Figure for Snapshots<'_> {
             }
         }
         let n = chosen.len();
+        let labels = self.labels();
         let mut entries = Vec::new();
-        for (k, f) in chosen.iter().enumerate() {
+        for (k, (f, label)) in chosen.iter().zip(labels).enumerate() {
             let color = time_color(k, n);
             for link in &f.links {
                 let pts: Vec<(f64, f64)> = link
@@ -228,7 +239,7 @@ impl Figure for Snapshots<'_> {
                     )?;
                 }
             }
-            entries.push((format!("t = {} s", short(f.t)), color, false));
+            entries.push((label, color, false));
         }
         draw_legend(&legend, &entries, MARGIN, s)
     }
@@ -394,6 +405,7 @@ mod tests {
             ground: &ground,
             max_frames: 3,
             title: "rod: snapshots",
+            labels: None,
         };
         let svg = svg_string(&fig).unwrap();
         let doc = roxmltree::Document::parse(&svg).unwrap();

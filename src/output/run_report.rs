@@ -97,6 +97,7 @@ pub fn run_files(
                 ground: &ground,
                 max_frames: SNAPSHOTS,
                 title: &snap_title,
+                labels: None,
             }),
         ));
     }
@@ -460,6 +461,7 @@ mod tests {
             ground: &g,
             max_frames: 3,
             title: "x",
+            labels: None,
         });
         assert_eq!(f.size().1, 640);
     }

@@ -67,10 +67,17 @@ pub struct Found {
     /// Radius of the disk about `σ` whose every eigenvalue was found
     /// (half-way to the next one beyond), for [`count_in_disk`].
     pub radius: f64,
-    /// Finite eigenvalues (real or complex, kept or not) in that disk.
+    /// Finite eigenvalues (real or complex, kept or not) found in that
+    /// disk.
     pub in_disk: usize,
-    /// Krylov vectors used.
+    /// Finite eigenvalues in that disk by the argument principle
+    /// ([`count_in_disk`]): equal to `in_disk` unless one was missed.
+    pub counted: usize,
+    /// Vectors of the search space.
     pub krylov: usize,
+    /// Start vectors used (one, and one more each time the count showed
+    /// an eigenvalue missing).
+    pub seeds: usize,
 }
 
 /// Why the eigenproblem failed.
@@ -94,16 +101,113 @@ fn shifted(a: &Sparse, c: &Sparse, z: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Start vectors beyond the first tried when the count exceeds what was
+/// found (each adds a Krylov sequence: a `k`-fold eigenvalue needs `k`).
+const MAX_SEEDS: usize = 4;
+
+/// The `k`-th fixed pseudo-random start vector.
+fn seed(n: usize, k: usize) -> Vec<f64> {
+    let p = [7919, 104729, 1299709, 15485863, 179424673][k % 5];
+    (0..n)
+        .map(|i| 1.0 + 0.5 * (((i + 1) * p % 1009) as f64 / 1009.0 - 0.5))
+        .collect()
+}
+
+/// An orthonormal search space `V`, the operator's images `T V` and the
+/// projection `B = Vᵀ T V` (Rayleigh–Ritz: any subspace, so that new start
+/// vectors can join one Krylov sequence).
+#[derive(Debug, Default)]
+struct Subspace {
+    basis: Vec<Vec<f64>>,
+    images: Vec<Vec<f64>>,
+    /// `b[i][j] = v_i · T v_j` for the vectors with images.
+    b: Vec<Vec<f64>>,
+}
+
+impl Subspace {
+    /// Orthogonalize `w` against the basis (twice) and add it; `false`
+    /// when nothing of it is left (the space is invariant).
+    fn add(&mut self, w: &[f64]) -> bool {
+        let n0 = dot(w, w).sqrt();
+        let mut w = w.to_vec();
+        for _ in 0..2 {
+            for b in &self.basis {
+                let d = dot(&w, b);
+                w.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
+            }
+        }
+        let norm = dot(&w, &w).sqrt();
+        if !(norm.is_finite() && norm > 1e-12 * n0) {
+            return false;
+        }
+        w.iter_mut().for_each(|x| *x /= norm);
+        self.basis.push(w);
+        true
+    }
+
+    /// Extend `b` to the images present.
+    fn project(&mut self) {
+        let m = self.images.len();
+        for row in self.b.iter_mut() {
+            row.resize(m, 0.0);
+        }
+        for i in 0..m {
+            if self.b.len() <= i {
+                self.b.push(vec![0.0; m]);
+            }
+        }
+        let j = m - 1;
+        for i in 0..m {
+            self.b[i][j] = dot(&self.basis[i], &self.images[j]);
+            self.b[j][i] = dot(&self.basis[j], &self.images[i]);
+        }
+    }
+
+    /// The Ritz values (see [`ritz`]).
+    fn ritz(&self, sigma: f64) -> Vec<(Complex<f64>, Complex<f64>)> {
+        let m = self.images.len();
+        ritz(&DMatrix::from_fn(m, m, |i, j| self.b[i][j]), sigma)
+    }
+}
+
+/// Radius of the disk about `σ` holding the first `m` of `values` (the
+/// `count` wanted and the one beyond; half-way between those two), and
+/// how many of `values` lie inside it.
+fn disk(
+    values: &[(Complex<f64>, Complex<f64>)],
+    m: usize,
+    sigma: f64,
+    count: usize,
+    keep: &impl Fn(f64) -> bool,
+) -> (f64, usize) {
+    let dist = |i: usize| (values[i].1 - sigma).norm();
+    let reals = values[..m]
+        .iter()
+        .filter(|v| v.0.im.abs() <= REAL_TOLERANCE * v.0.norm() && keep(v.1.re))
+        .count();
+    // with fewer eigenvalues than asked (the space exhausted), beyond them all
+    let radius = if reals == count + 1 && m >= 2 {
+        0.5 * (dist(m - 2) + dist(m - 1))
+    } else if m > 0 {
+        2.0 * dist(m - 1)
+    } else {
+        0.0
+    };
+    let inside = values
+        .iter()
+        .filter(|v| (v.1 - sigma).norm() < radius)
+        .count();
+    (radius, inside)
+}
+
 fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
 /// The finite eigenvalues of `K⁻¹C` that are not rounding noise, as
 /// `(μ, λ = σ + 1/μ)`, nearest `σ` first.
-fn ritz(h: &[Vec<f64>], sigma: f64) -> Vec<(Complex<f64>, Complex<f64>)> {
-    let k = h.len();
-    let mu =
-        DMatrix::from_fn(k, k, |i, j| h[j].get(i).copied().unwrap_or(0.0)).complex_eigenvalues();
+fn ritz(b: &DMatrix<f64>, sigma: f64) -> Vec<(Complex<f64>, Complex<f64>)> {
+    let mu = b.complex_eigenvalues();
     let big = mu.iter().map(|z| z.norm()).fold(0.0, f64::max);
     let mut out: Vec<_> = mu
         .iter()
@@ -171,79 +275,72 @@ pub fn smallest(
         k.solve(y)
             .map_err(|e| EigenError(format!("solving with A − σC: {e}")))
     };
+    let mut space = Subspace::default();
+    let mut w = vec![0.0; n];
+    let mut seeds = 0;
+    let mut check = (2 * count + 20).min(n);
+    let mut previous: Option<Vec<(Complex<f64>, Complex<f64>)>> = None;
     // start in the range of K⁻¹C (purges the infinite eigenvalues' part)
-    let start: Vec<f64> = (0..n)
-        .map(|i| 1.0 + 0.1 * ((i * 7919 % 17) as f64 / 17.0))
-        .collect();
-    let mut v0 = vec![0.0; n];
-    op(&start, &mut v0)?;
-    let nv = dot(&v0, &v0).sqrt();
-    if !(nv.is_finite() && nv > 0.0) {
+    op(&seed(n, 0), &mut w)?;
+    if !space.add(&w) {
         return Err(EigenError("the mass matrix C is zero".into()));
     }
-    v0.iter_mut().for_each(|x| *x /= nv);
-    let mut basis = vec![v0];
-    let cap = n;
-    // the Hessenberg matrix by columns (column j has j + 2 rows)
-    let mut h: Vec<Vec<f64>> = Vec::new();
-    let mut check = (2 * count + 20).min(cap);
-    let mut previous: Option<Vec<(Complex<f64>, Complex<f64>)>> = None;
-    let mut w = vec![0.0; n];
-    let (values, dim) = loop {
-        let j = basis.len() - 1;
-        op(&basis[j], &mut w)?;
-        let mut col = vec![0.0; j + 2];
-        // Gram–Schmidt, twice (full reorthogonalization)
-        for _ in 0..2 {
-            for (i, b) in basis.iter().enumerate() {
-                let d = dot(&w, b);
-                col[i] += d;
-                w.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
-            }
+    let counted;
+    let values = loop {
+        // grow the Krylov sequence of the last vector until the wanted
+        // Ritz values settle, or the space is invariant
+        let j = space.basis.len() - 1;
+        op(&space.basis[j], &mut w)?;
+        let image = w.clone();
+        let grew = space.add(&w);
+        space.images.push(image);
+        space.project();
+        let size = space.images.len();
+        let exhausted = !grew || size == n;
+        if size < check && !exhausted {
+            continue;
         }
-        let norm = dot(&w, &w).sqrt();
-        col[j + 1] = norm;
-        h.push(col);
-        let size = j + 1;
-        // an invariant subspace (or the whole space): the values are exact
-        let done = size == cap || norm <= 1e-14 * h[0][0].abs().max(1e-300);
-        if size >= check || done {
-            let r = ritz(&h, sigma);
-            if done {
-                break (r, size);
-            }
-            let m = wanted(&r, count, &keep);
-            let big = r.first().map_or(0.0, |z| z.0.norm());
-            if let Some(p) = &previous {
-                let m_prev = wanted(p, count, &keep);
-                if m == m_prev && m < r.len() && settled(&r[..m], &p[..m], RITZ_TOLERANCE * big) {
-                    break (r, size);
-                }
-            }
+        let r = space.ritz(sigma);
+        let m = wanted(&r, count, &keep);
+        let big = r.first().map_or(0.0, |z| z.0.norm());
+        let converged = previous.as_ref().is_some_and(|p| {
+            m == wanted(p, count, &keep)
+                && m < r.len()
+                && settled(&r[..m], &p[..m], RITZ_TOLERANCE * big)
+        });
+        if !(converged || exhausted) {
             previous = Some(r);
-            check = (check + KRYLOV_STEP).min(cap);
+            check = (check + KRYLOV_STEP).min(n);
+            continue;
         }
-        basis.push(w.iter().map(|x| x / norm).collect());
+        // the independent count: an eigenvalue a single Krylov sequence
+        // cannot see (a double one) shows as a deficit, met by a new seed
+        let (radius, in_disk) = disk(&r, m, sigma, count, &keep);
+        let inside = if radius > 0.0 {
+            count_in_disk(a, c, sigma, radius)?
+        } else {
+            0
+        };
+        if inside == in_disk || seeds == MAX_SEEDS || size >= n {
+            counted = inside;
+            break r;
+        }
+        seeds += 1;
+        if grew {
+            // drop the pending Krylov vector: the new seed continues
+            space.basis.pop();
+        }
+        op(&seed(n, seeds), &mut w)?;
+        if !space.add(&w) {
+            counted = inside;
+            break r;
+        }
+        previous = None;
+        check = (space.basis.len() + 2 * count + 20).min(n);
     };
+    let dim = space.images.len();
     let m = wanted(&values, count, &keep);
-    let dist = |i: usize| (values[i].1 - sigma).norm();
-    let reals = values[..m]
-        .iter()
-        .filter(|v| v.0.im.abs() <= REAL_TOLERANCE * v.0.norm() && keep(v.1.re))
-        .count();
-    // half-way between the last reported and the next one; with fewer
-    // eigenvalues than asked (the space exhausted), beyond them all
-    let radius = if reals == count + 1 && m >= 2 {
-        0.5 * (dist(m - 2) + dist(m - 1))
-    } else if m > 0 {
-        2.0 * dist(m - 1)
-    } else {
-        0.0
-    };
-    let in_disk = values
-        .iter()
-        .filter(|v| (v.1 - sigma).norm() < radius)
-        .count();
+    let (radius, in_disk) = disk(&values, m, sigma, count, &keep);
     let mut real: Vec<f64> = Vec::new();
     let mut complex = Vec::new();
     for (mu, lam) in &values[..m] {
@@ -263,8 +360,14 @@ pub fn smallest(
     let mut pairs = Vec::new();
     let mut lu = SparseLu::analyse(n, &pat).map_err(singular)?;
     lu.set_pivot_tolerance(0.0);
-    for &lam in &real {
-        let v = vector(a, c, &mut lu, lam, sigma.abs())?;
+    for (i, &lam) in real.iter().enumerate() {
+        // a repeated value's vectors: independent ones of its eigenspace
+        let twins: Vec<&[f64]> = pairs
+            .iter()
+            .filter(|p: &&Eigenpair| (p.value - lam).abs() <= 1e-8 * (lam.abs() + sigma.abs()))
+            .map(|p| p.vector.as_slice())
+            .collect();
+        let v = vector(a, c, &mut lu, lam, sigma.abs(), i, &twins)?;
         let mut av = vec![0.0; n];
         let mut cv = vec![0.0; n];
         a.mul(&v, &mut av);
@@ -287,31 +390,55 @@ pub fn smallest(
         complex,
         radius,
         in_disk,
+        counted,
         krylov: dim,
+        seeds: seeds + 1,
     })
 }
 
 /// An eigenvector of `λ` by inverse iteration on `A − (λ + δ) C`,
-/// `δ = 1e-9 (|λ| + scale)`, factored in `lu` (the pattern `A ∪ C`).
+/// `δ = 1e-9 (|λ| + scale)`, factored in `lu` (the pattern `A ∪ C`), from
+/// start vector `k`, kept free of the `twins` already found for the same
+/// (repeated) value: the iteration stays in the eigenspace, so another
+/// vector of it comes out.
+#[allow(clippy::too_many_arguments)]
 fn vector(
     a: &Sparse,
     c: &Sparse,
     lu: &mut SparseLu,
     lam: f64,
     scale: f64,
+    k: usize,
+    twins: &[&[f64]],
 ) -> Result<Vec<f64>, EigenError> {
     let n = a.n;
     let shift = lam + 1e-9 * (lam.abs() + scale);
     lu.factor(&shifted(a, c, shift))
         .map_err(|e| EigenError(format!("inverse iteration at λ = {lam:e}: {e}")))?;
-    let mut x: Vec<f64> = (0..n)
-        .map(|i| 1.0 + 0.1 * ((i * 7919 % 17) as f64 / 17.0))
-        .collect();
+    let mut x = seed(n, k);
     let mut y = vec![0.0; n];
+    // twins orthonormalized, to project them out
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    for t in twins {
+        let mut u = t.to_vec();
+        for b in &basis {
+            let d = dot(&u, b);
+            u.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
+        }
+        let nu = dot(&u, &u).sqrt();
+        if nu > 0.0 {
+            u.iter_mut().for_each(|x| *x /= nu);
+            basis.push(u);
+        }
+    }
     for _ in 0..4 {
         c.mul(&x, &mut y);
         lu.solve(&mut y)
             .map_err(|e| EigenError(format!("inverse iteration at λ = {lam:e}: {e}")))?;
+        for b in &basis {
+            let d = dot(&y, b);
+            y.iter_mut().zip(b).for_each(|(x, v)| *x -= d * v);
+        }
         let m = y.iter().map(|v| v.abs()).fold(0.0, f64::max);
         if !(m.is_finite() && m > 0.0) {
             return Err(EigenError("inverse iteration did not converge".into()));

@@ -13,13 +13,18 @@
 //! Method: the link ODEs are discretised on the engine's grid by the same
 //! Hermite–Simpson collocation the time steps use, written in separated
 //! form (node and midpoint states unknown), so the linearized equations
-//! are a linear pencil `(A − ω² C) δ = 0` ([`linearize`]); its finite
-//! eigenvalues come from one shifted Schur decomposition ([`eigen`]), which
-//! counts every mode of the discrete problem once.
+//! are a sparse linear pencil `(A − ω² C) δ = 0` ([`linearize`]); the
+//! eigenvalues nearest a shift come from shift-and-invert Arnoldi on the
+//! banded factorisation ([`eigen`]: cost linear in the unknowns), and an
+//! independent count by the argument principle checks that none was
+//! missed or doubled (a deficit brings in another start vector; one left
+//! is a warning in the result).
 
 pub mod eigen;
 pub mod linearize;
 mod solve;
 
 pub(crate) use solve::critical_mode;
-pub use solve::{buckling, modes, AnalysisError, Buckling, Mode, ModeCount, Modes, Shape};
+pub use solve::{
+    buckling, count_modes, modes, AnalysisError, Buckling, Mode, ModeCount, Modes, Shape,
+};

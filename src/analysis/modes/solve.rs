@@ -73,8 +73,11 @@ pub struct ModeCount {
     pub counted: usize,
     /// Eigenvalues the iteration found inside (real and complex).
     pub found: usize,
-    /// Krylov vectors the iteration used.
+    /// Vectors of the search space the iteration used.
     pub krylov: usize,
+    /// Start vectors (more than one when the count showed an eigenvalue
+    /// a single Krylov sequence missed: a double one).
+    pub seeds: usize,
 }
 
 /// Critical load factors of the initial preload.
@@ -229,18 +232,13 @@ fn solve_counted(
     hint: &str,
 ) -> Result<(eigen::Found, ModeCount), AnalysisError> {
     let found = eigen::smallest(a, c, sigma, count, keep).map_err(|e| analysis(e.0, hint))?;
-    let counted = if found.radius > 0.0 {
-        eigen::count_in_disk(a, c, sigma, found.radius)
-            .map_err(|e| analysis(e.0, "ask for a different number of modes"))?
-    } else {
-        0
-    };
     let mc = ModeCount {
         intervals: lay.links.iter().map(|p| p.intervals()).sum(),
         span: [sigma - found.radius, sigma + found.radius],
-        counted,
+        counted: found.counted,
         found: found.in_disk,
         krylov: found.krylov,
+        seeds: found.seeds,
     };
     Ok((found, mc))
 }
@@ -500,4 +498,24 @@ pub(crate) fn critical_mode(m: &Mechanism) -> Result<CriticalMode, AnalysisError
         mode,
         layout: lay.clone(),
     })
+}
+
+/// The number of eigenvalues `ω²` of `m`'s linearized problem about its
+/// initial state, on the engine's grid, inside the disk of the `ω²` plane
+/// whose diameter is `[lo, hi]` \[rad²/s²\] (the argument principle,
+/// [`eigen::count_in_disk`]; independent of the iteration [`modes`] uses).
+/// Neither end may be an eigenvalue.
+pub fn count_modes(m: &Mechanism, lo: f64, hi: f64) -> Result<usize, AnalysisError> {
+    if lo >= hi || lo.is_nan() || hi.is_nan() {
+        return Err(analysis(
+            format!("the span ({lo:e}, {hi:e}) is empty"),
+            "give the lower end first",
+        ));
+    }
+    let eng = initial(m)?;
+    let lay = &eng.lay;
+    let st = linearize::node_states(lay, &eng.ws);
+    let p = states_pencil(lay, m, &st)?;
+    eigen::count_in_disk(&p.a, &p.c, 0.5 * (lo + hi), 0.5 * (hi - lo))
+        .map_err(|e| analysis(e.0, "move the ends away from the eigenvalues"))
 }
