@@ -13,7 +13,7 @@
 
 use super::check::{load_checked, LoadError};
 use clap::Args;
-use cmech::analysis::modes::{self as stability, AnalysisError, Shape};
+use cmech::analysis::modes::{self as stability, AnalysisError, ModeCount, Shape};
 use cmech::check::Checked;
 use cmech::output::figure;
 use cmech::output::mechanism::Snapshots;
@@ -87,24 +87,51 @@ fn write_file(
         .map_err(|e| format!("{}: {e}", p.display()))
 }
 
+/// Fraction of the mechanism's size the largest displacement of a drawn
+/// shape is scaled to.
+const DRAWN_AMPLITUDE: f64 = 0.1;
+
+/// The legend of a drawn shape's frames: the mode named (`name`, e.g.
+/// `mode 2, 310.13 Hz`) and each frame's amplitude.
+fn frame_labels(name: &str, frames: &[cmech::analysis::transient::ShapeFrame]) -> Vec<String> {
+    frames
+        .iter()
+        .map(|f| {
+            let pct = f.t * DRAWN_AMPLITUDE * 100.0;
+            if pct == 0.0 {
+                format!("{name}: at rest")
+            } else {
+                format!("{name}: {pct:+.0} %")
+            }
+        })
+        .collect()
+}
+
 /// Draw each shape to `<prefix>_<k>.svg`; returns `(file name, svg)` of
-/// each, for the page.
+/// each, for the page. `names` name each mode (and its frequency or
+/// factor) in the title and the legend.
 fn drawings(
     dir: &Path,
     prefix: &str,
     c: &Checked,
     shapes: &[&Shape],
-    titles: &[String],
+    names: &[String],
 ) -> Result<Vec<(String, String)>, String> {
     let ground = ground_marks(&c.model);
     let mut svgs = Vec::new();
-    for (k, (s, title)) in shapes.iter().zip(titles).enumerate() {
-        let frames = writers::shape_frames(s, 0.1);
+    for (k, (s, name)) in shapes.iter().zip(names).enumerate() {
+        let frames = writers::shape_frames(s, DRAWN_AMPLITUDE);
+        let labels = frame_labels(name, &frames);
+        let title = format!(
+            "{name} (shape at ±{:.0} % of the size)",
+            DRAWN_AMPLITUDE * 100.0
+        );
         let fig = Snapshots {
             frames: &frames,
             ground: &ground,
             max_frames: frames.len(),
-            title,
+            title: &title,
+            labels: Some(&labels),
         };
         let name = format!("{prefix}_{}.svg", k + 1);
         let svg = figure::svg_string(&fig).map_err(|e| format!("{name}: {e}"))?;
@@ -144,6 +171,19 @@ fn page(
     write_file(dir, "report.html", |w| w.write_all(html.as_bytes()))
 }
 
+/// The eigenvalue counts, one line per grid, then any warning.
+fn print_counts(counts: &[ModeCount], what: &str, warnings: &[String]) {
+    for c in counts {
+        println!(
+            "  count on {} intervals: {} eigenvalue(s) with {what} in ({:.3e}, {:.3e}), {} found ({} Krylov vectors, {} start vector(s))",
+            c.intervals, c.counted, c.span[0], c.span[1], c.found, c.krylov, c.seeds
+        );
+    }
+    for w in warnings {
+        println!("  warning: {w}");
+    }
+}
+
 /// Run the subcommand.
 pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
     let c = match load_checked(&args.file) {
@@ -173,12 +213,13 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
                 for (i, (f, e)) in b.factors.iter().zip(&b.errors).enumerate() {
                     println!("  {:>2}: {f:.9e}  (± {e:.1e})", i + 1);
                 }
+                print_counts(&b.counts, "load factor", &b.warnings);
                 let shapes: Vec<&Shape> = b.shapes.iter().collect();
                 let titles: Vec<String> = b
                     .factors
                     .iter()
                     .enumerate()
-                    .map(|(i, f)| format!("buckling mode {}: load factor {f:.6}", i + 1))
+                    .map(|(i, f)| format!("buckling mode {}, load factor {f:.6}", i + 1))
                     .collect();
                 write_file(&dir, "buckling.csv", |w| writers::write_buckling_csv(w, &b))
                     .and_then(|_| {
@@ -236,12 +277,13 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
                         r.complex
                     );
                 }
+                print_counts(&r.counts, "ω²", &r.warnings);
                 let shapes: Vec<&Shape> = r.modes.iter().map(|m| &m.shape).collect();
                 let titles: Vec<String> = r
                     .modes
                     .iter()
                     .enumerate()
-                    .map(|(i, m)| format!("mode {}: {:.6} Hz", i + 1, m.frequency))
+                    .map(|(i, m)| format!("mode {}, {:.6} Hz", i + 1, m.frequency))
                     .collect();
                 write_file(&dir, "modes.csv", |w| writers::write_modes_csv(w, &r))
                     .and_then(|_| {
