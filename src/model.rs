@@ -57,6 +57,9 @@ pub struct Mechanism {
     pub sim: SimSettings,
     /// Named outputs.
     pub probes: Vec<Probe>,
+    /// The quasi-static equilibrium path of `cmech static`, if declared.
+    #[serde(default)]
+    pub path: Option<EquilibriumPath>,
 }
 
 /// Which effects a link models. Cost grows with what is switched on.
@@ -230,6 +233,9 @@ pub enum JointKind {
         /// Angle condition on the held ends.
         angle: SliderAngle,
     },
+    /// Guide to ground: every held end keeps its assembled angle and is free
+    /// to translate (a parallel guide; the ground takes only a moment).
+    GroundGuide,
 }
 
 impl JointKind {
@@ -454,6 +460,55 @@ pub enum Initial {
         /// Target finding.
         find: Option<Find>,
     },
+}
+
+/// A quasi-static equilibrium path (`path { ... }`), traced from the
+/// initial state with its preload held.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EquilibriumPath {
+    /// Loads held along the path besides the preload (constant); the swept
+    /// component of a [`PathControl::Load`] is one of theirs.
+    pub loads: Vec<Load>,
+    /// What the path prescribes.
+    pub control: PathControl,
+    /// First value of the path parameter (SI: N, N·m, m or rad).
+    pub from: f64,
+    /// Last value of the path parameter (SI).
+    pub to: f64,
+    /// Most path points computed (`points`, default 400).
+    pub max_points: usize,
+    /// Which branch to follow past the first bifurcation (`branch`).
+    pub branch: PathBranch,
+}
+
+/// The parameter of an equilibrium path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum PathControl {
+    /// `vary`: component `component` of the path's load `load` swept.
+    Load {
+        /// Index into [`EquilibriumPath::loads`].
+        load: usize,
+        /// The swept component.
+        component: LoadComponent,
+    },
+    /// `drive`: a coordinate of a link end prescribed (displacement
+    /// control); its reaction (force along `x`/`y`, or moment for `angle`,
+    /// applied to the end) is an output.
+    Drive {
+        /// The driven end.
+        end: LinkEnd,
+        /// The driven coordinate.
+        coord: Coord,
+    },
+}
+
+/// Which branch a path follows past its first bifurcation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PathBranch {
+    /// Stay on the branch the path started on (bifurcations are marked).
+    Primary,
+    /// Switch to the secondary branch (post-buckling) at the first one.
+    Secondary,
 }
 
 /// Which scalar of a static load is the unknown of a target search.

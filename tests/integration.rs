@@ -14,6 +14,7 @@ mod frontend_props;
 mod mechanisms;
 mod modes;
 mod moments;
+mod paths;
 mod physics;
 mod readme;
 mod sparse;

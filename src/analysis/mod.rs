@@ -5,6 +5,7 @@
 //! |---|---|
 //! | [`transient`] | the time-stepping run: [`transient::run`] → [`transient::SimResult`] |
 //! | [`statics`] | the static initial state (load continuation, target finding) |
+//! | [`path`] | equilibrium paths (`cmech static`): pseudo-arclength continuation of a swept load or a driven coordinate, limit points, bifurcations, branch switching |
 //! | [`modes`] | natural frequencies and mode shapes about the initial state (preload held), critical load factors |
 //! | [`study`] | the speed/accuracy study and the run's own error estimate |
 //! | [`sweep`] | design sweeps: cases of a parameter grid, shards, the concurrent case runner, per-case rows |
@@ -31,6 +32,7 @@ pub mod advise;
 mod branch;
 pub mod failure;
 pub mod modes;
+pub mod path;
 pub mod resample;
 pub mod statics;
 pub mod study;

@@ -15,7 +15,12 @@ use crate::shooting::{Context, Layout, Problem, Workspace};
 
 /// Static forcing at load factor `lambda`: gravity scaled by `lambda`, no
 /// inertia (`k = 0`), no history terms.
-fn static_forcing(m: &Mechanism, lay: &Layout, ws: &mut Workspace, lambda: f64) {
+pub(in crate::analysis) fn static_forcing(
+    m: &Mechanism,
+    lay: &Layout,
+    ws: &mut Workspace,
+    lambda: f64,
+) {
     {
         let g = m.gravity;
         for (lp, p) in lay.links.iter().enumerate() {

@@ -113,6 +113,7 @@ pub fn mechanism(name: &str, links: Vec<Link>, joints: Vec<Joint>, loads: Vec<Lo
         initial: Initial::Straight,
         sim: settings(0.0, 1e-3, Scheme::GeneralizedAlpha { rho_inf: 0.9 }, 40),
         probes: Vec::new(),
+        path: None,
     }
 }
 

@@ -373,6 +373,23 @@ impl Subst<'_> {
                 }
             }
             Item::Initial(Initial::Straight(_)) => {}
+            Item::Path(d) => {
+                d.loads.iter_mut().for_each(|l| self.load(l));
+                self.props(&mut d.props);
+                for c in &mut d.controls {
+                    let (from, to) = match c {
+                        PathControl::Vary { from, to, .. } => (from, to),
+                        PathControl::Drive {
+                            target, from, to, ..
+                        } => {
+                            self.path(target);
+                            (from, to)
+                        }
+                    };
+                    self.quantity(from);
+                    self.quantity(to);
+                }
+            }
             Item::Probe { what, .. } => self.call(what),
             Item::Library { .. } | Item::Param { .. } => {}
         }

@@ -183,7 +183,7 @@ pub fn ground_marks(m: &crate::model::Mechanism) -> Vec<mechanism::Ground> {
             JointKind::GroundSlider {
                 through, direction, ..
             } => Some(mechanism::Ground::Line { through, direction }),
-            JointKind::Pin | JointKind::Clamp => None,
+            JointKind::Pin | JointKind::Clamp | JointKind::GroundGuide => None,
         })
         .collect()
 }
@@ -391,6 +391,7 @@ pub(crate) mod tests {
                 accuracy: None,
             },
             probes: vec![],
+            path: None,
         }
     }
 

@@ -121,6 +121,19 @@ impl Layout {
         Ok(lay)
     }
 
+    /// Prescribe the target of a static layout's search (its last
+    /// residual, `coordinate = value` \[m or rad\]) at every load factor;
+    /// returns the residual's scale (its derivative in `value` is
+    /// `−1/scale`), or `None` without a target.
+    pub fn set_target(&mut self, value: f64) -> Option<f64> {
+        if !self.has_found {
+            return None;
+        }
+        let eq = self.eqs.last_mut()?;
+        eq.rhs = vec![super::Rhs::Const(value)];
+        Some(eq.scale)
+    }
+
     /// Number of unknowns.
     pub fn dim(&self) -> usize {
         self.unknowns.len()

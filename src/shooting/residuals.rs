@@ -456,6 +456,20 @@ impl Builder<'_> {
                     }
                 }
             }
+            JointKind::GroundGuide => {
+                // free to translate: the applied forces balance the end forces
+                self.same_point(&jn, origin, &ends);
+                self.force_balance(&jn, origin, &ends);
+                for e in &ends {
+                    let eq = Equation {
+                        terms: vec![self.value(*e, PSI, 1.0)],
+                        rhs: vec![Rhs::Const(self.built_angle(*e))],
+                        scale: 1.0,
+                    };
+                    let en = end_name(self.m, *e);
+                    self.push(format!("joint {jn}: angle of {en}"), "angle", origin, eq);
+                }
+            }
         }
         Ok(())
     }

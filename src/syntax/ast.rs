@@ -110,6 +110,8 @@ pub enum Item {
     },
     /// `initial ...`.
     Initial(Initial),
+    /// `path { ... }`: a quasi-static equilibrium path.
+    Path(PathDecl),
     /// `simulate { ... }`.
     Simulate {
         /// Properties.
@@ -247,6 +249,48 @@ impl Initial {
             Initial::Straight(s) | Initial::Static { span: s, .. } => *s,
         }
     }
+}
+
+/// `path { ... }`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathDecl {
+    /// Loads held along the path (one holds the swept unknown of `vary`).
+    pub loads: Vec<LoadDecl>,
+    /// `vary` and `drive` statements (exactly one is valid).
+    pub controls: Vec<PathControl>,
+    /// `key = value` settings.
+    pub props: Vec<Property>,
+    /// Span of the `path` keyword.
+    pub keyword: Span,
+    /// Whole declaration.
+    pub span: Span,
+}
+
+/// What a path prescribes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PathControl {
+    /// `vary P from A to B`.
+    Vary {
+        /// The swept unknown (a name written in place of a load value).
+        unknown: Ident,
+        /// Start value.
+        from: Quantity,
+        /// End value.
+        to: Quantity,
+        /// Whole statement.
+        span: Span,
+    },
+    /// `drive LINK.END.COORD from A to B`.
+    Drive {
+        /// The driven coordinate, e.g. `blade.end.y`.
+        target: Path,
+        /// Start value.
+        from: Quantity,
+        /// End value.
+        to: Quantity,
+        /// Whole statement.
+        span: Span,
+    },
 }
 
 /// `find P [from q] such that path = q`.

@@ -214,6 +214,7 @@ pub fn rigid_blocked(m: &Mechanism, link: usize) -> Option<String> {
                 SliderAngle::Revolute => k,
                 SliderAngle::Clamped => 2 * k,
             },
+            JointKind::GroundGuide => k,
         };
         if j.kind.is_ground() {
             grounded.push(j.name.clone());

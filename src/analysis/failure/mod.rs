@@ -44,6 +44,17 @@ pub enum Solve {
         /// Load factor reached \[-\].
         load_factor: Option<f64>,
     },
+    /// Point `point` (1-based) of an equilibrium path, at arclength `arc`
+    /// (scaled) from the start, the path parameter last converged at
+    /// `parameter` (SI).
+    Path {
+        /// Point index.
+        point: usize,
+        /// Arclength reached.
+        arc: f64,
+        /// Path parameter reached (SI).
+        parameter: f64,
+    },
     /// Time step `step` (1-based), aiming at time `t` \[s\].
     Step {
         /// Target time \[s\].
@@ -70,7 +81,7 @@ pub fn record(
             (col, row),
             eng.unknown_entry(col),
             match at {
-                Solve::Initial { .. } => eng.static_residual_entry(row),
+                Solve::Initial { .. } | Solve::Path { .. } => eng.static_residual_entry(row),
                 Solve::Step { .. } => eng.residual_entry(row),
             },
         )),
@@ -101,6 +112,19 @@ pub fn record(
                 load_factor.map_or(String::new(), |l| format!(" (load factor reached {l:.4})"))
             ),
             "check the preload and the target; try more nodes".to_string(),
+        ),
+        Solve::Path {
+            point,
+            arc,
+            parameter,
+        } => (
+            0.0,
+            point,
+            format!(
+                "the path stopped at arclength {arc:.6} (parameter {parameter:.6e}): {}",
+                describe(&report.termination)
+            ),
+            "the path may end at a singular point: try `points`, more nodes, or a smaller range".to_string(),
         ),
         Solve::Step { t, step } => (
             t,

@@ -106,7 +106,7 @@ impl Ck<'_> {
         opts: &[GroundOpt],
         span: Span,
     ) {
-        const KINDS: &[&str] = &["revolute", "clamp", "slider"];
+        const KINDS: &[&str] = &["revolute", "clamp", "slider", "guide"];
         let kname = kind.name.as_str();
         if !KINDS.contains(&kname) {
             let help = if kname == "pin" {
@@ -134,7 +134,7 @@ impl Ck<'_> {
         for o in opts {
             let (key, allowed): (&'static str, &[&str]) = match o {
                 GroundOpt::Holds(..) => ("holds", KINDS),
-                GroundOpt::At(..) => ("at", KINDS),
+                GroundOpt::At(..) => ("at", &["revolute", "clamp", "slider"]),
                 GroundOpt::Angle(..) => ("angle", &["clamp", "slider"]),
                 GroundOpt::Along(..) => ("along", &["slider"]),
                 GroundOpt::Through(..) => ("through", &["slider"]),
@@ -280,6 +280,8 @@ impl Ck<'_> {
                     _ => None,
                 }
             }
+            // keeps the held ends' assembled angle, free to translate
+            "guide" => Some(JointKind::GroundGuide),
             _ => None,
         };
         self.joints[ji].at = at.flatten();

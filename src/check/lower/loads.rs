@@ -61,6 +61,7 @@ impl Ck<'_> {
                 let cannot_turn = match &kind {
                     JointKind::Clamp => Some("clamp"),
                     JointKind::GroundClamp { .. } => Some("ground clamp"),
+                    JointKind::GroundGuide => Some("ground guide"),
                     JointKind::GroundSlider {
                         angle: SliderAngle::Clamped,
                         ..
@@ -163,6 +164,7 @@ impl Ck<'_> {
                 if let Some(j) = holder {
                     let cannot_turn = match &j.kind {
                         Some(JointKind::GroundClamp { .. }) => Some("ground clamp"),
+                        Some(JointKind::GroundGuide) => Some("ground guide"),
                         Some(JointKind::GroundSlider {
                             angle: SliderAngle::Clamped,
                             ..

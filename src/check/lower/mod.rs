@@ -8,7 +8,7 @@
 //! names, read bodies, check topology, read loads/initial/simulate/probes,
 //! place, assemble); each declaration kind has its own room over the shared
 //! [`context::Ck`]: `materials`, `sections`, `links`, `joints` (and
-//! grounds), `loads`, `initial`, `simulate`, `probes`.
+//! grounds), `loads`, `initial`, `simulate`, `probes`, `path`.
 //!
 //! Raises itself: `NoGround`, `UnconnectedLink`, `DuplicateName` (a second
 //! `initial`, `simulate` or `gravity`), `MissingProperty` (no `simulate`)
@@ -20,6 +20,7 @@ mod joints;
 mod links;
 mod loads;
 mod materials;
+mod path;
 mod probes;
 mod sections;
 mod simulate;
@@ -196,6 +197,7 @@ impl Ck<'_> {
         let mut probe_spans = Vec::new();
         let mut gravity: Option<Span> = None;
         let mut g = [0.0, 0.0];
+        let mut path: Option<(Option<EquilibriumPath>, Span)> = None;
         for item in &file.items {
             match item {
                 Item::Input(l) => {
@@ -251,6 +253,19 @@ impl Ck<'_> {
                         });
                         probe_spans.push(*span);
                     }
+                }
+                Item::Path(d) => {
+                    if let Some((_, first)) = path {
+                        self.s.err(MechError::DuplicateName {
+                            kind: "block".into(),
+                            name: "path".into(),
+                            at: d.keyword,
+                            first,
+                            help: Some("a file declares one path: remove one of them".into()),
+                        });
+                        continue;
+                    }
+                    path = Some((self.path(d), d.keyword));
                 }
                 Item::Gravity { value, span } => {
                     if let Some(first) = gravity {
@@ -324,6 +339,7 @@ impl Ck<'_> {
                 initial: initial.map_or(Initial::Straight, |x| x.0),
                 sim,
                 probes,
+                path: path.and_then(|p| p.0),
             },
             spans,
         ))

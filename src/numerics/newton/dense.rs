@@ -54,6 +54,7 @@ pub struct DenseLu {
     /// Whether the storage holds a successful factorisation.
     factored: bool,
     /// `max |U| / max |A|` of the last successful factorisation.
+    /// (See [`DenseLu::det_sign`] for the determinant's sign.)
     growth: f64,
 }
 
@@ -248,6 +249,41 @@ impl DenseLu {
     /// digits.
     pub fn growth(&self) -> f64 {
         self.growth
+    }
+
+    /// Sign of the determinant of the factored matrix (±1: the row
+    /// permutation's parity times the signs of `U`'s diagonal), `None`
+    /// before a successful factorisation. An equilibrium path's
+    /// bifurcations are where it changes.
+    pub fn det_sign(&self) -> Option<f64> {
+        if !self.factored {
+            return None;
+        }
+        let n = self.n;
+        let mut sign = 1.0;
+        for k in 0..n {
+            if self.a[self.perm[k] * n + k] < 0.0 {
+                sign = -sign;
+            }
+        }
+        // parity of the permutation: n minus its number of cycles
+        let mut seen = vec![false; n];
+        for i in 0..n {
+            if seen[i] {
+                continue;
+            }
+            let mut j = i;
+            let mut len = 0;
+            while !seen[j] {
+                seen[j] = true;
+                j = self.perm[j];
+                len += 1;
+            }
+            if len % 2 == 0 {
+                sign = -sign;
+            }
+        }
+        Some(sign)
     }
 
     /// Solve `A x = b` in place (`rhs` = `b` becomes `x`) with the last

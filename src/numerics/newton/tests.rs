@@ -59,6 +59,22 @@ fn dense_lu_solves_and_names_singular_pivot() {
     assert_eq!(err, LinearError::Singular { row: 0, col: 1 });
 }
 
+#[test]
+fn dense_lu_determinant_sign_follows_pivoting_and_diagonal() {
+    // det [[2, 1], [1, 3]] ⊕ [4] = 20 > 0 (no row exchange);
+    // [[1, 3], [2, 1]] ⊕ [4] = −20 (row exchange on the pivot 2);
+    // [[0, 1], [1, 0]] ⊕ [−1] = +1 (one exchange, one negative pivot)
+    let p = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 2)];
+    for (v, sign) in [
+        ([2.0, 1.0, 1.0, 3.0, 4.0], 1.0),
+        ([1.0, 3.0, 2.0, 1.0, 4.0], -1.0),
+        ([0.0, 1.0, 1.0, 0.0, -1.0], 1.0),
+    ] {
+        let lu = DenseLu::factor(3, &p, &v).unwrap();
+        assert_eq!(lu.det_sign(), Some(sign), "{v:?}");
+    }
+}
+
 /// The textbook right-looking LU with partial pivoting (column-major,
 /// every column updated: the implementation `DenseLu` replaced), with
 /// its solve; the reference the pattern-aware one must match bit for

@@ -4,7 +4,8 @@
 //! target search `find`.
 
 use super::values::{
-    build_block, build_call, build_path, build_quantity, build_value, build_vector, string_text,
+    build_block, build_call, build_path, build_property, build_quantity, build_value, build_vector,
+    string_text,
 };
 use super::{ident, internal, kids, next, span_of, Rule};
 use crate::diag::MechError;
@@ -118,6 +119,25 @@ pub(super) fn build_item(p: Pair<'_, Rule>) -> Result<Item, MechError> {
                     Item::Initial(Initial::Static { loads, finds, span })
                 }
             }
+        }
+        Rule::path_decl => {
+            let keyword = p.clone().into_inner().next().map_or(span, |k| span_of(&k));
+            let mut d = PathDecl {
+                loads: Vec::new(),
+                controls: Vec::new(),
+                props: Vec::new(),
+                keyword,
+                span,
+            };
+            for s in it {
+                match s.as_rule() {
+                    Rule::static_load => d.loads.push(build_load(s)?),
+                    Rule::property => d.props.push(build_property(s)?),
+                    Rule::vary_stmt | Rule::drive_stmt => d.controls.push(build_control(s)?),
+                    _ => return Err(internal("path")),
+                }
+            }
+            Item::Path(d)
         }
         Rule::simulate_decl => {
             let keyword = p.clone().into_inner().next().map_or(span, |k| span_of(&k));
@@ -235,5 +255,30 @@ pub(super) fn build_find(p: Pair<'_, Rule>) -> Result<FindStmt, MechError> {
         target,
         value,
         span,
+    })
+}
+
+/// `vary P from A to B` or `drive LINK.END.COORD from A to B`.
+fn build_control(p: Pair<'_, Rule>) -> Result<PathControl, MechError> {
+    let span = span_of(&p);
+    let rule = p.as_rule();
+    let mut it = kids(p);
+    let head = next(&mut it, "path control")?;
+    let from = build_quantity(next(&mut it, "path start")?)?;
+    let to = build_quantity(next(&mut it, "path end")?)?;
+    Ok(if rule == Rule::vary_stmt {
+        PathControl::Vary {
+            unknown: ident(head),
+            from,
+            to,
+            span,
+        }
+    } else {
+        PathControl::Drive {
+            target: build_path(head)?,
+            from,
+            to,
+            span,
+        }
     })
 }

@@ -175,6 +175,10 @@ fn kids<'a>(p: Pair<'a, Rule>) -> impl Iterator<Item = Pair<'a, Rule>> {
                 | Rule::kw_piecewise
                 | Rule::kw_formula
                 | Rule::kw_table
+                | Rule::kw_path
+                | Rule::kw_vary
+                | Rule::kw_drive
+                | Rule::kw_to
         )
     })
 }

@@ -16,13 +16,18 @@ pub(super) fn string_text(p: &Pair<'_, Rule>) -> String {
 pub(super) fn build_block(p: Pair<'_, Rule>) -> Result<Vec<Property>, MechError> {
     let mut props = Vec::new();
     for prop in kids(p) {
-        let span = span_of(&prop);
-        let mut it = kids(prop);
-        let key = ident(next(&mut it, "property key")?);
-        let value = build_value(next(&mut it, "property value")?)?;
-        props.push(Property { key, value, span });
+        props.push(build_property(prop)?);
     }
     Ok(props)
+}
+
+/// One `key = value`.
+pub(super) fn build_property(prop: Pair<'_, Rule>) -> Result<Property, MechError> {
+    let span = span_of(&prop);
+    let mut it = kids(prop);
+    let key = ident(next(&mut it, "property key")?);
+    let value = build_value(next(&mut it, "property value")?)?;
+    Ok(Property { key, value, span })
 }
 
 pub(super) fn build_path(p: Pair<'_, Rule>) -> Result<Path, MechError> {
