@@ -145,3 +145,216 @@ fn fixed_guided_blade_follows_the_elastica() {
     assert!(worst.0 < 1e-6 && worst.1 < 1e-6, "{worst:?}");
     assert!(r.points.iter().all(|p| p.kind == PointKind::Regular));
 }
+
+const BISTABLE: &str = "mechanism bistable
+material steel { E = 200 GPa; nu = 0.3; rho = 7800 kg/m^3 }
+link left {
+    length = 30 mm; section = rect(width = 10 mm, thickness = 0.3 mm)
+    material = steel; model = euler_bernoulli; angle = 0 deg; nodes = NODES
+}
+link right {
+    length = 30 mm; section = rect(width = 10 mm, thickness = 0.3 mm)
+    material = steel; model = euler_bernoulli; angle = 0 deg; nodes = NODES
+}
+ground base  = clamp at (0 m, 0 m) angle 0 deg holds left.start
+joint  apex  = clamp(left.end, right.start)
+ground guide = slider along x at (60 mm, 0 mm) clamped holds right.end
+initial static {
+    load P = force on right.end = (F, 0 N)
+    find F from -10 N such that left.end.y = 3 mm
+}
+path { drive left.end.y from FROM to TO }
+simulate { duration = 10 ms; step = 1 ms; tolerance = 1e-12 }
+probe apex = point(left.end)
+";
+
+fn bistable(nodes: u32, from: &str, to: &str) -> PathResult {
+    traced(
+        &BISTABLE
+            .replace("NODES", &nodes.to_string())
+            .replace("FROM", from)
+            .replace("TO", to),
+    )
+}
+
+/// (driven coordinate, reaction) at the limit points.
+fn limits(r: &PathResult) -> Vec<(f64, f64)> {
+    r.points
+        .iter()
+        .filter(|p| p.kind == PointKind::Limit)
+        .map(|p| (p.parameter, p.reaction.unwrap()))
+        .collect()
+}
+
+#[test]
+fn bistable_element_snaps_at_both_limit_points_without_hysteresis() {
+    let fwd = bistable(20, "3 mm", "-3 mm");
+    let back = bistable(20, "-3 mm", "3 mm");
+    assert!(fwd.complete && back.complete);
+    let (lf, lb) = (limits(&fwd), limits(&back));
+    eprintln!("forward limits {lf:?}\nbackward limits {lb:?}");
+    assert_eq!((lf.len(), lb.len()), (2, 2), "{lf:?} {lb:?}");
+    let fmax = fwd
+        .points
+        .iter()
+        .map(|p| p.reaction.unwrap().abs())
+        .fold(0.0, f64::max);
+    // the snap loads are the force extrema, of opposite sign (symmetry)
+    assert!((lf[0].1 + lf[1].1).abs() < 1e-6 * fmax, "{lf:?}");
+    assert!((lf[0].1.abs() - fmax).abs() < 1e-9 * fmax);
+    // continuous: no jump in the force or the coordinate between points
+    let jump = fwd
+        .points
+        .windows(2)
+        .map(|w| (w[1].reaction.unwrap() - w[0].reaction.unwrap()).abs())
+        .fold(0.0, f64::max);
+    let gap = fwd
+        .points
+        .windows(2)
+        .map(|w| (w[1].parameter - w[0].parameter).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "largest force step {:.3} of the peak, coordinate step {gap:.2e} m",
+        jump / fmax
+    );
+    assert!(jump < 0.3 * fmax && gap < 0.006 / 20.0, "{jump} {gap}");
+    // no hysteresis: backward meets the same limit points, and its force
+    // at every forward coordinate (linear between its points) the same
+    for (a, b) in lf.iter().zip(lb.iter().rev()) {
+        assert!(
+            (a.0 - b.0).abs() < 1e-9 && (a.1 - b.1).abs() < 1e-7 * fmax,
+            "{a:?} {b:?}"
+        );
+    }
+    let mut worst = 0.0f64;
+    for p in &fwd.points {
+        let d = p.parameter;
+        let k = back
+            .points
+            .windows(2)
+            .position(|w| (w[0].parameter - d) * (w[1].parameter - d) <= 0.0)
+            .unwrap();
+        let (a, b) = (&back.points[k], &back.points[k + 1]);
+        let w = (d - a.parameter) / (b.parameter - a.parameter);
+        let f = a.reaction.unwrap() + w * (b.reaction.unwrap() - a.reaction.unwrap());
+        worst = worst.max((f - p.reaction.unwrap()).abs());
+    }
+    eprintln!(
+        "forward–backward force difference {:.2e} of the peak",
+        worst / fmax
+    );
+    // (the linear interpolation between points, 1.5e-4 m apart)
+    assert!(worst < 1e-2 * fmax);
+    // the snap loads on a grid twice as fine
+    let fine = limits(&bistable(40, "3 mm", "-3 mm"));
+    eprintln!("fine limits {fine:?}");
+    for (a, b) in lf.iter().zip(&fine) {
+        assert!(
+            (a.1 / b.1 - 1.0).abs() < 1e-5 && (a.0 - b.0).abs() < 1e-8,
+            "{a:?} {b:?}"
+        );
+    }
+}
+
+const COLUMN: &str = "mechanism column
+material steel { E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }
+link col {
+    length = 1 m; section = rect(width = 20 mm, thickness = 2 mm); angle = 0 deg
+    material = steel; model = euler_bernoulli; nodes = NODES
+}
+SUPPORTS
+path {
+    load F = force on col.end = (P, 0 N)
+    vary P from 0 N to TO
+    BRANCH
+}
+simulate { duration = 1 s; step = 1 s; tolerance = 1e-12 }
+probe centre = point(col.mid)
+probe tip = point(col.end)
+";
+
+fn column(supports: &str, nodes: u32, to: f64, branch: &str) -> PathResult {
+    traced(
+        &COLUMN
+            .replace("SUPPORTS", supports)
+            .replace("NODES", &nodes.to_string())
+            .replace("TO", &format!("{to:e} N"))
+            .replace("BRANCH", branch),
+    )
+}
+
+fn bifurcations(r: &PathResult) -> Vec<f64> {
+    r.points
+        .iter()
+        .filter(|p| p.kind == PointKind::Bifurcation)
+        .map(|p| p.parameter)
+        .collect()
+}
+
+#[test]
+fn euler_loads_are_path_bifurcations() {
+    // Measured: pinned–pinned 1.7e-6 on 20 intervals, 1.1e-7 on 40;
+    // clamped–free 1.1e-7 and 6.6e-9 (fourth order: Richardson over the
+    // pair removes the grid error).
+    let ei = 200e9 * 0.02 * 0.002f64.powi(3) / 12.0;
+    let pe = PI * PI * ei;
+    let free = "ground base = clamp at (0 m, 0 m) angle 0 deg holds col.start";
+    for (supports, exact) in [(PINNED, pe), (free, pe / 4.0)] {
+        let at = |nodes| {
+            let r = column(supports, nodes, -1.2 * exact, "");
+            assert!(r.complete);
+            let b = bifurcations(&r);
+            assert_eq!(b.len(), 1, "{b:?}");
+            -b[0]
+        };
+        let (p20, p40) = (at(20), at(40));
+        let extrapolated = p40 + (p40 - p20) / 15.0;
+        assert!((p40 / exact - 1.0).abs() < 1e-6, "{p40} vs {exact}");
+        assert!(
+            (extrapolated / exact - 1.0).abs() < 1e-8,
+            "{extrapolated} vs {exact}"
+        );
+    }
+}
+
+const PINNED: &str = "ground left = revolute at (0 m, 0 m) holds col.start
+ground right = slider along x at (1 m, 0 m) holds col.end
+probe turn = angle(col.start)";
+
+#[test]
+fn secondary_branch_is_the_post_buckled_elastica() {
+    // Past the bifurcation the path follows the buckled column: with the
+    // end rotation α, k = sin(α/2): P/P_E = (2K(k)/π)², mid deflection
+    // kL/K(k) (Euler's elastica).
+    let ei = 200e9 * 0.02 * 0.002f64.powi(3) / 12.0;
+    let pe = PI * PI * ei;
+    let r = column(PINNED, 40, -1.2 * pe, "branch = secondary");
+    assert!(r.complete && r.switched, "{} points", r.points.len());
+    let b = r
+        .points
+        .iter()
+        .position(|p| p.kind == PointKind::Bifurcation)
+        .unwrap();
+    let (turn, centre) = (col(&r, "turn.angle"), col(&r, "centre.y"));
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    assert!(r.points[b + 1..]
+        .iter()
+        .all(|p| p.kind == PointKind::Regular));
+    for p in &r.points[b + 1..] {
+        let alpha = p.values[turn].abs();
+        let k = (alpha / 2.0).sin();
+        let (kk, _) = elliptic(PI / 2.0, k);
+        let pref = (2.0 * kk / PI).powi(2);
+        worst.0 = worst.0.max((-p.parameter / pe - pref).abs());
+        worst.1 = worst.1.max((p.values[centre].abs() - k / kk).abs());
+        worst.2 = worst.2.max(alpha);
+    }
+    eprintln!(
+        "post-buckled: worst P/P_E {:.2e}, mid {:.2e} L, up to α = {:.1}°",
+        worst.0,
+        worst.1,
+        worst.2.to_degrees()
+    );
+    assert!(worst.0 < 1e-6 && worst.1 < 1e-6, "{worst:?}");
+    assert!(worst.2 > 60f64.to_radians(), "reached α = {}", worst.2);
+}

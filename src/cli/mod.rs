@@ -14,6 +14,7 @@ pub(crate) mod check;
 pub(crate) mod compile;
 pub(crate) mod modes;
 pub(crate) mod run;
+pub(crate) mod static_path;
 pub(crate) mod study;
 pub(crate) mod sweep;
 
@@ -59,6 +60,9 @@ enum Command {
     /// Natural frequencies and mode shapes about the initial state, or
     /// (`--buckling`) the critical load factors of its preload.
     Modes(modes::ModesArgs),
+    /// Trace the file's equilibrium path (`path { ... }`): force–deflection,
+    /// limit points, bifurcations.
+    Static(static_path::StaticArgs),
     /// Measure error against cost over a ladder of settings.
     Study(study::StudyArgs),
     /// Which effects does the scene need? Toggle each, compare, recommend.
@@ -84,6 +88,7 @@ pub(crate) fn main() -> ExitCode {
         Command::Compile(a) => compile::execute(&a),
         Command::Run(a) => run::execute(&a),
         Command::Modes(a) => modes::execute(&a),
+        Command::Static(a) => static_path::execute(&a),
         Command::Study(a) => study::execute(&a),
         Command::Advise(a) => advise::execute(&a),
         Command::Sweep(a) => sweep::execute(&a),

@@ -16,6 +16,7 @@ pub mod figure;
 pub mod mechanism;
 pub mod modes;
 pub mod motion;
+pub mod path;
 pub mod report;
 pub mod run_report;
 pub mod summary;

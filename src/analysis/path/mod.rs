@@ -551,7 +551,9 @@ impl<'e, 'm> Tracer<'e, 'm> {
                 );
                 events.push((h, PointKind::Bifurcation, pt));
             }
-            if t[q] * tn[q] < 0.0 {
+            // (on the first step off a bifurcation the load's tangent
+            // component starts from the null vector's, zero on a pitchfork)
+            if !fresh && t[q] * tn[q] < 0.0 {
                 let s0 = t[q] > 0.0;
                 let (h, pt) = self.locate(
                     &y,
