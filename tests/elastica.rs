@@ -109,8 +109,8 @@ probe centre = point(col.mid)"
 
 #[test]
 fn shipped_bistable_arch_is_the_clamped_clamped_elastica() {
-    // mechanisms/bistable_beam.mech: a clamped–clamped strip found by its
-    // apex δ = 3 mm (L = 60 mm). Four quarter-waves of the elastica:
+    // mechanisms/bistable_beam.mech: a clamped–clamped strip (two halves
+    // clamped at the apex) found by its apex δ = 3 mm (L = 60 mm). Four quarter-waves of the elastica:
     // δ = kL/K(m), P = (2K/π)² · 4π²EI/L². The strip is Timoshenko
     // (L/t = 200): shear lowers P by about P/κGA = 2.5e-4 (measured
     // 2.4e-4 on the shipped grid); the Euler–Bernoulli strip is compared
@@ -130,8 +130,11 @@ fn shipped_bistable_arch_is_the_clamped_clamped_elastica() {
         let mut m = shipped.clone();
         m.sim.duration = 0.0;
         m.sim.newton_tol = 1e-12;
-        m.links[0].fidelity.theory = theory;
-        m.links[0].nodes = Some(80);
+        // two halves clamped at the apex: 40 intervals each
+        for l in &mut m.links {
+            l.fidelity.theory = theory;
+            l.nodes = Some(40);
+        }
         let r = run(&m, &Default::default(), &mut ()).unwrap();
         assert!(r.failure.is_none(), "{:?}", r.failure);
         let row = &r.rows[0];
@@ -140,7 +143,7 @@ fn shipped_bistable_arch_is_the_clamped_clamped_elastica() {
         -r.found_load.unwrap()
     };
     let l = &shipped.links[0];
-    let (ll, ei, kga) = (l.length, l.ei(), l.kga());
+    let (ll, ei, kga) = (l.length * shipped.links.len() as f64, l.ei(), l.kga());
     // k from kL/K = δ by bisection (k/K rises with k up to α ≈ 130°)
     let (mut lo, mut hi) = (1e-6f64, 0.8f64);
     for _ in 0..100 {

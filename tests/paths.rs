@@ -358,3 +358,123 @@ fn secondary_branch_is_the_post_buckled_elastica() {
     assert!(worst.0 < 1e-6 && worst.1 < 1e-6, "{worst:?}");
     assert!(worst.2 > 60f64.to_radians(), "reached α = {}", worst.2);
 }
+
+#[test]
+fn cli_static_writes_the_bistable_path_with_its_snap_points() {
+    use std::process::Command;
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/mechanisms/bistable_beam.mech");
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_cmech"))
+        .args(["static", file, "-o"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("path.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("left.end.y,apex.x,apex.y,push.fx,push.fy,left.end.fy,energy.strain,arc,point")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let num = |r: &[&str], c: usize| r[c].parse::<f64>().unwrap();
+    // the driven coordinate from 3 mm to −3 mm, the probe follows it
+    assert!((num(&rows[0], 0) - 3e-3).abs() < 1e-12);
+    assert!((num(rows.last().unwrap(), 0) + 3e-3).abs() < 1e-12);
+    for r in &rows {
+        assert_eq!(r.len(), 9);
+        assert!((num(r, 0) - num(r, 2)).abs() < 1e-9, "{r:?}");
+    }
+    let limits: Vec<&Vec<&str>> = rows.iter().filter(|r| r[8] == "limit").collect();
+    assert_eq!(limits.len(), 2);
+    assert!(rows.iter().all(|r| r[8].is_empty() || r[8] == "limit"));
+    // the snap forces: the extremes of the reaction, opposite in sign
+    let f: Vec<f64> = rows.iter().map(|r| num(r, 5)).collect();
+    let (lo, hi) = f
+        .iter()
+        .fold((0.0f64, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
+    assert!((num(limits[0], 5) - lo).abs() < 1e-12 && (num(limits[1], 5) - hi).abs() < 1e-12);
+    let shapes = std::fs::read_to_string(dir.path().join("path_shapes.csv")).unwrap();
+    assert!(shapes.starts_with("point,parameter,link,i,x,y,psi,M,N,Q\n"));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["complete"], true);
+    assert_eq!(summary["special"].as_array().unwrap().len(), 2);
+    for name in ["force_deflection.svg", "path_snapshots.svg", "report.html"] {
+        let text = std::fs::read_to_string(dir.path().join(name)).unwrap();
+        assert!(text.contains("<svg"), "{name}");
+    }
+}
+
+#[test]
+fn path_misuse_is_diagnosed_with_a_hint() {
+    let base = BLADE.replace("NODES", "20");
+    let cases = [
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade.tip.y from 0 mm to 1 mm",
+            "tip",
+        ),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade.end.z from 0 mm to 1 mm",
+            "z",
+        ),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade.end.y from 0 mm to 1 N",
+            "N",
+        ),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade.end.y from 1 mm to 1 mm",
+            "empty",
+        ),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade.end.angle from 0 deg to 1 deg",
+            "holds",
+        ),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade.start.x from 0 mm to 1 mm",
+            "holds",
+        ),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade[u = 0.5].y from 0 mm to 1 mm",
+            "link end",
+        ),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "vary Q from 0 N to 1 N",
+            "Q",
+        ),
+        ("drive blade.end.y from 0 mm to TO", "", "vary"),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade.end.y from 0 mm to 1 mm\n drive blade.end.x from 0 mm to 1 mm",
+            "one control",
+        ),
+        (
+            "drive blade.end.y from 0 mm to TO",
+            "drive blade.end.y from 0 mm to 1 mm\n branch = sideways",
+            "branch",
+        ),
+    ];
+    for (from, to, word) in cases {
+        let text = base.replace(from, to);
+        let err = check(
+            &cmech::SourceFile::new("bad.mech", text.clone()),
+            &NoLibraries,
+        )
+        .err()
+        .unwrap_or_else(|| panic!("accepted: {to}"));
+        let shown = format!("{err:?}");
+        assert!(shown.contains(word), "{to}: {shown}");
+    }
+}

@@ -26,7 +26,7 @@ use crate::model::{
     Coord, End, EquilibriumPath, Find, Initial, LinkId, Load, LoadComponent, Mechanism, PathBranch,
     PathControl, Profile,
 };
-use crate::numerics::beam::{PSI, X, Y};
+use crate::numerics::beam::{NQ, PSI, X, Y};
 use crate::numerics::newton::{self, Linear, NewtonReport, Termination};
 use crate::shooting::{Context, Layout, Problem, Workspace};
 use serde::Serialize;
@@ -101,7 +101,7 @@ pub struct PathResult {
     pub stats: PathStats,
 }
 
-/// Largest scaled change of any state unknown in one step.
+/// Largest scaled change of any geometric unknown (ψ, x/L, y/L) in one step.
 const MAX_STATE_STEP: f64 = 0.08;
 /// Fewest steps over the parameter range.
 const MIN_STEPS: f64 = 40.0;
@@ -504,8 +504,14 @@ impl<'e, 'm> Tracer<'e, 'm> {
         let start = self.point(&y0, arc, PointKind::Regular);
         res.points.push(start);
         let range = (self.to - self.from).abs();
+        // the geometry (ψ, x, y of each segment start) moves at most
+        // MAX_STATE_STEP per step; forces and moments may change freely
         let cap = |t: &[f64]| {
-            let big = t[..nz].iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            let big = t[..nz]
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| matches!(i % NQ, PSI | X | Y))
+                .fold(0.0f64, |m, (_, a)| m.max(a.abs()));
             let by_state = MAX_STATE_STEP / big.max(1e-12);
             let by_param = range / MIN_STEPS / t[p].abs().max(1e-12);
             by_state.min(by_param)
