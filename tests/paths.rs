@@ -478,3 +478,28 @@ fn path_misuse_is_diagnosed_with_a_hint() {
         assert!(shown.contains(word), "{to}: {shown}");
     }
 }
+
+#[test]
+fn an_unreachable_drive_keeps_the_path_it_traced_and_says_where_it_stopped() {
+    // a 50 mm cantilever's tip driven to 60 mm: the force grows without
+    // bound as the tip nears 50 mm, and the path stops there
+    let text = BLADE
+        .replace("NODES", "20")
+        .replace("ground guide = guide holds blade.end\n", "")
+        .replace("TO", "60 mm");
+    let r = trace(&model(&text)).expect("setup");
+    let f = r.failure.as_ref().expect("stops early");
+    assert!(
+        !r.complete && r.points.len() > 10,
+        "{} points",
+        r.points.len()
+    );
+    let last = r.points.last().unwrap().parameter;
+    assert!(last > 0.045 && last < 0.05, "reached {last} m");
+    assert!(
+        f.reason.starts_with("the path stopped at arclength"),
+        "{}",
+        f.reason
+    );
+    assert!(!f.hint.is_empty());
+}

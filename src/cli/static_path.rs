@@ -194,6 +194,13 @@ pub(crate) fn execute(args: &StaticArgs) -> ExitCode {
     }
     println!("wrote {}", dir.display());
     match &r.failure {
+        None if !r.complete => {
+            eprintln!(
+                "warning: the path stopped at its `points` limit ({} points) before reaching its `to` value\n  help: raise `points = N` in the `path` block",
+                r.points.len()
+            );
+            ExitCode::SUCCESS
+        }
         None => ExitCode::SUCCESS,
         Some(f) => {
             eprintln!(

@@ -88,9 +88,9 @@ impl PathSystem {
     }
 
     /// The tangent at a converged `y` oriented along `prev` (`t·prev > 0`),
-    /// with whether the sign of the bordered Jacobian's determinant `[J; prevᵀ]` is positive
-    /// (which is the sign of `det [J; tᵀ]`: it changes at bifurcations,
-    /// not at limit points), or `None` if the matrix is singular.
+    /// and whether the bordered Jacobian's determinant `det [J; prevᵀ]` is
+    /// positive (its sign is that of `det [J; tᵀ]`, which changes at
+    /// bifurcations, not at limit points); `None` if the matrix is singular.
     pub(super) fn tangent(&mut self, y: &[f64], prev: &[f64]) -> Option<(Vec<f64>, bool)> {
         let lu = self.bordered(y, prev)?;
         let n = self.dim();
