@@ -17,6 +17,7 @@ pub mod mechanism;
 pub mod modes;
 pub mod motion;
 pub mod pareto;
+pub mod path;
 pub mod report;
 pub mod run_report;
 pub mod summary;
@@ -184,7 +185,7 @@ pub fn ground_marks(m: &crate::model::Mechanism) -> Vec<mechanism::Ground> {
             JointKind::GroundSlider {
                 through, direction, ..
             } => Some(mechanism::Ground::Line { through, direction }),
-            JointKind::Pin | JointKind::Clamp => None,
+            JointKind::Pin | JointKind::Clamp | JointKind::GroundGuide => None,
         })
         .collect()
 }
@@ -392,6 +393,7 @@ pub(crate) mod tests {
                 accuracy: None,
             },
             probes: vec![],
+            path: None,
         }
     }
 
