@@ -5,6 +5,7 @@
 use crate::common::go;
 use cmech::analysis::advise::{self, rigid_blocked, Advice, Effect, Options, Verdict};
 use cmech::analysis::testing::{end, fidelity, joint, mechanism, rect_link};
+use cmech::analysis::transient::SimResult;
 use cmech::check::{check, NoLibraries};
 use cmech::model::{End, JointKind, Mechanism, Theory};
 use cmech::SourceFile;
@@ -43,9 +44,19 @@ fn four_bar_advice() -> &'static Advice {
         let opts = Options {
             accuracy: REL,
             jobs: 2,
+            full: false,
         };
         advise::advise(&four_bar(), &opts, &ticks()).unwrap()
     })
+}
+
+/// `r` up to time `t` (the rows of a run stopped there).
+fn up_to(r: &SimResult, t: f64) -> SimResult {
+    let n = r.times.iter().filter(|&&s| s <= t).count();
+    let mut x = r.clone();
+    x.times.truncate(n);
+    x.rows.truncate(n);
+    x
 }
 
 fn item<'a>(a: &'a Advice, link: &str, effect: Effect) -> &'a advise::Item {
@@ -75,8 +86,14 @@ fn an_items_change_is_that_of_a_direct_run() {
     ] {
         let mut v = m.clone();
         set(&mut v);
-        let direct = advise::change(&go(&v), &base).unwrap();
+        let run = go(&v);
+        let full = advise::change(&run, &base).unwrap();
         let it = item(a, link, effect);
+        // a stopped run's rows are the full run's up to its stop
+        let direct = match it.stopped_at {
+            Some(t) => advise::change(&up_to(&run, t), &base).unwrap(),
+            None => full.clone(),
+        };
         assert_eq!(it.change.len(), direct.columns.len());
         for (name, x) in &direct.columns {
             let y = it.change[name];
@@ -85,22 +102,95 @@ fn an_items_change_is_that_of_a_direct_run() {
                 (x - y).abs() <= 1e-12 * (1.0 + x.abs()),
                 "{link} {effect:?} {name}: {x} vs {y}"
             );
+            // a lower bound of the full run's change
+            assert!(y <= full.get(name).unwrap() + 1e-15, "{name}");
+        }
+        if it.stopped_at.is_some() {
+            assert_eq!(it.verdict, Verdict::Needed);
+            assert!(it.max_change.unwrap() > REL && full.max() > REL);
         }
     }
-    // the coupler's extensibility (its real EA = 2.6e5 N) is needed: it
-    // moves the input work by 2.4 % by 0.5 s (4.7 % by 1.5 s)
+    // the coupler's extensibility (its real EA = 2.6e5 N) is needed beyond
+    // doubt early (before the snap-through ends): its run was stopped there
     let ext = item(a, "coupler", Effect::Extensible);
     assert_eq!(ext.verdict, Verdict::Needed);
-    let work = ext.change["energy.work"];
-    assert!(work > 1e-2 && work < 0.1, "work change {work}");
+    let stop = ext.stopped_at.unwrap();
+    assert!(stop > 0.0 && stop < 0.45, "stopped at {stop}");
+    assert!(ext.max_change.unwrap() > advise::STOP_MARGIN * REL);
+    let table = advise::to_table(a);
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("coupler    extensible"))
+        .unwrap();
+    assert!(
+        row.contains(&format!("≥{:.2e}", ext.max_change.unwrap()))
+            && row.contains(&format!("needed (lower bound: stopped at t = {stop:.3} s)")),
+        "{row}"
+    );
     // the rigid crank is judged: its flexibility changes little (3.6e-4)
     let crank = item(a, "crank", Effect::Flexible);
     assert_eq!(crank.verdict, Verdict::Negligible);
     assert!(crank.max_change.unwrap() < REL);
-    // the numerics are measured: halving the step moves the coupler's
-    // deflection by 3e-2 of its peak (5 ms does not resolve the snap-through)
-    let dt = a.numerical.iter().find(|n| n.setting == "step").unwrap();
-    assert!(dt.max_change.unwrap() > 1e-3 && dt.max_change.unwrap() < 0.2);
+}
+
+#[test]
+fn the_numerical_estimates_match_converged_runs() {
+    let a = four_bar_advice();
+    let m = four_bar();
+    let base = go(&m);
+    let est = |setting: &str| {
+        let n = a.numerical.iter().find(|n| n.setting == setting).unwrap();
+        assert!(n.failure.is_none());
+        n.max_change.unwrap()
+    };
+    // the step: from a run at 7.5 ms (its change / 1.25) against the error
+    // of the 5 ms run measured by a run at 0.625 ms (its own error 1/64 of
+    // that); measured 3.5e-2 against 3.9e-2 (to 0.5 s)
+    let mut fine = m.clone();
+    fine.sim.step /= 8.0;
+    let truth = advise::change(&base, &go(&fine)).unwrap().max();
+    let e = est("step");
+    assert!(e > 0.5 * truth && e < 2.0 * truth, "{e} vs {truth}");
+    // the grid: from the coupler at 18 intervals (its change / 2.16)
+    // against the error of 24 measured by 96 (measured 1.4e-5 against
+    // 1.4e-5: order 4)
+    let mut fine = m.clone();
+    fine.links[1].nodes = Some(96);
+    let truth = advise::change(&base, &go(&fine)).unwrap().max();
+    let e = est("nodes");
+    assert!(e > 0.5 * truth && e < 2.0 * truth, "{e} vs {truth}");
+    assert!(a.numerical_error >= est("step").max(e));
+}
+
+#[test]
+fn a_full_advice_has_exact_changes_that_bound_the_stopped_ones() {
+    let opts = Options {
+        accuracy: REL,
+        jobs: 2,
+        full: true,
+    };
+    let f = advise::advise(&four_bar(), &opts, &ticks()).unwrap();
+    let a = four_bar_advice();
+    assert!(a.items.iter().any(|i| i.stopped_at.is_some()));
+    for (x, y) in a.items.iter().zip(&f.items) {
+        assert_eq!(y.stopped_at, None);
+        // the verdict of a stopped run is the full run's
+        assert_eq!(x.verdict, y.verdict, "{} {:?}", x.link, x.effect);
+        for (name, lb) in &x.change {
+            assert!(
+                *lb <= y.change[name] + 1e-15,
+                "{name}: {lb} > {}",
+                y.change[name]
+            );
+        }
+    }
+    // the extensible coupler changes the input work by 2.4 % by 0.5 s
+    // (4.7 % by 1.5 s)
+    let work = item(&f, "coupler", Effect::Extensible).change["energy.work"];
+    assert!(work > 1e-2 && work < 0.1, "work change {work}");
+    // the same recommendation, verified the same
+    assert_eq!(f.recommended.edits, a.recommended.edits);
+    assert!(f.recommended.verified);
 }
 
 #[test]
@@ -138,6 +228,7 @@ fn a_clamped_clamped_flexure_cannot_have_a_rigid_blade() {
     let opts = Options {
         accuracy: REL,
         jobs: 2,
+        full: false,
     };
     let a = advise::advise(&m, &opts, &ticks()).unwrap();
     for blade in ["left", "right"] {
@@ -254,7 +345,10 @@ fn cli_writes_the_contract_and_the_recommended_file() {
     assert_eq!(ext["current"], "off");
     assert_eq!(ext["alternative"], "on");
     assert_eq!(ext["verdict"], "needed");
-    assert!(ext["change"]["energy.work"].as_f64().unwrap() > 1e-2);
+    // stopped once needed beyond doubt: its change is a lower bound
+    let stop = ext["stopped_at"].as_f64().unwrap();
+    assert!(ext["max_change"].as_f64().unwrap() > 1e-2);
+    assert!(ext["change"]["energy.work"].as_f64().unwrap() > 0.0);
     assert!(ext["cost_ratio"].as_f64().is_some());
     assert_eq!(v["recommended"]["verified"], true);
     // report.html beside it: self-contained, the item with its measured
@@ -276,7 +370,7 @@ fn cli_writes_the_contract_and_the_recommended_file() {
         ""
     };
     let row = format!(
-        "<tr><td>coupler</td><td>extensible</td><td>off</td><td>on</td><td>{:.2e}</td>",
+        "<tr><td>coupler</td><td>extensible</td><td>off</td><td>on</td><td>≥{:.2e}</td>",
         ext["max_change"].as_f64().unwrap()
     );
     let at = page
@@ -284,7 +378,12 @@ fn cli_writes_the_contract_and_the_recommended_file() {
         .unwrap_or_else(|| panic!("{row} in\n{page}"));
     let tail = &page[at..];
     let tail = &tail[..tail.find("</tr>").unwrap()];
-    assert!(tail.ends_with(&format!("<td>needed{below}</td>")), "{tail}");
+    assert!(
+        tail.ends_with(&format!(
+            "<td>needed (lower bound: stopped at t = {stop:.3} s){below}</td>"
+        )),
+        "{tail}"
+    );
     assert!(page.contains("<tr><th>accuracy (REL)</th><td>1.0e-2</td></tr>"));
     assert!(page.contains(&format!(
         "<tr><th>the file&#39;s run</th><td>{} steps,",

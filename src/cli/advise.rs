@@ -32,6 +32,10 @@ pub(crate) struct AdviseArgs {
     /// Simulated duration, overriding the file's (a quicker advice).
     #[arg(long, value_name = "SECONDS")]
     pub(crate) duration: Option<f64>,
+    /// Run every variant to the end (exact changes, no lower bounds; more
+    /// cost).
+    #[arg(long)]
+    pub(crate) full: bool,
     /// Write the recommended model as a `.mech` file.
     #[arg(long, value_name = "FILE")]
     pub(crate) write: Option<PathBuf>,
@@ -78,6 +82,7 @@ fn advise_file(args: &AdviseArgs) -> u8 {
     let opts = Options {
         accuracy: args.accuracy,
         jobs,
+        full: args.full,
     };
     let a = match advise::advise(&m, &opts, &clock) {
         Ok(a) => a,

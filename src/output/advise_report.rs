@@ -2,7 +2,7 @@
 //! the numerical refinements, every item with its verdict, and the
 //! recommended model with its measured change against the richest one.
 
-use crate::analysis::advise::{Advice, Item, LinkChoice, Verdict};
+use crate::analysis::advise::{bound, verdict_note, Advice, Item, LinkChoice, Verdict};
 use crate::output::report::{Body, Report};
 
 /// A relative change in the table's notation (`—` when not measured).
@@ -26,11 +26,7 @@ fn verdict(it: &Item) -> String {
         ),
         Verdict::Failed => format!("failed: {}", it.reason.as_deref().unwrap_or("?")),
     };
-    if it.above_numerical_error == Some(false) {
-        format!("{v} (below the numerical error)")
-    } else {
-        v
-    }
+    format!("{v}{}", verdict_note(it))
 }
 
 fn on_off(b: bool) -> &'static str {
@@ -116,9 +112,9 @@ pub fn advise_report(a: &Advice, title: &str, source: &str, duration: f64) -> Re
                 match (&n.failure, n.max_change) {
                     (Some(f), _) => f.clone(),
                     (None, Some(c)) if c > a.accuracy => {
-                        "numerical error above the accuracy".into()
+                        "estimated error above the accuracy".into()
                     }
-                    _ => "within the accuracy".into(),
+                    _ => "estimated error within the accuracy".into(),
                 },
             ]
         })
@@ -132,9 +128,9 @@ pub fn advise_report(a: &Advice, title: &str, source: &str, duration: f64) -> Re
                 it.effect.name().to_string(),
                 it.current.to_string(),
                 it.alternative.to_string(),
-                rel(it.max_change),
+                bound(it.max_change, it.stopped_at),
                 it.largest.clone().unwrap_or_else(|| "—".into()),
-                rel(it.change.get("energy.work").copied()),
+                bound(it.change.get("energy.work").copied(), it.stopped_at),
                 cost(it.cost_ratio),
                 verdict(it),
             ]
@@ -189,7 +185,7 @@ pub fn advise_report(a: &Advice, title: &str, source: &str, duration: f64) -> Re
                 } else {
                     e.join(", ")
                 },
-                rel(t.max_change),
+                bound(t.max_change, t.stopped_at),
                 t.largest.clone().unwrap_or_else(|| "—".into()),
             ]
         })
@@ -199,7 +195,7 @@ pub fn advise_report(a: &Advice, title: &str, source: &str, duration: f64) -> Re
         .section("reference", "The file's model", links_table(&r.links))
         .section(
             "numerics",
-            "Numerical refinements",
+            "Numerical error (Richardson estimates)",
             Body::Table {
                 header: header.clone(),
                 rows: numerics,

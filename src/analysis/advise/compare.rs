@@ -9,7 +9,7 @@
 //! same unit ([`crate::analysis::study::scales`]). Dimensionless columns
 //! (a stress probe's `at`, which jumps between grid points) are left out.
 
-use crate::analysis::study::{interpolate, scales};
+use crate::analysis::study::{column_errors, scales};
 use crate::analysis::transient::SimResult;
 use serde::Serialize;
 
@@ -42,43 +42,39 @@ impl Change {
         self.columns.iter().find(|(n, _)| n == name).map(|c| c.1)
     }
 }
+/// Per column of the reference `b`, what its difference is divided by
+/// (see the module doc): `None` for a column not compared.
+pub fn divisors(b: &SimResult) -> Vec<Option<f64>> {
+    let sc = scales(b);
+    let energy_scale = b
+        .columns
+        .iter()
+        .zip(&sc)
+        .filter(|(c, _)| c.unit == "J")
+        .map(|(_, &s)| s)
+        .fold(0.0f64, f64::max);
+    b.columns
+        .iter()
+        .zip(sc)
+        .map(|(c, s)| match c.unit {
+            "-" => None,
+            "J" => Some(energy_scale),
+            _ => Some(s),
+        })
+        .collect()
+}
 
 /// The change of `a` against the reference `b` (see the module doc);
 /// `None` when the runs share no time or a value is not finite.
 pub fn change(a: &SimResult, b: &SimResult) -> Option<Change> {
-    let n = a.columns.len().min(b.columns.len());
-    let sc = scales(b);
-    let energy_scale = (0..n)
-        .filter(|&c| b.columns[c].unit == "J")
-        .map(|c| sc[c])
-        .fold(0.0f64, f64::max);
+    let errs = column_errors(a, b);
     let mut columns = Vec::new();
-    for (c, &scale) in sc.iter().enumerate().take(n) {
-        let unit = b.columns[c].unit;
-        if unit == "-" {
+    for ((col, div), err) in b.columns.iter().zip(divisors(b)).zip(errs) {
+        let Some(div) = div else {
             continue;
-        }
-        let mut worst = 0.0f64;
-        let mut any = false;
-        for (k, &t) in a.times.iter().enumerate() {
-            let Some(g) = interpolate(b, c, t) else {
-                continue;
-            };
-            let d = (a.rows[k][c] - g).abs();
-            if !d.is_finite() {
-                return None;
-            }
-            any = true;
-            worst = worst.max(d);
-        }
-        if !any {
-            return None;
-        }
-        let s = if unit == "J" { energy_scale } else { scale };
-        columns.push((
-            b.columns[c].name.clone(),
-            if s > 0.0 { worst / s } else { worst },
-        ));
+        };
+        let abs = err?.abs;
+        columns.push((col.name.clone(), if div > 0.0 { abs / div } else { abs }));
     }
     Some(Change { columns })
 }

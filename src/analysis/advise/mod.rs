@@ -4,14 +4,19 @@
 //! ↔ Timoshenko, inextensible ↔ extensible, rotary inertia off ↔ on) the
 //! file's model is run with that one effect toggled, and every probe
 //! component and energy is compared with the file's run ([`change`]: the
-//! max-over-time difference relative to the column's peak). The same is
-//! done for the numerics — the step halved and every link's grid doubled —
-//! so that a model change can be weighed against the numerical error.
+//! max-over-time difference relative to the column's peak). The file's
+//! run's numerical error (its step, its grid) is estimated by Richardson's
+//! formula from one cheaper run each (`numerics.rs`), so that a model change
+//! can be weighed against it.
 //!
 //! An item is `needed` when toggling it changes some column by more than
 //! the accuracy `REL`, `negligible` otherwise (the cheaper choice is safe),
 //! `skipped` when the alternative is not a model the mechanism can move
 //! with ([`items::rigid_blocked`]), `failed` when the variant's run fails.
+//! A toggled run stops once its change exceeds [`STOP_MARGIN`] · `REL`: it
+//! is `needed` then, and its change (the run up to that time) is a lower
+//! bound of the full run's, marked by `stopped_at` (not with
+//! [`Options::full`]).
 //!
 //! The recommended model takes the cheaper choice of every negligible item
 //! and the richer one of every needed item, and is *run*: its change
@@ -22,7 +27,9 @@
 //! does.
 //!
 //! Variants are independent runs of clones of the one checked model, run
-//! `jobs` at a time ([`runner`]). No I/O: the caller passes the clock.
+//! `jobs` at a time, the longest first ([`runner`]): the file's run and the
+//! richest model, then the toggles; the numerical checks run beside the
+//! recommendation's first combination. No I/O: the caller passes the clock.
 
 use crate::analysis::failure::{SetupError, SimFailure};
 use crate::analysis::transient::{self, SimResult};
@@ -32,13 +39,17 @@ use std::collections::BTreeMap;
 
 mod compare;
 pub mod items;
+mod numerics;
+mod recommend;
 mod report;
 pub mod runner;
 
-pub use compare::{change, Change};
+pub use compare::{change, divisors, Change};
 pub use items::{rigid_blocked, toggles, Effect, Toggle};
-pub use report::to_table;
-pub use runner::{run_all, Outcome};
+pub use numerics::{SPACE_ORDER, STEP_RATIO};
+pub use recommend::edits;
+pub use report::{bound, to_table, verdict_note};
+pub use runner::{run_all, run_jobs, Against, Job, Outcome, Stop};
 
 /// What the advisor is asked.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,6 +58,9 @@ pub struct Options {
     pub accuracy: f64,
     /// Runs at a time (at least 1).
     pub jobs: usize,
+    /// Run every variant to the end: every change exact, none a lower
+    /// bound (more cost).
+    pub full: bool,
 }
 
 /// An item's judgement.
@@ -125,12 +139,19 @@ pub struct Item {
     pub largest: Option<String>,
     /// Its change.
     pub max_change: Option<f64>,
-    /// Wall time of the toggled run over the file's run.
+    /// Wall time of the toggled run over the file's run (up to
+    /// `stopped_at` when it was stopped there).
     pub cost_ratio: Option<f64>,
+    /// Set when the toggled run was stopped at this time \[s\] once its
+    /// change exceeded [`STOP_MARGIN`] · `REL`: then `change` is that of
+    /// the run up to this time, a lower bound of the full run's change
+    /// (its verdict, `needed`, is that of the full run).
+    pub stopped_at: Option<f64>,
     /// The judgement.
     pub verdict: Verdict,
-    /// Whether the change exceeds the measured numerical error (a change
-    /// below it is not resolved by these numerics).
+    /// Whether the change exceeds the estimated numerical error (a change
+    /// below it is not resolved by these numerics; `None` for a lower
+    /// bound below it: unknown).
     pub above_numerical_error: Option<bool>,
     /// Why skipped or failed.
     pub reason: Option<String>,
@@ -139,24 +160,34 @@ pub struct Item {
     pub toggle: Toggle,
 }
 
-/// A numerical refinement (step halved, grid doubled).
+/// A numerical error estimate of the file's run (its step, its grid), by
+/// Richardson's formula from one more run at another step or grid: with
+/// the other run's step or interval length `s` times the file's and the
+/// order `p`, the file's run's error is `max_t |f − f_s| / |sᵖ − 1|`
+/// (`s = 1.5` for the step, a coarser grid for the nodes: cheaper runs).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Numerical {
     /// `step` or `nodes`.
     pub setting: &'static str,
     /// The file's value (`5 ms`, `coupler 24`).
     pub current: String,
-    /// The refined value.
+    /// The other run's value.
     pub alternative: String,
-    /// Per column, the relative change of the refined run.
+    /// Per column, the estimated error of the file's run relative to the
+    /// column's peak: the other run's relative change times `factor`.
     pub change: BTreeMap<String, f64>,
-    /// The column that changes most.
+    /// The column with the largest estimated error.
     pub largest: Option<String>,
-    /// Its change.
+    /// Its estimated error.
     pub max_change: Option<f64>,
-    /// Wall time of the refined run over the file's run.
+    /// Richardson's `1/|sᵖ − 1|`.
+    pub factor: f64,
+    /// The order `p` assumed (the scheme's in time, 4 in space: RK4 and
+    /// Hermite–Simpson collocation).
+    pub order: f64,
+    /// Wall time of the other run over the file's run.
     pub cost_ratio: Option<f64>,
-    /// Why the refined run failed, if it did.
+    /// Why the other run failed, if it did.
     pub failure: Option<String>,
 }
 
@@ -183,6 +214,10 @@ pub struct Attempt {
     pub max_change: Option<f64>,
     /// The column of that change.
     pub largest: Option<String>,
+    /// Set when its run was stopped at this time \[s\] once its change
+    /// exceeded [`STOP_MARGIN`] · `REL` (`max_change` is then a lower
+    /// bound).
+    pub stopped_at: Option<f64>,
 }
 
 /// The recommended model and its verification run.
@@ -224,10 +259,10 @@ pub struct Advice {
     pub reference: Reference,
     /// Every link's effects.
     pub items: Vec<Item>,
-    /// The step and grid refinements.
+    /// The step and grid error estimates.
     pub numerical: Vec<Numerical>,
-    /// The largest change of a numerical refinement (the numerical error
-    /// the model changes are weighed against).
+    /// The largest estimated numerical error (what the model changes are
+    /// weighed against).
     pub numerical_error: f64,
     /// The recommendation.
     pub recommended: Recommended,
@@ -267,31 +302,21 @@ fn ratio(wall: f64, base: f64) -> Option<f64> {
     (base > 0.0).then(|| wall / base)
 }
 
-/// The numerical refinements of `m`: the step halved, and every link's
-/// grid as solved doubled.
-fn refinements(m: &Mechanism) -> Vec<(&'static str, String, String, Mechanism)> {
-    let mut fine_t = m.clone();
-    fine_t.sim.step = m.sim.step / 2.0;
-    let mut fine_x = m.clone();
-    let grid = transient::grid(m);
-    let mut now = Vec::new();
-    let mut then = Vec::new();
-    for (l, g) in fine_x.links.iter_mut().zip(&grid) {
-        if l.fidelity.theory != Theory::Rigid {
-            l.nodes = Some(2 * g.intervals as u32);
-            now.push(format!("{} {}", g.link, g.intervals));
-            then.push(format!("{} {}", g.link, 2 * g.intervals));
-        }
-    }
-    vec![
-        (
-            "step",
-            format!("{} ms", m.sim.step * 1e3),
-            format!("{} ms", fine_t.sim.step * 1e3),
-            fine_t,
-        ),
-        ("nodes", now.join(", "), then.join(", "), fine_x),
-    ]
+/// An early-stopped run goes on until its change exceeds `STOP_MARGIN ·
+/// REL` (not just `REL`), so that the lower bound it states is clearly
+/// above the accuracy.
+pub const STOP_MARGIN: f64 = 1.25;
+
+/// A run's expected cost, to start the longest first: the flexible links'
+/// intervals (the unknowns), per unit of time step.
+fn weight(m: &Mechanism) -> f64 {
+    let unknowns: usize = transient::grid(m)
+        .iter()
+        .zip(&m.links)
+        .filter(|(_, l)| l.fidelity.theory != Theory::Rigid)
+        .map(|(g, _)| g.intervals + 1)
+        .sum();
+    (1 + unknowns) as f64 / m.sim.step
 }
 
 /// Advise on `m` (see the module doc). `clock` returns seconds.
@@ -303,9 +328,7 @@ pub fn advise(
     let start = clock();
     let rel = opts.accuracy;
     let ts = toggles(m);
-    let refine = refinements(m);
-    let mut mechs = vec![m.clone()];
-    mechs.extend(refine.iter().map(|r| r.3.clone()));
+    let mut checks = numerics::checks(m);
     // per toggle: why it is not run, if it is not
     let blocked: Vec<Option<String>> = ts
         .iter()
@@ -315,17 +338,20 @@ pub fn advise(
                 .flatten()
         })
         .collect();
-    // the richest model as it will be unless a variant fails: run with the
-    // others (the recommendation reuses it), among the first as it is the
-    // most expensive
+    // the runs: the file's (index 0), the richest model as it will be
+    // unless a variant fails (the recommendation reuses it), the toggles
+    // (stopped once needed beyond doubt), the numerical checks
+    let mut mechs = vec![m.clone()];
+    let mut stops = vec![false];
     let mut rich_guess = m.clone();
     for (t, b) in ts.iter().zip(&blocked) {
         if b.is_none() {
             t.set(&mut rich_guess, true);
         }
     }
-    if !mechs.contains(&rich_guess) {
+    if rich_guess != *m {
         mechs.push(rich_guess);
+        stops.push(false);
     }
     // per toggle: the index of its run, or why it was not run
     let mut runs: Vec<Result<usize, String>> = Vec::new();
@@ -341,10 +367,27 @@ pub fn advise(
             None => {
                 runs.push(Ok(mechs.len()));
                 mechs.push(v);
+                stops.push(true);
             }
         }
     }
-    let out = run_all(&mechs, opts.jobs, clock);
+    // the file's run first (the stops compare with it), then the longest
+    let mut order: Vec<usize> = (1..mechs.len()).collect();
+    order.sort_by(|&a, &b| weight(&mechs[b]).total_cmp(&weight(&mechs[a])));
+    order.insert(0, 0);
+    let stop = Stop {
+        against: Against::Job(0),
+        above: STOP_MARGIN * rel,
+    };
+    let jobs: Vec<Job<'_>> = mechs
+        .iter()
+        .zip(&stops)
+        .map(|(mech, &st)| Job {
+            mech,
+            stop: (st && !opts.full).then_some(stop),
+        })
+        .collect();
+    let out = run_jobs(&jobs, &order, opts.jobs, clock);
     let base = match &out[0].result {
         Err(e) => return Err(AdviseError::Setup(e.clone())),
         Ok(r) => match &r.failure {
@@ -362,35 +405,6 @@ pub fn advise(
         steps: base.stats.steps,
         newton_iterations: base.stats.newton_iterations,
     };
-    let measure = |o: &Outcome| -> (Option<Change>, Option<String>) {
-        let failed = failure_words(&o.result);
-        let ch = o.result.as_ref().ok().and_then(|r| change(r, base));
-        (ch, failed)
-    };
-    let numerical: Vec<Numerical> = refine
-        .iter()
-        .enumerate()
-        .map(|(k, (setting, current, alternative, _))| {
-            let o = &out[1 + k];
-            let (ch, failure) = measure(o);
-            Numerical {
-                setting,
-                current: current.clone(),
-                alternative: alternative.clone(),
-                change: ch.as_ref().map(to_map).unwrap_or_default(),
-                largest: ch
-                    .as_ref()
-                    .and_then(|c| c.largest().map(|l| l.0.to_string())),
-                max_change: ch.as_ref().map(Change::max),
-                cost_ratio: ratio(o.wall, base_wall),
-                failure,
-            }
-        })
-        .collect();
-    let numerical_error = numerical
-        .iter()
-        .filter_map(|n| n.max_change)
-        .fold(0.0f64, f64::max);
     let mut items = Vec::new();
     for (t, run) in ts.iter().zip(&runs) {
         let rich = t.is_rich(m);
@@ -403,6 +417,7 @@ pub fn advise(
             largest: None,
             max_change: None,
             cost_ratio: None,
+            stopped_at: None,
             verdict: Verdict::Skipped,
             above_numerical_error: None,
             reason: None,
@@ -411,13 +426,15 @@ pub fn advise(
         match run {
             Err(why) => item.reason = Some(why.clone()),
             Ok(i) => {
-                let (ch, failed) = measure(&out[*i]);
-                item.cost_ratio = ratio(out[*i].wall, base_wall);
+                let o = &out[*i];
+                let failed = failure_words(&o.result);
+                let ch = o.result.as_ref().ok().and_then(|r| change(r, base));
+                item.cost_ratio = ratio(o.wall, base_wall);
+                item.stopped_at = o.stopped_at;
                 if let Some(c) = &ch {
                     item.change = to_map(c);
                     item.largest = c.largest().map(|l| l.0.to_string());
                     item.max_change = Some(c.max());
-                    item.above_numerical_error = Some(c.max() > numerical_error);
                 }
                 item.verdict = match (&failed, ch) {
                     (Some(_), _) | (None, None) => Verdict::Failed,
@@ -429,7 +446,41 @@ pub fn advise(
         }
         items.push(item);
     }
-    let (recommended, model) = recommend(m, &items, &mechs, &out, opts, clock);
+    // the numerical checks run beside the recommendation's first run
+    let side: Vec<Job<'_>> = checks
+        .iter()
+        .map(|c| Job {
+            mech: &c.mech,
+            stop: None,
+        })
+        .collect();
+    let (recommended, model, mut check_out) =
+        recommend::recommend(m, &items, (&mechs, &out), &side, opts, clock);
+    // a step too long for the motion: the step halved instead
+    if check_out
+        .first()
+        .is_some_and(|o| numerics::failed(&o.result))
+    {
+        let half = numerics::step_check(m, 0.5);
+        check_out[0] = run_all(std::slice::from_ref(&half.mech), 1, clock).remove(0);
+        checks[0] = half;
+    }
+    let numerical: Vec<Numerical> = checks
+        .iter()
+        .zip(&check_out)
+        .map(|(c, o)| numerics::estimate(c, o, base, base_wall))
+        .collect();
+    let numerical_error = numerical
+        .iter()
+        .filter_map(|n| n.max_change)
+        .fold(0.0f64, f64::max);
+    // a change is resolved when above it; a lower bound below it is unknown
+    for it in &mut items {
+        if let Some(c) = it.max_change {
+            let above = c > numerical_error;
+            it.above_numerical_error = (above || it.stopped_at.is_none()).then_some(above);
+        }
+    }
     Ok(Advice {
         accuracy: rel,
         reference,
@@ -440,188 +491,4 @@ pub fn advise(
         wall: clock() - start,
         model,
     })
-}
-
-/// The richest model: every judged item at its richer choice (a skipped or
-/// failed item keeps the file's choice).
-fn richest(m: &Mechanism, items: &[Item]) -> Mechanism {
-    let mut r = m.clone();
-    for it in items {
-        if matches!(it.verdict, Verdict::Needed | Verdict::Negligible) {
-            it.toggle.set(&mut r, true);
-        }
-    }
-    r
-}
-
-/// The first guess: the cheaper choice of every negligible item, the richer
-/// of every needed one.
-fn first_guess(m: &Mechanism, items: &[Item]) -> Mechanism {
-    let mut r = m.clone();
-    for it in items {
-        match it.verdict {
-            Verdict::Needed => it.toggle.set(&mut r, true),
-            Verdict::Negligible => it.toggle.set(&mut r, false),
-            Verdict::Skipped | Verdict::Failed => {}
-        }
-    }
-    r
-}
-
-/// The settings `to` changes against `from`; a link rigid in `to` lists
-/// only its `model`.
-pub fn edits(from: &Mechanism, to: &Mechanism) -> Vec<Edit> {
-    let word = |b: bool| if b { "on" } else { "off" };
-    let mut out = Vec::new();
-    for (a, b) in from.links.iter().zip(&to.links) {
-        let (fa, fb) = (a.fidelity, b.fidelity);
-        if fa.theory != fb.theory {
-            out.push(Edit {
-                link: a.name.clone(),
-                key: "model",
-                from: items::theory_word(fa.theory),
-                to: items::theory_word(fb.theory),
-            });
-        }
-        if fb.theory == Theory::Rigid {
-            continue;
-        }
-        if fa.extensible != fb.extensible {
-            out.push(Edit {
-                link: a.name.clone(),
-                key: "extensible",
-                from: word(fa.extensible),
-                to: word(fb.extensible),
-            });
-        }
-        if fa.rotary_inertia != fb.rotary_inertia {
-            out.push(Edit {
-                link: a.name.clone(),
-                key: "rotary_inertia",
-                from: word(fa.rotary_inertia),
-                to: word(fb.rotary_inertia),
-            });
-        }
-    }
-    out
-}
-
-/// Run `m` unless an identical model was already run in `mechs`.
-fn run_or_reuse(
-    m: &Mechanism,
-    mechs: &[Mechanism],
-    out: &[Outcome],
-    clock: &(dyn Fn() -> f64 + Sync),
-) -> Outcome {
-    match mechs.iter().position(|x| x == m) {
-        Some(i) => out[i].clone(),
-        None => run_all(std::slice::from_ref(m), 1, clock).remove(0),
-    }
-}
-
-fn recommend(
-    m: &Mechanism,
-    items: &[Item],
-    mechs: &[Mechanism],
-    out: &[Outcome],
-    opts: &Options,
-    clock: &(dyn Fn() -> f64 + Sync),
-) -> (Recommended, Mechanism) {
-    let base_wall = out[0].wall;
-    let rich = richest(m, items);
-    let mut rec = first_guess(m, items);
-    // the richest and the first guess together, reusing earlier runs
-    let (rich_out, mut rec_out) = {
-        let fresh: Vec<Mechanism> = [&rich, &rec]
-            .into_iter()
-            .filter(|x| !mechs.contains(x))
-            .cloned()
-            .collect();
-        let mut ran = run_all(&fresh, opts.jobs, clock).into_iter();
-        let mut pick = |x: &Mechanism| match mechs.iter().position(|y| y == x) {
-            Some(i) => out[i].clone(),
-            None => ran
-                .next()
-                .unwrap_or_else(|| run_or_reuse(x, mechs, out, clock)),
-        };
-        let a = pick(&rich);
-        let b = if rec == rich { a.clone() } else { pick(&rec) };
-        (a, b)
-    };
-    let mut rounds = 1;
-    let mut promoted: Vec<usize> = Vec::new();
-    let mut tried = Vec::new();
-    let rich_failed = failure_words(&rich_out.result);
-    loop {
-        let rec_failed = failure_words(&rec_out.result);
-        let ch = match (&rich_out.result, &rec_out.result) {
-            (Ok(a), Ok(b)) if rich_failed.is_none() && rec_failed.is_none() => change(b, a),
-            _ => None,
-        };
-        let within = ch.as_ref().is_some_and(|c| c.max() <= opts.accuracy);
-        tried.push(Attempt {
-            edits: edits(m, &rec),
-            max_change: ch.as_ref().map(Change::max),
-            largest: ch
-                .as_ref()
-                .and_then(|c| c.largest().map(|l| l.0.to_string())),
-        });
-        // the next negligible item to switch back: the largest single change
-        let next = items
-            .iter()
-            .enumerate()
-            .filter(|(k, it)| {
-                it.verdict == Verdict::Negligible
-                    && !promoted.contains(k)
-                    && !it.toggle.is_rich(&rec)
-                    && (it.toggle.effect == Effect::Flexible
-                        || rec.links[it.toggle.link].fidelity.theory != Theory::Rigid)
-            })
-            .max_by(|a, b| {
-                let (x, y) = (a.1.max_change.unwrap_or(0.0), b.1.max_change.unwrap_or(0.0));
-                x.total_cmp(&y)
-            })
-            .map(|(k, _)| k);
-        if within || rich_failed.is_some() || next.is_none() {
-            let note = if let Some(f) = &rich_failed {
-                Some(format!("the richest model {f}: nothing to verify against"))
-            } else if let Some(f) = rec_failed {
-                Some(format!("the recommended model {f}"))
-            } else if !within {
-                Some(format!(
-                    "no combination stays within {:.1e} of the richest model",
-                    opts.accuracy
-                ))
-            } else {
-                None
-            };
-            let rec_rec = Recommended {
-                links: choices(&rec),
-                edits: edits(m, &rec),
-                change: ch.as_ref().map(to_map).unwrap_or_default(),
-                largest: ch
-                    .as_ref()
-                    .and_then(|c| c.largest().map(|l| l.0.to_string())),
-                max_change: ch.as_ref().map(Change::max),
-                verified: within && note.is_none(),
-                cost_ratio: ratio(rec_out.wall, base_wall),
-                richest: choices(&rich),
-                richest_cost_ratio: ratio(rich_out.wall, base_wall),
-                rounds,
-                tried,
-                note,
-            };
-            return (rec_rec, rec);
-        }
-        if let Some(k) = next {
-            promoted.push(k);
-            items[k].toggle.set(&mut rec, true);
-            rec_out = if rec == rich {
-                rich_out.clone()
-            } else {
-                run_or_reuse(&rec, mechs, out, clock)
-            };
-            rounds += 1;
-        }
-    }
 }

@@ -7,6 +7,27 @@ fn pct(x: Option<f64>) -> String {
     x.map_or_else(|| "—".into(), |v| format!("{v:.2e}"))
 }
 
+/// A change, marked `≥` when its run was stopped early (a lower bound).
+pub fn bound(x: Option<f64>, stopped_at: Option<f64>) -> String {
+    match (x, stopped_at) {
+        (Some(v), Some(_)) => format!("≥{v:.2e}"),
+        _ => pct(x),
+    }
+}
+
+/// The words after a verdict: a lower bound's stop time, a change below
+/// the numerical error.
+pub fn verdict_note(it: &super::Item) -> String {
+    let mut s = String::new();
+    if let Some(t) = it.stopped_at {
+        let _ = write!(s, " (lower bound: stopped at t = {t:.3} s)");
+    }
+    if it.above_numerical_error == Some(false) {
+        s.push_str(" (below the numerical error)");
+    }
+    s
+}
+
 /// The advice as a table: the numerics, every item (its largest change,
 /// the column it is in, the change of the input work `energy.work`, the
 /// cost against the file's run), the recommendation.
@@ -36,8 +57,8 @@ pub fn to_table(a: &Advice) -> String {
             n.cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
             match (&n.failure, n.max_change) {
                 (Some(f), _) => f.clone(),
-                (None, Some(c)) if c > a.accuracy => "numerical error above the accuracy".into(),
-                _ => "within the accuracy".into(),
+                (None, Some(c)) if c > a.accuracy => "estimated error above the accuracy".into(),
+                _ => "estimated error within the accuracy".into(),
             }
         );
     }
@@ -51,21 +72,17 @@ pub fn to_table(a: &Advice) -> String {
             ),
             Verdict::Failed => format!("failed: {}", it.reason.as_deref().unwrap_or("?")),
         };
-        let below = if it.above_numerical_error == Some(false) {
-            " (below the numerical error)"
-        } else {
-            ""
-        };
+        let note = verdict_note(it);
         let _ = writeln!(
             s,
-            "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>9} {:>6}  {verdict}{below}",
+            "{:<10} {:<15} {:<16} {:<16} {:>9} {:<22} {:>9} {:>6}  {verdict}{note}",
             it.link,
             it.effect.name(),
             it.current,
             it.alternative,
-            pct(it.max_change),
+            bound(it.max_change, it.stopped_at),
             it.largest.as_deref().unwrap_or("—"),
-            pct(it.change.get("energy.work").copied()),
+            bound(it.change.get("energy.work").copied(), it.stopped_at),
             it.cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
         );
     }
@@ -104,15 +121,17 @@ pub fn to_table(a: &Advice) -> String {
                 .collect();
             let _ = writeln!(
                 s,
-                "  tried {}: {} → change {} in {}",
+                "  tried {}: {} → change {} in {}{}",
                 k + 1,
                 if e.is_empty() {
                     "the file's model".into()
                 } else {
                     e.join(", ")
                 },
-                pct(t.max_change),
-                t.largest.as_deref().unwrap_or("—")
+                bound(t.max_change, t.stopped_at),
+                t.largest.as_deref().unwrap_or("—"),
+                t.stopped_at
+                    .map_or(String::new(), |t| format!(" (stopped at t = {t:.3} s)"))
             );
         }
     }
@@ -121,7 +140,7 @@ pub fn to_table(a: &Advice) -> String {
     }
     let _ = write!(
         s,
-        "numerical error (largest change of the refinements): {:.2e}; advice took {:.2} s",
+        "numerical error (largest estimate, Richardson from the runs above): {:.2e}; advice took {:.2} s",
         a.numerical_error, a.wall
     );
     s

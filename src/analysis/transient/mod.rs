@@ -112,6 +112,12 @@ pub trait Observer {
     fn on_step(&mut self, _step: usize, _total: usize, _t: f64) -> ControlFlow<()> {
         ControlFlow::Continue(())
     }
+
+    /// The row just recorded at time `t` \[s\] (values in
+    /// [`SimResult::columns`] order; not called for the initial row).
+    fn on_row(&mut self, _t: f64, _row: &[f64]) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
 }
 
 impl Observer for () {}
@@ -195,7 +201,12 @@ pub fn run(
                         res.shapes.push(eng.shape());
                     }
                 }
-                if observer.on_step(step, total, eng.t).is_break() {
+                let stop = observer.on_step(step, total, eng.t).is_break()
+                    | res
+                        .rows
+                        .last()
+                        .is_some_and(|row| observer.on_row(eng.t, row).is_break());
+                if stop {
                     res.interrupted = true;
                     break;
                 }

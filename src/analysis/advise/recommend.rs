@@ -1,0 +1,246 @@
+//! The recommended model: the cheaper choice of every negligible item and
+//! the richer of every needed one, run and compared with the richest model
+//! (every judged item at its richer choice); while it is not within `REL`,
+//! the negligible item with the largest single change is switched back and
+//! the combination run again. A combination's run stops once its change
+//! exceeds [`STOP_MARGIN`] · `REL` (it is rejected then: its change is a
+//! lower bound); the one accepted ran to the end.
+
+use super::runner::{run_jobs, Against, Job, Outcome, Stop};
+use super::{
+    change, choices, failure_words, items, ratio, to_map, Attempt, Change, Edit, Effect, Item,
+    Options, Recommended, Verdict, STOP_MARGIN,
+};
+use crate::model::{Mechanism, Theory};
+
+/// The richest model: every judged item at its richer choice (a skipped or
+/// failed item keeps the file's choice).
+pub(super) fn richest(m: &Mechanism, items: &[Item]) -> Mechanism {
+    let mut r = m.clone();
+    for it in items {
+        if matches!(it.verdict, Verdict::Needed | Verdict::Negligible) {
+            it.toggle.set(&mut r, true);
+        }
+    }
+    r
+}
+
+/// The first guess: the cheaper choice of every negligible item, the richer
+/// of every needed one.
+pub(super) fn first_guess(m: &Mechanism, items: &[Item]) -> Mechanism {
+    let mut r = m.clone();
+    for it in items {
+        match it.verdict {
+            Verdict::Needed => it.toggle.set(&mut r, true),
+            Verdict::Negligible => it.toggle.set(&mut r, false),
+            Verdict::Skipped | Verdict::Failed => {}
+        }
+    }
+    r
+}
+
+/// The settings `to` changes against `from`; a link rigid in `to` lists
+/// only its `model`.
+pub fn edits(from: &Mechanism, to: &Mechanism) -> Vec<Edit> {
+    let word = |b: bool| if b { "on" } else { "off" };
+    let mut out = Vec::new();
+    for (a, b) in from.links.iter().zip(&to.links) {
+        let (fa, fb) = (a.fidelity, b.fidelity);
+        if fa.theory != fb.theory {
+            out.push(Edit {
+                link: a.name.clone(),
+                key: "model",
+                from: items::theory_word(fa.theory),
+                to: items::theory_word(fb.theory),
+            });
+        }
+        if fb.theory == Theory::Rigid {
+            continue;
+        }
+        if fa.extensible != fb.extensible {
+            out.push(Edit {
+                link: a.name.clone(),
+                key: "extensible",
+                from: word(fa.extensible),
+                to: word(fb.extensible),
+            });
+        }
+        if fa.rotary_inertia != fb.rotary_inertia {
+            out.push(Edit {
+                link: a.name.clone(),
+                key: "rotary_inertia",
+                from: word(fa.rotary_inertia),
+                to: word(fb.rotary_inertia),
+            });
+        }
+    }
+    out
+}
+
+/// An earlier complete run of `m` in `mechs`.
+fn reuse(m: &Mechanism, mechs: &[Mechanism], out: &[Outcome]) -> Option<Outcome> {
+    mechs
+        .iter()
+        .position(|x| x == m)
+        .filter(|&i| out[i].stopped_at.is_none())
+        .map(|i| out[i].clone())
+}
+
+/// The outcome of `m`: an earlier complete run of the same model in
+/// `mechs`, or a new run with `stop`.
+fn run_or_reuse(
+    m: &Mechanism,
+    mechs: &[Mechanism],
+    out: &[Outcome],
+    stop: Option<Stop<'_>>,
+    clock: &(dyn Fn() -> f64 + Sync),
+) -> Outcome {
+    reuse(m, mechs, out)
+        .unwrap_or_else(|| run_jobs(&[Job { mech: m, stop }], &[0], 1, clock).remove(0))
+}
+
+/// The recommendation (module doc) and its model; `side` are runs to make
+/// alongside the first combination's (the numerical checks: they keep the
+/// other threads busy), their outcomes returned in order.
+pub(super) fn recommend(
+    m: &Mechanism,
+    items: &[Item],
+    (mechs, out): (&[Mechanism], &[Outcome]),
+    side: &[Job<'_>],
+    opts: &Options,
+    clock: &(dyn Fn() -> f64 + Sync),
+) -> (Recommended, Mechanism, Vec<Outcome>) {
+    let base_wall = out[0].wall;
+    let rich = richest(m, items);
+    let mut rec = first_guess(m, items);
+    // with `full`, a bound no change reaches: no run stops
+    let above = if opts.full {
+        f64::INFINITY
+    } else {
+        STOP_MARGIN * opts.accuracy
+    };
+    let done = |r: &Outcome| {
+        r.result
+            .as_ref()
+            .ok()
+            .filter(|r| r.failure.is_none())
+            .cloned()
+    };
+    // the first combination and the side runs together: with the richest
+    // run before, the combination stops once it is out of `REL`
+    let (rich_out, first, side_out) = match reuse(&rich, mechs, out) {
+        Some(r) => {
+            let reference = done(&r);
+            let guess = (rec != rich && reuse(&rec, mechs, out).is_none()).then(|| Job {
+                mech: &rec,
+                stop: reference.as_ref().map(|x| Stop {
+                    against: Against::Run(x),
+                    above,
+                }),
+            });
+            let jobs: Vec<Job<'_>> = guess.into_iter().chain(side.iter().copied()).collect();
+            let order: Vec<usize> = (0..jobs.len()).collect();
+            let mut ran = run_jobs(&jobs, &order, opts.jobs, clock);
+            let first = (jobs.len() > side.len()).then(|| ran.remove(0));
+            (r, first, ran)
+        }
+        None => {
+            let jobs: Vec<Job<'_>> = std::iter::once(Job {
+                mech: &rich,
+                stop: None,
+            })
+            .chain(side.iter().copied())
+            .collect();
+            let order: Vec<usize> = (0..jobs.len()).collect();
+            let mut ran = run_jobs(&jobs, &order, opts.jobs, clock);
+            (ran.remove(0), None, ran)
+        }
+    };
+    let reference = done(&rich_out);
+    let stop = reference.as_ref().map(|r| Stop {
+        against: Against::Run(r),
+        above,
+    });
+    let mut rec_out = match first {
+        Some(f) => f,
+        None if rec == rich => rich_out.clone(),
+        None => run_or_reuse(&rec, mechs, out, stop, clock),
+    };
+    let mut rounds = 1;
+    let mut promoted: Vec<usize> = Vec::new();
+    let mut tried = Vec::new();
+    let rich_failed = failure_words(&rich_out.result);
+    loop {
+        let rec_failed = failure_words(&rec_out.result);
+        let ch = match (&rich_out.result, &rec_out.result) {
+            (Ok(a), Ok(b)) if rich_failed.is_none() && rec_failed.is_none() => change(b, a),
+            _ => None,
+        };
+        let within = ch.as_ref().is_some_and(|c| c.max() <= opts.accuracy);
+        tried.push(Attempt {
+            edits: edits(m, &rec),
+            max_change: ch.as_ref().map(Change::max),
+            largest: ch
+                .as_ref()
+                .and_then(|c| c.largest().map(|l| l.0.to_string())),
+            stopped_at: rec_out.stopped_at,
+        });
+        // the next negligible item to switch back: the largest single change
+        let next = items
+            .iter()
+            .enumerate()
+            .filter(|(k, it)| {
+                it.verdict == Verdict::Negligible
+                    && !promoted.contains(k)
+                    && !it.toggle.is_rich(&rec)
+                    && (it.toggle.effect == Effect::Flexible
+                        || rec.links[it.toggle.link].fidelity.theory != Theory::Rigid)
+            })
+            .max_by(|a, b| {
+                let (x, y) = (a.1.max_change.unwrap_or(0.0), b.1.max_change.unwrap_or(0.0));
+                x.total_cmp(&y)
+            })
+            .map(|(k, _)| k);
+        if within || rich_failed.is_some() || next.is_none() {
+            let note = if let Some(f) = &rich_failed {
+                Some(format!("the richest model {f}: nothing to verify against"))
+            } else if let Some(f) = rec_failed {
+                Some(format!("the recommended model {f}"))
+            } else if !within {
+                Some(format!(
+                    "no combination stays within {:.1e} of the richest model",
+                    opts.accuracy
+                ))
+            } else {
+                None
+            };
+            let rec_rec = Recommended {
+                links: choices(&rec),
+                edits: edits(m, &rec),
+                change: ch.as_ref().map(to_map).unwrap_or_default(),
+                largest: ch
+                    .as_ref()
+                    .and_then(|c| c.largest().map(|l| l.0.to_string())),
+                max_change: ch.as_ref().map(Change::max),
+                verified: within && note.is_none(),
+                cost_ratio: ratio(rec_out.wall, base_wall),
+                richest: choices(&rich),
+                richest_cost_ratio: ratio(rich_out.wall, base_wall),
+                rounds,
+                tried,
+                note,
+            };
+            return (rec_rec, rec, side_out);
+        }
+        if let Some(k) = next {
+            promoted.push(k);
+            items[k].toggle.set(&mut rec, true);
+            rec_out = if rec == rich {
+                rich_out.clone()
+            } else {
+                run_or_reuse(&rec, mechs, out, stop, clock)
+            };
+            rounds += 1;
+        }
+    }
+}
