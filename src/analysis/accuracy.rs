@@ -20,7 +20,10 @@
 //! `ê` exceeds the requested `REL`, the tolerance is tightened in proportion
 //! and the pair continues with the finer run as the coarse one, up to
 //! [`MAX_RUNS`] runs. The output is the finest run.
-
+//!
+//! The first pair's finer run gets `τ = REL · FIRST_TOLERANCE / q`, or,
+//! with [`Plan::global_per_local`] `= K`, `τ = (0.6 REL / K)^(3/2)` (the
+//! same model; measured, not the default: see [`GLOBAL_PER_LOCAL`]).
 use crate::analysis::adaptive::{self, AdaptiveResult, AdaptiveSettings, StepStats};
 use crate::analysis::failure::SetupError;
 use crate::analysis::study;
@@ -32,17 +35,63 @@ use serde::Serialize;
 pub const MAX_RUNS: usize = 5;
 
 /// Ratio `q` of the local tolerances of the first pair (steps ×2, error
-/// ÷4).
+/// ÷4). `q = 27` (a third of the steps) made the estimate cheaper and kept
+/// it within 0.8–1.35 of the true error on the rod and the four-bar
+/// (BENCHMARKS.md); it is a [`Plan`] option, not the default, until it is
+/// measured on every shipped file.
 pub const PAIR_RATIO: f64 = 8.0;
 
+/// `K` of the model `error = K · tol^⅔` for [`Plan::global_per_local`]
+/// \[-\]: measured on the shipped files 7–11 (the released rod) and 26–30
+/// (the four-bar after its snap-through). Not the default: at
+/// `REL = 1e-3` it asks for `τ ≈ 9e-8`, below the floor of the local
+/// estimate on the slider-crank (the Newton tolerance's noise in `z̈`
+/// holds `e` at about that size for any step, so the steps fall to the
+/// minimum and the run fails at t ≈ 0.76 s).
+pub const GLOBAL_PER_LOCAL: f64 = 30.0;
+
 /// Local tolerance of the first run per unit of the requested accuracy
-/// \[-\]: measured on the shipped files, the finer run of the first pair
-/// lands at 0.1–0.5 of the request (BENCHMARKS.md).
+/// \[-\], when [`Plan::global_per_local`] is 0 (the former rule, linear in
+/// `REL`, the default: the four-bar's first pair misses every request by
+/// 2–4× and takes a third run).
 pub const FIRST_TOLERANCE: f64 = 0.01;
 
 /// Target of a tightened run, as a fraction of the request (margin for
 /// the estimate's own error).
-const TIGHTEN_TARGET: f64 = 0.6;
+pub const TIGHTEN_TARGET: f64 = 0.6;
+
+/// How an accuracy request spends its runs (the defaults are the
+/// constants above; the benchmarks try others).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plan {
+    /// Local tolerance of the first run per unit of `REL` \[-\].
+    pub first_tolerance: f64,
+    /// When positive, `K` of the model `error = K · tol^⅔` of the first
+    /// guess: the first pair's finer run gets `(tighten_target · REL / K)^(3/2)`
+    /// and `first_tolerance` is not used \[-\].
+    pub global_per_local: f64,
+    /// Ratio `q` of the first pair's local tolerances \[-\].
+    pub pair_ratio: f64,
+    /// Target of a tightened run as a fraction of `REL` \[-\].
+    pub tighten_target: f64,
+    /// The step-size controller of every run.
+    pub controller: adaptive::Controller,
+    /// [`AdaptiveSettings::variable_predictor`] of every run.
+    pub variable_predictor: bool,
+}
+
+impl Default for Plan {
+    fn default() -> Self {
+        Plan {
+            first_tolerance: FIRST_TOLERANCE,
+            global_per_local: 0.0,
+            pair_ratio: PAIR_RATIO,
+            tighten_target: TIGHTEN_TARGET,
+            controller: adaptive::Controller::default(),
+            variable_predictor: true,
+        }
+    }
+}
 
 /// The achieved error estimate of one probe column.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -78,6 +127,9 @@ pub struct AccuracyReport {
     pub tolerances: Vec<f64>,
     /// Accepted steps of every run, in order.
     pub run_steps: Vec<usize>,
+    /// Shooting residual evaluations of all runs together (the request's
+    /// work, rejected steps included).
+    pub evaluations: usize,
     /// Step statistics of the output (finest) run.
     pub steps: StepStats,
     /// Why the request could not be met, when it was not.
@@ -101,7 +153,22 @@ pub fn run(
     opts: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<AccuracyRun, SetupError> {
-    let base = AdaptiveSettings::new(mech, rel * FIRST_TOLERANCE);
+    run_with(mech, rel, &Plan::default(), opts, observer)
+}
+
+/// [`run`] with the runs spent as `plan` says.
+pub fn run_with(
+    mech: &Mechanism,
+    rel: f64,
+    plan: &Plan,
+    opts: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<AccuracyRun, SetupError> {
+    let base = AdaptiveSettings {
+        controller: plan.controller,
+        variable_predictor: plan.variable_predictor,
+        ..AdaptiveSettings::new(mech, first_tolerance(plan, rel))
+    };
     // a finer run's steps shrink by (τ/τ₀)^⅓ where the tolerance governs;
     // its largest and first steps by as much, so that steps capped at the
     // largest step shrink too (else a run at the cap twice would estimate 0)
@@ -117,17 +184,19 @@ pub fn run(
     let mut tolerances = vec![base.tol];
     let mut coarse = adaptive::run(mech, opts, &base, observer)?;
     let mut run_steps = vec![coarse.steps.accepted];
+    let mut evaluations = coarse.result.stats.residual_evaluations;
     if stopped(&coarse) {
-        return Ok(unfinished(coarse, rel, tolerances, run_steps));
+        return Ok(unfinished(coarse, rel, tolerances, run_steps, evaluations));
     }
-    let mut q = PAIR_RATIO;
+    let mut q = plan.pair_ratio;
     loop {
         let tol = tolerances[tolerances.len() - 1] / q;
         tolerances.push(tol);
         let fine = adaptive::run(mech, opts, &with(tol), observer)?;
         run_steps.push(fine.steps.accepted);
+        evaluations += fine.result.stats.residual_evaluations;
         if stopped(&fine) {
-            return Ok(unfinished(fine, rel, tolerances, run_steps));
+            return Ok(unfinished(fine, rel, tolerances, run_steps, evaluations));
         }
         let columns = estimate(&coarse.result, &fine.result, q);
         let achieved = columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
@@ -163,6 +232,7 @@ pub fn run(
                 runs,
                 tolerances,
                 run_steps,
+                evaluations,
                 steps: fine.steps,
                 note,
             };
@@ -172,10 +242,19 @@ pub fn run(
             });
         }
         // error ∝ tolerance^⅔: aim at TIGHTEN_TARGET · rel, at least halving
-        q = (achieved / (TIGHTEN_TARGET * rel))
+        q = (achieved / (plan.tighten_target * rel))
             .powf(1.5)
             .max(2f64.powf(1.5));
         coarse = fine;
+    }
+}
+
+/// Local tolerance of the first (coarser) run of the first pair.
+fn first_tolerance(plan: &Plan, rel: f64) -> f64 {
+    if plan.global_per_local > 0.0 {
+        plan.pair_ratio * (plan.tighten_target * rel / plan.global_per_local).powf(1.5)
+    } else {
+        rel * plan.first_tolerance
     }
 }
 
@@ -189,6 +268,7 @@ fn unfinished(
     rel: f64,
     tolerances: Vec<f64>,
     run_steps: Vec<usize>,
+    evaluations: usize,
 ) -> AccuracyRun {
     let note = if r.result.interrupted {
         "interrupted".to_string()
@@ -205,6 +285,7 @@ fn unfinished(
             runs: tolerances.len(),
             tolerances,
             run_steps,
+            evaluations,
             steps: r.steps,
             note: Some(note),
         },

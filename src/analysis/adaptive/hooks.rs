@@ -18,6 +18,7 @@ pub struct Snapshot {
     ws: Workspace,
     dt: f64,
     last_dt: f64,
+    prev_dt: f64,
     start_pending: bool,
     hist: Vec<Vec<StageHist>>,
     nhist: Vec<Vec<[PointHistory; 2]>>,
@@ -48,6 +49,7 @@ impl<'m> Engine<'m> {
             ws: self.ws.clone(),
             dt: self.dt,
             last_dt: self.last_dt,
+            prev_dt: self.prev_dt,
             start_pending: self.start_pending,
             hist: self.hist.clone(),
             nhist: self.nhist.clone(),
@@ -70,6 +72,7 @@ impl<'m> Engine<'m> {
         self.ws = s.ws;
         self.dt = s.dt;
         self.last_dt = s.last_dt;
+        self.prev_dt = s.prev_dt;
         self.start_pending = s.start_pending;
         self.hist = s.hist;
         self.nhist = s.nhist;

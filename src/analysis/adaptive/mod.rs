@@ -29,7 +29,11 @@
 //! tolerance do not force small steps (per unit step, the released rod's
 //! highest modes held the steps at 0.2 ms for any tolerance). The next
 //! step is `Δt · clamp(safety · r^(−⅓), shrink, grow)`; no growth right
-//! after a rejection.
+//! after a rejection ([`Controller`] also offers the error per unit step
+//! and a PI controller: on the four-bar both took more steps for the same
+//! error, the PI controller cut the rod's rejections 3× for no net gain,
+//! BENCHMARKS.md). A step of a new size is predicted by the quadratic
+//! through the last three states at their own times.
 //!
 //! The release step of a preload is not estimated (its jump in
 //! acceleration is physical: a delta at the loaded end); when the step
@@ -69,6 +73,11 @@ pub struct AdaptiveSettings {
     pub size_nodes: f64,
     /// Step the shooting segments are sized for \[s\].
     pub size_segments: f64,
+    /// The step-size controller.
+    pub controller: Controller,
+    /// Predict each step by the quadratic through the last three states
+    /// at their times (else linear after a change of step size).
+    pub variable_predictor: bool,
 }
 
 /// The shooting segments of an adaptive run are sized for
@@ -101,6 +110,8 @@ impl AdaptiveSettings {
             dt_min: dt_max / MIN_STEP_RANGE,
             size_nodes: dt_max / NODE_RANGE,
             size_segments: dt_max / SEGMENT_RANGE,
+            controller: Controller::default(),
+            variable_predictor: true,
         }
     }
 
@@ -118,6 +129,13 @@ impl AdaptiveSettings {
 }
 
 /// The step-size controller.
+///
+/// The error ratio of a step `Δt` is `r = e / (tol · L) · (dt_max / Δt)^θ`
+/// (`θ = 0`: error per step; `θ = 1`: error per unit step, relative to
+/// the largest step), so `r ∝ Δt^k` with `k = 3 − θ`. The next step is
+/// `Δt · clamp(safety · r_n^(−k_I/k) · (r_{n−1}/r_n)^(k_P/k), shrink, grow)`
+/// (Gustafsson's PI controller; `k_P = 0` the plain one), the proportional
+/// term only after an accepted step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controller {
     /// Factor on the optimal step \[-\].
@@ -126,6 +144,12 @@ pub struct Controller {
     pub grow: f64,
     /// Smallest factor of a step after a rejection \[-\].
     pub shrink: f64,
+    /// Weight `θ ∈ [0, 1]` of the error per unit step \[-\].
+    pub unit_step: f64,
+    /// Integral gain `k_I` \[-\].
+    pub k_i: f64,
+    /// Proportional gain `k_P` \[-\].
+    pub k_p: f64,
 }
 
 impl Default for Controller {
@@ -134,16 +158,41 @@ impl Default for Controller {
             safety: 0.85,
             grow: 2.0,
             shrink: 0.2,
+            unit_step: 0.0,
+            k_i: 1.0,
+            k_p: 0.0,
         }
     }
 }
 
 impl Controller {
+    /// The error ratio of a step `dt` with local error `e` against the
+    /// bound `bound` (`tol · L`) and the largest step `dt_max`.
+    pub fn ratio(&self, e: f64, bound: f64, dt: f64, dt_max: f64) -> f64 {
+        if self.unit_step == 0.0 {
+            e / bound
+        } else {
+            e / bound * (dt_max / dt).powf(self.unit_step)
+        }
+    }
+
     /// The next step after a step `dt` with error ratio `r` (accept when
     /// `r ≤ 1`); `may_grow` false right after a rejection.
     pub fn next(&self, dt: f64, r: f64, may_grow: bool) -> f64 {
+        self.next_pi(dt, r, None, may_grow)
+    }
+
+    /// As [`Controller::next`], with the ratio `r_prev` of the last
+    /// accepted step before it (the PI controller's memory; `None` after a
+    /// rejection or at the start).
+    pub fn next_pi(&self, dt: f64, r: f64, r_prev: Option<f64>, may_grow: bool) -> f64 {
+        let k = 3.0 - self.unit_step;
         let f = if r > 0.0 {
-            self.safety * r.powf(-1.0 / 3.0)
+            let p = match r_prev {
+                Some(rp) if rp > 0.0 && self.k_p != 0.0 => (rp / r).powf(self.k_p / k),
+                _ => 1.0,
+            };
+            self.safety * r.powf(-self.k_i / k) * p
         } else {
             self.grow
         };
@@ -244,6 +293,7 @@ pub fn run(
     observer: &mut dyn Observer,
 ) -> Result<AdaptiveResult, SetupError> {
     let mut eng = Engine::sized(mech, set.size_nodes, set.size_segments)?;
+    eng.variable_predictor = set.variable_predictor;
     let mut steps = StepStats {
         smallest: f64::INFINITY,
         ..StepStats::default()
@@ -265,7 +315,8 @@ pub fn run(
         .map(|l| l.length)
         .fold(0.0f64, f64::max)
         .max(f64::MIN_POSITIVE);
-    let ctl = Controller::default();
+    let ctl = set.controller;
+    let mut r_prev: Option<f64> = None;
     let scheme_beta = eng.scheme_params().beta;
     let mut dt = set.dt_first.min(set.dt_max);
     let mut may_grow = true;
@@ -301,7 +352,8 @@ pub fn run(
                     release_dt = h;
                     1.0
                 } else {
-                    local_error(&before, &eng, scheme_beta, h) / (set.tol * length)
+                    let e = local_error(&before, &eng, scheme_beta, h);
+                    ctl.ratio(e, set.tol * length, h, set.dt_max)
                 };
                 if r > 1.0 && h > set.dt_min * (1.0 + 1e-9) {
                     eng.restore(before);
@@ -309,6 +361,7 @@ pub fn run(
                     steps.rejected += 1;
                     dt = ctl.next(h, r, false).max(set.dt_min);
                     may_grow = false;
+                    r_prev = None;
                     if let Some(s0) = start.as_ref().filter(|_| steps.accepted == 1) {
                         if dt < 0.5 * release_dt && restarts < MAX_RESTARTS {
                             restarts += 1;
@@ -340,8 +393,12 @@ pub fn run(
                         res.shapes.push(eng.shape());
                     }
                 }
-                dt = ctl.next(h, r, may_grow).min(set.dt_max).max(set.dt_min);
+                dt = ctl
+                    .next_pi(h, r, r_prev, may_grow)
+                    .min(set.dt_max)
+                    .max(set.dt_min);
                 may_grow = true;
+                r_prev = (!releasing).then_some(r);
                 let total = estimate_total(steps.accepted, eng.t, duration);
                 if observer.on_step(steps.accepted, total, eng.t).is_break() {
                     res.interrupted = true;
@@ -368,6 +425,7 @@ pub fn run(
                 steps.newton_rejected += 1;
                 dt = (0.25 * h).max(set.dt_min);
                 may_grow = false;
+                r_prev = None;
             }
         }
     }
@@ -410,5 +468,27 @@ mod tests {
         assert!((c.next(1.0, 1e-12, false) - 1.0).abs() < 1e-15);
         // huge error: shrink floor
         assert!((c.next(1.0, 1e6, true) - c.shrink).abs() < 1e-15);
+    }
+
+    #[test]
+    fn pi_controller_follows_the_trend_of_the_error() {
+        let c = Controller {
+            k_i: 0.7,
+            k_p: 0.4,
+            ..Controller::default()
+        };
+        // a steady error: the integral term alone, safety · r^(−0.7/3)
+        let steady = c.next_pi(1.0, 0.5, Some(0.5), true);
+        assert!((steady - c.safety * 0.5f64.powf(-0.7 / 3.0)).abs() < 1e-15);
+        // a falling error grows the step more, a rising one less
+        assert!(c.next_pi(1.0, 0.5, Some(1.0), true) > steady);
+        assert!(c.next_pi(1.0, 0.5, Some(0.25), true) < steady);
+        // per unit step (θ = 1): r ∝ Δt², the exponent ½
+        let u = Controller {
+            unit_step: 1.0,
+            ..Controller::default()
+        };
+        assert!((u.next(1.0, 4.0, true) - 0.5 * u.safety).abs() < 1e-15);
+        assert!((u.ratio(1.0, 2.0, 0.25, 1.0) - 2.0).abs() < 1e-15);
     }
 }

@@ -268,6 +268,12 @@ pub struct Engine<'m> {
     pub(in crate::analysis) dt: f64,
     /// Size of the last accepted (sub)step \[s\].
     pub(in crate::analysis) last_dt: f64,
+    /// Size of the accepted step before the last \[s\].
+    pub(in crate::analysis) prev_dt: f64,
+    /// Predict a step of a new size by the quadratic through the last three
+    /// states at their own times (adaptive runs; fixed-step runs keep the
+    /// linear predictor after a change of size, so their output is as before).
+    pub(in crate::analysis) variable_predictor: bool,
     /// Steps the node floor and the segments are sized for \[s\]
     /// ([`Engine::sized`]).
     pub(in crate::analysis) sizing: (f64, f64),
@@ -380,6 +386,8 @@ impl<'m> Engine<'m> {
             params,
             dt: s.step,
             last_dt: s.step,
+            prev_dt: s.step,
+            variable_predictor: false,
             sizing: (dt_nodes, dt_segments),
             recovery,
             start: Start::Release,

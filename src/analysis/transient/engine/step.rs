@@ -130,6 +130,13 @@ impl<'m> Engine<'m> {
                     z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
                 }
             }
+            (Some(zp), Some(zq)) if self.variable_predictor => {
+                // quadratic through (−h₁ − h₂, zq), (−h₁, zp), (0, z) at dt
+                let [c2, c1, c0] = quadratic_weights(dt, self.last_dt, self.prev_dt);
+                for i in 0..z.len() {
+                    z[i] = c2 * self.z[i] + c1 * zp[i] + c0 * zq[i];
+                }
+            }
             (Some(zp), _) => {
                 let w = dt / self.last_dt;
                 for i in 0..z.len() {
@@ -173,6 +180,7 @@ impl<'m> Engine<'m> {
         self.same_steps = (dt / self.last_dt - 1.0).abs() < 1e-12;
         self.z_prev2 = self.z_prev.take();
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
+        self.prev_dt = self.last_dt;
         self.last_dt = dt;
         self.update_history(t1);
         self.t = t1;
@@ -360,5 +368,36 @@ impl<'m> Engine<'m> {
         self.dissipation_rate = rate;
         self.energy.kinetic = kin;
         self.energy.strain = strain;
+    }
+}
+
+/// Weights `[c₂, c₁, c₀]` of the quadratic through the states at `0`,
+/// `−h₁` and `−h₁ − h₂` \[s\], evaluated at `dt`: the prediction is
+/// `c₂ z + c₁ z_prev + c₀ z_prev2` (`[3, −3, 1]` for equal steps).
+pub(in crate::analysis) fn quadratic_weights(dt: f64, h1: f64, h2: f64) -> [f64; 3] {
+    [
+        (dt + h1 + h2) * (dt + h1) / ((h1 + h2) * h1),
+        -(dt + h1 + h2) * dt / (h2 * h1),
+        (dt + h1) * dt / (h2 * (h1 + h2)),
+    ]
+}
+
+#[cfg(test)]
+mod predictor_tests {
+    use super::quadratic_weights;
+
+    #[test]
+    fn quadratic_weights_are_exact_on_quadratics() {
+        let w = quadratic_weights(1.0, 1.0, 1.0);
+        assert!(w
+            .iter()
+            .zip([3.0, -3.0, 1.0])
+            .all(|(a, b)| (a - b).abs() < 1e-14));
+        // f(t) = 2 − t + 3t² at t = 0, −h₁, −h₁ − h₂, predicted at dt
+        let f = |t: f64| 2.0 - t + 3.0 * t * t;
+        let (dt, h1, h2) = (0.7, 0.3, 1.1);
+        let [c2, c1, c0] = quadratic_weights(dt, h1, h2);
+        let p = c2 * f(0.0) + c1 * f(-h1) + c0 * f(-h1 - h2);
+        assert!((p - f(dt)).abs() < 1e-12, "{p} against {}", f(dt));
     }
 }
