@@ -38,6 +38,15 @@ pub struct Workspace {
     pub seg_nodes: Vec<Vec<Node>>,
     /// Per link plan, inertia and history.
     pub forcing: Vec<Forcing>,
+    /// Collocated intervals take one Newton round per evaluation from
+    /// their warm start (`beam::collocate`'s loose mode): the outer Newton
+    /// then iterates the interval equations with the shooting residuals
+    /// and counts as converged only once every interval has settled
+    /// ([`Workspace::open`]).
+    pub loose: bool,
+    /// The largest interval correction the last integration accepted
+    /// unconverged (0 when every interval converged).
+    pub open: f64,
 }
 
 impl Workspace {
@@ -59,7 +68,12 @@ impl Workspace {
                 collocation: false,
             })
             .collect();
-        Workspace { seg_nodes, forcing }
+        Workspace {
+            seg_nodes,
+            forcing,
+            loose: false,
+            open: 0.0,
+        }
     }
 
     /// Node `i` (`0..=intervals`) of link plan `lp`.
@@ -102,6 +116,8 @@ pub struct Problem<'a> {
 impl Problem<'_> {
     /// Integrate every segment from the unknowns `z`.
     pub fn integrate(&mut self, z: &[f64], sens: bool) -> Result<(), IntegrationError> {
+        self.ws.open = 0.0;
+        let loose = self.ws.loose;
         for g in 0..self.lay.segments() {
             let lp = self.lay.seg_link[g];
             let (p, s) = self.lay.seg(g);
@@ -115,23 +131,14 @@ impl Problem<'_> {
             } else {
                 &f.prev[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns]
             };
-            let method = if f.collocation {
-                beam::collocate
+            let nodes = &mut self.ws.seg_nodes[g];
+            let open = if f.collocation {
+                beam::collocate(&p.section, &q0, p.du(), f.k, b, r, prev, sens, loose, nodes)
             } else {
-                beam::integrate
-            };
-            method(
-                &p.section,
-                &q0,
-                p.du(),
-                f.k,
-                b,
-                r,
-                prev,
-                sens,
-                &mut self.ws.seg_nodes[g],
-            )
+                beam::integrate(&p.section, &q0, p.du(), f.k, b, r, prev, sens, nodes).map(|_| 0.0)
+            }
             .map_err(|error| IntegrationError { link: lp, error })?;
+            self.ws.open = self.ws.open.max(open);
         }
         Ok(())
     }
@@ -249,6 +256,9 @@ impl System for Problem<'_> {
     }
     fn pattern(&self) -> Vec<(usize, usize)> {
         self.lay.pattern()
+    }
+    fn settled(&self) -> bool {
+        self.ws.open == 0.0
     }
     fn eval(&mut self, z: &[f64], r: &mut [f64], jac: Option<&mut [f64]>) -> Result<(), String> {
         self.evaluations += 1;

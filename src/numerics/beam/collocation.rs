@@ -200,6 +200,14 @@ pub(super) const CHORD_MAX: f64 = 1e-6;
 /// Newton iterations allowed for one interval of [`collocate`].
 pub(super) const COLLOCATION_ITERATIONS: usize = 12;
 
+/// Largest relative correction of a warm-started interval's single Newton
+/// round that [`collocate`] accepts in its `loose` mode (the outer Newton
+/// iterates the interval equations together with the shooting residuals:
+/// the next evaluation continues from the corrected end). Larger
+/// corrections, far from the solution, iterate to convergence as in the
+/// exact mode.
+pub(super) const LOOSE_CORRECTION_MAX: f64 = 1e-3;
+
 /// As [`integrate`], by Hermite–Simpson collocation (3-stage Lobatto IIIA,
 /// order 4): on each interval the cubic through `(q_j, f_j)` and
 /// `(q_{j+1}, f_{j+1})` is collocated at its midpoint,
@@ -241,9 +249,13 @@ pub fn collocate(
     r: &[[f64; 2]],
     prev: &[Prev],
     sens: bool,
+    loose: bool,
     nodes: &mut [Node],
-) -> Result<(), BeamError> {
+) -> Result<f64, BeamError> {
     let n = nodes.len() - 1;
+    // the largest correction accepted without convergence (loose mode)
+    let mut open: f64 = 0.0;
+    let rounds = if loose { 1 } else { COLLOCATION_ITERATIONS };
     let mut q = *q0;
     q[X] -= r[0][0];
     q[Y] -= r[0][1];
@@ -287,15 +299,18 @@ pub fn collocate(
                     g[i] += old.step[c][i] * d;
                 }
             }
-            iv.solve(g, &mut jt, &mut sol).is_ok()
+            iv.solve(g, rounds, &mut jt, &mut sol).is_ok()
         };
+        if warm {
+            open = open.max(sol.open);
+        }
         if !warm {
             let mut q1 = axpy(&q, du, &f0);
             let fp = sec.eval(&q1, k, b[pe], pv(pe))?;
             for i in 0..NQ {
                 q1[i] = q[i] + 0.5 * du * (f0[i] + fp[i]);
             }
-            iv.solve(q1, &mut jt, &mut sol)?;
+            iv.solve(q1, COLLOCATION_ITERATIONS, &mut jt, &mut sol)?;
         }
         let (st0, stm, ste) = (b[STAGES * j], b[pm], b[pe]);
         let node = &mut nodes[j];
@@ -363,7 +378,7 @@ pub fn collocate(
             nodes[n].dphi[c] = b0.mul(&phi[c]);
         }
     }
-    Ok(())
+    Ok(open)
 }
 
 /// `∂R/∂q1 = I − Δu/6 (4 Jm (½ I − Δu/8 J1) + J1)` of the collocation
@@ -427,6 +442,9 @@ pub(super) struct Solved {
     /// round made them), else scratch.
     lu: Lu6,
     factored: bool,
+    /// The last correction when it was accepted above
+    /// [`COLLOCATION_CORRECTION_MAX`] (loose mode), else 0.
+    open: f64,
 }
 
 impl Solved {
@@ -440,6 +458,7 @@ impl Solved {
         self.b1 = b1;
         self.bm = bm;
         self.factored = factored;
+        self.open = 0.0;
     }
 
     /// A placeholder at `q` (every field is written before it is read).
@@ -453,16 +472,20 @@ impl Solved {
             bm: *j,
             lu: Lu6::unfactored(IDENTITY),
             factored: false,
+            open: 0.0,
         }
     }
 }
 
 impl Interval<'_> {
     /// Newton on the interval equations from the guess `q1`, into `out`
-    /// (`jt` is scratch for the Jacobians).
+    /// (`jt` is scratch for the Jacobians); after `rounds` rounds a
+    /// correction up to [`LOOSE_CORRECTION_MAX`] is accepted unconverged
+    /// (`out.open`).
     pub(super) fn solve(
         &self,
         mut q1: State,
+        rounds: usize,
         jt: &mut Sens,
         out: &mut Solved,
     ) -> Result<(), BeamError> {
@@ -527,7 +550,8 @@ impl Interval<'_> {
                 return Err(BeamError::NonFinite);
             }
             chord = step <= CHORD_MAX;
-            if step <= COLLOCATION_CORRECTION_MAX {
+            let open = step > COLLOCATION_CORRECTION_MAX;
+            if !open || (it + 1 >= rounds && step <= LOOSE_CORRECTION_MAX) {
                 let d1 = b1.mul(&d);
                 let mut dqm = [0.0; NQ];
                 let mut f1n = f1;
@@ -542,6 +566,9 @@ impl Interval<'_> {
                     fmn[i] += dm[i];
                 }
                 out.accept([q1, f1n, qm, fmn], b1, bm, true);
+                if open {
+                    out.open = step;
+                }
                 return Ok(());
             }
         }

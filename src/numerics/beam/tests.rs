@@ -102,7 +102,25 @@ fn rk4_sensitivities_match_central_differences() {
     .into_iter()
     .flat_map(|s| [(s, false), (s, true)])
     {
-        for method in [integrate, collocate] {
+        for colloc in [false, true] {
+            // RK4, or the exact mode of `collocate` (the loose one is the
+            // outer Newton's)
+            let method = |sec: &Section,
+                          q: &State,
+                          du: f64,
+                          k: [f64; 2],
+                          b: &[Pt],
+                          r: &[[f64; 2]],
+                          prev: &[Prev],
+                          sens: bool,
+                          nodes: &mut [Node]|
+             -> Result<(), BeamError> {
+                if colloc {
+                    collocate(sec, q, du, k, b, r, prev, sens, false, nodes).map(|_| ())
+                } else {
+                    integrate(sec, q, du, k, b, r, prev, sens, nodes)
+                }
+            };
             let n = 8;
             // with `em`, the energy–momentum right-hand side with varied
             // previous fields at every stage
@@ -229,7 +247,7 @@ fn warm_started_collocation_matches_the_cold_start() {
     let du = 1.0 / n as f64;
     let q0 = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
     let run = |q: &State, sens: bool, nodes: &mut Vec<Node>| {
-        collocate(&sec, q, du, k, &b, &r, &prev, sens, nodes).unwrap();
+        collocate(&sec, q, du, k, &b, &r, &prev, sens, false, nodes).unwrap();
     };
     // starts moved by 1e-2 … 1e-9, as between outer Newton iterates
     for delta in [1e-2, 1e-5, 1e-9] {
@@ -268,6 +286,47 @@ fn warm_started_collocation_matches_the_cold_start() {
         for i in 0..NQ {
             let fd = (na[n].q[i] - nm[n].q[i]) / (2.0 * d);
             assert!((fd - phi[c][i]).abs() < 1e-7 * (1.0 + fd.abs()));
+        }
+    }
+}
+
+/// The loose mode (one Newton round per interval from the warm start)
+/// leaves a start moved by 1e-3 unconverged after one call (a correction
+/// is reported open), and repeated calls at that start settle (nothing
+/// open) on the exact mode's solution, to roundoff.
+#[test]
+fn loose_collocation_settles_on_the_exact_solution() {
+    let sec = timo();
+    let n = 8;
+    let b: Vec<Pt> = (0..STAGES * n)
+        .map(|i| {
+            let u = i as f64 / (STAGES * n) as f64;
+            [3.0 * u, -2.0 + u * u, 0.5 * u, 0.9, 0.1 * u]
+        })
+        .collect();
+    let r: Vec<[f64; 2]> = (0..=n).map(|i| [0.9 * i as f64 / n as f64, 0.0]).collect();
+    let (k, du) = ([4.0, 0.3], 1.0 / n as f64);
+    let q0 = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
+    let run = |q: &State, loose: bool, nodes: &mut Vec<Node>| {
+        collocate(&sec, q, du, k, &b, &r, &[], true, loose, nodes).unwrap()
+    };
+    let mut nodes = vec![Node::default(); n + 1];
+    assert!(run(&q0, true, &mut nodes) <= 0.0, "a cold start converges");
+    let q1 = q0.map(|x| x + 1e-3 * (1.0 + x));
+    let mut exact = vec![Node::default(); n + 1];
+    run(&q1, false, &mut exact);
+    let mut calls = 0;
+    let mut open = run(&q1, true, &mut nodes);
+    assert!(open > 1e-9, "one round leaves {open}");
+    while open > 0.0 {
+        calls += 1;
+        assert!(calls < 5, "not settled after {calls} more calls: {open}");
+        open = run(&q1, true, &mut nodes);
+    }
+    for (a, e) in nodes.iter().zip(&exact) {
+        for i in 0..NQ {
+            assert!((a.q[i] - e.q[i]).abs() < 1e-13 * (1.0 + e.q[i].abs()));
+            assert!((a.f[i] - e.f[i]).abs() < 1e-12 * (1.0 + e.f[i].abs()));
         }
     }
 }

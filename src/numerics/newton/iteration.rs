@@ -12,6 +12,11 @@ use super::{
     PREDICT_MARGIN,
 };
 
+/// Residual-only evaluations at one point, at most, for a system whose
+/// inner equations have not settled when the residual meets the tolerance
+/// (each is one more inner round; then Newton steps resume).
+const MAX_REFRESHES: usize = 4;
+
 fn inf_norm(r: &[f64]) -> (f64, usize) {
     let mut m = 0.0;
     let mut w = 0;
@@ -77,8 +82,21 @@ pub fn solve(
     // residual by at most CHORD_RATE: step from it with `lin`'s factors
     let mut chord = false;
     let mut prev_norm = f64::NAN;
+    // residual-only evaluations at one z while its inner equations settle
+    let mut refreshes = 0;
     for it in 0..=settings.max_iterations {
-        let (norm, _) = inf_norm(&r);
+        let (mut norm, _) = inf_norm(&r);
+        // converged outside, not yet inside (the system's inner equations
+        // are iterated along, `System::settled`): evaluate again at z, each
+        // evaluation one more inner round
+        while norm <= settings.tol && !sys.settled() && refreshes < MAX_REFRESHES {
+            refreshes += 1;
+            evaluations += 1;
+            if let Err(e) = sys.eval(z, &mut r, None) {
+                return report(it, &r, evaluations, Termination::EvalFailed(e));
+            }
+            norm = inf_norm(&r).0;
+        }
         if !norm.is_finite() {
             return report(
                 it,
@@ -87,7 +105,7 @@ pub fn solve(
                 Termination::EvalFailed("non-finite residual".into()),
             );
         }
-        if norm <= settings.tol {
+        if norm <= settings.tol && sys.settled() {
             return report(it, &r, evaluations, Termination::Converged);
         }
         if it == settings.max_iterations {
@@ -134,7 +152,7 @@ pub fn solve(
         // at its floor (e.g. large inertia terms cancelling at tiny Δt).
         let step = dz.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         let zmax = z.iter().fold(1.0f64, |m, d| m.max(d.abs()));
-        if step <= 1e-13 * zmax && norm <= 1e3 * settings.tol {
+        if step <= 1e-13 * zmax && norm <= 1e3 * settings.tol && sys.settled() {
             return report(it, &r, evaluations, Termination::Converged);
         }
         let f0 = half_sq(&r);

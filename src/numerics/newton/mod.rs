@@ -49,6 +49,12 @@ pub trait System {
     fn pattern(&self) -> Vec<(usize, usize)>;
     /// Residual at `z`, and the Jacobian values if `jac` is given.
     fn eval(&mut self, z: &[f64], r: &mut [f64], jac: Option<&mut [f64]>) -> Result<(), String>;
+    /// Whether the last evaluation solved its inner equations exactly; a
+    /// system that iterates them with the outer Newton (the shooting
+    /// problem's loose collocation) converges only when they have settled.
+    fn settled(&self) -> bool {
+        true
+    }
 }
 
 /// Why Newton stopped.

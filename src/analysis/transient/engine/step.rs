@@ -144,6 +144,8 @@ impl<'m> Engine<'m> {
             release: if self.released.is_empty() { 0.0 } else { 1.0 },
             found: self.found_load.unwrap_or(0.0),
         });
+        // the interval equations iterate with the step's Newton
+        self.ws.loose = true;
         let mut prob = Problem {
             lay: &self.lay,
             ws: &mut self.ws,
@@ -164,6 +166,7 @@ impl<'m> Engine<'m> {
             rep = rep2;
             z = z2;
         }
+        self.ws.loose = false;
         self.count(&rep);
         self.stats.max_newton_per_step = self.stats.max_newton_per_step.max(rep.iterations);
         if rep.termination != Termination::Converged {
