@@ -206,7 +206,7 @@ pub(super) const COLLOCATION_ITERATIONS: usize = 12;
 /// the next evaluation continues from the corrected end). Larger
 /// corrections, far from the solution, iterate to convergence as in the
 /// exact mode.
-pub(super) const LOOSE_CORRECTION_MAX: f64 = 1e-3;
+pub(super) const LOOSE_CORRECTION_MAX: f64 = 1e-1;
 
 /// As [`integrate`], by Hermite–Simpson collocation (3-stage Lobatto IIIA,
 /// order 4): on each interval the cubic through `(q_j, f_j)` and
