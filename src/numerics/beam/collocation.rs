@@ -205,7 +205,9 @@ pub(super) const COLLOCATION_ITERATIONS: usize = 12;
 /// iterates the interval equations together with the shooting residuals:
 /// the next evaluation continues from the corrected end). Larger
 /// corrections, far from the solution, iterate to convergence as in the
-/// exact mode.
+/// exact mode. Measured (instructions per step, rod 1 ms / slider-crank /
+/// four-bar): 1e-3 851 k / 1 031 k / 1 354 k, 1e-1 833 k / 1 026 k /
+/// 1 316 k, with the same outer iterations.
 pub(super) const LOOSE_CORRECTION_MAX: f64 = 1e-1;
 
 /// As [`integrate`], by Hermite–Simpson collocation (3-stage Lobatto IIIA,
@@ -239,6 +241,16 @@ pub(super) const LOOSE_CORRECTION_MAX: f64 = 1e-1;
 /// Measured (the steel rod at Δt = 1 ms, 24 intervals): collocation's own
 /// arithmetic 44 % → ≈ 28 % of the run, wall 0.29 → 0.22 s, with the
 /// same Newton rounds per interval and outer iterations.
+///
+/// `loose`: a warm-started interval takes one Newton round and passes its
+/// corrected end on even when the correction was above
+/// `COLLOCATION_CORRECTION_MAX` (up to `LOOSE_CORRECTION_MAX`; larger
+/// ones iterate on): the caller's Newton then iterates the interval
+/// unknowns with its own, and must repeat until the returned value — the
+/// largest correction accepted so, 0 when every interval converged — is
+/// 0. Measured on the rod at Δt = 1 ms: 1.80 → 1.20 rounds per interval,
+/// the same outer iterations, 975 k → 833 k instructions per step
+/// (issue 12, BENCHMARKS.md).
 #[allow(clippy::too_many_arguments)]
 pub fn collocate(
     sec: &Section,
