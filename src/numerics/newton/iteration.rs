@@ -2,7 +2,8 @@
 //! quadratic convergence predicts convergence), a backtracking line search
 //! on `½‖r‖²` with quadratic interpolation otherwise, and the termination
 //! tests (tolerance, roundoff floor, iteration limit, singular Jacobian,
-//! failed evaluation).
+//! failed evaluation). A system that iterates inner equations along
+//! ([`System::settled`]) converges only once they have settled too.
 
 // Index loops over small fixed-size state arrays read like the equations.
 #![allow(clippy::needless_range_loop)]

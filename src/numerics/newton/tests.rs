@@ -45,6 +45,55 @@ fn newton_solves_rosenbrock_residuals() {
     assert!(rep.iterations <= 30, "{}", rep.iterations);
 }
 
+/// A linear system whose inner equations settle only after `open`
+/// evaluations: Newton does not report convergence before (it evaluates
+/// again at the converged point), and does once they have settled.
+struct Unsettled {
+    open: usize,
+    evals: usize,
+}
+impl System for Unsettled {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn pattern(&self) -> Vec<(usize, usize)> {
+        vec![(0, 0)]
+    }
+    fn eval(&mut self, z: &[f64], r: &mut [f64], j: Option<&mut [f64]>) -> Result<(), String> {
+        self.evals += 1;
+        r[0] = 2.0 * z[0] - 1.0;
+        if let Some(j) = j {
+            j[0] = 2.0;
+        }
+        Ok(())
+    }
+    fn settled(&self) -> bool {
+        self.evals > self.open
+    }
+}
+
+#[test]
+fn newton_converges_only_when_the_inner_equations_have_settled() {
+    let settings = NewtonSettings {
+        tol: 1e-12,
+        max_iterations: 10,
+        floor: 0.0,
+    };
+    for (open, evals) in [(0, 2), (2, 3), (4, 5)] {
+        let mut s = Unsettled { open, evals: 0 };
+        let p = s.pattern();
+        let mut lin = Linear::new(1, &p);
+        let mut z = [3.0];
+        let rep = solve(&mut s, &mut lin, &p, &mut z, &settings);
+        assert_eq!(rep.termination, Termination::Converged, "open {open}");
+        assert!((z[0] - 0.5).abs() < 1e-15);
+        // one Newton step (2 evaluations), then re-evaluations at z until
+        // settled
+        assert_eq!((s.evals, rep.evaluations), (evals, evals), "open {open}");
+        assert!(s.settled());
+    }
+}
+
 #[test]
 fn dense_lu_solves_and_names_singular_pivot() {
     let p = [(0, 0), (0, 1), (1, 0), (1, 1), (2, 2)];
