@@ -231,16 +231,7 @@ impl<'m> Engine<'m> {
         let nd = self.lay.dim();
         self.z = z[..nd].to_vec();
         static_forcing(self.m, &self.lay, &mut self.ws, 1.0);
-        let mut prob = Problem {
-            lay: &self.lay,
-            ws: &mut self.ws,
-            ctx: Context {
-                t: 0.0,
-                lambda: Some(1.0),
-                mean: None,
-            },
-            evaluations: 0,
-        };
+        let mut prob = Problem::at_full_load(&self.lay, &mut self.ws);
         prob.integrate(&self.z, false).map_err(|e| {
             (
                 SolveFailure {

@@ -95,3 +95,18 @@ pub(crate) fn main() -> ExitCode {
         Command::Merge(a) => sweep::merge(&a),
     }
 }
+
+/// Write `dir/name` through `f`, buffered; an error names the file.
+pub(crate) fn write_file(
+    dir: &std::path::Path,
+    name: &str,
+    f: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), String> {
+    use std::io::Write;
+    let p = dir.join(name);
+    let file = std::fs::File::create(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    f(&mut w)
+        .and_then(|_| w.flush())
+        .map_err(|e| format!("{}: {e}", p.display()))
+}

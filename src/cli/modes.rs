@@ -12,6 +12,7 @@
 //! analysis failed (the initial state or the eigenproblem).
 
 use super::check::{load_checked, LoadError};
+use super::write_file;
 use clap::Args;
 use cmech::analysis::modes::{self as stability, AnalysisError, ModeCount, Shape};
 use cmech::check::Checked;
@@ -20,8 +21,7 @@ use cmech::output::mechanism::Snapshots;
 use cmech::output::report::{Body, Report};
 use cmech::output::{ground_marks, modes as writers};
 use miette::{Diagnostic, LabeledSpan};
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -73,18 +73,6 @@ fn failed(e: &AnalysisError, c: &Checked, path: &Path) -> Failed {
         spans,
         help: (!hint.is_empty()).then_some(hint),
     }
-}
-
-fn write_file(
-    dir: &Path,
-    name: &str,
-    f: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<(), String> {
-    let p = dir.join(name);
-    let mut w = BufWriter::new(File::create(&p).map_err(|e| format!("{}: {e}", p.display()))?);
-    f(&mut w)
-        .and_then(|_| w.flush())
-        .map_err(|e| format!("{}: {e}", p.display()))
 }
 
 /// Fraction of the mechanism's size the largest displacement of a drawn

@@ -11,15 +11,15 @@
 //! 2 usage or I/O; 3 the path stopped early (what it reached is written).
 
 use super::check::{load_checked, LoadError};
+use super::write_file;
 use clap::Args;
 use cmech::analysis::path::trace;
 use cmech::output::figure;
 use cmech::output::mechanism::Snapshots;
 use cmech::output::path as writers;
 use cmech::output::report::{Body, Report};
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `cmech static`.
@@ -30,18 +30,6 @@ pub(crate) struct StaticArgs {
     /// Output folder [default: out/<file stem>/].
     #[arg(short = 'o', long = "out", value_name = "DIR")]
     pub(crate) out: Option<PathBuf>,
-}
-
-fn write_file(
-    dir: &Path,
-    name: &str,
-    f: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
-) -> Result<(), String> {
-    let p = dir.join(name);
-    let mut w = BufWriter::new(File::create(&p).map_err(|e| format!("{}: {e}", p.display()))?);
-    f(&mut w)
-        .and_then(|_| w.flush())
-        .map_err(|e| format!("{}: {e}", p.display()))
 }
 
 /// Run the subcommand.

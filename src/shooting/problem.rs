@@ -113,6 +113,23 @@ pub struct Problem<'a> {
     pub evaluations: usize,
 }
 
+impl<'a> Problem<'a> {
+    /// The static problem at its full load (`t = 0`, `λ = 1`), no
+    /// evaluation done yet; forcing must be set by the caller.
+    pub fn at_full_load(lay: &'a Layout, ws: &'a mut Workspace) -> Problem<'a> {
+        Problem {
+            lay,
+            ws,
+            ctx: Context {
+                t: 0.0,
+                lambda: Some(1.0),
+                mean: None,
+            },
+            evaluations: 0,
+        }
+    }
+}
+
 impl Problem<'_> {
     /// Integrate every segment from the unknowns `z`.
     pub fn integrate(&mut self, z: &[f64], sens: bool) -> Result<(), IntegrationError> {

@@ -28,7 +28,7 @@ use crate::model::{
 };
 use crate::numerics::beam::{NQ, PSI, X, Y};
 use crate::numerics::newton::{self, Linear, NewtonReport, Termination};
-use crate::shooting::{Context, Layout, Problem, Workspace};
+use crate::shooting::{Layout, Problem, Workspace};
 use serde::Serialize;
 use system::{PathSystem, Row};
 
@@ -408,16 +408,7 @@ impl<'e, 'm> Tracer<'e, 'm> {
         let eng = &mut *self.eng;
         eng.z = y[..nd].to_vec();
         static_forcing(eng.m, &eng.lay, &mut eng.ws, 1.0);
-        let mut prob = Problem {
-            lay: &eng.lay,
-            ws: &mut eng.ws,
-            ctx: Context {
-                t: 0.0,
-                lambda: Some(1.0),
-                mean: None,
-            },
-            evaluations: 0,
-        };
+        let mut prob = Problem::at_full_load(&eng.lay, &mut eng.ws);
         let _ = prob.integrate(&eng.z, false);
         eng.t = y[p] * self.param_scale;
         let row = eng.row();

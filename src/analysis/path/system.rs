@@ -9,7 +9,7 @@
 //! the driven coordinate divided by its length scale.
 
 use crate::numerics::newton::{DenseLu, System};
-use crate::shooting::{Context, Layout, Problem, Workspace};
+use crate::shooting::{Layout, Problem, Workspace};
 
 /// The extra row of the bordered system.
 #[derive(Debug, Clone)]
@@ -173,16 +173,7 @@ impl System for PathSystem {
         let mut rfull = vec![0.0; n];
         let mut jfull = vec![0.0; self.base_len];
         let want = jac.is_some();
-        let mut prob = Problem {
-            lay: &self.lay,
-            ws: &mut self.ws,
-            ctx: Context {
-                t: 0.0,
-                lambda: Some(1.0),
-                mean: None,
-            },
-            evaluations: 0,
-        };
+        let mut prob = Problem::at_full_load(&self.lay, &mut self.ws);
         prob.eval(&y[..n], &mut rfull, want.then_some(&mut jfull[..]))?;
         let rows = if self.drive.is_some() { n } else { n - 1 };
         r[..rows].copy_from_slice(&rfull[..rows]);
