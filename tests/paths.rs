@@ -299,7 +299,15 @@ fn euler_loads_are_path_bifurcations() {
     let ei = 200e9 * 0.02 * 0.002f64.powi(3) / 12.0;
     let pe = PI * PI * ei;
     let free = "ground base = clamp at (0 m, 0 m) angle 0 deg holds col.start";
-    for (supports, exact) in [(PINNED, pe), (free, pe / 4.0)] {
+    let clamped = "ground base = clamp at (0 m, 0 m) angle 0 deg holds col.start
+ground right = slider along x at (1 m, 0 m) clamped holds col.end";
+    // Clamped–clamped (4π²EI/L², a wavier mode): 2.7e-5 on 20 intervals,
+    // 1.7e-6 on 40, extrapolated 7.8e-9 (measured); its pair is 40/80.
+    for (supports, exact, n) in [
+        (PINNED, pe, 20),
+        (free, pe / 4.0, 20),
+        (clamped, 4.0 * pe, 40),
+    ] {
         let at = |nodes| {
             let r = column(supports, nodes, -1.2 * exact, "");
             assert!(r.complete);
@@ -307,7 +315,7 @@ fn euler_loads_are_path_bifurcations() {
             assert_eq!(b.len(), 1, "{b:?}");
             -b[0]
         };
-        let (p20, p40) = (at(20), at(40));
+        let (p20, p40) = (at(n), at(2 * n));
         let extrapolated = p40 + (p40 - p20) / 15.0;
         assert!((p40 / exact - 1.0).abs() < 1e-6, "{p40} vs {exact}");
         assert!(
