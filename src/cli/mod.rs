@@ -110,3 +110,27 @@ pub(crate) fn write_file(
         .and_then(|_| w.flush())
         .map_err(|e| format!("{}: {e}", p.display()))
 }
+
+/// The output folder `out`, or `out/<file stem>/`, created; exit code 2
+/// (said on stderr) if it cannot be.
+pub(crate) fn out_dir(
+    out: Option<&std::path::Path>,
+    file: &std::path::Path,
+) -> Result<std::path::PathBuf, ExitCode> {
+    let dir = out.map_or_else(
+        || {
+            let stem = file
+                .file_stem()
+                .map_or("out".into(), |s| s.to_string_lossy().into_owned());
+            std::path::PathBuf::from("out").join(stem)
+        },
+        std::path::Path::to_path_buf,
+    );
+    match std::fs::create_dir_all(&dir) {
+        Ok(()) => Ok(dir),
+        Err(e) => {
+            eprintln!("error: cannot create `{}`: {e}", dir.display());
+            Err(ExitCode::from(2))
+        }
+    }
+}

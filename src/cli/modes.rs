@@ -179,17 +179,10 @@ pub(crate) fn execute(args: &ModesArgs) -> ExitCode {
         Err(LoadError::Io) => return ExitCode::from(2),
         Err(LoadError::Invalid) => return ExitCode::from(1),
     };
-    let dir = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .file
-            .file_stem()
-            .map_or("out".into(), |s| s.to_string_lossy().into_owned());
-        PathBuf::from("out").join(stem)
-    });
-    if let Err(e) = std::fs::create_dir_all(&dir) {
-        eprintln!("error: cannot create `{}`: {e}", dir.display());
-        return ExitCode::from(2);
-    }
+    let dir = match super::out_dir(args.out.as_deref(), &args.file) {
+        Ok(d) => d,
+        Err(code) => return code,
+    };
     let n = args.count as usize;
     let written = if args.buckling {
         match stability::buckling(&c.model, n) {

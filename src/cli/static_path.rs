@@ -46,17 +46,10 @@ pub(crate) fn execute(args: &StaticArgs) -> ExitCode {
         );
         return ExitCode::from(1);
     }
-    let dir = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .file
-            .file_stem()
-            .map_or("out".into(), |s| s.to_string_lossy().into_owned());
-        PathBuf::from("out").join(stem)
-    });
-    if let Err(e) = std::fs::create_dir_all(&dir) {
-        eprintln!("error: cannot create `{}`: {e}", dir.display());
-        return ExitCode::from(2);
-    }
+    let dir = match super::out_dir(args.out.as_deref(), &args.file) {
+        Ok(d) => d,
+        Err(code) => return code,
+    };
     let clock = std::time::Instant::now();
     let r = match trace(&c.model) {
         Ok(r) => r,
