@@ -57,24 +57,7 @@ fn post_buckled_pinned_column_found_by_its_mid_deflection_is_the_elastica() {
         } else {
             format!("col.start.angle = {:.17e} rad", deg.to_radians())
         };
-        let text = format!(
-            "mechanism column
-material steel {{ E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }}
-link col {{
-    length = 1 m; section = rect(width = 20 mm, thickness = 2 mm); angle = 0 deg
-    material = steel; model = euler_bernoulli; nodes = 40
-}}
-ground left = revolute at (0 m, 0 m) holds col.start
-ground right = slider along x at (1 m, 0 m) holds col.end
-initial static {{
-    load F = force on col.end = (P, 0 N)
-    find P from -11 N such that {target}
-}}
-simulate {{ duration = 1 s; step = 1 s; tolerance = 1e-12 }}
-probe tip = point(col.end)
-probe turn = angle(col.start)
-probe centre = point(col.mid)"
-        );
+        let text = column_text(&target);
         let mut m = check(&cmech::SourceFile::new("column.mech", text), &NoLibraries)
             .unwrap()
             .model;
@@ -108,10 +91,9 @@ probe centre = point(col.mid)"
     }
 }
 
-/// The post-buckled pinned–roller column of [`post_buckled_pinned_column_found_by_its_mid_deflection_is_the_elastica`]
-/// found by `target`: `(P/P_E, end shortening / L, end rotation)`.
-fn column_found_by(target: &str) -> (f64, f64, f64) {
-    let text = format!(
+/// The pinned–roller column, its post-buckled shape found by `target`.
+fn column_text(target: &str) -> String {
+    format!(
         "mechanism column
 material steel {{ E = 200 GPa; nu = 0.3; rho = 7850 kg/m^3 }}
 link col {{
@@ -126,8 +108,15 @@ initial static {{
 }}
 simulate {{ duration = 1 s; step = 1 s; tolerance = 1e-12 }}
 probe tip = point(col.end)
-probe turn = angle(col.start)"
-    );
+probe turn = angle(col.start)
+probe centre = point(col.mid)"
+    )
+}
+
+/// The post-buckled pinned–roller column of [`post_buckled_pinned_column_found_by_its_mid_deflection_is_the_elastica`]
+/// found by `target`: `(P/P_E, end shortening / L, end rotation)`.
+fn column_found_by(target: &str) -> (f64, f64, f64) {
+    let text = column_text(target);
     let mut m = check(&cmech::SourceFile::new("column.mech", text), &NoLibraries)
         .unwrap()
         .model;
