@@ -138,28 +138,44 @@ fn the_numerical_estimates_match_converged_runs() {
     let a = four_bar_advice();
     let m = four_bar();
     let base = go(&m);
+    let largest_change = a
+        .items
+        .iter()
+        .filter_map(|i| i.max_change)
+        .fold(0.0f64, f64::max);
+    // the estimate and the file's run up to where the check was stopped
+    // (once its estimate exceeded every item's change: a lower bound)
     let est = |setting: &str| {
         let n = a.numerical.iter().find(|n| n.setting == setting).unwrap();
         assert!(n.failure.is_none());
-        n.max_change.unwrap()
+        let e = n.max_change.unwrap();
+        match n.stopped_at {
+            Some(t) => {
+                assert!(e > largest_change, "{setting} stopped at {t} with {e}");
+                assert!(a.numerical_error_bound);
+                (e, up_to(&base, t))
+            }
+            None => (e, base.clone()),
+        }
     };
     // the step: from a run at 7.5 ms (its change / 1.25) against the error
     // of the 5 ms run measured by a run at 0.625 ms (its own error 1/64 of
-    // that); measured 3.5e-2 against 3.9e-2 (to 0.5 s)
+    // that); measured 3.5e-2 against 3.9e-2 to 0.5 s (`full`), 2.2e-2
+    // against 2.3e-2 to 0.35 s, where it stops above every item's change
     let mut fine = m.clone();
     fine.sim.step /= 8.0;
-    let truth = advise::change(&base, &go(&fine)).unwrap().max();
-    let e = est("step");
+    let (e, upto) = est("step");
+    let truth = advise::change(&upto, &go(&fine)).unwrap().max();
     assert!(e > 0.5 * truth && e < 2.0 * truth, "{e} vs {truth}");
     // the grid: from the coupler at 18 intervals (its change / 2.16)
     // against the error of 24 measured by 96 (measured 1.4e-5 against
     // 1.4e-5: order 4)
     let mut fine = m.clone();
     fine.links[1].nodes = Some(96);
-    let truth = advise::change(&base, &go(&fine)).unwrap().max();
-    let e = est("nodes");
+    let (e, upto) = est("nodes");
+    let truth = advise::change(&upto, &go(&fine)).unwrap().max();
     assert!(e > 0.5 * truth && e < 2.0 * truth, "{e} vs {truth}");
-    assert!(a.numerical_error >= est("step").max(e));
+    assert!(a.numerical_error >= est("step").0.max(e));
 }
 
 #[test]
@@ -172,6 +188,7 @@ fn a_full_advice_has_exact_changes_that_bound_the_stopped_ones() {
     let f = advise::advise(&four_bar(), &opts, &ticks()).unwrap();
     let a = four_bar_advice();
     assert!(a.items.iter().any(|i| i.stopped_at.is_some()));
+    assert!(f.numerical.iter().all(|n| n.stopped_at.is_none()) && !f.numerical_error_bound);
     for (x, y) in a.items.iter().zip(&f.items) {
         assert_eq!(y.stopped_at, None);
         // the verdict of a stopped run is the full run's

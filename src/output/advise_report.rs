@@ -2,7 +2,9 @@
 //! the numerical refinements, every item with its verdict, and the
 //! recommended model with its measured change against the richest one.
 
-use crate::analysis::advise::{bound, verdict_note, Advice, Item, LinkChoice, Verdict};
+use crate::analysis::advise::{
+    bound, numerical_error_words, numerics_note, verdict_note, Advice, Item, LinkChoice, Verdict,
+};
 use crate::output::report::{Body, Report};
 
 /// A relative change in the table's notation (`—` when not measured).
@@ -77,10 +79,7 @@ pub fn advise_report(a: &Advice, title: &str, source: &str, duration: f64) -> Re
                 r.steps, r.newton_iterations, r.wall
             ),
         ),
-        (
-            "numerical error".into(),
-            format!("{:.2e}", a.numerical_error),
-        ),
+        ("numerical error".into(), numerical_error_words(a)),
         ("advice wall time".into(), format!("{:.2} s", a.wall)),
     ];
     let header = [
@@ -105,17 +104,11 @@ pub fn advise_report(a: &Advice, title: &str, source: &str, duration: f64) -> Re
                 n.setting.to_string(),
                 n.current.clone(),
                 n.alternative.clone(),
-                rel(n.max_change),
+                bound(n.max_change, n.stopped_at),
                 n.largest.clone().unwrap_or_else(|| "—".into()),
-                rel(n.change.get("energy.work").copied()),
+                bound(n.change.get("energy.work").copied(), n.stopped_at),
                 cost(n.cost_ratio),
-                match (&n.failure, n.max_change) {
-                    (Some(f), _) => f.clone(),
-                    (None, Some(c)) if c > a.accuracy => {
-                        "estimated error above the accuracy".into()
-                    }
-                    _ => "estimated error within the accuracy".into(),
-                },
+                numerics_note(n, a.accuracy),
             ]
         })
         .collect();

@@ -7,7 +7,8 @@
 //! max-over-time difference relative to the column's peak). The file's
 //! run's numerical error (its step, its grid) is estimated by Richardson's
 //! formula from one cheaper run each (`numerics.rs`), so that a model change
-//! can be weighed against it.
+//! can be weighed against it; such a run stops once its estimate exceeds
+//! every item's change (a lower bound then, but above each of them).
 //!
 //! An item is `needed` when toggling it changes some column by more than
 //! the accuracy `REL`, `negligible` otherwise (the cheaper choice is safe),
@@ -48,7 +49,7 @@ pub use compare::{change, divisors, Change};
 pub use items::{rigid_blocked, toggles, Effect, Toggle};
 pub use numerics::{SPACE_ORDER, STEP_RATIO};
 pub use recommend::edits;
-pub use report::{bound, to_table, verdict_note};
+pub use report::{bound, numerical_error_words, numerics_note, to_table, verdict_note};
 pub use runner::{run_all, run_jobs, Against, Job, Outcome, Stop};
 
 /// What the advisor is asked.
@@ -189,6 +190,11 @@ pub struct Numerical {
     pub cost_ratio: Option<f64>,
     /// Why the other run failed, if it did.
     pub failure: Option<String>,
+    /// Set when the other run was stopped at this time \[s\] once the
+    /// estimate exceeded every item's change (not with [`Options::full`]):
+    /// `change` is then the estimate up to this time, a lower bound of the
+    /// whole run's.
+    pub stopped_at: Option<f64>,
 }
 
 /// A model setting the recommendation changes.
@@ -264,6 +270,9 @@ pub struct Advice {
     /// The largest estimated numerical error (what the model changes are
     /// weighed against).
     pub numerical_error: f64,
+    /// True when `numerical_error` is a lower bound (a check was stopped
+    /// once its estimate exceeded every item's change).
+    pub numerical_error_bound: bool,
     /// The recommendation.
     pub recommended: Recommended,
     /// Total wall time of the advice \[s\].
@@ -446,23 +455,36 @@ pub fn advise(
         }
         items.push(item);
     }
-    // the numerical checks run beside the recommendation's first run
+    // the numerical checks run beside the recommendation's first run; each
+    // stops once its estimate exceeds every item's change (then the
+    // numerical error is above each of them, whatever the rest of its run)
+    let largest_change = items
+        .iter()
+        .filter_map(|i| i.max_change)
+        .fold(0.0f64, f64::max);
+    let check_stop = |c: &numerics::Check| {
+        (!opts.full && largest_change > 0.0).then_some(Stop {
+            against: Against::Run(base),
+            above: largest_change / c.factor,
+        })
+    };
     let side: Vec<Job<'_>> = checks
         .iter()
         .map(|c| Job {
             mech: &c.mech,
-            stop: None,
+            stop: check_stop(c),
         })
         .collect();
     let (recommended, model, mut check_out) =
         recommend::recommend(m, &items, (&mechs, &out), &side, opts, clock);
     // a step too long for the motion: the step halved instead
-    if check_out
-        .first()
-        .is_some_and(|o| numerics::failed(&o.result))
-    {
+    if check_out.first().is_some_and(numerics::failed) {
         let half = numerics::step_check(m, 0.5);
-        check_out[0] = run_all(std::slice::from_ref(&half.mech), 1, clock).remove(0);
+        let job = Job {
+            mech: &half.mech,
+            stop: check_stop(&half),
+        };
+        check_out[0] = run_jobs(&[job], &[0], 1, clock).remove(0);
         checks[0] = half;
     }
     let numerical: Vec<Numerical> = checks
@@ -474,6 +496,7 @@ pub fn advise(
         .iter()
         .filter_map(|n| n.max_change)
         .fold(0.0f64, f64::max);
+    let numerical_error_bound = numerical.iter().any(|n| n.stopped_at.is_some());
     // a change is resolved when above it; a lower bound below it is unknown
     for it in &mut items {
         if let Some(c) = it.max_change {
@@ -487,6 +510,7 @@ pub fn advise(
         items,
         numerical,
         numerical_error,
+        numerical_error_bound,
         recommended,
         wall: clock() - start,
         model,

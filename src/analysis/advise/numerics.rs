@@ -15,6 +15,12 @@
 //!   `p = 4` (RK4 and Hermite–Simpson collocation); where no link can be
 //!   coarsened, the intervals doubled (`s = ½`: × 16/15).
 //!
+//! A check's run stops once its estimate exceeds every item's change (not
+//! with `--full`): the numerical error is then above each of them whatever
+//! the rest of the run, so no item's comparison with it can change; the
+//! estimate up to there is a lower bound (`stopped_at`). On the four-bar
+//! the step check stops at the snap-through (0.345 s of 1.5 s).
+//!
 //! Outside the asymptotic range (the four-bar's snap-through at 5 ms) the
 //! estimate is rough; measured against converged runs in `tests/advise.rs`.
 
@@ -24,7 +30,6 @@ use crate::analysis::transient::{self, SimResult};
 use crate::model::{Mechanism, Theory};
 
 use super::runner::Outcome;
-use crate::analysis::failure::SetupError;
 
 /// The step of the other run over the file's step.
 pub const STEP_RATIO: f64 = 1.5;
@@ -114,9 +119,11 @@ pub(super) fn checks(m: &Mechanism) -> Vec<Check> {
     vec![step_check(m, STEP_RATIO), grid_check(m)]
 }
 
-/// Whether a check's run failed (then the step check is redone at ½).
-pub(super) fn failed(r: &Result<SimResult, SetupError>) -> bool {
-    !matches!(r, Ok(r) if r.failure.is_none() && !r.interrupted)
+/// Whether a check's run failed (then the step check is redone at ½); a
+/// run stopped by its [`super::Stop`] did not.
+pub(super) fn failed(o: &Outcome) -> bool {
+    let stopped = o.stopped_at.is_some();
+    !matches!(&o.result, Ok(r) if r.failure.is_none() && (stopped || !r.interrupted))
 }
 
 /// The estimate of `c` from its run `o` against the file's run `base`.
@@ -143,5 +150,6 @@ pub(super) fn estimate(c: &Check, o: &Outcome, base: &SimResult, base_wall: f64)
         order: c.order,
         cost_ratio: ratio(o.wall, base_wall),
         failure: failure_words(&o.result),
+        stopped_at: o.stopped_at,
     }
 }

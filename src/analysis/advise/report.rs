@@ -28,6 +28,29 @@ pub fn verdict_note(it: &super::Item) -> String {
     s
 }
 
+/// The words of a numerical check's row: its failure, or whether its
+/// estimate is above `rel` (and where it was stopped, a lower bound).
+pub fn numerics_note(n: &super::Numerical, rel: f64) -> String {
+    let mut s = match (&n.failure, n.max_change) {
+        (Some(f), _) => return f.clone(),
+        (None, Some(c)) if c > rel => "estimated error above the accuracy".to_string(),
+        _ => "estimated error within the accuracy".to_string(),
+    };
+    if let Some(t) = n.stopped_at {
+        let _ = write!(
+            s,
+            " (lower bound: stopped at t = {t:.3} s, above every change below)"
+        );
+    }
+    s
+}
+
+/// The largest numerical error, `≥` when it is a lower bound.
+pub fn numerical_error_words(a: &Advice) -> String {
+    let sign = if a.numerical_error_bound { "≥" } else { "" };
+    format!("{sign}{:.2e}", a.numerical_error)
+}
+
 /// The advice as a table: the numerics, every item (its largest change,
 /// the column it is in, the change of the input work `energy.work`, the
 /// cost against the file's run), the recommendation.
@@ -51,15 +74,11 @@ pub fn to_table(a: &Advice) -> String {
             n.setting,
             n.current,
             n.alternative,
-            pct(n.max_change),
+            bound(n.max_change, n.stopped_at),
             n.largest.as_deref().unwrap_or("—"),
-            pct(n.change.get("energy.work").copied()),
+            bound(n.change.get("energy.work").copied(), n.stopped_at),
             n.cost_ratio.map_or("—".into(), |c| format!("{c:.2}×")),
-            match (&n.failure, n.max_change) {
-                (Some(f), _) => f.clone(),
-                (None, Some(c)) if c > a.accuracy => "estimated error above the accuracy".into(),
-                _ => "estimated error within the accuracy".into(),
-            }
+            numerics_note(n, a.accuracy)
         );
     }
     for it in &a.items {
@@ -140,8 +159,9 @@ pub fn to_table(a: &Advice) -> String {
     }
     let _ = write!(
         s,
-        "numerical error (largest estimate, Richardson from the runs above): {:.2e}; advice took {:.2} s",
-        a.numerical_error, a.wall
+        "numerical error (largest estimate, Richardson from the runs above): {}; advice took {:.2} s",
+        numerical_error_words(a),
+        a.wall
     );
     s
 }
