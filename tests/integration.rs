@@ -1,6 +1,7 @@
 //! One integration-test binary; each area is a module.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 mod accuracy;
+mod accuracy_grid;
 mod advise;
 mod bad_input;
 mod browser;

@@ -134,6 +134,9 @@ pub struct AccuracyReport {
     pub steps: StepStats,
     /// Why the request could not be met, when it was not.
     pub note: Option<String>,
+    /// The grid's part, added to `columns` and `achieved`
+    /// ([`crate::analysis::accuracy_grid`]).
+    pub spatial: Option<crate::analysis::accuracy_grid::SpatialReport>,
 }
 
 /// The output run and its report.
@@ -235,11 +238,13 @@ pub fn run_with(
                 evaluations,
                 steps: fine.steps,
                 note,
+                spatial: None,
             };
-            return Ok(AccuracyRun {
+            let run = AccuracyRun {
                 result: fine.result,
                 report,
-            });
+            };
+            return crate::analysis::accuracy_grid::follow(mech, &base, run, opts, observer);
         }
         // error ∝ tolerance^⅔: aim at TIGHTEN_TARGET · rel, at least halving
         q = (achieved / (plan.tighten_target * rel))
@@ -288,6 +293,7 @@ fn unfinished(
             evaluations,
             steps: r.steps,
             note: Some(note),
+            spatial: None,
         },
         result: r.result,
     }

@@ -27,6 +27,7 @@
 //!   [`failure::SimFailure`] built by [`failure::record`].
 
 pub mod accuracy;
+pub mod accuracy_grid;
 pub mod adaptive;
 pub mod advise;
 mod branch;

@@ -170,6 +170,9 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         // the grid of the adaptive runs (it does not depend on the tolerance)
         let set = cmech::analysis::adaptive::AdaptiveSettings::new(&mech, 1.0);
         summary.settings.grid = transient::grid_sized(&mech, set.size_nodes, set.size_segments);
+        if let Some(sp) = &a.spatial {
+            sp.apply(&mut summary.settings.grid);
+        }
         summary.accuracy = Some(a.clone());
     }
     let balance = summary.energy_balance_error;

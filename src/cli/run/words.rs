@@ -76,6 +76,30 @@ pub(super) fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// The grid's part of an accuracy run, one line.
+fn spatial_line(sp: &cmech::analysis::accuracy_grid::SpatialReport) -> String {
+    let links = sp
+        .links
+        .iter()
+        .map(|l| {
+            if l.after == l.before {
+                format!("{} {}", l.link, l.before)
+            } else {
+                format!("{} {} -> {}", l.link, l.before, l.after)
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!(
+        "  grid: {:.2e} of the peak (bound {:.1e}, included above), intervals {links}{}; {} \
+         replay(s) of the steps",
+        sp.achieved,
+        sp.bound,
+        if sp.raised { " (raised)" } else { "" },
+        sp.replays
+    )
+}
+
 /// What an accuracy run achieved, for stderr.
 pub(super) fn accuracy_lines(a: &cmech::analysis::accuracy::AccuracyReport) -> Vec<String> {
     let st = &a.steps;
@@ -99,6 +123,9 @@ pub(super) fn accuracy_lines(a: &cmech::analysis::accuracy::AccuracyReport) -> V
             c.rel,
             secs(c.at)
         ));
+    }
+    if let Some(sp) = &a.spatial {
+        out.push(spatial_line(sp));
     }
     if let Some(n) = &a.note {
         out.push(format!("warning: the accuracy was not reached: {n}"));

@@ -1,0 +1,176 @@
+//! The spatial part of accuracy runs (`src/analysis/accuracy_grid.rs`):
+//! the collocation's spatial order, the stated grid estimate against a
+//! grid twice as fine, and a too-coarse file grid raised until the run
+//! meets the request against a converged run.
+
+use cmech::analysis::accuracy_grid::{self, SpatialReport};
+use cmech::analysis::adaptive::{self, AdaptiveSettings};
+use cmech::analysis::study;
+use cmech::analysis::transient::{RunOptions, SimResult};
+use cmech::model::{Mechanism, Theory};
+use std::path::Path;
+
+fn load(name: &str, duration: f64) -> Mechanism {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mechanisms")
+        .join(name);
+    let text = std::fs::read_to_string(p).unwrap();
+    let src = cmech::SourceFile::new(name, text.as_str());
+    let Ok(checked) = cmech::check::check(&src, &cmech::check::NoLibraries) else {
+        panic!("{name} should check clean")
+    };
+    let mut m = checked.model;
+    m.sim.duration = duration;
+    m
+}
+
+/// `m` with every flexible link asking for `n(link)` intervals.
+fn with_nodes(m: &Mechanism, n: impl Fn(&str) -> u32) -> Mechanism {
+    let mut o = m.clone();
+    for l in o.links.iter_mut() {
+        if l.fidelity.theory != Theory::Rigid {
+            l.nodes = Some(n(&l.name));
+        }
+    }
+    o
+}
+
+/// Relative `max_t |a − b|` per probe column of `b`.
+fn diffs(a: &SimResult, b: &SimResult) -> Vec<(String, f64)> {
+    let e = study::column_errors(a, b);
+    study::probe_columns(b)
+        .into_iter()
+        .map(|c| (b.columns[c].name.clone(), e[c].unwrap().rel))
+        .collect()
+}
+
+#[test]
+fn the_spatial_order_is_four() {
+    // the same adaptive steps replayed on n, 2n, 4n intervals: the
+    // differences fall 16× per halving (measured 15.7–16.6 on the rod, the
+    // four-bar and the slider-crank, RK4 on the rod 15.3–19.1)
+    for (name, duration, n) in [("steel_rod.mech", 0.1, 20), ("four_bar.mech", 0.1, 44)] {
+        let m = load(name, duration);
+        let set = AdaptiveSettings::new(&m, 1e-4);
+        let a = adaptive::run(&m, &RunOptions::default(), &set, &mut ()).unwrap();
+        let at = |k: u32| {
+            let mk = with_nodes(&m, |_| k);
+            let times = &a.result.times;
+            accuracy_grid::replay(&mk, &set, times, &RunOptions::default(), &mut ())
+                .unwrap()
+                .0
+        };
+        let (r1, r2, r4) = (at(n), at(2 * n), at(4 * n));
+        for ((c, d12), (_, d24)) in diffs(&r1, &r2).into_iter().zip(diffs(&r2, &r4)) {
+            let ratio = d12 / d24;
+            assert!(
+                (13.0..19.5).contains(&ratio),
+                "{name} {c}: ratio {ratio:.2} ({d12:.3e} / {d24:.3e})"
+            );
+        }
+    }
+}
+
+/// Accuracy run of `m` to `rel`; the spatial report, and the output's
+/// error per probe column against the same steps replayed on a grid twice
+/// as fine (× 16/15: that grid's own error removed).
+fn against_twice_as_fine(m: &Mechanism, rel: f64) -> (SpatialReport, Vec<(String, f64)>) {
+    let run = cmech::analysis::accuracy::run(m, rel, &RunOptions::default(), &mut ()).unwrap();
+    assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
+    let sp = run.report.spatial.clone().unwrap();
+    let after = |name: &str| sp.links.iter().find(|l| l.link == name).unwrap().after;
+    let fine = with_nodes(m, |l| 2 * after(l) as u32);
+    let set = AdaptiveSettings::new(m, 1.0);
+    let times = &run.result.times;
+    let (r, _) =
+        accuracy_grid::replay(&fine, &set, times, &RunOptions::default(), &mut ()).unwrap();
+    let tru = diffs(&run.result, &r)
+        .into_iter()
+        .map(|(c, d)| (c, d * 16.0 / 15.0))
+        .collect();
+    (sp, tru)
+}
+
+/// Every column's stated spatial estimate within 2× of its error against
+/// a grid twice as fine (columns at round-off, below 1e-9 of their peak,
+/// excepted).
+fn assert_estimate_within_2x(name: &str, sp: &SpatialReport, tru: &[(String, f64)]) {
+    let mut checked = 0;
+    for (c, t) in tru {
+        let est = sp.columns.iter().find(|e| &e.column == c).unwrap().rel;
+        if *t < 1e-9 {
+            continue;
+        }
+        checked += 1;
+        assert!(
+            est <= 2.0 * t && est >= 0.5 * t,
+            "{name} {c}: estimate {est:.3e} against {t:.3e}"
+        );
+    }
+    assert!(checked > 0, "{name}: no column above round-off");
+}
+
+#[test]
+fn the_grid_estimate_matches_a_grid_twice_as_fine() {
+    // measured estimate / true: rod 0.99, slider-crank 0.97–1.01, base
+    // rotation 1.00–1.10; a finer check grid on each (the file grids sit
+    // at their λ-floors)
+    for (name, duration, rel) in [
+        ("steel_rod.mech", 0.2, 1e-2),
+        ("slider_crank.mech", 0.3, 1e-3),
+        ("base_rotation.mech", 0.3, 3e-3),
+    ] {
+        let m = load(name, duration);
+        let (sp, tru) = against_twice_as_fine(&m, rel);
+        assert!(!sp.raised && sp.replays == 1, "{name}: {sp:?}");
+        assert_estimate_within_2x(name, &sp, &tru);
+    }
+}
+
+#[test]
+fn a_grid_above_its_floor_is_checked_on_a_coarser_one() {
+    // the rod on 40 intervals (floor 20): checked on 30, estimate 0.96 of
+    // the error against 80
+    let m = with_nodes(&load("steel_rod.mech", 0.2), |_| 40);
+    let (sp, tru) = against_twice_as_fine(&m, 1e-2);
+    assert!(sp.method.contains("coarser"), "{}", sp.method);
+    assert_eq!((sp.links[0].before, sp.links[0].check), (40, 30));
+    assert_estimate_within_2x("rod on 40", &sp, &tru);
+}
+
+#[test]
+fn a_coarse_file_grid_is_raised_until_the_run_meets_the_request() {
+    // the rod with `nodes = 4` and a 5 ms largest step: the λ-floor sized
+    // for that step raises it to 28 intervals, but the steps of 3e-4 fall
+    // to ~0.1 ms, where 28 intervals cost 7e-5 of tip.y, more than the
+    // tenth of the request; raised to 42 (the finer check grid, reused)
+    let rel = 3e-4;
+    let mut m = with_nodes(&load("steel_rod.mech", 0.1), |_| 4);
+    m.sim.step = 0.005;
+    let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
+    assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
+    let sp = run.report.spatial.clone().unwrap();
+    let l = &sp.links[0];
+    assert!(sp.raised && l.after > l.before, "{sp:?}");
+    assert!(sp.file_grid > sp.bound, "{sp:?}");
+    assert!(sp.achieved <= sp.bound, "{sp:?}");
+    assert!(run.report.met, "{:?}", run.report);
+    // the output's total error against a converged run: fixed steps of
+    // half the smallest adaptive step on the grid floored for that step
+    // (165 intervals; measured: true 1.63e-4, stated 1.62e-4, of which the
+    // raised grid's 1.4e-5)
+    let mut mr = m.clone();
+    mr.sim.step = run.report.steps.smallest / 2.0;
+    let reference = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
+    assert!(reference.failure.is_none(), "{:?}", reference.failure);
+    let tru = diffs(&run.result, &reference)
+        .into_iter()
+        .map(|c| c.1)
+        .fold(0.0, f64::max);
+    assert!(tru <= rel, "true error {tru:.3e}");
+    assert!(
+        run.report.achieved >= 0.5 * tru,
+        "stated {:.3e} against true {tru:.3e}",
+        run.report.achieved
+    );
+}
