@@ -113,12 +113,14 @@ fn assert_estimate_within_2x(name: &str, sp: &SpatialReport, tru: &[(String, f64
 #[test]
 fn the_grid_estimate_matches_a_grid_twice_as_fine() {
     // measured estimate / true: rod 0.99, slider-crank 0.97–1.01, base
-    // rotation 1.00–1.10; a finer check grid on each (the file grids sit
-    // at their λ-floors)
+    // rotation 1.00–1.10 (a finer check grid: these file grids sit at
+    // their λ-floors), parallel flexure 1.01 on stage_rot.angle (checked
+    // on 14 intervals, its floor, for its 21)
     for (name, duration, rel) in [
         ("steel_rod.mech", 0.2, 1e-2),
         ("slider_crank.mech", 0.3, 1e-3),
         ("base_rotation.mech", 0.3, 3e-3),
+        ("parallel_flexure.mech", 0.5, 1e-3),
     ] {
         let m = load(name, duration);
         let (sp, tru) = against_twice_as_fine(&m, rel);
