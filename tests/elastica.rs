@@ -231,3 +231,51 @@ fn shipped_bistable_arch_is_the_clamped_clamped_elastica() {
     let shift = (p - pt) / p / (p / kga);
     assert!((0.5..1.5).contains(&shift), "shear shift {shift} × P/κGA");
 }
+
+#[test]
+fn the_bistable_arch_is_found_on_an_adaptive_runs_own_grid() {
+    // An accuracy run sizes its own grid (finer segments and nodes for its
+    // smallest steps); the arch's search across the bifurcation is seeded
+    // from the buckling mode on the file's grid and read onto that one
+    // (it failed at start-up before: `cmech run bistable_beam.mech
+    // --accuracy 1e-3`). Same arch: the found push agrees with the file's
+    // grid to its spatial error (measured 5.7e-7 relative).
+    use cmech::analysis::adaptive::{self, AdaptiveSettings};
+    use cmech::analysis::transient::{grid, grid_sized};
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/mechanisms/bistable_beam.mech"
+    ))
+    .unwrap();
+    let mut m = check(
+        &cmech::SourceFile::new("bistable_beam.mech", text),
+        &NoLibraries,
+    )
+    .unwrap()
+    .model;
+    // the file's 5 ms run sizes the grid; only its start is solved here
+    let set = AdaptiveSettings::new(&m, 1e-3);
+    m.sim.duration = 0.0;
+    let own = grid_sized(&m, set.size_nodes, set.size_segments);
+    assert_ne!(
+        own,
+        grid(&m),
+        "the adaptive grid should differ from the file's"
+    );
+    let fixed = run(&m, &Default::default(), &mut ()).unwrap();
+    let a = adaptive::run(&m, &Default::default(), &set, &mut ()).unwrap();
+    assert!(a.result.failure.is_none(), "{:?}", a.result.failure);
+    let apex = |r: &cmech::analysis::transient::SimResult| {
+        r.rows[0][r.columns.iter().position(|c| c.name == "apex.y").unwrap()]
+    };
+    assert!(
+        (apex(&a.result) - 3e-3).abs() < 1e-12,
+        "apex {}",
+        apex(&a.result)
+    );
+    let (pf, pa) = (fixed.found_load.unwrap(), a.result.found_load.unwrap());
+    assert!(
+        (pa / pf - 1.0).abs() < 1e-5,
+        "push {pa} N, file's grid {pf} N"
+    );
+}

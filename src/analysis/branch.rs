@@ -17,8 +17,8 @@ pub(crate) const SEED_FRACTION: f64 = 0.02;
 
 /// The scaled unknowns of the static layout `slay` (the found load last)
 /// on the buckled branch at load factor [`SEED_FRACTION`] of the target
-/// ramp, or `None` when the preload has no critical factor, the grids
-/// differ, or the target does not move with the mode.
+/// ramp, or `None` when the preload has no critical factor or the target
+/// does not move with the mode.
 pub(crate) fn seed(m: &Mechanism, slay: &Layout, f: &Find, guess: f64) -> Option<Vec<f64>> {
     let Initial::Static { loads, .. } = &m.initial else {
         return None;
@@ -37,13 +37,7 @@ pub(crate) fn seed(m: &Mechanism, slay: &Layout, f: &Find, guess: f64) -> Option
     plain.initial = Initial::Static { loads, find: None };
     let cm = critical_mode(&plain).ok()?;
     let lay = &cm.layout;
-    if lay.links.len() != slay.links.len()
-        || lay
-            .links
-            .iter()
-            .zip(&slay.links)
-            .any(|(a, b)| a.intervals() != b.intervals() || a.segments != b.segments)
-    {
+    if lay.links.len() != slay.links.len() {
         return None;
     }
     // the target coordinate's straight value and its change along the mode
@@ -66,12 +60,21 @@ pub(crate) fn seed(m: &Mechanism, slay: &Layout, f: &Find, guess: f64) -> Option
     let a = SEED_FRACTION * (f.value - c0) / dc;
     let mut z = vec![0.0; slay.dim()];
     for (lp, p) in slay.links.iter().enumerate() {
+        // the mode's grid may differ from the layout's (an adaptive run
+        // sizes its own): each segment start read off the mode's nodes at
+        // its arc-length fraction, linearly between them
+        let (ns, nm) = (p.intervals(), lay.links[lp].intervals());
         for s in 0..p.segments {
-            let node = s * p.per_seg;
-            let (q, _) = cm.base[lp][node];
-            let dq = cm.mode[lp][node];
+            let x = (s * p.per_seg) as f64 / ns as f64 * nm as f64;
+            let j = (x.floor() as usize).min(nm - 1);
+            let t = x - j as f64;
+            let (q0, _) = cm.base[lp][j];
+            let (q1, _) = cm.base[lp][j + 1];
+            let (d0, d1) = (cm.mode[lp][j], cm.mode[lp][j + 1]);
             for c in 0..NQ {
-                z[NQ * (p.first_seg + s) + c] = (q[c] + a * dq[c]) / p.scale[c];
+                let q = (1.0 - t) * q0[c] + t * q1[c];
+                let dq = (1.0 - t) * d0[c] + t * d1[c];
+                z[NQ * (p.first_seg + s) + c] = (q + a * dq) / p.scale[c];
             }
         }
     }
