@@ -91,9 +91,11 @@ fn main() {
     c.k_p = opt("--kp").unwrap_or(c.k_p);
     println!("{plan:?}");
     plan.variable_predictor = opt("--vp").is_none_or(|x| x != 0.0);
+    plan.two_step_estimate = opt("--two").is_none_or(|x| x != 0.0);
     let base = AdaptiveSettings {
         controller: plan.controller,
         variable_predictor: plan.variable_predictor,
+        two_step_estimate: plan.two_step_estimate,
         ..AdaptiveSettings::new(&m, 1.0)
     };
     print!("{:<16}", "window start");
@@ -118,6 +120,7 @@ fn main() {
                 "kp" => plan.controller.k_p = x,
                 "ki" => plan.controller.k_i = x,
                 "vp" => plan.variable_predictor = x != 0.0,
+                "two" => plan.two_step_estimate = x != 0.0,
                 _ => panic!("unknown plan key {key}"),
             }
         }

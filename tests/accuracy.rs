@@ -62,6 +62,22 @@ fn slider_crank_meets_1e_3_against_a_converged_run() {
     assert_honest("slider_crank.mech", 0.3, 1e-3, 1e-4);
 }
 
+/// The trapezoidal slider-crank at 1e-3 asks `τ ≈ 9e-8`; the one-step
+/// Zienkiewicz–Xie estimate saw an unresolved mode's alternation of about
+/// `6e-8 L` at any step from t ≈ 0.23 s and drove the steps to the minimum
+/// (78 µs = `dt_max/64`, measured); the two-step estimate keeps them at the
+/// finer run's cap (1.67 ms, measured over 1 s: 601 steps, 0 rejected).
+#[test]
+fn slider_crank_steps_stay_off_the_minimum_at_1e_3() {
+    let m = load("slider_crank.mech", 0.4);
+    let r = cmech::analysis::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
+    assert!(r.result.failure.is_none(), "{:?}", r.result.failure);
+    let s = r.report.steps;
+    assert_eq!(s.at_minimum, 0, "{s:?}");
+    assert!(s.smallest > m.sim.step / 8.0, "{s:?}");
+    assert!(r.report.met, "{:?}", r.report);
+}
+
 #[test]
 fn base_rotation_meets_3e_3_against_a_converged_run() {
     assert_honest("base_rotation.mech", 0.3, 3e-3, 1e-4);

@@ -21,9 +21,10 @@
 //! and the pair continues with the finer run as the coarse one, up to
 //! [`MAX_RUNS`] runs. The output is the finest run.
 //!
-//! The first pair's finer run gets `τ = REL · FIRST_TOLERANCE / q`, or,
-//! with [`Plan::global_per_local`] `= K`, `τ = (0.6 REL / K)^(3/2)` (the
-//! same model; measured, not the default: see [`GLOBAL_PER_LOCAL`]).
+//! The first pair's finer run gets `τ = (0.6 REL / K)^(3/2)` with
+//! `K =` [`GLOBAL_PER_LOCAL`] (the same model), or, with
+//! [`Plan::global_per_local`] `= 0`, `τ = REL · FIRST_TOLERANCE / q` (the
+//! former rule).
 use crate::analysis::adaptive::{self, AdaptiveResult, AdaptiveSettings, StepStats};
 use crate::analysis::failure::SetupError;
 use crate::analysis::study;
@@ -35,25 +36,25 @@ use serde::Serialize;
 pub const MAX_RUNS: usize = 5;
 
 /// Ratio `q` of the local tolerances of the first pair (steps ×2, error
-/// ÷4). `q = 27` (a third of the steps) made the estimate cheaper and kept
-/// it within 0.8–1.35 of the true error on the rod and the four-bar
-/// (BENCHMARKS.md); it is a [`Plan`] option, not the default, until it is
-/// measured on every shipped file.
+/// ÷4). `q = 27` (a third of the steps) costs about as much per achieved
+/// accuracy on the four-bar and its estimate was 2.3× optimistic on the
+/// all-flexible four-bar at 1e-2 (true error 1.96e-2, BENCHMARKS.md): a
+/// [`Plan`] option, not the default.
 pub const PAIR_RATIO: f64 = 8.0;
 
 /// `K` of the model `error = K · tol^⅔` for [`Plan::global_per_local`]
 /// \[-\]: measured on the shipped files 7–11 (the released rod) and 26–30
-/// (the four-bar after its snap-through). Not the default: at
-/// `REL = 1e-3` it asks for `τ ≈ 9e-8`, below the floor of the local
-/// estimate on the slider-crank (the Newton tolerance's noise in `z̈`
-/// holds `e` at about that size for any step, so the steps fall to the
-/// minimum and the run fails at t ≈ 0.76 s).
+/// (the four-bar after its snap-through). At `REL = 1e-3` it asks for
+/// `τ ≈ 9e-8`; the one-step estimate had a floor near that on the
+/// slider-crank (an unresolved mode's step-to-step alternation, not the
+/// Newton tolerance: 1e-12 kept it), which the two-step estimate removes
+/// ([`AdaptiveSettings::two_step_estimate`]).
 pub const GLOBAL_PER_LOCAL: f64 = 30.0;
 
 /// Local tolerance of the first run per unit of the requested accuracy
 /// \[-\], when [`Plan::global_per_local`] is 0 (the former rule, linear in
-/// `REL`, the default: the four-bar's first pair misses every request by
-/// 2–4× and takes a third run).
+/// `REL`: the four-bar's first pair missed every request by 2–4× and took
+/// a third run).
 pub const FIRST_TOLERANCE: f64 = 0.01;
 
 /// Target of a tightened run, as a fraction of the request (margin for
@@ -78,17 +79,20 @@ pub struct Plan {
     pub controller: adaptive::Controller,
     /// [`AdaptiveSettings::variable_predictor`] of every run.
     pub variable_predictor: bool,
+    /// [`AdaptiveSettings::two_step_estimate`] of every run.
+    pub two_step_estimate: bool,
 }
 
 impl Default for Plan {
     fn default() -> Self {
         Plan {
             first_tolerance: FIRST_TOLERANCE,
-            global_per_local: 0.0,
+            global_per_local: GLOBAL_PER_LOCAL,
             pair_ratio: PAIR_RATIO,
             tighten_target: TIGHTEN_TARGET,
             controller: adaptive::Controller::default(),
             variable_predictor: true,
+            two_step_estimate: true,
         }
     }
 }
@@ -167,6 +171,7 @@ pub fn run_with(
     let base = AdaptiveSettings {
         controller: plan.controller,
         variable_predictor: plan.variable_predictor,
+        two_step_estimate: plan.two_step_estimate,
         ..AdaptiveSettings::new(mech, first_tolerance(plan, rel))
     };
     // a finer run's steps shrink by (τ/τ₀)^⅓ where the tolerance governs;

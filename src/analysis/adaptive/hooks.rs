@@ -40,6 +40,12 @@ impl Snapshot {
     pub fn node_history(&self) -> &[Vec<[PointHistory; 2]>] {
         &self.nhist
     }
+
+    /// The node history, the snapshot dropped (an accepted step's start,
+    /// kept for the two-step estimate).
+    pub fn into_node_history(self) -> Vec<Vec<[PointHistory; 2]>> {
+        self.nhist
+    }
 }
 
 impl<'m> Engine<'m> {

@@ -19,6 +19,13 @@
 //! evaluated at every node of every link (`x` and `y`). The generalized-α
 //! and energy–momentum steps use the same update with their own `β`, and
 //! the first step after a released preload that of Newmark `(½, 1)`.
+//! By default `z⃛` is taken over the last two steps,
+//! `(z̈_{n+1} − z̈_{n−1}) / (Δt_n + Δt_{n−1})` ([`local_error_two_step`]):
+//! the same for a smooth motion, blind to the step-to-step alternation of
+//! a mode the step does not resolve. The one-step difference sees that
+//! alternation at any step size (`e` independent of `Δt`): on the
+//! slider-crank (trapezoidal rule) it held `e ≈ 6e-8 L` from 1.9 ms down
+//! to 0.12 ms, so a tolerance below it drove the steps to the minimum.
 //!
 //! ## The controller (error per step)
 //! A step is accepted when `r = max e / (tol · L) ≤ 1` (`L` the longest
@@ -52,6 +59,7 @@ use crate::analysis::failure::{self, SetupError, Solve};
 use crate::analysis::transient::engine::Engine;
 use crate::analysis::transient::{self, Observer, PeakTracker, RunOptions, SimResult};
 use crate::model::{JointKind, Load, Mechanism, Profile};
+use crate::numerics::scheme::PointHistory;
 use serde::Serialize;
 
 mod hooks;
@@ -78,6 +86,10 @@ pub struct AdaptiveSettings {
     /// Predict each step by the quadratic through the last three states
     /// at their times (else linear after a change of step size).
     pub variable_predictor: bool,
+    /// Estimate `z⃛` over the last two steps ([`local_error_two_step`]),
+    /// blind to an unresolved mode's step-to-step alternation (else over
+    /// the last step, [`local_error`]).
+    pub two_step_estimate: bool,
 }
 
 /// The shooting segments of an adaptive run are sized for
@@ -112,6 +124,7 @@ impl AdaptiveSettings {
             size_segments: dt_max / SEGMENT_RANGE,
             controller: Controller::default(),
             variable_predictor: true,
+            two_step_estimate: true,
         }
     }
 
@@ -244,6 +257,32 @@ pub fn local_error(before: &Snapshot, eng: &Engine<'_>, beta: f64, dt: f64) -> f
     k * e
 }
 
+/// As [`local_error`] with `z⃛ ≈ (z̈_{n+1} − z̈_{n−1}) / (Δt + Δt_back)`:
+/// `back` the node history one accepted step before `before` and
+/// `dt_back` that step's size. Second order as the one-step difference for
+/// a smooth motion, it cancels the step-to-step alternation `(+A, −A, …)`
+/// of a mode the step does not resolve (trapezoidal rule: no decay; the
+/// one-step difference sees `2A` at any step, a floor the controller
+/// chases down to the minimum step).
+pub fn local_error_two_step(
+    back: &[Vec<[PointHistory; 2]>],
+    dt_back: f64,
+    eng: &Engine<'_>,
+    beta: f64,
+    dt: f64,
+) -> f64 {
+    let k = (beta - 1.0 / 6.0).abs() * dt * dt * dt / (dt + dt_back);
+    let mut e = 0.0f64;
+    for (a, b) in back.iter().zip(eng.node_history()) {
+        for (p, q) in a.iter().zip(b) {
+            for c in 0..2 {
+                e = e.max((q[c].a - p[c].a).abs());
+            }
+        }
+    }
+    k * e
+}
+
 /// Times in `(0, duration)` where a load or drive profile has a kink or a
 /// jump (`piecewise` boundaries, ramp ends, table points), sorted, unique.
 pub fn breakpoints(m: &Mechanism) -> Vec<f64> {
@@ -328,6 +367,8 @@ pub fn run(
     let start = eng.release_pending().then(|| eng.snapshot());
     let mut release_dt = dt;
     let mut restarts = 0;
+    // node history one accepted step back and that step's size
+    let mut back: Option<(Vec<Vec<[PointHistory; 2]>>, f64)> = None;
     while eng.t < duration - end_tol {
         let t0 = eng.t;
         // the next boundary: a breakpoint or the end
@@ -352,7 +393,10 @@ pub fn run(
                     release_dt = h;
                     1.0
                 } else {
-                    let e = local_error(&before, &eng, scheme_beta, h);
+                    let e = match back.as_ref().filter(|_| set.two_step_estimate) {
+                        Some((nh, hb)) => local_error_two_step(nh, *hb, &eng, scheme_beta, h),
+                        None => local_error(&before, &eng, scheme_beta, h),
+                    };
                     ctl.ratio(e, set.tol * length, h, set.dt_max)
                 };
                 if r > 1.0 && h > set.dt_min * (1.0 + 1e-9) {
@@ -374,6 +418,7 @@ pub fn run(
                             steps.largest = 0.0;
                             peaks = PeakTracker::new(mech);
                             peaks.record(&eng);
+                            back = None;
                         }
                     }
                     continue;
@@ -399,6 +444,9 @@ pub fn run(
                     .max(set.dt_min);
                 may_grow = true;
                 r_prev = (!releasing).then_some(r);
+                // the release step's jump in acceleration is physical
+                back =
+                    (set.two_step_estimate && !releasing).then(|| (before.into_node_history(), h));
                 let total = estimate_total(steps.accepted, eng.t, duration);
                 if observer.on_step(steps.accepted, total, eng.t).is_break() {
                     res.interrupted = true;
