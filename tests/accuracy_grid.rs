@@ -141,11 +141,11 @@ fn a_grid_above_its_floor_is_checked_on_a_coarser_one() {
 }
 
 #[test]
-fn a_coarse_file_grid_is_raised_until_the_run_meets_the_request() {
+fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
     // the rod with `nodes = 4` and a 5 ms largest step: the λ-floor sized
     // for that step raises it to 28 intervals, but the steps of 3e-4 fall
     // to ~0.1 ms, where 28 intervals cost 7e-5 of tip.y, more than the
-    // tenth of the request; raised to 42 (the finer check grid, reused)
+    // tenth of the request; raised (measured 28 → 56)
     let rel = 3e-4;
     let mut m = with_nodes(&load("steel_rod.mech", 0.1), |_| 4);
     m.sim.step = 0.005;
@@ -156,11 +156,25 @@ fn a_coarse_file_grid_is_raised_until_the_run_meets_the_request() {
     assert!(sp.raised && l.after > l.before, "{sp:?}");
     assert!(sp.file_grid > sp.bound, "{sp:?}");
     assert!(sp.achieved <= sp.bound, "{sp:?}");
-    assert!(run.report.met, "{:?}", run.report);
+    // at 3e-4 the release's steps sit at the minimum (5 ms / 64) in
+    // nearly every step of both runs: the pair's difference is then only
+    // a lower bound, said so and not counted as met (it was stated as met
+    // with 1.7e-5 against a true 8.4e-5 before)
+    let held = run.report.steps.at_minimum as f64 / run.report.steps.accepted as f64;
+    assert!(
+        held > cmech::analysis::accuracy::FLOOR_SHARE,
+        "{:?}",
+        run.report.steps
+    );
+    assert!(!run.report.met, "{:?}", run.report);
+    let note = run.report.note.as_deref().unwrap_or("");
+    assert!(
+        note.contains("minimum step") && note.contains("lower bound"),
+        "{note}"
+    );
     // the output's total error against a converged run: fixed steps of
     // half the smallest adaptive step on the grid floored for that step
-    // (165 intervals; measured: true 1.63e-4, stated 1.62e-4, of which the
-    // raised grid's 1.4e-5)
+    // (measured: true 8.4e-5, stated 1.7e-5 as a lower bound)
     let mut mr = m.clone();
     mr.sim.step = run.report.steps.smallest / 2.0;
     let reference = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
@@ -171,8 +185,8 @@ fn a_coarse_file_grid_is_raised_until_the_run_meets_the_request() {
         .fold(0.0, f64::max);
     assert!(tru <= rel, "true error {tru:.3e}");
     assert!(
-        run.report.achieved >= 0.5 * tru,
-        "stated {:.3e} against true {tru:.3e}",
+        run.report.achieved <= tru,
+        "a lower bound: stated {:.3e} against true {tru:.3e}",
         run.report.achieved
     );
 }

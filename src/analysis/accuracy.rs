@@ -57,6 +57,12 @@ pub const GLOBAL_PER_LOCAL: f64 = 30.0;
 /// a third run).
 pub const FIRST_TOLERANCE: f64 = 0.01;
 
+/// Share of a finer run's steps that may be held at the minimum step
+/// (accepted above the tolerance) before its pair's estimate counts only
+/// as a lower bound \[-\]: the rod with a 80 ms largest step, 159 of 160
+/// steps held, stated 1.4e-4 against a true 2.9e-3.
+pub const FLOOR_SHARE: f64 = 0.1;
+
 /// Target of a tightened run, as a fraction of the request (margin for
 /// the estimate's own error).
 pub const TIGHTEN_TARGET: f64 = 0.6;
@@ -208,27 +214,30 @@ pub fn run_with(
         }
         let columns = estimate(&coarse.result, &fine.result, q);
         let achieved = columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
-        let floor = fine.steps.at_minimum > 0;
+        // Steps held at the minimum do not shrink as τ^⅓, so there the
+        // pair's difference understates the error: with more than
+        // FLOOR_SHARE of them the estimate is a lower bound, not met.
+        let held = fine.steps.at_minimum as f64 / fine.steps.accepted.max(1) as f64;
+        let floor = held > FLOOR_SHARE;
         let runs = tolerances.len();
         if achieved <= rel || runs >= MAX_RUNS || floor {
-            let note = (achieved > rel).then(|| {
-                if floor {
-                    format!(
-                        "{} steps were accepted above the tolerance at the minimum step \
-                         ({:.3e} s, the largest step / {}); give a smaller `step` or a looser \
-                         accuracy",
-                        fine.steps.at_minimum,
-                        base.dt_min,
-                        adaptive::MIN_STEP_RANGE
-                    )
-                } else {
-                    format!("not reached within {MAX_RUNS} runs")
-                }
-            });
+            let note = if floor {
+                Some(format!(
+                    "{} steps were accepted above the tolerance at the minimum step \
+                     ({:.3e} s, the largest step / {}): there the pair's difference \
+                     understates the error, so the estimate is a lower bound; give a smaller \
+                     `step` or a looser accuracy",
+                    fine.steps.at_minimum,
+                    base.dt_min,
+                    adaptive::MIN_STEP_RANGE
+                ))
+            } else {
+                (achieved > rel).then(|| format!("not reached within {MAX_RUNS} runs"))
+            };
             let report = AccuracyReport {
                 requested: rel,
                 achieved,
-                met: achieved <= rel,
+                met: achieved <= rel && !floor,
                 columns,
                 method: format!(
                     "two adaptive runs at local tolerances {:.3e} and {:.3e}: error of the finer \

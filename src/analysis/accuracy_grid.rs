@@ -461,7 +461,7 @@ fn add(rep: &mut AccuracyReport, sp: &SpatialReport) {
     if !sp.columns.is_empty() {
         rep.achieved = rep.columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
     }
-    rep.met = rep.achieved <= rep.requested;
+    rep.met = rep.met && rep.achieved <= rep.requested;
     rep.evaluations += sp.evaluations;
     if rep.note.is_none() {
         rep.note = if let Some(n) = &sp.note {
