@@ -156,25 +156,18 @@ fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
     assert!(sp.raised && l.after > l.before, "{sp:?}");
     assert!(sp.file_grid > sp.bound, "{sp:?}");
     assert!(sp.achieved <= sp.bound, "{sp:?}");
-    // at 3e-4 the release's steps sit at the minimum (5 ms / 64) in
-    // nearly every step of both runs: the pair's difference is then only
-    // a lower bound, said so and not counted as met (it was stated as met
-    // with 1.7e-5 against a true 8.4e-5 before)
+    // at 3e-4 the plan's first pair asks too much of this model: its finer
+    // run holds nearly every step at the minimum (5 ms / 64), where the
+    // pair's difference says little (it was stated as met with 1.7e-5
+    // against a true 8.4e-5); the pair is taken a ratio looser instead,
+    // the unheld run the output
     let held = run.report.steps.at_minimum as f64 / run.report.steps.accepted as f64;
-    assert!(
-        held > cmech::analysis::accuracy::FLOOR_SHARE,
-        "{:?}",
-        run.report.steps
-    );
-    assert!(!run.report.met, "{:?}", run.report);
-    let note = run.report.note.as_deref().unwrap_or("");
-    assert!(
-        note.contains("minimum step") && note.contains("lower bound"),
-        "{note}"
-    );
+    assert!(held <= cmech::analysis::accuracy::FLOOR_SHARE, "{:?}", run.report.steps);
+    assert_eq!(run.report.runs, 3, "{:?}", run.report.tolerances);
+    assert!(run.report.met, "{:?}", run.report);
     // the output's total error against a converged run: fixed steps of
     // half the smallest adaptive step on the grid floored for that step
-    // (measured: true 8.4e-5, stated 1.7e-5 as a lower bound)
+    // (measured: stated 1.06e-4 against a true 8.5e-5)
     let mut mr = m.clone();
     mr.sim.step = run.report.steps.smallest / 2.0;
     let reference = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
@@ -185,8 +178,8 @@ fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
         .fold(0.0, f64::max);
     assert!(tru <= rel, "true error {tru:.3e}");
     assert!(
-        run.report.achieved <= tru,
-        "a lower bound: stated {:.3e} against true {tru:.3e}",
+        (0.5..=2.0).contains(&(run.report.achieved / tru)),
+        "stated {:.3e} against true {tru:.3e}",
         run.report.achieved
     );
 }

@@ -203,6 +203,7 @@ pub fn run_with(
         return Ok(unfinished(coarse, rel, tolerances, run_steps, evaluations));
     }
     let mut q = plan.pair_ratio;
+    let mut loosened = false;
     loop {
         let tol = tolerances[tolerances.len() - 1] / q;
         tolerances.push(tol);
@@ -214,50 +215,58 @@ pub fn run_with(
         }
         let columns = estimate(&coarse.result, &fine.result, q);
         let achieved = columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
+        let floor = held(&fine) > FLOOR_SHARE;
+        let runs = tolerances.len();
+        // a finer run held at the minimum, its coarser partner not: the
+        // pair once more a ratio looser, the unheld run its finer one (a
+        // model whose error per tolerance is below the plan's `K`; the
+        // looser run's largest step may then exceed the file's `step`, it
+        // is not the output)
+        if floor && !loosened && runs < MAX_RUNS && held(&coarse) <= FLOOR_SHARE {
+            loosened = true;
+            let (tol_f, tol_c) = (tolerances[runs - 2], tolerances[runs - 2] * q);
+            tolerances.push(tol_c);
+            let looser = adaptive::run(mech, opts, &with(tol_c), observer)?;
+            run_steps.push(looser.steps.accepted);
+            evaluations += looser.result.stats.residual_evaluations;
+            if !stopped(&looser) {
+                let columns = estimate(&looser.result, &coarse.result, q);
+                let achieved = columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
+                if achieved <= rel {
+                    let pair = Pair {
+                        coarse: tol_c,
+                        fine: tol_f,
+                        q,
+                        floor: false,
+                    };
+                    let totals = Totals {
+                        tolerances,
+                        run_steps,
+                        evaluations,
+                    };
+                    let run = report(rel, base.dt_min, coarse, columns, pair, totals);
+                    return crate::analysis::accuracy_grid::follow(
+                        mech, &base, run, opts, observer,
+                    );
+                }
+            }
+        }
         // Steps held at the minimum do not shrink as τ^⅓, so there the
         // pair's difference understates the error: with more than
         // FLOOR_SHARE of them the estimate is a lower bound, not met.
-        let held = fine.steps.at_minimum as f64 / fine.steps.accepted.max(1) as f64;
-        let floor = held > FLOOR_SHARE;
-        let runs = tolerances.len();
         if achieved <= rel || runs >= MAX_RUNS || floor {
-            let note = if floor {
-                Some(format!(
-                    "{} steps were accepted above the tolerance at the minimum step \
-                     ({:.3e} s, the largest step / {}): there the pair's difference \
-                     understates the error, so the estimate is a lower bound; give a smaller \
-                     `step` or a looser accuracy",
-                    fine.steps.at_minimum,
-                    base.dt_min,
-                    adaptive::MIN_STEP_RANGE
-                ))
-            } else {
-                (achieved > rel).then(|| format!("not reached within {MAX_RUNS} runs"))
+            let pair = Pair {
+                coarse: tolerances[runs - 2],
+                fine: tolerances[runs - 1],
+                q,
+                floor,
             };
-            let report = AccuracyReport {
-                requested: rel,
-                achieved,
-                met: achieved <= rel && !floor,
-                columns,
-                method: format!(
-                    "two adaptive runs at local tolerances {:.3e} and {:.3e}: error of the finer \
-                     = max_t |difference| / (q^(2/3) - 1), q = {q:.3} (global error \
-                     proportional to the local tolerance to the power 2/3)",
-                    tolerances[runs - 2],
-                    tolerances[runs - 1]
-                ),
-                runs,
+            let totals = Totals {
                 tolerances,
                 run_steps,
                 evaluations,
-                steps: fine.steps,
-                note,
-                spatial: None,
             };
-            let run = AccuracyRun {
-                result: fine.result,
-                report,
-            };
+            let run = report(rel, base.dt_min, fine, columns, pair, totals);
             return crate::analysis::accuracy_grid::follow(mech, &base, run, opts, observer);
         }
         // error ∝ tolerance^⅔: aim at TIGHTEN_TARGET · rel, at least halving
@@ -265,6 +274,83 @@ pub fn run_with(
             .powf(1.5)
             .max(2f64.powf(1.5));
         coarse = fine;
+    }
+}
+
+/// The pair an estimate came from.
+struct Pair {
+    /// Local tolerances of its coarser and finer run.
+    coarse: f64,
+    fine: f64,
+    /// Their ratio `q`.
+    q: f64,
+    /// True when the finer run held more than [`FLOOR_SHARE`] of its steps
+    /// at the minimum step (the estimate a lower bound).
+    floor: bool,
+}
+
+/// What all runs of a request spent.
+struct Totals {
+    tolerances: Vec<f64>,
+    run_steps: Vec<usize>,
+    evaluations: usize,
+}
+
+/// Share of a run's accepted steps held at the minimum step \[-\].
+fn held(r: &AdaptiveResult) -> f64 {
+    r.steps.at_minimum as f64 / r.steps.accepted.max(1) as f64
+}
+
+/// The output run `fine` and its report from the pair's `columns`.
+fn report(
+    rel: f64,
+    dt_min: f64,
+    fine: AdaptiveResult,
+    columns: Vec<ColumnAccuracy>,
+    pair: Pair,
+    totals: Totals,
+) -> AccuracyRun {
+    let achieved = columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
+    let note = if pair.floor {
+        Some(format!(
+            "{} steps were accepted above the tolerance at the minimum step \
+             ({:.3e} s, the largest step / {}): there the pair's difference \
+             understates the error, so the estimate is a lower bound; give a smaller \
+             `step` or a looser accuracy",
+            fine.steps.at_minimum,
+            dt_min,
+            adaptive::MIN_STEP_RANGE
+        ))
+    } else {
+        (achieved > rel).then(|| format!("not reached within {MAX_RUNS} runs"))
+    };
+    let Pair {
+        coarse,
+        fine: tol,
+        q,
+        floor,
+    } = pair;
+    let report = AccuracyReport {
+        requested: rel,
+        achieved,
+        met: achieved <= rel && !floor,
+        columns,
+        method: format!(
+            "two adaptive runs at local tolerances {coarse:.3e} and {tol:.3e}: error of the finer \
+             = max_t |difference| / (q^(2/3) - 1), q = {q:.3} (global error \
+             proportional to the local tolerance to the power 2/3)"
+        ),
+        runs: totals.tolerances.len(),
+        tolerances: totals.tolerances,
+        run_steps: totals.run_steps,
+        evaluations: totals.evaluations,
+        steps: fine.steps,
+        note,
+        spatial: None,
+    };
+    AccuracyRun {
+        result: fine.result,
+        report,
     }
 }
 
