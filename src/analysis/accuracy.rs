@@ -63,6 +63,11 @@ pub const FIRST_TOLERANCE: f64 = 0.01;
 /// steps held, stated 1.4e-4 against a true 2.9e-3.
 pub const FLOOR_SHARE: f64 = 0.1;
 
+/// A pair still held at the minimum step after [`FLOOR_SHARE`]'s looser
+/// pair is run once more with the minimum step, the node floor's and the
+/// segments' sizing step divided by this \[-\].
+pub const MIN_STEP_LOWERING: f64 = 4.0;
+
 /// Target of a tightened run, as a fraction of the request (margin for
 /// the estimate's own error).
 pub const TIGHTEN_TARGET: f64 = 0.6;
@@ -177,23 +182,11 @@ pub fn run_with(
     opts: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<AccuracyRun, SetupError> {
-    let base = AdaptiveSettings {
+    let mut base = AdaptiveSettings {
         controller: plan.controller,
         variable_predictor: plan.variable_predictor,
         two_step_estimate: plan.two_step_estimate,
         ..AdaptiveSettings::new(mech, first_tolerance(plan, rel))
-    };
-    // a finer run's steps shrink by (τ/τ₀)^⅓ where the tolerance governs;
-    // its largest and first steps by as much, so that steps capped at the
-    // largest step shrink too (else a run at the cap twice would estimate 0)
-    let with = |tol: f64| {
-        let k = (tol / base.tol).powf(1.0 / 3.0);
-        AdaptiveSettings {
-            tol,
-            dt_first: base.dt_first * k,
-            dt_max: (base.dt_max * k).max(base.dt_min),
-            ..base
-        }
     };
     let mut tolerances = vec![base.tol];
     let mut coarse = adaptive::run(mech, opts, &base, observer)?;
@@ -204,13 +197,33 @@ pub fn run_with(
     }
     let mut q = plan.pair_ratio;
     let mut loosened = false;
+    let mut lowered = false;
+    // the held pair's output and estimate while its rerun with a lowered
+    // minimum is on (reported if that rerun fails)
+    let mut held_pair: Option<(AdaptiveResult, Vec<ColumnAccuracy>, Pair, AdaptiveSettings)> = None;
     loop {
         let tol = tolerances[tolerances.len() - 1] / q;
         tolerances.push(tol);
-        let fine = adaptive::run(mech, opts, &with(tol), observer)?;
+        let fine = adaptive::run(mech, opts, &scaled(&base, tol), observer)?;
         run_steps.push(fine.steps.accepted);
         evaluations += fine.result.stats.residual_evaluations;
         if stopped(&fine) {
+            if let Some((out, columns, pair, before)) = held_pair.take() {
+                let totals = Totals {
+                    tolerances,
+                    run_steps,
+                    evaluations,
+                };
+                let mut run = report(rel, before.dt_min, out, columns, pair, totals);
+                if let (Some(n), Some(f)) = (run.report.note.as_mut(), &fine.result.failure) {
+                    n.push_str(&format!(
+                        " (the pair with the minimum step lowered {MIN_STEP_LOWERING}× failed at \
+                         t = {:.4e} s)",
+                        f.t
+                    ));
+                }
+                return crate::analysis::accuracy_grid::follow(mech, &before, run, opts, observer);
+            }
             return Ok(unfinished(fine, rel, tolerances, run_steps, evaluations));
         }
         let columns = estimate(&coarse.result, &fine.result, q);
@@ -226,7 +239,7 @@ pub fn run_with(
             loosened = true;
             let (tol_f, tol_c) = (tolerances[runs - 2], tolerances[runs - 2] * q);
             tolerances.push(tol_c);
-            let looser = adaptive::run(mech, opts, &with(tol_c), observer)?;
+            let looser = adaptive::run(mech, opts, &scaled(&base, tol_c), observer)?;
             run_steps.push(looser.steps.accepted);
             evaluations += looser.result.stats.residual_evaluations;
             if !stopped(&looser) {
@@ -251,6 +264,36 @@ pub fn run_with(
                 }
             }
         }
+        // still held: the pair once more with the minimum step lowered,
+        // the node floor and the shooting segments sized for it
+        if floor && held_pair.is_none() && !lowered && tolerances.len() + 2 <= MAX_RUNS {
+            lowered = true;
+            let (tol_c, tol_f) = (tolerances[runs - 2], tolerances[runs - 1]);
+            let low = AdaptiveSettings {
+                dt_min: base.dt_min / MIN_STEP_LOWERING,
+                size_nodes: base.size_nodes / MIN_STEP_LOWERING,
+                size_segments: base.size_segments / MIN_STEP_LOWERING,
+                ..base
+            };
+            tolerances.push(tol_c);
+            let again = adaptive::run(mech, opts, &scaled(&low, tol_c), observer)?;
+            run_steps.push(again.steps.accepted);
+            evaluations += again.result.stats.residual_evaluations;
+            if !stopped(&again) {
+                let pair = Pair {
+                    coarse: tol_c,
+                    fine: tol_f,
+                    q,
+                    floor,
+                };
+                held_pair = Some((fine, columns, pair, base));
+                base = low;
+                coarse = again;
+                q = tol_c / tol_f;
+                continue;
+            }
+        }
+        held_pair = None;
         // Steps held at the minimum do not shrink as τ^⅓, so there the
         // pair's difference understates the error: with more than
         // FLOOR_SHARE of them the estimate is a lower bound, not met.
@@ -274,6 +317,20 @@ pub fn run_with(
             .powf(1.5)
             .max(2f64.powf(1.5));
         coarse = fine;
+    }
+}
+
+/// A finer run's settings: steps shrunk by `(τ/τ₀)^⅓` where the
+/// tolerance governs, its largest and first steps by as much, so that
+/// steps capped at the largest step shrink too (else a run at the cap
+/// twice would estimate 0).
+fn scaled(base: &AdaptiveSettings, tol: f64) -> AdaptiveSettings {
+    let k = (tol / base.tol).powf(1.0 / 3.0);
+    AdaptiveSettings {
+        tol,
+        dt_first: base.dt_first * k,
+        dt_max: (base.dt_max * k).max(base.dt_min),
+        ..*base
     }
 }
 
