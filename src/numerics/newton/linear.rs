@@ -2,7 +2,7 @@
 //! guarded by the banded QR of [`crate::numerics::sparse`] when its element
 //! growth is large, or the banded QR alone for large systems.
 
-use super::{DenseLu, LinearError};
+use super::{BlockLu, DenseLu, LinearError};
 use crate::numerics::sparse::SparseLu;
 
 /// The linear solver behind Newton: the pattern-aware [`DenseLu`] for
@@ -18,8 +18,13 @@ pub struct Linear {
 
 #[derive(Debug)]
 enum Solver {
-    /// Pattern-aware dense LU with its QR fallback.
+    /// Pattern-aware dense LU with its QR fallback, behind the block LU
+    /// when the pattern is a chain's staircase of 6×6 blocks.
     Dense {
+        /// The block LU, `None` when the pattern does not fit it.
+        block: Option<Box<BlockLu>>,
+        /// Whether the block LU holds the current factorisation.
+        use_block: bool,
         lu: Box<DenseLu>,
         /// The pattern, for the fallback's analysis.
         pattern: Vec<(usize, usize)>,
@@ -55,6 +60,8 @@ impl Linear {
     /// Choose a solver for a system of size `n` with this pattern.
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
         let dense = || Solver::Dense {
+            block: BlockLu::new(n, pattern).map(Box::new),
+            use_block: false,
             lu: Box::new(DenseLu::new(n, pattern)),
             pattern: pattern.to_vec(),
             qr: None,
@@ -83,12 +90,22 @@ impl Linear {
     pub(super) fn factor(&mut self, values: &[f64]) -> Result<(), LinearError> {
         match &mut self.solver {
             Solver::Dense {
+                block,
+                use_block,
                 lu,
                 pattern,
                 qr,
                 use_qr,
             } => {
                 *use_qr = false;
+                // the block LU when it factors with small growth; the dense
+                // LU names a singular pivot, the QR guards a large growth
+                *use_block = block
+                    .as_mut()
+                    .is_some_and(|b| b.refactor(values) && b.growth() <= GROWTH_MAX);
+                if *use_block {
+                    return Ok(());
+                }
                 lu.refactor(values)?;
                 if lu.growth() > GROWTH_MAX {
                     let qr = qr
@@ -111,6 +128,22 @@ impl Linear {
                 use_qr: true,
                 ..
             } => qr.solve(rhs),
+            Solver::Dense {
+                block: Some(block),
+                use_block: true,
+                ..
+            } => {
+                if block.solve(rhs) {
+                    Ok(())
+                } else {
+                    Err(LinearError::Dimension(format!(
+                        "right-hand side of length {} for a {}×{} matrix",
+                        rhs.len(),
+                        block.n(),
+                        block.n()
+                    )))
+                }
+            }
             Solver::Dense { lu, .. } => lu.solve(rhs),
             Solver::Sparse(lu) => lu.solve(rhs),
         }

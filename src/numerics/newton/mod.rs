@@ -25,11 +25,14 @@
 //!   termination tests;
 //! - [`linear`]: the choice of linear solver behind it ([`Linear`]:
 //!   pattern-aware LU, banded-QR fallback, sparse above [`DENSE_MAX`]);
-//! - [`dense`]: the pattern-aware dense LU ([`DenseLu`]).
+//! - [`dense`]: the pattern-aware dense LU ([`DenseLu`]);
+//! - [`block`]: the block LU for a chain's staircase of 6×6 blocks
+//!   ([`BlockLu`]), tried before the dense LU.
 
 // Index loops over small fixed-size state arrays read like the equations.
 #![allow(clippy::needless_range_loop)]
 
+pub mod block;
 pub mod dense;
 pub mod iteration;
 pub mod linear;
@@ -37,6 +40,7 @@ pub mod linear;
 mod tests;
 
 pub use crate::numerics::sparse::LinearError;
+pub use block::BlockLu;
 pub use dense::DenseLu;
 pub use iteration::solve;
 pub use linear::{Linear, DENSE_MAX, GROWTH_MAX};

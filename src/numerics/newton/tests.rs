@@ -412,3 +412,78 @@ fn large_growth_falls_back_to_the_qr() {
     lin.factor(&sys.values).unwrap();
     assert!(!lin.fell_back());
 }
+
+#[test]
+fn block_lu_is_bit_identical_to_the_textbook_lu_on_staircases() {
+    for (m, gain, shuffle) in [
+        (1, 1.0, false),
+        (4, 1.0, false),
+        (8, 30.0, false),
+        (9, 5.0, true),
+        (13, 1.0, true),
+    ] {
+        let sys = chain(m, gain, false, shuffle, m as u64);
+        let b: Vec<f64> = (0..sys.n).map(|k| (k as f64 * 0.7).sin()).collect();
+        let want = textbook(sys.n, &sys.pattern, &sys.values, &b).unwrap();
+        let mut lu = BlockLu::new(sys.n, &sys.pattern).expect("a staircase fits");
+        // refactor twice: the second must not see the first's values
+        let other: Vec<f64> = sys.values.iter().map(|v| v * 1.5 - 0.1).collect();
+        assert!(lu.refactor(&other));
+        assert!(lu.refactor(&sys.values));
+        let mut x = b.clone();
+        assert!(lu.solve(&mut x));
+        for (k, (x, w)) in x.iter().zip(&want).enumerate() {
+            assert_eq!(x.to_bits(), w.to_bits(), "m {m}: x[{k}] {x} vs {w}");
+        }
+        let dense = DenseLu::factor(sys.n, &sys.pattern, &sys.values).unwrap();
+        let rel = (lu.growth() - dense.growth()).abs() / dense.growth();
+        // the block LU takes max |A| before duplicates are summed
+        assert!(
+            rel < 0.1,
+            "m {m}: growth {} vs {}",
+            lu.growth(),
+            dense.growth()
+        );
+        // Linear takes the block LU and solves the same
+        let mut lin = Linear::new(sys.n, &sys.pattern);
+        lin.factor(&sys.values).unwrap();
+        let mut y = b.clone();
+        lin.apply(&mut y).unwrap();
+        assert_eq!(x, y);
+        let mut short = vec![0.0; sys.n - 1];
+        assert!(!lu.solve(&mut short));
+    }
+}
+
+#[test]
+fn block_lu_refuses_what_does_not_fit_and_leaves_singular_pivots_to_the_dense_lu() {
+    // a ring couples the last block with the first
+    let sys = chain(8, 1.0, true, false, 2);
+    assert!(BlockLu::new(sys.n, &sys.pattern).is_none());
+    // n not a multiple of 6, an entry outside the matrix
+    assert!(BlockLu::new(5, &[(0, 0)]).is_none());
+    assert!(BlockLu::new(6, &[(0, 6)]).is_none());
+    // a tip row repeating another: the block LU fails, Linear reports the
+    // dense LU's pivot
+    let mut sys = chain(8, 2.0, false, false, 3);
+    let row = |sys: &Sys, r| -> Vec<usize> {
+        (0..sys.pattern.len())
+            .filter(|&e| sys.pattern[e].0 == r)
+            .collect()
+    };
+    for (e0, e1) in row(&sys, 45).into_iter().zip(row(&sys, 46)) {
+        sys.values[e1] = 2.0 * sys.values[e0];
+    }
+    let mut lu = BlockLu::new(sys.n, &sys.pattern).unwrap();
+    assert!(!lu.refactor(&sys.values));
+    let mut x = vec![1.0; sys.n];
+    assert!(!lu.solve(&mut x));
+    let want = DenseLu::factor(sys.n, &sys.pattern, &sys.values).unwrap_err();
+    let mut lin = Linear::new(sys.n, &sys.pattern);
+    assert_eq!(lin.factor(&sys.values).unwrap_err(), want);
+    // a NaN fails the block LU too
+    let mut nan = chain(4, 1.0, false, false, 5);
+    nan.values[3] = f64::NAN;
+    let mut lu = BlockLu::new(nan.n, &nan.pattern).unwrap();
+    assert!(!lu.refactor(&nan.values));
+}

@@ -1,0 +1,290 @@
+//! A block LU with partial pivoting for the staircase pattern of a link
+//! chain's shooting Jacobian: every row's entries lie in two consecutive
+//! 6-column blocks (a segment's six start unknowns and the next's), so the
+//! elimination works on fixed 12-wide row windows, one block column at a
+//! time, with no index work per entry.
+
+// Index loops over small fixed-size state arrays read like the equations.
+#![allow(clippy::needless_range_loop)]
+
+/// Columns per block: the six start unknowns of a shooting segment.
+const B: usize = 6;
+/// Width of a row window: its block and the next \[columns\].
+const W: usize = 2 * B;
+/// Most rows live in one block column (its own and those carried over).
+const CAP: usize = 16;
+/// `MASK[k][j]` = 1 for the window columns `j ≥ k`, else 0.
+const MASK: [[f64; W]; B + 1] = {
+    let mut m = [[0.0; W]; B + 1];
+    let mut k = 0;
+    while k <= B {
+        let mut j = k;
+        while j < W {
+            m[k][j] = 1.0;
+            j += 1;
+        }
+        k += 1;
+    }
+    m
+};
+
+/// One block column's rows in slot order (slots `0..6` the pivot rows);
+/// their 12-wide windows from the block's first column are in
+/// [`BlockLu`]'s `a`.
+#[derive(Debug, Clone)]
+struct Panel {
+    /// Original row of each slot.
+    rows: [usize; CAP],
+    /// Slots in use.
+    m: usize,
+}
+
+/// LU with partial pivoting (`P A = L U`) of an `n × n` matrix (`n` a
+/// multiple of 6) whose every row `r` has its pattern entries within the
+/// columns `[6b, 6b + 12)` of the block `b` of its first entry: the shooting
+/// Jacobian of a chain of segments (continuity rows `[J_s | −I]`, boundary
+/// rows within one block). Pivots are chosen among the same rows as the
+/// textbook right-looking LU (the largest `|a_ik|`; ties by slot order,
+/// not position order), and every update is the same floating-point
+/// operation, so away from ties the factors are bit-identical to
+/// [`super::DenseLu`]'s. Built by [`BlockLu::new`] only for patterns that
+/// fit; [`BlockLu::refactor`] returns `false` (the caller falls back to the dense LU
+/// for its diagnostic) on a pivot below `1e-14` of the largest value or a
+/// non-finite one.
+#[derive(Debug, Clone)]
+pub struct BlockLu {
+    n: usize,
+    /// Per block: its new rows (original index) in ascending order.
+    new_rows: Vec<Vec<usize>>,
+    /// Per pattern entry: `(block · 16 + slot) · 12 + column` (the slot
+    /// counts the block's new rows after the carried ones).
+    place: Vec<u32>,
+    /// Rows carried into each block from the one before.
+    carried: Vec<usize>,
+    panels: Vec<Panel>,
+    /// Per block, the slot rows' windows: multipliers of `L` left of the
+    /// slot's pivot column (all six for slots ≥ 6), `U` from it on (pivot
+    /// slots only).
+    a: Vec<[[f64; W]; CAP]>,
+    growth: f64,
+    factored: bool,
+}
+
+impl BlockLu {
+    /// The block LU for this pattern, or `None` when it does not fit (an
+    /// `n` not a multiple of 6, a row spanning more than its block and the
+    /// next, more than 16 rows in one block column, or a block column
+    /// without six rows to pivot).
+    pub fn new(n: usize, pattern: &[(usize, usize)]) -> Option<Self> {
+        if n == 0 || !n.is_multiple_of(B) {
+            return None;
+        }
+        let nb = n / B;
+        let mut start = vec![n; n];
+        let mut end = vec![0; n];
+        for &(r, c) in pattern {
+            if r >= n || c >= n {
+                return None;
+            }
+            start[r] = start[r].min(c);
+            end[r] = end[r].max(c + 1);
+        }
+        let mut new_rows = vec![Vec::new(); nb];
+        for r in 0..n {
+            if start[r] >= n {
+                return None;
+            }
+            let b = start[r] / B;
+            if end[r] > B * b + W {
+                return None;
+            }
+            new_rows[b].push(r);
+        }
+        let mut carried = vec![0; nb];
+        let mut c = 0usize;
+        for b in 0..nb {
+            carried[b] = c;
+            let m = c + new_rows[b].len();
+            if !(B..=CAP).contains(&m) {
+                return None;
+            }
+            c = m - B;
+        }
+        let mut slot_of = vec![0u8; n];
+        for b in 0..nb {
+            for (i, &r) in new_rows[b].iter().enumerate() {
+                slot_of[r] = (carried[b] + i) as u8;
+            }
+        }
+        let place = pattern
+            .iter()
+            .map(|&(r, c)| {
+                let b = start[r] / B;
+                ((b * CAP + slot_of[r] as usize) * W + c - B * b) as u32
+            })
+            .collect();
+        let panel = Panel {
+            rows: [0; CAP],
+            m: 0,
+        };
+        Some(BlockLu {
+            n,
+            new_rows,
+            place,
+            carried,
+            panels: vec![panel; nb],
+            a: vec![[[0.0; W]; CAP]; nb],
+            growth: 1.0,
+            factored: false,
+        })
+    }
+
+    /// Factor new values in pattern order (duplicates summed); `false`
+    /// on a pivot at or below `1e-14` times the largest `|value|`, a
+    /// non-finite value, or a value count other than the pattern length.
+    pub fn refactor(&mut self, values: &[f64]) -> bool {
+        self.factored = false;
+        if values.len() != self.place.len() {
+            return false;
+        }
+        // the largest |value|, and a NaN sum unless all are finite
+        let (mut lanes, mut fin) = ([0.0f64; 4], [0.0f64; 4]);
+        let mut chunks = values.chunks_exact(4);
+        for c in &mut chunks {
+            for i in 0..4 {
+                let x = c[i].abs();
+                lanes[i] = if x > lanes[i] { x } else { lanes[i] };
+                fin[i] += c[i] * 0.0;
+            }
+        }
+        for (i, &v) in chunks.remainder().iter().enumerate() {
+            lanes[i] = lanes[i].max(v.abs());
+            fin[i] += v * 0.0;
+        }
+        if fin.iter().sum::<f64>() != 0.0 {
+            return false;
+        }
+        let amax = lanes.iter().fold(0.0f64, |m, &x| m.max(x));
+        let nb = self.panels.len();
+        for (b, p) in self.panels.iter_mut().enumerate() {
+            let c = self.carried[b];
+            p.m = c + self.new_rows[b].len();
+            for (i, &r) in self.new_rows[b].iter().enumerate() {
+                p.rows[c + i] = r;
+                self.a[b][c + i] = [0.0; W];
+            }
+        }
+        let flat = self.a.as_flattened_mut().as_flattened_mut();
+        for (&v, &at) in values.iter().zip(&self.place) {
+            flat[at as usize] += v;
+        }
+        let tiny = 1e-14 * amax.max(f64::MIN_POSITIVE);
+        let mut ulanes = [0.0f64; W];
+        for b in 0..nb {
+            let (done, rest) = self.panels.split_at_mut(b + 1);
+            let (adone, arest) = self.a.split_at_mut(b + 1);
+            let (p, pa) = (&mut done[b], &mut adone[b]);
+            let m = p.m;
+            for k in 0..B {
+                let (mut q, mut best) = (k, 0.0f64);
+                for s in k..m {
+                    let x = pa[s][k].abs();
+                    if x > best {
+                        best = x;
+                        q = s;
+                    }
+                }
+                if best <= tiny {
+                    return false;
+                }
+                pa.swap(q, k);
+                p.rows.swap(q, k);
+                let piv = pa[k][k];
+                // the pivot row's U right of the pivot, zeros elsewhere: a
+                // full-width update then leaves the multipliers exact
+                let mut u = [0.0; W];
+                for j in 0..W {
+                    let x = pa[k][j] * MASK[k][j];
+                    ulanes[j] = if x.abs() > ulanes[j] {
+                        x.abs()
+                    } else {
+                        ulanes[j]
+                    };
+                    u[j] = pa[k][j] * MASK[k + 1][j];
+                }
+                for s in k + 1..m {
+                    let row = &mut pa[s];
+                    let x = row[k];
+                    if x != 0.0 {
+                        let l = x / piv;
+                        for j in 0..W {
+                            row[j] -= l * u[j];
+                        }
+                        row[k] = l;
+                    }
+                }
+            }
+            // the unpivoted rows move on, their window shifted one block
+            if let (Some(next), Some(na)) = (rest.first_mut(), arest.first_mut()) {
+                for s in B..m {
+                    let t = s - B;
+                    next.rows[t] = p.rows[s];
+                    let mut w = [0.0; W];
+                    w[..B].copy_from_slice(&pa[s][B..]);
+                    na[t] = w;
+                }
+            }
+        }
+        let umax = ulanes.iter().fold(0.0f64, |m, &x| m.max(x));
+        self.growth = if amax > 0.0 { umax / amax } else { 1.0 };
+        self.factored = true;
+        true
+    }
+
+    /// Dimension of the matrix.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Growth factor of the last successful factorisation \[-\]: the
+    /// largest `|U_ij|` over the largest `|A_ij|` (as
+    /// [`super::DenseLu::growth`], the largest value taken before
+    /// duplicates are summed).
+    pub fn growth(&self) -> f64 {
+        self.growth
+    }
+
+    /// Solve `A x = b` in place with the last factorisation; `false` (and
+    /// `rhs` untouched) before a successful one or for a wrong length.
+    pub fn solve(&self, rhs: &mut [f64]) -> bool {
+        let n = self.n;
+        if !self.factored || rhs.len() != n {
+            return false;
+        }
+        // forward: each row's multipliers in ascending column order
+        let mut y = rhs.to_vec();
+        for (p, pa) in self.panels.iter().zip(&self.a) {
+            for k in 0..B {
+                let yk = y[p.rows[k]];
+                for s in k + 1..p.m {
+                    y[p.rows[s]] -= pa[s][k] * yk;
+                }
+            }
+        }
+        // backward: U row over its window, descending column order
+        let mut x = vec![0.0; n + B];
+        for (b, p) in self.panels.iter().enumerate().rev() {
+            let x0 = B * b;
+            for k in (0..B).rev() {
+                let u = &self.a[b][k];
+                let mut xi = y[p.rows[k]];
+                for j in (k + 1..W).rev() {
+                    xi -= u[j] * x[x0 + j];
+                }
+                x[x0 + k] = xi / u[k];
+            }
+        }
+        rhs.copy_from_slice(&x[..n]);
+        true
+    }
+}
