@@ -1,12 +1,15 @@
-//! The choice of linear solver behind Newton: the pattern-aware dense LU,
-//! guarded by the banded QR of [`crate::numerics::sparse`] when its element
-//! growth is large, or the banded QR alone for large systems.
+//! The choice of linear solver behind Newton: the block LU on a chain's
+//! staircase of 6×6 blocks, else the pattern-aware dense LU, guarded by the
+//! banded QR of [`crate::numerics::sparse`] when its element growth is
+//! large, or the banded QR alone for large systems.
 
 use super::{BlockLu, DenseLu, LinearError};
 use crate::numerics::sparse::SparseLu;
 
-/// The linear solver behind Newton: the pattern-aware [`DenseLu`] for
-/// systems up to [`DENSE_MAX`] unknowns, guarded by the banded QR of
+/// The linear solver behind Newton: for systems up to [`DENSE_MAX`]
+/// unknowns the [`BlockLu`] when the pattern is a staircase of 6×6 blocks
+/// and the factorisation succeeds with growth up to [`GROWTH_MAX`], else the
+/// pattern-aware [`DenseLu`], guarded by the banded QR of
 /// [`crate::numerics::sparse`] (backward stable unconditionally, analysed
 /// when first needed) for a factorisation whose growth exceeds
 /// [`GROWTH_MAX`]; the banded QR alone above. Both cost linear in the
