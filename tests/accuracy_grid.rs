@@ -162,7 +162,11 @@ fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
     // against a true 8.4e-5); the pair is taken a ratio looser instead,
     // the unheld run the output
     let held = run.report.steps.at_minimum as f64 / run.report.steps.accepted as f64;
-    assert!(held <= cmech::analysis::accuracy::FLOOR_SHARE, "{:?}", run.report.steps);
+    assert!(
+        held <= cmech::analysis::accuracy::FLOOR_SHARE,
+        "{:?}",
+        run.report.steps
+    );
     assert_eq!(run.report.runs, 3, "{:?}", run.report.tolerances);
     assert!(run.report.met, "{:?}", run.report);
     // the output's total error against a converged run: fixed steps of
