@@ -162,7 +162,11 @@ fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
     // against a true 8.4e-5); the pair is taken a ratio looser instead,
     // the unheld run the output
     let held = run.report.steps.at_minimum as f64 / run.report.steps.accepted as f64;
-    assert!(held <= cmech::analysis::accuracy::FLOOR_SHARE, "{:?}", run.report.steps);
+    assert!(
+        held <= cmech::analysis::accuracy::FLOOR_SHARE,
+        "{:?}",
+        run.report.steps
+    );
     assert_eq!(run.report.runs, 3, "{:?}", run.report.tolerances);
     assert!(run.report.met, "{:?}", run.report);
     // the output's total error against a converged run: fixed steps of
@@ -182,4 +186,39 @@ fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
         "stated {:.3e} against true {tru:.3e}",
         run.report.achieved
     );
+}
+
+#[test]
+fn the_grid_error_grows_as_the_steps_shrink() {
+    // why the check replays the output's own steps and not those of the
+    // pair's coarser run (a third to half as many): on the rod the grid's
+    // error is not `C hᵖ` alone, the smaller steps resolve more of what
+    // the grid gets wrong. Uniform steps of 1.2 ms and 0.4 ms (the rod's
+    // pair at 1e-2) replayed on 20 and 30 intervals: the difference at the
+    // small steps measured 3.4–3.5× that at the large ones (from the pair's
+    // partner the estimate was 0.21–0.33 of the output's true grid error)
+    let m = load("steel_rod.mech", 0.2);
+    let set = AdaptiveSettings::new(&m, 1e-2);
+    let grid_diff = |dt: f64| {
+        let n = (0.2 / dt).round() as usize;
+        let times: Vec<f64> = (0..=n).map(|k| 0.2 * k as f64 / n as f64).collect();
+        let at = |k: u32| {
+            let mk = with_nodes(&m, |_| k);
+            let (r, _) =
+                accuracy_grid::replay(&mk, &set, &times, &RunOptions::default(), &mut ()).unwrap();
+            assert!(
+                r.failure.is_none(),
+                "{k} intervals at {dt} s: {:?}",
+                r.failure
+            );
+            r
+        };
+        diffs(&at(20), &at(30))
+    };
+    for ((c, large), (_, small)) in grid_diff(1.2e-3).into_iter().zip(grid_diff(0.4e-3)) {
+        assert!(
+            small > 2.0 * large,
+            "{c}: {small:.3e} at 0.4 ms against {large:.3e} at 1.2 ms"
+        );
+    }
 }

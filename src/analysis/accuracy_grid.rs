@@ -25,7 +25,13 @@
 //! output; its own error follows from the pair (old grid, raised grid) by
 //! the same formula. The temporal error of a replay is that of the run
 //! it replays (the grid changes it by `O(hᵖ Δt²)`), so the stated total
-//! per column is the temporal estimate plus the spatial one.
+//! per column is the temporal estimate plus the spatial one. The grid's
+//! error itself does depend on the steps (smaller steps resolve more of
+//! what a grid gets wrong: on the rod 3.4× for a third of the step), so
+//! the check replays the output's own steps and not the pair's coarser
+//! run's (that estimate, half the replay's cost, was 0.1–0.33 of the
+//! output's true grid error on the rod and the base-rotation arm;
+//! `tests/accuracy_grid.rs`, BENCHMARKS.md).
 
 use crate::analysis::accuracy::{AccuracyReport, AccuracyRun, ColumnAccuracy};
 use crate::analysis::adaptive::AdaptiveSettings;
