@@ -4,8 +4,8 @@
 //! `--output-every`, `--dt` unchanged).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers
 
+use crate::common::load_shipped;
 use cmech::analysis::transient::RunOptions;
-use cmech::model::Mechanism;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -15,22 +15,11 @@ fn mechanism(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn load(name: &str, duration: f64) -> Mechanism {
-    let text = std::fs::read_to_string(mechanism(name)).unwrap();
-    let src = cmech::SourceFile::new(name, text.as_str());
-    let Ok(checked) = cmech::check::check(&src, &cmech::check::NoLibraries) else {
-        panic!("{name} should check clean")
-    };
-    let mut m = checked.model;
-    m.sim.duration = duration;
-    m
-}
-
 /// Run `name` for `duration` to `rel`; compare with a fixed-step run at a
 /// quarter of the smallest adaptive step (at least `h_floor`); returns
 /// (estimated, true) largest relative errors over the probe columns.
 fn achieved(name: &str, duration: f64, rel: f64, h_floor: f64) -> (f64, f64) {
-    let m = load(name, duration);
+    let m = load_shipped(name, duration);
     let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
     assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
     let mut mr = m.clone();
@@ -69,7 +58,7 @@ fn slider_crank_meets_1e_3_against_a_converged_run() {
 /// finer run's cap (1.67 ms, measured over 1 s: 601 steps, 0 rejected).
 #[test]
 fn slider_crank_steps_stay_off_the_minimum_at_1e_3() {
-    let m = load("slider_crank.mech", 0.4);
+    let m = load_shipped("slider_crank.mech", 0.4);
     let r = cmech::analysis::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
     assert!(r.result.failure.is_none(), "{:?}", r.result.failure);
     let s = r.report.steps;
@@ -96,7 +85,7 @@ fn four_bar_meets_1e_2_against_a_converged_run() {
 
 #[test]
 fn accuracy_runs_are_deterministic() {
-    let m = load("slider_crank.mech", 0.1);
+    let m = load_shipped("slider_crank.mech", 0.1);
     let a = cmech::analysis::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
     let b = cmech::analysis::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
     let bits = |r: &cmech::analysis::transient::SimResult| -> Vec<u64> {
@@ -114,7 +103,7 @@ fn accuracy_runs_are_deterministic() {
 fn the_controller_rejects_and_varies_the_step() {
     // the released rod at 1e-2 over 0.3 s: measured 374 steps, 42
     // rejected, 0.40 … 1.08 ms
-    let m = load("steel_rod.mech", 0.3);
+    let m = load_shipped("steel_rod.mech", 0.3);
     let r = cmech::analysis::accuracy::run(&m, 1e-2, &RunOptions::default(), &mut ()).unwrap();
     let s = r.report.steps;
     assert!(s.rejected > 0, "{s:?}");
@@ -129,7 +118,7 @@ fn the_controller_rejects_and_varies_the_step() {
 
 #[test]
 fn piecewise_breakpoints_are_step_boundaries() {
-    let m = load("base_rotation.mech", 1.2);
+    let m = load_shipped("base_rotation.mech", 1.2);
     assert_eq!(cmech::analysis::adaptive::breakpoints(&m), vec![1.0]);
     let r = cmech::analysis::accuracy::run(&m, 1e-2, &RunOptions::default(), &mut ()).unwrap();
     assert!(r.result.failure.is_none());

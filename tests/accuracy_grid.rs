@@ -3,26 +3,12 @@
 //! grid twice as fine, and a too-coarse file grid raised until the run
 //! meets the request against a converged run.
 
+use crate::common::load_shipped;
 use cmech::analysis::accuracy_grid::{self, SpatialReport};
 use cmech::analysis::adaptive::{self, AdaptiveSettings};
 use cmech::analysis::study;
 use cmech::analysis::transient::{RunOptions, SimResult};
 use cmech::model::{Mechanism, Theory};
-use std::path::Path;
-
-fn load(name: &str, duration: f64) -> Mechanism {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("mechanisms")
-        .join(name);
-    let text = std::fs::read_to_string(p).unwrap();
-    let src = cmech::SourceFile::new(name, text.as_str());
-    let Ok(checked) = cmech::check::check(&src, &cmech::check::NoLibraries) else {
-        panic!("{name} should check clean")
-    };
-    let mut m = checked.model;
-    m.sim.duration = duration;
-    m
-}
 
 /// `m` with every flexible link asking for `n(link)` intervals.
 fn with_nodes(m: &Mechanism, n: impl Fn(&str) -> u32) -> Mechanism {
@@ -50,7 +36,7 @@ fn the_spatial_order_is_four() {
     // differences fall 16× per halving (measured 15.7–16.6 on the rod, the
     // four-bar and the slider-crank, RK4 on the rod 15.3–19.1)
     for (name, duration, n) in [("steel_rod.mech", 0.1, 20), ("four_bar.mech", 0.1, 44)] {
-        let m = load(name, duration);
+        let m = load_shipped(name, duration);
         let set = AdaptiveSettings::new(&m, 1e-4);
         let a = adaptive::run(&m, &RunOptions::default(), &set, &mut ()).unwrap();
         let at = |k: u32| {
@@ -122,7 +108,7 @@ fn the_grid_estimate_matches_a_grid_twice_as_fine() {
         ("base_rotation.mech", 0.3, 3e-3),
         ("parallel_flexure.mech", 0.5, 1e-3),
     ] {
-        let m = load(name, duration);
+        let m = load_shipped(name, duration);
         let (sp, tru) = against_twice_as_fine(&m, rel);
         assert!(!sp.raised && sp.replays == 1, "{name}: {sp:?}");
         assert_estimate_within_2x(name, &sp, &tru);
@@ -133,7 +119,7 @@ fn the_grid_estimate_matches_a_grid_twice_as_fine() {
 fn a_grid_above_its_floor_is_checked_on_a_coarser_one() {
     // the rod on 40 intervals (floor 20): checked on 30, estimate 0.96 of
     // the error against 80
-    let m = with_nodes(&load("steel_rod.mech", 0.2), |_| 40);
+    let m = with_nodes(&load_shipped("steel_rod.mech", 0.2), |_| 40);
     let (sp, tru) = against_twice_as_fine(&m, 1e-2);
     assert!(sp.method.contains("coarser"), "{}", sp.method);
     assert_eq!((sp.links[0].before, sp.links[0].check), (40, 30));
@@ -147,7 +133,7 @@ fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
     // to ~0.1 ms, where 28 intervals cost 7e-5 of tip.y, more than the
     // tenth of the request; raised (measured 28 → 56)
     let rel = 3e-4;
-    let mut m = with_nodes(&load("steel_rod.mech", 0.1), |_| 4);
+    let mut m = with_nodes(&load_shipped("steel_rod.mech", 0.1), |_| 4);
     m.sim.step = 0.005;
     let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
     assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
@@ -197,7 +183,7 @@ fn the_grid_error_grows_as_the_steps_shrink() {
     // pair at 1e-2) replayed on 20 and 30 intervals: the difference at the
     // small steps measured 3.4–3.5× that at the large ones (from the pair's
     // partner the estimate was 0.21–0.33 of the output's true grid error)
-    let m = load("steel_rod.mech", 0.2);
+    let m = load_shipped("steel_rod.mech", 0.2);
     let set = AdaptiveSettings::new(&m, 1e-2);
     let grid_diff = |dt: f64| {
         let n = (0.2 / dt).round() as usize;

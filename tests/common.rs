@@ -54,3 +54,19 @@ pub fn bar(theory: Theory, extensible: bool, thickness: f64, nodes: u32) -> Mech
     l.nodes = Some(nodes);
     cantilever(l)
 }
+
+/// The shipped `mechanisms/NAME` checked, its duration set to `duration`
+/// \[s\]; panics if it does not check clean.
+pub fn load_shipped(name: &str, duration: f64) -> Mechanism {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("mechanisms")
+        .join(name);
+    let text = std::fs::read_to_string(p).unwrap();
+    let src = cmech::SourceFile::new(name, text.as_str());
+    let Ok(checked) = cmech::check::check(&src, &cmech::check::NoLibraries) else {
+        panic!("{name} should check clean")
+    };
+    let mut m = checked.model;
+    m.sim.duration = duration;
+    m
+}
