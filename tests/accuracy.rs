@@ -78,6 +78,42 @@ fn rod_meets_1e_2_against_a_converged_run() {
     assert_honest("steel_rod.mech", 0.2, 1e-2, 1e-4);
 }
 
+/// The rod with a 20 ms largest step at 1e-3 over 0.2 s: the first pair's
+/// runs hold every step at the minimum (20 ms / 64), so the pair is run
+/// again with the minimum lowered 4× (the lowered finer run is held too,
+/// the looser pair then decides); five runs, met, and the estimate holds
+/// against a converged run (measured: runs of 640, 640, 1064, 2527 and
+/// 364 steps; estimate 4.34e-4 against a true 4.24e-4).
+#[test]
+fn a_pair_held_at_the_minimum_is_rerun_with_it_lowered() {
+    let mut m = load_shipped("steel_rod.mech", 0.2);
+    m.sim.step = 0.02;
+    let run = cmech::analysis::accuracy::run(&m, 1e-3, &RunOptions::default(), &mut ()).unwrap();
+    assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
+    assert_eq!(run.report.runs, 5, "{:?}", run.report.run_steps);
+    assert!(run.report.met, "{:?}", run.report);
+    assert!(
+        run.report.steps.smallest < 0.02 / 64.0 * 0.99,
+        "{:?}",
+        run.report.steps
+    );
+    let mut mr = m.clone();
+    mr.sim.step = 4e-5;
+    let reference = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
+    assert!(reference.failure.is_none(), "{:?}", reference.failure);
+    let errs = cmech::analysis::study::column_errors(&run.result, &reference);
+    let tru = cmech::analysis::study::probe_columns(&reference)
+        .into_iter()
+        .map(|c| errs[c].map_or(f64::INFINITY, |e| e.rel))
+        .fold(0.0, f64::max);
+    let est = run.report.achieved;
+    assert!(tru <= 2e-3, "true error {tru:.3e}");
+    assert!(
+        (0.5..=2.0).contains(&(est / tru)),
+        "estimate {est:.3e} against true {tru:.3e}"
+    );
+}
+
 #[test]
 fn four_bar_meets_1e_2_against_a_converged_run() {
     assert_honest("four_bar.mech", 0.2, 1e-2, 1e-4);
