@@ -15,25 +15,10 @@
 use cmech::analysis::adaptive::{self, AdaptiveSettings};
 use cmech::analysis::study;
 use cmech::analysis::transient::{RunOptions, SimResult};
-use cmech::model::{Mechanism, Theory};
 use std::time::Instant;
 
-fn load(path: &str, duration: f64, flex: bool) -> Mechanism {
-    let text = std::fs::read_to_string(path).unwrap();
-    let src = cmech::SourceFile::new(path, text.as_str());
-    let Ok(checked) = cmech::check::check(&src, &cmech::check::NoLibraries) else {
-        panic!("{path} should check clean")
-    };
-    let mut m = checked.model;
-    m.sim.duration = duration;
-    if flex {
-        for l in &mut m.links {
-            l.fidelity.theory = Theory::Timoshenko;
-            l.fidelity.extensible = true;
-        }
-    }
-    m
-}
+mod common;
+use common::load;
 
 /// Largest relative error over the probe columns per window of `w` s.
 fn windows(run: &SimResult, reference: &SimResult, w: f64, nw: usize) -> Vec<f64> {

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers
 
 use crate::common::load_shipped;
-use cmech::analysis::transient::RunOptions;
+use cmech::analysis::transient::{RunOptions, SimResult};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -17,6 +17,18 @@ fn mechanism(name: &str) -> PathBuf {
 
 /// Run `name` for `duration` to `rel`; compare with a fixed-step run at a
 /// quarter of the smallest adaptive step (at least `h_floor`); returns
+/// The largest peak-relative error over the probe columns of `out`
+/// against a fixed-step run of `reference` (its step the converged one).
+fn true_error(reference: &cmech::model::Mechanism, out: &SimResult) -> f64 {
+    let r = cmech::analysis::transient::run(reference, &RunOptions::default(), &mut ()).unwrap();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let errs = cmech::analysis::study::column_errors(out, &r);
+    cmech::analysis::study::probe_columns(&r)
+        .into_iter()
+        .map(|c| errs[c].map_or(f64::INFINITY, |e| e.rel))
+        .fold(0.0, f64::max)
+}
+
 /// (estimated, true) largest relative errors over the probe columns.
 fn achieved(name: &str, duration: f64, rel: f64, h_floor: f64) -> (f64, f64) {
     let m = load_shipped(name, duration);
@@ -24,13 +36,7 @@ fn achieved(name: &str, duration: f64, rel: f64, h_floor: f64) -> (f64, f64) {
     assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
     let mut mr = m.clone();
     mr.sim.step = (run.report.steps.smallest / 4.0).max(h_floor);
-    let reference = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
-    assert!(reference.failure.is_none(), "{:?}", reference.failure);
-    let errs = cmech::analysis::study::column_errors(&run.result, &reference);
-    let tru = cmech::analysis::study::probe_columns(&reference)
-        .into_iter()
-        .map(|c| errs[c].map_or(f64::INFINITY, |e| e.rel))
-        .fold(0.0, f64::max);
+    let tru = true_error(&mr, &run.result);
     (run.report.achieved, tru)
 }
 
@@ -99,13 +105,7 @@ fn a_pair_held_at_the_minimum_is_rerun_with_it_lowered() {
     );
     let mut mr = m.clone();
     mr.sim.step = 4e-5;
-    let reference = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
-    assert!(reference.failure.is_none(), "{:?}", reference.failure);
-    let errs = cmech::analysis::study::column_errors(&run.result, &reference);
-    let tru = cmech::analysis::study::probe_columns(&reference)
-        .into_iter()
-        .map(|c| errs[c].map_or(f64::INFINITY, |e| e.rel))
-        .fold(0.0, f64::max);
+    let tru = true_error(&mr, &run.result);
     let est = run.report.achieved;
     assert!(tru <= 2e-3, "true error {tru:.3e}");
     assert!(

@@ -265,6 +265,18 @@ fn finished(r: &SimResult) -> bool {
     r.failure.is_none() && !r.interrupted
 }
 
+/// How an unfinished replay ended, for a note.
+fn how_ended(r: &SimResult) -> String {
+    if r.interrupted {
+        "interrupted".to_string()
+    } else {
+        format!(
+            "failed at t = {:.4e} s",
+            r.failure.as_ref().map_or(f64::NAN, |f| f.t)
+        )
+    }
+}
+
 /// The spatial stage of the accuracy run `run` (its result on the grid of
 /// `set`, `mech` the model): estimate, raise where needed, and the run
 /// with the spatial part added to its report (`run` unchanged when it did
@@ -337,16 +349,9 @@ pub fn follow(
     if !finished(&check) {
         sp.method = "none: the check replay did not finish".into();
         sp.note = Some(format!(
-            "the spatial error was not estimated: the replay on a {} grid {}",
+            "the spatial error was not estimated: the replay on a {} grid did not finish ({})",
             if finer { "finer" } else { "coarser" },
-            if check.interrupted {
-                "was interrupted".to_string()
-            } else {
-                format!(
-                    "failed at t = {:.4e} s",
-                    check.failure.as_ref().map_or(f64::NAN, |f| f.t)
-                )
-            }
+            how_ended(&check)
         ));
         sp.achieved = f64::NAN;
         sp.file_grid = f64::NAN;
@@ -404,14 +409,7 @@ pub fn follow(
                     sp.note = Some(format!(
                         "the replay on the raised grid did not finish ({}); the output stays \
                          on the previous grid",
-                        if r.interrupted {
-                            "interrupted".to_string()
-                        } else {
-                            format!(
-                                "failed at t = {:.4e} s",
-                                r.failure.as_ref().map_or(f64::NAN, |f| f.t)
-                            )
-                        }
+                        how_ended(&r)
                     ));
                     break;
                 }
