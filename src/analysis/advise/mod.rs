@@ -37,6 +37,7 @@ use crate::analysis::transient::{self, SimResult};
 use crate::model::{Mechanism, Theory};
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::sync::OnceLock;
 
 mod compare;
 pub mod items;
@@ -44,13 +45,17 @@ mod numerics;
 mod recommend;
 mod report;
 pub mod runner;
+mod spec;
 
 pub use compare::{change, divisors, Change};
 pub use items::{rigid_blocked, toggles, Effect, Toggle};
 pub use numerics::{SPACE_ORDER, STEP_RATIO};
 pub use recommend::edits;
 pub use report::{bound, numerical_error_words, numerics_note, to_table, verdict_note};
-pub use runner::{run_all, run_jobs, Against, Job, Outcome, Stop};
+pub use runner::{
+    run_all, run_jobs, run_queue, Above, Against, Gate, Job, Later, Model, Outcome, Ready, Slots,
+    Stop,
+};
 
 /// What the advisor is asked.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -307,6 +312,20 @@ fn failure_words(r: &Result<SimResult, SetupError>) -> Option<String> {
     }
 }
 
+/// The outcome of a job the queue did not run (it always runs the ones
+/// given a model).
+fn not_run() -> Outcome {
+    Outcome {
+        result: Err(SetupError {
+            message: "the run was not made".into(),
+            origins: Vec::new(),
+            hint: "report this as a bug".into(),
+        }),
+        wall: 0.0,
+        stopped_at: None,
+    }
+}
+
 fn ratio(wall: f64, base: f64) -> Option<f64> {
     (base > 0.0).then(|| wall / base)
 }
@@ -358,7 +377,8 @@ pub fn advise(
             t.set(&mut rich_guess, true);
         }
     }
-    if rich_guess != *m {
+    let rich_pushed = rich_guess != *m;
+    if rich_pushed {
         mechs.push(rich_guess);
         stops.push(false);
     }
@@ -380,23 +400,100 @@ pub fn advise(
             }
         }
     }
-    // the file's run first (the stops compare with it), then the longest
-    let mut order: Vec<usize> = (1..mechs.len()).collect();
-    order.sort_by(|&a, &b| weight(&mechs[b]).total_cmp(&weight(&mechs[a])));
-    order.insert(0, 0);
-    let stop = Stop {
-        against: Against::Job(0),
-        above: STOP_MARGIN * rel,
-    };
-    let jobs: Vec<Job<'_>> = mechs
+    // the numerical checks in the same queue, after the toggles: each
+    // stops once its estimate exceeds every item's change (then the
+    // numerical error is above each of them, whatever the rest of its run),
+    // a bound known once every toggle's run is in
+    let toggle_runs: Vec<usize> = runs
         .iter()
-        .zip(&stops)
-        .map(|(mech, &st)| Job {
-            mech,
-            stop: (st && !opts.full).then_some(stop),
+        .filter_map(|r| r.as_ref().ok().copied())
+        .collect();
+    let largest_cell: OnceLock<f64> = OnceLock::new();
+    let largest_so = |slots: &Slots| -> Option<f64> {
+        if let Some(&v) = largest_cell.get() {
+            return Some(v);
+        }
+        // every toggle's run in before a change is computed (once)
+        let base = slots.first()?.get()?.result.as_ref().ok()?;
+        let ran: Vec<&Outcome> = toggle_runs
+            .iter()
+            .map(|&i| slots.get(i).and_then(OnceLock::get))
+            .collect::<Option<_>>()?;
+        let largest = ran
+            .iter()
+            .filter_map(|o| o.result.as_ref().ok().and_then(|r| change(r, base)))
+            .fold(0.0f64, |l, c| l.max(c.max()));
+        Some(*largest_cell.get_or_init(|| largest))
+    };
+    let check_bounds: Vec<Box<Later<'_>>> = checks
+        .iter()
+        .map(|c| {
+            let f = c.factor;
+            let b: Box<Later<'_>> = Box::new(move |slots: &Slots| {
+                largest_so(slots).map(|l| if l > 0.0 { l / f } else { f64::INFINITY })
+            });
+            b
         })
         .collect();
-    let out = run_jobs(&jobs, &order, opts.jobs, clock);
+    // the recommendation's first combination, started as soon as one
+    // negligible item is known, with the items not yet judged guessed
+    // needed (`spec.rs`); used only if it is the first combination
+    let early_cell: OnceLock<Mechanism> = OnceLock::new();
+    let verdicts = spec::Verdicts::new(&ts, &runs, rel);
+    let rich_job = rich_pushed.then_some(1);
+    let gate = |slots: &Slots| -> Ready<'_> {
+        match rich_job {
+            None => Ready::Skip,
+            Some(_) => verdicts.gate(m, &mechs, slots, &early_cell),
+        }
+    };
+    let stop = Stop {
+        against: Against::Job(0),
+        above: Above::Value(STOP_MARGIN * rel),
+    };
+    let mut jobs: Vec<Job<'_>> = mechs
+        .iter()
+        .zip(&stops)
+        .map(|(mech, &st)| Job::new(mech, (st && !opts.full).then_some(stop)))
+        .collect();
+    let first_check = jobs.len();
+    for (c, b) in checks.iter().zip(&check_bounds) {
+        let stop = Stop {
+            against: Against::Job(0),
+            above: Above::Later(b.as_ref()),
+        };
+        jobs.push(Job::new(&c.mech, (!opts.full).then_some(stop)));
+    }
+    let early_job = jobs.len();
+    jobs.push(Job {
+        mech: Model::When(&gate),
+        stop: rich_job.filter(|_| !opts.full).map(|r| Stop {
+            against: Against::Job(r),
+            above: Above::Value(STOP_MARGIN * rel),
+        }),
+    });
+    // the file's run first (the stops compare with it), the early
+    // combination whenever it is ready, the rest the longest first, the
+    // checks last (their bound needs every toggle)
+    let mut order: Vec<usize> = (1..mechs.len()).collect();
+    order.sort_by(|&a, &b| weight(&mechs[b]).total_cmp(&weight(&mechs[a])));
+    let mut by_weight: Vec<usize> = (first_check..early_job).collect();
+    by_weight.sort_by(|&a, &b| {
+        let w = |i: usize| weight(&checks[i - first_check].mech);
+        w(b).total_cmp(&w(a))
+    });
+    let order: Vec<usize> = [0, early_job]
+        .into_iter()
+        .chain(order)
+        .chain(by_weight)
+        .collect();
+    let mut all = run_queue(&jobs, &order, opts.jobs, clock);
+    let early_out = all.pop().flatten();
+    let mut check_out: Vec<Outcome> = all
+        .drain(first_check..)
+        .map(|o| o.unwrap_or_else(not_run))
+        .collect();
+    let out: Vec<Outcome> = all.into_iter().map(|o| o.unwrap_or_else(not_run)).collect();
     let base = match &out[0].result {
         Err(e) => return Err(AdviseError::Setup(e.clone())),
         Ok(r) => match &r.failure {
@@ -455,9 +552,6 @@ pub fn advise(
         }
         items.push(item);
     }
-    // the numerical checks run beside the recommendation's first run; each
-    // stops once its estimate exceeds every item's change (then the
-    // numerical error is above each of them, whatever the rest of its run)
     let largest_change = items
         .iter()
         .filter_map(|i| i.max_change)
@@ -465,25 +559,15 @@ pub fn advise(
     let check_stop = |c: &numerics::Check| {
         (!opts.full && largest_change > 0.0).then_some(Stop {
             against: Against::Run(base),
-            above: largest_change / c.factor,
+            above: Above::Value(largest_change / c.factor),
         })
     };
-    let side: Vec<Job<'_>> = checks
-        .iter()
-        .map(|c| Job {
-            mech: &c.mech,
-            stop: check_stop(c),
-        })
-        .collect();
-    let (recommended, model, mut check_out) =
-        recommend::recommend(m, &items, (&mechs, &out), &side, opts, clock);
+    let early = early_cell.get().zip(early_out);
+    let (recommended, model) = recommend::recommend(m, &items, (&mechs, &out), early, opts, clock);
     // a step too long for the motion: the step halved instead
     if check_out.first().is_some_and(numerics::failed) {
         let half = numerics::step_check(m, 0.5);
-        let job = Job {
-            mech: &half.mech,
-            stop: check_stop(&half),
-        };
+        let job = Job::new(&half.mech, check_stop(&half));
         check_out[0] = run_jobs(&[job], &[0], 1, clock).remove(0);
         checks[0] = half;
     }

@@ -6,7 +6,7 @@
 //! exceeds [`STOP_MARGIN`] · `REL` (it is rejected then: its change is a
 //! lower bound); the one accepted ran to the end.
 
-use super::runner::{run_jobs, Against, Job, Outcome, Stop};
+use super::runner::{run_jobs, Above, Against, Job, Outcome, Stop};
 use super::{
     change, choices, failure_words, items, ratio, to_map, Attempt, Change, Edit, Effect, Item,
     Options, Recommended, Verdict, STOP_MARGIN,
@@ -95,21 +95,22 @@ fn run_or_reuse(
     stop: Option<Stop<'_>>,
     clock: &(dyn Fn() -> f64 + Sync),
 ) -> Outcome {
-    reuse(m, mechs, out)
-        .unwrap_or_else(|| run_jobs(&[Job { mech: m, stop }], &[0], 1, clock).remove(0))
+    reuse(m, mechs, out).unwrap_or_else(|| run_jobs(&[Job::new(m, stop)], &[0], 1, clock).remove(0))
 }
 
-/// The recommendation (module doc) and its model; `side` are runs to make
-/// alongside the first combination's (the numerical checks: they keep the
-/// other threads busy), their outcomes returned in order.
+/// The recommendation (module doc) and its model. `early` is a run of a
+/// combination started beside the verdicts' runs, stopped against the
+/// run of `mechs[1]` (the richest model as guessed before the verdicts):
+/// used as the first combination's run when it is that combination and
+/// the guess is the richest model; otherwise it is left unused.
 pub(super) fn recommend(
     m: &Mechanism,
     items: &[Item],
     (mechs, out): (&[Mechanism], &[Outcome]),
-    side: &[Job<'_>],
+    early: Option<(&Mechanism, Outcome)>,
     opts: &Options,
     clock: &(dyn Fn() -> f64 + Sync),
-) -> (Recommended, Mechanism, Vec<Outcome>) {
+) -> (Recommended, Mechanism) {
     let base_wall = out[0].wall;
     let rich = richest(m, items);
     let mut rec = first_guess(m, items);
@@ -126,40 +127,15 @@ pub(super) fn recommend(
             .filter(|r| r.failure.is_none())
             .cloned()
     };
-    // the first combination and the side runs together: with the richest
-    // run before, the combination stops once it is out of `REL`
-    let (rich_out, first, side_out) = match reuse(&rich, mechs, out) {
-        Some(r) => {
-            let reference = done(&r);
-            let guess = (rec != rich && reuse(&rec, mechs, out).is_none()).then(|| Job {
-                mech: &rec,
-                stop: reference.as_ref().map(|x| Stop {
-                    against: Against::Run(x),
-                    above,
-                }),
-            });
-            let jobs: Vec<Job<'_>> = guess.into_iter().chain(side.iter().copied()).collect();
-            let order: Vec<usize> = (0..jobs.len()).collect();
-            let mut ran = run_jobs(&jobs, &order, opts.jobs, clock);
-            let first = (jobs.len() > side.len()).then(|| ran.remove(0));
-            (r, first, ran)
-        }
-        None => {
-            let jobs: Vec<Job<'_>> = std::iter::once(Job {
-                mech: &rich,
-                stop: None,
-            })
-            .chain(side.iter().copied())
-            .collect();
-            let order: Vec<usize> = (0..jobs.len()).collect();
-            let mut ran = run_jobs(&jobs, &order, opts.jobs, clock);
-            (ran.remove(0), None, ran)
-        }
-    };
+    let rich_out = reuse(&rich, mechs, out)
+        .unwrap_or_else(|| run_jobs(&[Job::new(&rich, None)], &[0], 1, clock).remove(0));
+    let first = early
+        .filter(|(e, _)| **e == rec && mechs.get(1) == Some(&rich))
+        .map(|(_, o)| o);
     let reference = done(&rich_out);
     let stop = reference.as_ref().map(|r| Stop {
         against: Against::Run(r),
-        above,
+        above: Above::Value(above),
     });
     let mut rec_out = match first {
         Some(f) => f,
@@ -230,7 +206,7 @@ pub(super) fn recommend(
                 tried,
                 note,
             };
-            return (rec_rec, rec, side_out);
+            return (rec_rec, rec);
         }
         if let Some(k) = next {
             promoted.push(k);

@@ -5,10 +5,15 @@
 //!
 //! A job may stop early ([`Stop`]): once its change ([`super::change`])
 //! against a finished reference run exceeds a bound, the run is stopped
-//! there. Its rows are then exactly the first rows of the full run (the
-//! same steps, stopped after one), so the change of the stopped run is a
-//! lower bound of the full run's: the maximum over fewer times, divided by
-//! the same peaks of the reference.
+//! there. Its rows are then exactly the first rows of the full run, up to
+//! the first row whose change exceeds the bound (a run that went on while
+//! its reference was still running is cut back to that row), so the change
+//! of the stopped run is a lower bound of the full run's: the maximum over
+//! fewer times, divided by the same peaks of the reference.
+//!
+//! A job's model may be decided only while the others run ([`Model::When`]:
+//! the recommendation's first combination, guessed from the verdicts known
+//! so far); a thread with nothing else to take waits for it.
 
 use super::compare::divisors;
 use crate::analysis::failure::SetupError;
@@ -16,8 +21,7 @@ use crate::analysis::study::interpolate;
 use crate::analysis::transient::{self, Observer, RunOptions, SimResult};
 use crate::model::Mechanism;
 use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::OnceLock;
+use std::sync::{Condvar, Mutex, OnceLock};
 
 /// One finished run.
 #[derive(Debug, Clone)]
@@ -30,6 +34,9 @@ pub struct Outcome {
     pub stopped_at: Option<f64>,
 }
 
+/// The finished runs of a batch so far, by job index.
+pub type Slots = [OnceLock<Outcome>];
+
 /// The reference of a [`Stop`].
 #[derive(Debug, Clone, Copy)]
 pub enum Against<'a> {
@@ -41,22 +48,87 @@ pub enum Against<'a> {
     Run(&'a SimResult),
 }
 
+/// A bound read from the batch's finished runs: `None` while it is not
+/// known yet (the rows wait, as for a running reference).
+pub type Later<'a> = dyn Fn(&Slots) -> Option<f64> + Sync + 'a;
+
+/// The bound of a [`Stop`].
+#[derive(Clone, Copy)]
+pub enum Above<'a> {
+    /// Known before the run.
+    Value(f64),
+    /// Known once other runs of the batch have finished.
+    Later(&'a Later<'a>),
+}
+
+impl std::fmt::Debug for Above<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Above::Value(v) => write!(f, "Value({v})"),
+            Above::Later(_) => write!(f, "Later"),
+        }
+    }
+}
+
 /// Stop a run once its change against `against` exceeds `above`.
 #[derive(Debug, Clone, Copy)]
 pub struct Stop<'a> {
     /// The reference run.
     pub against: Against<'a>,
     /// The bound on the largest relative change \[-\].
-    pub above: f64,
+    pub above: Above<'a>,
+}
+
+/// Whether a [`Model::When`] job can start.
+#[derive(Debug, Clone, Copy)]
+pub enum Ready<'a> {
+    /// Not yet: asked again when another run finishes.
+    Wait,
+    /// Never: the job is not run (its outcome is `None`).
+    Skip,
+    /// Now, with this model.
+    Run(&'a Mechanism),
+}
+
+/// A job's model decided from the batch's finished runs.
+pub type Gate<'a> = dyn Fn(&Slots) -> Ready<'a> + Sync + 'a;
+
+/// The model of a [`Job`].
+#[derive(Clone, Copy)]
+pub enum Model<'a> {
+    /// Known before the batch.
+    Given(&'a Mechanism),
+    /// Decided while the batch runs (asked, in the job's turn, each time a
+    /// thread looks for work).
+    When(&'a Gate<'a>),
+}
+
+impl std::fmt::Debug for Model<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Model::Given(m) => write!(f, "Given({})", m.name),
+            Model::When(_) => write!(f, "When"),
+        }
+    }
 }
 
 /// One run to make.
 #[derive(Debug, Clone, Copy)]
 pub struct Job<'a> {
     /// The model.
-    pub mech: &'a Mechanism,
+    pub mech: Model<'a>,
     /// When to stop it early, if ever.
     pub stop: Option<Stop<'a>>,
+}
+
+impl<'a> Job<'a> {
+    /// A job of a known model.
+    pub fn new(mech: &'a Mechanism, stop: Option<Stop<'a>>) -> Self {
+        Job {
+            mech: Model::Given(mech),
+            stop,
+        }
+    }
 }
 
 /// Run every mechanism of `mechs` to its end (no shapes recorded) on
@@ -66,41 +138,24 @@ pub fn run_all(
     threads: usize,
     clock: &(dyn Fn() -> f64 + Sync),
 ) -> Vec<Outcome> {
-    let jobs: Vec<Job<'_>> = mechs.iter().map(|mech| Job { mech, stop: None }).collect();
+    let jobs: Vec<Job<'_>> = mechs.iter().map(|m| Job::new(m, None)).collect();
     let order: Vec<usize> = (0..jobs.len()).collect();
     run_jobs(&jobs, &order, threads, clock)
 }
 
-/// Run every job (no shapes recorded) on `threads` threads (at least 1, at
-/// most one per job), starting them in the order `order` (indices into
-/// `jobs`, each once); the outcomes come back in `jobs` order. `clock`
-/// returns seconds.
+/// [`run_queue`], every job's outcome (a job not run: an error).
 pub fn run_jobs(
     jobs: &[Job<'_>],
     order: &[usize],
     threads: usize,
     clock: &(dyn Fn() -> f64 + Sync),
 ) -> Vec<Outcome> {
-    let next = AtomicUsize::new(0);
-    let slots: Vec<OnceLock<Outcome>> = jobs.iter().map(|_| OnceLock::new()).collect();
-    let work = || {
-        while let Some(&i) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
-            run_one(jobs, &slots, i, clock);
-        }
-    };
-    let threads = threads.clamp(1, order.len().max(1));
-    std::thread::scope(|s| {
-        for _ in 1..threads {
-            s.spawn(work);
-        }
-        work();
-    });
-    slots
+    run_queue(jobs, order, threads, clock)
         .into_iter()
         .map(|s| {
-            s.into_inner().unwrap_or_else(|| Outcome {
+            s.unwrap_or_else(|| Outcome {
                 result: Err(SetupError {
-                    message: "the run's thread panicked".into(),
+                    message: "the run was not made".into(),
                     origins: Vec::new(),
                     hint: "report this as a bug".into(),
                 }),
@@ -111,11 +166,95 @@ pub fn run_jobs(
         .collect()
 }
 
-/// Run job `i` into its slot.
+/// The pool's bookkeeping: per position of `order`, whether taken; the
+/// runs in progress.
+struct Pool {
+    taken: Vec<bool>,
+    running: usize,
+}
+
+/// Run every job (no shapes recorded) on `threads` threads (at least 1, at
+/// most one per job), a free thread taking the first job of `order`
+/// (indices into `jobs`, each once) not yet taken that can start; the
+/// outcomes come back in `jobs` order (`None`: skipped by its
+/// [`Model::When`], or never ready). `clock` returns seconds.
+pub fn run_queue(
+    jobs: &[Job<'_>],
+    order: &[usize],
+    threads: usize,
+    clock: &(dyn Fn() -> f64 + Sync),
+) -> Vec<Option<Outcome>> {
+    let slots: Vec<OnceLock<Outcome>> = jobs.iter().map(|_| OnceLock::new()).collect();
+    let pool = Mutex::new(Pool {
+        taken: vec![false; order.len()],
+        running: 0,
+    });
+    let finished = Condvar::new();
+    let work = || loop {
+        let Some((i, mech)) = take(jobs, order, &slots, &pool, &finished) else {
+            finished.notify_all();
+            return;
+        };
+        run_one(jobs, &slots, i, mech, clock);
+        if let Ok(mut p) = pool.lock() {
+            p.running -= 1;
+        }
+        finished.notify_all();
+    };
+    let threads = threads.clamp(1, order.len().max(1));
+    std::thread::scope(|s| {
+        for _ in 1..threads {
+            s.spawn(work);
+        }
+        work();
+    });
+    slots.into_iter().map(OnceLock::into_inner).collect()
+}
+
+/// The next job for a free thread and its model, waiting while only
+/// [`Model::When`] jobs are left that are not ready but may become so;
+/// `None` when nothing is left to run.
+fn take<'a>(
+    jobs: &[Job<'a>],
+    order: &[usize],
+    slots: &Slots,
+    pool: &Mutex<Pool>,
+    finished: &Condvar,
+) -> Option<(usize, &'a Mechanism)> {
+    let mut p = pool.lock().ok()?;
+    loop {
+        let mut waiting = false;
+        for (k, &i) in order.iter().enumerate() {
+            if p.taken[k] {
+                continue;
+            }
+            let ready = match jobs.get(i)?.mech {
+                Model::Given(m) => Ready::Run(m),
+                Model::When(g) => g(slots),
+            };
+            match ready {
+                Ready::Wait => waiting = true,
+                Ready::Skip => p.taken[k] = true,
+                Ready::Run(m) => {
+                    p.taken[k] = true;
+                    p.running += 1;
+                    return Some((i, m));
+                }
+            }
+        }
+        if !waiting || p.running == 0 {
+            return None;
+        }
+        p = finished.wait(p).ok()?;
+    }
+}
+
+/// Run job `i` (model `mech`) into its slot.
 fn run_one(
     jobs: &[Job<'_>],
-    slots: &[OnceLock<Outcome>],
+    slots: &Slots,
     i: usize,
+    mech: &Mechanism,
     clock: &(dyn Fn() -> f64 + Sync),
 ) {
     let Some(job) = jobs.get(i) else {
@@ -123,12 +262,18 @@ fn run_one(
     };
     let t0 = clock();
     let mut watch = job.stop.map(|s| Watch::new(s, slots));
-    let result = match watch.as_mut() {
-        Some(w) => transient::run(job.mech, &RunOptions::default(), w),
-        None => transient::run(job.mech, &RunOptions::default(), &mut ()),
+    let mut result = match watch.as_mut() {
+        Some(w) => transient::run(mech, &RunOptions::default(), w),
+        None => transient::run(mech, &RunOptions::default(), &mut ()),
     };
     let wall = clock() - t0;
     let stopped_at = watch.and_then(|w| w.stopped_at);
+    // rows made past the stop while the reference was still running
+    if let (Some(t), Ok(r)) = (stopped_at, result.as_mut()) {
+        let n = r.times.iter().take_while(|&&s| s <= t).count();
+        r.times.truncate(n);
+        r.rows.truncate(n);
+    }
     if let Some(s) = slots.get(i) {
         let _ = s.set(Outcome {
             result,
@@ -137,13 +282,12 @@ fn run_one(
         });
     }
 }
-
 /// The early-stop check of one run: the rows not yet compared (kept until
-/// the reference is there), and per compared column the largest difference
-/// from the reference so far.
+/// the reference and the bound are there), and per compared column the
+/// largest difference from the reference so far.
 struct Watch<'a> {
     stop: Stop<'a>,
-    slots: &'a [OnceLock<Outcome>],
+    slots: &'a Slots,
     pending: Vec<(f64, Vec<f64>)>,
     /// Per column, the divisor of its change (`None`: not compared), set
     /// once the reference is there.
@@ -153,7 +297,7 @@ struct Watch<'a> {
 }
 
 impl<'a> Watch<'a> {
-    fn new(stop: Stop<'a>, slots: &'a [OnceLock<Outcome>]) -> Self {
+    fn new(stop: Stop<'a>, slots: &'a Slots) -> Self {
         Watch {
             stop,
             slots,
@@ -172,39 +316,48 @@ impl<'a> Watch<'a> {
         };
         (r.failure.is_none() && !r.interrupted).then_some(r)
     }
+
+    /// The bound, once known.
+    fn above(&self) -> Option<f64> {
+        match self.stop.above {
+            Above::Value(v) => Some(v),
+            Above::Later(f) => f(self.slots),
+        }
+    }
 }
 
 impl Observer for Watch<'_> {
     fn on_row(&mut self, t: f64, row: &[f64]) -> ControlFlow<()> {
         self.pending.push((t, row.to_vec()));
-        let Some(b) = self.reference() else {
+        let (Some(b), Some(above)) = (self.reference(), self.above()) else {
             return ControlFlow::Continue(());
         };
         let div = self.divisors.get_or_insert_with(|| divisors(b));
         self.worst.resize(div.len(), 0.0);
-        for (t, row) in self.pending.drain(..) {
+        // row by row: the stop is the first row out, however late the
+        // reference came
+        for (s, row) in self.pending.drain(..) {
             for (c, d) in div.iter().enumerate() {
                 if d.is_none() {
                     continue;
                 }
-                if let (Some(g), Some(x)) = (interpolate(b, c, t), row.get(c)) {
+                if let (Some(g), Some(x)) = (interpolate(b, c, s), row.get(c)) {
                     let e = (x - g).abs();
                     if e.is_finite() {
                         self.worst[c] = self.worst[c].max(e);
                     }
                 }
             }
+            let largest = div
+                .iter()
+                .zip(&self.worst)
+                .filter_map(|(d, &w)| d.map(|d| if d > 0.0 { w / d } else { w }))
+                .fold(0.0f64, f64::max);
+            if largest > above {
+                self.stopped_at = Some(s);
+                return ControlFlow::Break(());
+            }
         }
-        let largest = div
-            .iter()
-            .zip(&self.worst)
-            .filter_map(|(d, &w)| d.map(|d| if d > 0.0 { w / d } else { w }))
-            .fold(0.0f64, f64::max);
-        if largest > self.stop.above {
-            self.stopped_at = Some(t);
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
+        ControlFlow::Continue(())
     }
 }

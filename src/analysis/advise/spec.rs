@@ -1,0 +1,100 @@
+//! The recommendation's first combination, started before every verdict
+//! is in: the cheaper choice of every item already judged negligible, the
+//! richer one of every item judged needed *or not judged yet* (a guess).
+//! It starts once one item is known negligible (before that the guess is
+//! the richest model itself) and runs beside the remaining toggles, stopped
+//! against the richest model's run like any combination; the
+//! recommendation uses its run only if, with every verdict in, it is the
+//! first combination after all (`recommend.rs`), so the advice is the same
+//! whatever the timing: a wrong guess only costs its run.
+
+use super::runner::{Ready, Slots};
+use super::{change, failure_words, Toggle, Verdict};
+use crate::model::Mechanism;
+use std::sync::OnceLock;
+
+/// The toggles' verdicts as their runs come in.
+pub(super) struct Verdicts<'a> {
+    toggles: &'a [Toggle],
+    /// Per toggle, the index of its run or why it is not run.
+    runs: &'a [Result<usize, String>],
+    rel: f64,
+    /// Per toggle, its verdict once its run is in.
+    known: Vec<OnceLock<Verdict>>,
+}
+
+impl<'a> Verdicts<'a> {
+    pub(super) fn new(toggles: &'a [Toggle], runs: &'a [Result<usize, String>], rel: f64) -> Self {
+        Verdicts {
+            toggles,
+            runs,
+            rel,
+            known: toggles.iter().map(|_| OnceLock::new()).collect(),
+        }
+    }
+
+    /// Toggle `k`'s verdict (as `advise` judges it) once its run and the
+    /// file's run (slot 0) are in.
+    fn verdict(&self, k: usize, slots: &Slots) -> Option<Verdict> {
+        if let Some(&v) = self.known[k].get() {
+            return Some(v);
+        }
+        let v = match &self.runs[k] {
+            Err(_) => Verdict::Skipped,
+            Ok(i) => {
+                let base = slots.first()?.get()?.result.as_ref().ok()?;
+                let o = slots.get(*i)?.get()?;
+                let failed = failure_words(&o.result).is_some();
+                match o.result.as_ref().ok().and_then(|r| change(r, base)) {
+                    Some(c) if !failed && c.max() > self.rel => Verdict::Needed,
+                    Some(_) if !failed => Verdict::Negligible,
+                    _ => Verdict::Failed,
+                }
+            }
+        };
+        Some(*self.known[k].get_or_init(|| v))
+    }
+
+    /// Whether the early combination can start, and its model (kept in
+    /// `cell`): skipped when the file's run failed, an item failed (the
+    /// richest model is then not the one run beside) or the guess is a
+    /// model run anyway.
+    pub(super) fn gate<'b>(
+        &self,
+        m: &Mechanism,
+        mechs: &[Mechanism],
+        slots: &Slots,
+        cell: &'b OnceLock<Mechanism>,
+    ) -> Ready<'b> {
+        match slots.first().and_then(OnceLock::get) {
+            None => return Ready::Wait,
+            Some(o) if failure_words(&o.result).is_some() => return Ready::Skip,
+            Some(_) => {}
+        }
+        let vs: Vec<Option<Verdict>> = (0..self.toggles.len())
+            .map(|k| self.verdict(k, slots))
+            .collect();
+        if vs.contains(&Some(Verdict::Failed)) {
+            return Ready::Skip;
+        }
+        if !vs.contains(&Some(Verdict::Negligible)) {
+            return if vs.contains(&None) {
+                Ready::Wait
+            } else {
+                Ready::Skip
+            };
+        }
+        let mut guess = m.clone();
+        for (t, v) in self.toggles.iter().zip(&vs) {
+            match v {
+                Some(Verdict::Needed) | None => t.set(&mut guess, true),
+                Some(Verdict::Negligible) => t.set(&mut guess, false),
+                Some(Verdict::Skipped | Verdict::Failed) => {}
+            }
+        }
+        if mechs.contains(&guess) {
+            return Ready::Skip;
+        }
+        Ready::Run(cell.get_or_init(|| guess))
+    }
+}
