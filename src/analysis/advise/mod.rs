@@ -28,9 +28,13 @@
 //! does.
 //!
 //! Variants are independent runs of clones of the one checked model, run
-//! `jobs` at a time, the longest first ([`runner`]): the file's run and the
-//! richest model, then the toggles; the numerical checks run beside the
-//! recommendation's first combination. No I/O: the caller passes the clock.
+//! `jobs` at a time from one queue ([`runner`]): the file's run, the
+//! richest model and the toggles the longest first, then the numerical
+//! checks (their bound is read once every toggle is in). The
+//! recommendation's first combination joins the queue as soon as one item
+//! is known negligible, the items not judged yet guessed needed (`spec.rs`);
+//! its run is used only if, every verdict in, it is the first combination.
+//! No I/O: the caller passes the clock.
 
 use crate::analysis::failure::{SetupError, SimFailure};
 use crate::analysis::transient::{self, SimResult};
@@ -330,10 +334,11 @@ fn ratio(wall: f64, base: f64) -> Option<f64> {
     (base > 0.0).then(|| wall / base)
 }
 
-/// An early-stopped run goes on until its change exceeds `STOP_MARGIN ·
-/// REL` (not just `REL`), so that the lower bound it states is clearly
-/// above the accuracy.
-pub const STOP_MARGIN: f64 = 1.25;
+/// An early-stopped run stops at the first row where its change exceeds
+/// `STOP_MARGIN · REL`: there its verdict (`needed`, or a combination
+/// rejected) can no longer change (1.25 before: BENCHMARKS.md, "Model
+/// advisor").
+pub const STOP_MARGIN: f64 = 1.0;
 
 /// A run's expected cost, to start the longest first: the flexible links'
 /// intervals (the unknowns), per unit of time step.

@@ -195,11 +195,11 @@ pub fn run_queue(
             finished.notify_all();
             return;
         };
+        let _done = Done {
+            pool: &pool,
+            finished: &finished,
+        };
         run_one(jobs, &slots, i, mech, clock);
-        if let Ok(mut p) = pool.lock() {
-            p.running -= 1;
-        }
-        finished.notify_all();
     };
     let threads = threads.clamp(1, order.len().max(1));
     std::thread::scope(|s| {
@@ -209,6 +209,21 @@ pub fn run_queue(
         work();
     });
     slots.into_iter().map(OnceLock::into_inner).collect()
+}
+
+/// A run ended (also by a panic: a waiting thread must not wait for it).
+struct Done<'p> {
+    pool: &'p Mutex<Pool>,
+    finished: &'p Condvar,
+}
+
+impl Drop for Done<'_> {
+    fn drop(&mut self) {
+        if let Ok(mut p) = self.pool.lock() {
+            p.running -= 1;
+        }
+        self.finished.notify_all();
+    }
 }
 
 /// The next job for a free thread and its model, waiting while only
