@@ -99,10 +99,10 @@ fn run_or_reuse(
 }
 
 /// The recommendation (module doc) and its model. `early` is a run of a
-/// combination started beside the verdicts' runs, stopped against the
-/// run of `mechs[1]` (the richest model as guessed before the verdicts):
-/// used as the first combination's run when it is that combination and
-/// the guess is the richest model; otherwise it is left unused.
+/// combination started beside the verdicts' runs, stopped like any
+/// combination against the run of `mechs[1]` (the richest model as guessed
+/// before the verdicts): used as the run of whichever combination it turns
+/// out to be, if the guess is the richest model; otherwise left unused.
 pub(super) fn recommend(
     m: &Mechanism,
     items: &[Item],
@@ -129,9 +129,14 @@ pub(super) fn recommend(
     };
     let rich_out = reuse(&rich, mechs, out)
         .unwrap_or_else(|| run_jobs(&[Job::new(&rich, None)], &[0], 1, clock).remove(0));
-    let first = early
-        .filter(|(e, _)| **e == rec && mechs.get(1) == Some(&rich))
-        .map(|(_, o)| o);
+    let early = early.filter(|_| mechs.get(1) == Some(&rich));
+    let early_for = |rec: &Mechanism| {
+        early
+            .as_ref()
+            .filter(|(e, _)| *e == rec)
+            .map(|(_, o)| o.clone())
+    };
+    let first = early_for(&rec);
     let reference = done(&rich_out);
     let stop = reference.as_ref().map(|r| Stop {
         against: Against::Run(r),
@@ -214,7 +219,7 @@ pub(super) fn recommend(
             rec_out = if rec == rich {
                 rich_out.clone()
             } else {
-                run_or_reuse(&rec, mechs, out, stop, clock)
+                early_for(&rec).unwrap_or_else(|| run_or_reuse(&rec, mechs, out, stop, clock))
             };
             rounds += 1;
         }
