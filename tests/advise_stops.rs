@@ -31,7 +31,7 @@ fn ticks() -> impl Fn() -> f64 + Sync {
 }
 
 #[test]
-fn a_stop_is_the_first_row_out_even_when_the_bound_comes_late() {
+fn a_stop_is_the_first_row_out_even_when_the_bound_comes_late_or_after_the_run() {
     let m = four_bar();
     let base = go(&m);
     let mut v = m.clone();
@@ -54,7 +54,22 @@ fn a_stop_is_the_first_row_out_even_when_the_bound_comes_late() {
         1,
         &ticks(),
     );
+    // and known only once another job (after it, on one thread) is done:
+    // the run goes to its end, then is cut back
+    let base_job = Job::new(&m, None);
+    let after = |slots: &Slots| slots[1].get().map(|_| above);
+    let ended = run_jobs(
+        &[Job::new(&v, stop(&base, Above::Later(&after))), base_job],
+        &[0, 1],
+        1,
+        &ticks(),
+    );
+    let c = &ended[0];
     let (a, b) = (&now[0], &later[0]);
+    assert_eq!(c.stopped_at, a.stopped_at);
+    let rc = c.result.as_ref().unwrap();
+    assert!(rc.stats.steps > a.result.as_ref().unwrap().stats.steps + 10);
+    assert_eq!(rc.rows, a.result.as_ref().unwrap().rows);
     let t = a.stopped_at.unwrap();
     assert!(t > 0.2 && t < 0.45, "stopped at {t}");
     assert_eq!(b.stopped_at, Some(t));

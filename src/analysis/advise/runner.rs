@@ -7,7 +7,9 @@
 //! against a finished reference run exceeds a bound, the run is stopped
 //! there. Its rows are then exactly the first rows of the full run, up to
 //! the first row whose change exceeds the bound (a run that went on while
-//! its reference was still running is cut back to that row), so the change
+//! its reference or bound was not there yet is cut back to that row, after
+//! the pool if it ended before), so the stop does not depend on the
+//! timing, and the change
 //! of the stopped run is a lower bound of the full run's: the maximum over
 //! fewer times, divided by the same peaks of the reference.
 //!
@@ -21,6 +23,7 @@ use crate::analysis::study::interpolate;
 use crate::analysis::transient::{self, Observer, RunOptions, SimResult};
 use crate::model::Mechanism;
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Condvar, Mutex, OnceLock};
 
 /// One finished run.
@@ -190,6 +193,7 @@ pub fn run_queue(
         running: 0,
     });
     let finished = Condvar::new();
+    let late: Vec<AtomicBool> = jobs.iter().map(|_| AtomicBool::new(false)).collect();
     let work = || loop {
         let Some((i, mech)) = take(jobs, order, &slots, &pool, &finished) else {
             finished.notify_all();
@@ -199,7 +203,11 @@ pub fn run_queue(
             pool: &pool,
             finished: &finished,
         };
-        run_one(jobs, &slots, i, mech, clock);
+        if run_one(jobs, &slots, i, mech, clock) {
+            if let Some(l) = late.get(i) {
+                l.store(true, Ordering::Relaxed);
+            }
+        }
     };
     let threads = threads.clamp(1, order.len().max(1));
     std::thread::scope(|s| {
@@ -208,7 +216,42 @@ pub fn run_queue(
         }
         work();
     });
-    slots.into_iter().map(OnceLock::into_inner).collect()
+    // a run that ended before its reference or bound was there: its stop
+    // applied now, to its rows (as if it had been stopped there)
+    let cuts: Vec<Option<f64>> = jobs
+        .iter()
+        .zip(&slots)
+        .zip(&late)
+        .map(|((job, slot), l)| {
+            let r = slot.get()?.result.as_ref().ok()?;
+            let mut w = Watch::new(job.stop.filter(|_| l.load(Ordering::Relaxed))?, &slots);
+            let _ = r
+                .times
+                .iter()
+                .zip(&r.rows)
+                .skip(1)
+                .try_for_each(|(&t, row)| w.on_row(t, row));
+            w.stopped_at
+        })
+        .collect();
+    let mut out: Vec<Option<Outcome>> = slots.into_iter().map(OnceLock::into_inner).collect();
+    for (o, cut) in out.iter_mut().zip(cuts) {
+        if let (Some(o), Some(t)) = (o.as_mut(), cut) {
+            o.stopped_at = Some(t);
+            if let Ok(r) = o.result.as_mut() {
+                cut_back(r, t);
+                r.interrupted = true;
+            }
+        }
+    }
+    out
+}
+
+/// `r`'s rows up to time `t` \[s\].
+fn cut_back(r: &mut SimResult, t: f64) {
+    let n = r.times.iter().take_while(|&&s| s <= t).count();
+    r.times.truncate(n);
+    r.rows.truncate(n);
 }
 
 /// A run ended (also by a panic: a waiting thread must not wait for it).
@@ -264,16 +307,17 @@ fn take<'a>(
     }
 }
 
-/// Run job `i` (model `mech`) into its slot.
+/// Run job `i` (model `mech`) into its slot; true when it ended with rows
+/// its stop could not check yet (the reference or the bound not there).
 fn run_one(
     jobs: &[Job<'_>],
     slots: &Slots,
     i: usize,
     mech: &Mechanism,
     clock: &(dyn Fn() -> f64 + Sync),
-) {
+) -> bool {
     let Some(job) = jobs.get(i) else {
-        return;
+        return false;
     };
     let t0 = clock();
     let mut watch = job.stop.map(|s| Watch::new(s, slots));
@@ -282,12 +326,11 @@ fn run_one(
         None => transient::run(mech, &RunOptions::default(), &mut ()),
     };
     let wall = clock() - t0;
-    let stopped_at = watch.and_then(|w| w.stopped_at);
+    let stopped_at = watch.as_ref().and_then(|w| w.stopped_at);
+    let unchecked = watch.is_some_and(|w| w.stopped_at.is_none() && !w.pending.is_empty());
     // rows made past the stop while the reference was still running
     if let (Some(t), Ok(r)) = (stopped_at, result.as_mut()) {
-        let n = r.times.iter().take_while(|&&s| s <= t).count();
-        r.times.truncate(n);
-        r.rows.truncate(n);
+        cut_back(r, t);
     }
     if let Some(s) = slots.get(i) {
         let _ = s.set(Outcome {
@@ -296,6 +339,7 @@ fn run_one(
             stopped_at,
         });
     }
+    unchecked
 }
 /// The early-stop check of one run: the rows not yet compared (kept until
 /// the reference and the bound are there), and per compared column the
