@@ -7,3 +7,4 @@ pub mod beam;
 pub mod newton;
 pub mod scheme;
 pub mod sparse;
+pub mod trig;

@@ -6,6 +6,7 @@
 
 use super::collocation::Blocks;
 use super::*;
+use crate::numerics::trig::sin_cos;
 
 /// Strains at a point and their derivatives with respect to `(ψ, h, v)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,7 +37,7 @@ impl Section {
     /// (implicit function theorem on `κGA γ = (1+ε(θ)) Q(θ)`).
     pub fn strain(&self, psi: f64, h: f64, v: f64) -> Result<Strain, BeamError> {
         if self.rigid {
-            let (sin_t, cos_t) = psi.sin_cos();
+            let (sin_t, cos_t) = sin_cos(psi);
             return Ok(Strain {
                 gamma: 0.0,
                 eps: 0.0,
@@ -64,7 +65,7 @@ impl Section {
         };
         match self.kga {
             None => {
-                let (s, c) = psi.sin_cos();
+                let (s, c) = sin_cos(psi);
                 let n = h * c + v * s;
                 let q = v * c - h * s;
                 Ok(Strain {
@@ -87,7 +88,7 @@ impl Section {
                         stiffness: kga,
                     });
                 }
-                let (s0, c0) = psi.sin_cos();
+                let (s0, c0) = sin_cos(psi);
                 let (gamma, s, c, n, q) = shear_root(s0, c0, h, v, kga, inv_ea, f);
                 let e = 1.0 + n * inv_ea;
                 // g = κGA γ − e Q
