@@ -34,7 +34,9 @@ pub(super) const SHEAR_MARGIN: f64 = 0.05;
 
 impl Section {
     /// Shear angle and axial strain from `(ψ, h, v)`, with their derivatives
-    /// (implicit function theorem on `κGA γ = (1+ε(θ)) Q(θ)`).
+    /// (implicit function theorem on `κGA γ = (1+ε(θ)) Q(θ)`). Inlined: a
+    /// caller that uses only `γ, ε, sin θ, cos θ` drops the derivatives.
+    #[inline]
     pub fn strain(&self, psi: f64, h: f64, v: f64) -> Result<Strain, BeamError> {
         if self.rigid {
             let (sin_t, cos_t) = sin_cos(psi);
@@ -240,6 +242,7 @@ pub(super) const SHEAR_CORRECTION_MAX: f64 = 1e-9;
 /// converged (quadratic convergence) and the final rotation by the
 /// correction is exact to `δ² ≤ 1e-18`. Otherwise (large shear) the
 /// bracketed iteration [`solve_shear`] decides.
+#[inline]
 pub(super) fn shear_root(
     s0: f64,
     c0: f64,
@@ -365,6 +368,7 @@ pub(super) fn safeguarded_newton<T>(
 
 /// `(sin γ, cos γ)`, by Taylor series for the small shear angles of
 /// practice (|γ| < 1e-2: truncation below 1e-18), else the library call.
+#[inline]
 pub(super) fn small_sin_cos(g: f64) -> (f64, f64) {
     // reciprocals as constants: the compiler keeps a division by a literal
     // (it is not exact), and six of them showed as the hottest lines of
