@@ -221,6 +221,8 @@ impl<'m> Engine<'m> {
             let mut mid = ([0.0; beam::NQ], [0.0; 2], 0.0);
             // energy–momentum: the new fields become the previous ones
             let mut new_prev = Vec::new();
+            // the last slot's (ψ, M, h, v) bits and strain-energy density
+            let mut last: (Option<[u64; 4]>, f64) = (None, 0.0);
             for p in 0..self.hist[lp].len() {
                 let b = self.ws.forcing[lp].b[p];
                 let h = self.hist[lp][p];
@@ -244,7 +246,17 @@ impl<'m> Engine<'m> {
                             new_prev.push(np);
                             d
                         }
-                        None => energy_density(&plan.section, &q).0,
+                        None => {
+                            // the density reads (ψ, M, h, v) only: a slot
+                            // equal in them to the one before (the
+                            // collocation's shared midpoint, an interval's
+                            // end and the next one's start) repeats it
+                            let key = [q[PSI], q[MOM], q[H], q[V]].map(f64::to_bits);
+                            if last.0 != Some(key) {
+                                last = (Some(key), energy_density(&plan.section, &q).0);
+                            }
+                            last.1
+                        }
                     };
                     strain += w[p] * 0.5 * dens;
                     (q, sl)
