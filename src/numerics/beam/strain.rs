@@ -79,41 +79,10 @@ impl Section {
                     cos_t: c,
                 })
             }
-            Some(kga) => {
-                // g'(γ) = κGA − Q²/EA + (1+N/EA) N ≥ κGA − F²/EA − (1+F/EA) F:
-                // the root is unique while this bound stays positive; stop
-                // when it falls below 5 % of κGA (|F| → κGA)
-                let margin = kga - f * f * inv_ea - (1.0 + f * inv_ea) * f;
-                if margin < SHEAR_MARGIN * kga {
-                    return Err(BeamError::Overload {
-                        force: f,
-                        stiffness: kga,
-                    });
-                }
-                let (s0, c0) = sin_cos(psi);
-                let (gamma, s, c, n, q) = shear_root(s0, c0, h, v, kga, inv_ea, f);
-                let e = 1.0 + n * inv_ea;
-                // g = κGA γ − e Q
-                let g_gamma = kga - q * q * inv_ea + e * n;
-                let g_psi = g_gamma - kga;
-                let g_h = -c * inv_ea * q + e * s;
-                let g_v = -s * inv_ea * q - e * c;
-                let inv_g = -1.0 / g_gamma;
-                let dgamma = [g_psi * inv_g, g_h * inv_g, g_v * inv_g];
-                let deps = [
-                    q * inv_ea * (1.0 + dgamma[0]),
-                    (c + q * dgamma[1]) * inv_ea,
-                    (s + q * dgamma[2]) * inv_ea,
-                ];
-                Ok(Strain {
-                    gamma,
-                    eps: n * inv_ea,
-                    dgamma,
-                    deps,
-                    sin_t: s,
-                    cos_t: c,
-                })
-            }
+            Some(kga) => match self.ea {
+                Some(_) => shear_strain::<true>(psi, h, v, f, kga, inv_ea),
+                None => shear_strain::<false>(psi, h, v, f, kga, 0.0),
+            },
         }
     }
 
@@ -227,6 +196,77 @@ impl Section {
     }
 }
 
+/// `x/EA` for an extensible link (`EXT`); for an inextensible one the
+/// zero that leaves the sum it enters unchanged, so that its terms fold
+/// away at compile time: `+0` where it is subtracted (`a − 0 = a`), `−0`
+/// where it is added (`−0 + a = a`). Same floating-point operations, in
+/// the same order, as `x * inv_ea` with `inv_ea = 0` up to the sign of
+/// zero terms.
+#[inline(always)]
+fn sub_ea<const EXT: bool>(x: f64, inv_ea: f64) -> f64 {
+    if EXT {
+        x * inv_ea
+    } else {
+        0.0
+    }
+}
+
+/// See [`sub_ea`]: `x/EA · y`, or `−0` (added).
+#[inline(always)]
+fn add_ea<const EXT: bool>(x: f64, inv_ea: f64, y: f64) -> f64 {
+    if EXT {
+        x * inv_ea * y
+    } else {
+        -0.0
+    }
+}
+
+/// [`Section::strain`] of a link with shear (`κGA`), extensible (`EXT`,
+/// `inv_ea = 1/EA`) or not (`inv_ea = 0`), at `|F| = f` (finite).
+#[inline(always)]
+pub(super) fn shear_strain<const EXT: bool>(
+    psi: f64,
+    h: f64,
+    v: f64,
+    f: f64,
+    kga: f64,
+    inv_ea: f64,
+) -> Result<Strain, BeamError> {
+    // g'(γ) = κGA − Q²/EA + (1+N/EA) N ≥ κGA − F²/EA − (1+F/EA) F:
+    // the root is unique while this bound stays positive; stop
+    // when it falls below 5 % of κGA (|F| → κGA)
+    let margin = kga - sub_ea::<EXT>(f * f, inv_ea) - (1.0 + add_ea::<EXT>(f, inv_ea, 1.0)) * f;
+    if margin < SHEAR_MARGIN * kga {
+        return Err(BeamError::Overload {
+            force: f,
+            stiffness: kga,
+        });
+    }
+    let (s0, c0) = sin_cos(psi);
+    let (gamma, s, c, n, q) = shear_root::<EXT>(s0, c0, h, v, kga, inv_ea, f);
+    let e = 1.0 + add_ea::<EXT>(n, inv_ea, 1.0);
+    // g = κGA γ − e Q
+    let g_gamma = kga - sub_ea::<EXT>(q * q, inv_ea) + e * n;
+    let g_psi = g_gamma - kga;
+    let g_h = add_ea::<EXT>(-c, inv_ea, q) + e * s;
+    let g_v = add_ea::<EXT>(-s, inv_ea, q) - e * c;
+    let inv_g = -1.0 / g_gamma;
+    let dgamma = [g_psi * inv_g, g_h * inv_g, g_v * inv_g];
+    let deps = [
+        sub_ea::<EXT>(q, inv_ea) * (1.0 + dgamma[0]),
+        sub_ea::<EXT>(c + q * dgamma[1], inv_ea),
+        sub_ea::<EXT>(s + q * dgamma[2], inv_ea),
+    ];
+    Ok(Strain {
+        gamma,
+        eps: sub_ea::<EXT>(n, inv_ea),
+        dgamma,
+        deps,
+        sin_t: s,
+        cos_t: c,
+    })
+}
+
 /// Largest Newton correction of [`shear_root`] taken as converged \[rad\]:
 /// the error left is `|g''/2g'| δ²` with `g'' = Q (e + 3N/EA)`, and
 /// `|g''/g'| ≤ 20 (1 + 4F/EA) F/κGA ≤ 84` under the overload guards, so
@@ -242,8 +282,8 @@ pub(super) const SHEAR_CORRECTION_MAX: f64 = 1e-9;
 /// converged (quadratic convergence) and the final rotation by the
 /// correction is exact to `δ² ≤ 1e-18`. Otherwise (large shear) the
 /// bracketed iteration [`solve_shear`] decides.
-#[inline]
-pub(super) fn shear_root(
+#[inline(always)]
+pub(super) fn shear_root<const EXT: bool>(
     s0: f64,
     c0: f64,
     h: f64,
@@ -254,15 +294,15 @@ pub(super) fn shear_root(
 ) -> (f64, f64, f64, f64, f64) {
     let n0 = h * c0 + v * s0;
     let q0 = v * c0 - h * s0;
-    let e0 = 1.0 + n0 * inv_ea;
-    let g1 = e0 * q0 / (kga - q0 * q0 * inv_ea + e0 * n0);
-    let bound = (1.0 + f * inv_ea) * f / kga;
+    let e0 = 1.0 + add_ea::<EXT>(n0, inv_ea, 1.0);
+    let g1 = e0 * q0 / (kga - sub_ea::<EXT>(q0 * q0, inv_ea) + e0 * n0);
+    let bound = (1.0 + add_ea::<EXT>(f, inv_ea, 1.0)) * f / kga;
     if g1.abs() < 1e-2 && g1.abs() <= bound {
         let (sg, cg) = small_sin_cos(g1);
         let n1 = n0 * cg + q0 * sg;
         let q1 = q0 * cg - n0 * sg;
-        let e1 = 1.0 + n1 * inv_ea;
-        let d = kga - q1 * q1 * inv_ea + e1 * n1;
+        let e1 = 1.0 + add_ea::<EXT>(n1, inv_ea, 1.0);
+        let d = kga - sub_ea::<EXT>(q1 * q1, inv_ea) + e1 * n1;
         let delta = (e1 * q1 - kga * g1) / d;
         if delta.abs() <= SHEAR_CORRECTION_MAX && d > 0.0 {
             let (sg, cg) = (sg + delta * cg, cg - delta * sg);

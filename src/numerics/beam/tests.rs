@@ -33,7 +33,7 @@ fn closed_form_shear_root_matches_the_bracketed_iteration() {
     ] {
         let (s0, c0) = f64::sin_cos(psi);
         let f = f64::hypot(h, v);
-        let (g, s, c, n, q) = shear_root(s0, c0, h, v, kga, inv_ea, f);
+        let (g, s, c, n, q) = shear_root::<true>(s0, c0, h, v, kga, inv_ea, f);
         let gb = solve_shear(s0, c0, h, v, kga, inv_ea, f);
         assert!((g - gb).abs() <= 1e-15 * (1.0 + gb.abs()), "{g} vs {gb}");
         let th = psi + g;
@@ -79,6 +79,47 @@ fn overload_is_reported() {
         sec.strain(0.0, 0.0, 77.0),
         Err(BeamError::Overload { .. })
     ));
+}
+
+/// The inextensible specialisation (`EXT = false`, its `1/EA` terms folded
+/// away) is the general shear relation at `1/EA = 0`: the same strains,
+/// angle and derivatives (`==`, the sign of zero aside), the same overload
+/// edge (`|F| > 0.95 κGA`), and a root of `κGA γ = Q(ψ + γ)` to roundoff,
+/// over angles of every quadrant and loads from 0 to that edge (the small
+/// shear of the closed form, the large of the bracketed fallback).
+#[test]
+fn inextensible_shear_strain_is_the_general_one_without_compliance() {
+    let kga = 80.0;
+    let sec = Section { ea: None, ..timo() };
+    let mut ok = 0;
+    for psi in [-3.1, -1.9, -0.6, 0.0, 0.4, 0.78, 1.3, 2.6, 7.5] {
+        for dir in [0.0, 0.7, 2.5, -1.9] {
+            for frac in [
+                0.0, 1e-9, 1e-6, 1e-4, 1e-3, 0.01, 0.05, 0.3, 0.7, 0.9499, 0.9501, 1.2,
+            ] {
+                let f = frac * kga;
+                let (h, v) = (f * f64::cos(dir), f * f64::sin(dir));
+                let fh = f64::hypot(h, v);
+                let a = shear_strain::<false>(psi, h, v, fh, kga, 0.0);
+                let b = shear_strain::<true>(psi, h, v, fh, kga, 0.0);
+                assert_eq!(a, b, "ψ {psi}, direction {dir}, |F|/κGA {frac}");
+                assert_eq!(a, sec.strain(psi, h, v));
+                if frac > 0.95 {
+                    assert!(matches!(a, Err(BeamError::Overload { .. })), "{frac}");
+                    continue;
+                }
+                let st = a.unwrap();
+                let th = psi + st.gamma;
+                assert!(st.eps == 0.0 && st.deps == [0.0; 3]);
+                assert!((st.sin_t - th.sin()).abs() < 1e-15 && (st.cos_t - th.cos()).abs() < 1e-15);
+                let q = v * th.cos() - h * th.sin();
+                let r = kga * st.gamma - q;
+                assert!(r.abs() <= 1e-14 * fh, "residual {r} at |F| {fh}");
+                ok += 1;
+            }
+        }
+    }
+    assert_eq!(ok, 9 * 4 * 10);
 }
 
 /// The sensitivities are the exact derivative of the discrete RK4 (and
