@@ -36,7 +36,7 @@ impl Section {
     /// Shear angle and axial strain from `(ψ, h, v)`, with their derivatives
     /// (implicit function theorem on `κGA γ = (1+ε(θ)) Q(θ)`). Inlined: a
     /// caller that uses only `γ, ε, sin θ, cos θ` drops the derivatives.
-    #[inline]
+    #[inline(always)]
     pub fn strain(&self, psi: f64, h: f64, v: f64) -> Result<Strain, BeamError> {
         if self.rigid {
             let (sin_t, cos_t) = sin_cos(psi);
