@@ -408,7 +408,7 @@ pub(super) fn safeguarded_newton<T>(
 
 /// `(sin γ, cos γ)`, by Taylor series for the small shear angles of
 /// practice (|γ| < 1e-2: truncation below 1e-18), else the library call.
-#[inline]
+#[inline(always)]
 pub(super) fn small_sin_cos(g: f64) -> (f64, f64) {
     // reciprocals as constants: the compiler keeps a division by a literal
     // (it is not exact), and six of them showed as the hottest lines of
