@@ -287,7 +287,9 @@ impl Stage {
             if i > 0 {
                 s.push(' ');
             }
-            let _ = write!(s, "{:.d$},{:.d$}", self.round(p[0]), -self.round(p[1]));
+            push_fixed(&mut s, self.round(p[0]), d);
+            s.push(',');
+            push_fixed(&mut s, -self.round(p[1]), d);
         }
         s
     }
@@ -337,8 +339,88 @@ impl Stage {
     }
 }
 
+/// Appends `v`, a value already rounded to `d ≤ 12` decimals
+/// ([`Stage::round`]), exactly as `{v:.d$}` prints it (sign of zero
+/// included), by integer formatting (`itoa`): the motion SVG's points were
+/// a constant ≈ 23 M instructions of every run through `core::fmt`'s
+/// exact float formatting (issue 12). Large values fall back to `fmt`.
+fn push_fixed(s: &mut String, v: f64, d: usize) {
+    const POW10: [u64; 13] = [
+        1,
+        10,
+        100,
+        1_000,
+        10_000,
+        100_000,
+        1_000_000,
+        10_000_000,
+        100_000_000,
+        1_000_000_000,
+        10_000_000_000,
+        100_000_000_000,
+        1_000_000_000_000,
+    ];
+    // |v|·10^d is within 2.2e-16 relative of an integer k: below 1e15
+    // it rounds to k, and `{:.d$}` prints exactly k's digits
+    let n = (v.abs() * POW10[d.min(12)] as f64).round();
+    if d > 12 || !(n < 1e15) {
+        let _ = write!(s, "{v:.d$}");
+        return;
+    }
+    let n = n as u64;
+    if v.is_sign_negative() {
+        s.push('-');
+    }
+    let mut b = itoa::Buffer::new();
+    s.push_str(b.format(n / POW10[d]));
+    if d > 0 {
+        s.push('.');
+        let frac = b.format(n % POW10[d]);
+        for _ in frac.len()..d {
+            s.push('0');
+        }
+        s.push_str(frac);
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn push_fixed_prints_what_fmt_prints() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for d in 0..=12usize {
+            let st = super::Stage {
+                bounds: [0.0; 4],
+                decimals: d,
+            };
+            for k in 0..20_000 {
+                // magnitudes from 1e-14 to 1e6 (the box is ≤ 10^(4−d+1)),
+                // both signs, and exact zeros of both signs
+                let r = (next() >> 11) as f64 / (1u64 << 53) as f64;
+                let mag = 10f64.powf(20.0 * r - 14.0).min(10f64.powi(16 - d as i32));
+                let v = match k {
+                    0 => 0.0,
+                    1 => -0.0,
+                    _ if next() & 1 == 0 => -mag,
+                    _ => mag,
+                };
+                let v = st.round(v);
+                let mut s = String::new();
+                super::push_fixed(&mut s, v, d);
+                assert_eq!(s, format!("{v:.d$}"), "{v:e} at {d} decimals");
+                let mut s = String::new();
+                super::push_fixed(&mut s, -v, d);
+                assert_eq!(s, format!("{:.d$}", -v));
+            }
+        }
+    }
+
     use super::*;
     use crate::output::figure::svg_string;
 

@@ -223,13 +223,27 @@ impl<'m> Engine<'m> {
             let mut new_prev = Vec::new();
             // the last slot's (ψ, M, h, v) bits and strain-energy density
             let mut last: (Option<[u64; 4]>, f64) = (None, 0.0);
+            // stage records: the node of the slot's interval, fetched once
+            // per interval (what `Engine::slot` reads)
+            let stages = self.recovery[lp] == Recovery::Stages;
+            let mut cur = (0, self.ws.node(&self.lay, lp, 0));
             for p in 0..self.hist[lp].len() {
                 let b = self.ws.forcing[lp].b[p];
                 let h = self.hist[lp][p];
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
                 let j = p / beam::STAGES;
                 let (q, sl) = if !hermite {
-                    let (q, mut sl) = self.slot(lp, p, r);
+                    let (q, mut sl) = if stages {
+                        if cur.0 != j {
+                            cur = (j, self.ws.node(&self.lay, lp, j));
+                        }
+                        let mut q = cur.1.sq[p % beam::STAGES];
+                        q[X] += r[0];
+                        q[Y] += r[1];
+                        (q, cur.1.ss[p % beam::STAGES])
+                    } else {
+                        self.slot(lp, p, r)
+                    };
                     let dens = match self.ws.forcing[lp].prev.get(p) {
                         Some(pv) => {
                             // energy–momentum (either recovery): the new
