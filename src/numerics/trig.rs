@@ -20,8 +20,8 @@
 
 use std::f64::consts::FRAC_PI_4;
 
-/// `2/π`.
-const INVPIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+/// `2/π` (msun's `invpio2`, the same double).
+const INVPIO2: f64 = std::f64::consts::FRAC_2_PI;
 /// First 33 bits of `π/2`.
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
 /// `π/2 − PIO2_1`.

@@ -363,7 +363,7 @@ fn push_fixed(s: &mut String, v: f64, d: usize) {
     // |v|·10^d is within 2.2e-16 relative of an integer k: below 1e15
     // it rounds to k, and `{:.d$}` prints exactly k's digits
     let n = (v.abs() * POW10[d.min(12)] as f64).round();
-    if d > 12 || !(n < 1e15) {
+    if d > 12 || n.is_nan() || n >= 1e15 {
         let _ = write!(s, "{v:.d$}");
         return;
     }

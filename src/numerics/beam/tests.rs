@@ -110,7 +110,7 @@ fn inextensible_shear_strain_is_the_general_one_without_compliance() {
                 }
                 let st = a.unwrap();
                 let th = psi + st.gamma;
-                assert!(st.eps == 0.0 && st.deps == [0.0; 3]);
+                assert!(st.eps == 0.0 && st.deps.iter().all(|d| *d == 0.0));
                 assert!((st.sin_t - th.sin()).abs() < 1e-15 && (st.cos_t - th.cos()).abs() < 1e-15);
                 let q = v * th.cos() - h * th.sin();
                 let r = kga * st.gamma - q;
