@@ -599,6 +599,25 @@ pub struct SimSettings {
     /// largest step; `None`: fixed steps of `step`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub accuracy: Option<f64>,
+    /// Internal solver setting (no `.mech` syntax): collocated links in the
+    /// defect form, every node's state a shooting unknown and the
+    /// Hermite–Simpson defect the residual (no interval Newton), instead of
+    /// the condensed form (intervals solved inside segments). Default
+    /// [`defect_default`] (`CMECH_SOLVER=defect|condensed` overrides it).
+    #[serde(default, skip_serializing)]
+    pub defect: bool,
+}
+
+/// The default of [`SimSettings::defect`]: `false` (the condensed form),
+/// unless the environment variable `CMECH_SOLVER` is `defect` (read once,
+/// for A/B measurements of the same binary).
+pub fn defect_default() -> bool {
+    static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *D.get_or_init(|| match std::env::var("CMECH_SOLVER").as_deref() {
+        Ok("defect") => true,
+        Ok("condensed") => false,
+        _ => false,
+    })
 }
 
 /// Accepted `accuracy` values \[-\]: below, the steps would need to be

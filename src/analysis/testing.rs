@@ -98,6 +98,7 @@ pub fn settings(duration: f64, step: f64, scheme: Scheme, nodes: u32) -> SimSett
         max_iterations: 30,
         integrator: Default::default(),
         accuracy: None,
+        defect: crate::model::defect_default(),
     }
 }
 

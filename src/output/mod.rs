@@ -391,6 +391,7 @@ pub(crate) mod tests {
                 max_iterations: 30,
                 integrator: Default::default(),
                 accuracy: None,
+                defect: crate::model::defect_default(),
             },
             probes: vec![],
             path: None,

@@ -166,6 +166,8 @@ impl Layout {
     fn term_cols(&self, t: &Term) -> Vec<usize> {
         match t.src {
             Src::Start(s) => vec![NQ * s + t.comp],
+            // a defect segment's end: its start's block and the next's
+            Src::End(s) if self.defect_end(s) => (0..2 * NQ).map(|c| NQ * s + c).collect(),
             Src::End(s) => (0..NQ).map(|c| NQ * s + c).collect(),
             Src::Point(lp, u) => {
                 let plan = &self.links[lp];
@@ -178,6 +180,14 @@ impl Layout {
             }
             Src::Found => vec![NQ * self.segments()],
         }
+    }
+
+    /// Whether global segment `g`'s end is explicit, a function of its
+    /// start and the next segment's (a defect-form link's segment other
+    /// than its last).
+    pub fn defect_end(&self, g: usize) -> bool {
+        let (p, s) = self.seg(g);
+        p.defect && s + 1 < p.segments
     }
 
     /// Unscaled start state of a global segment from the unknown vector.
@@ -278,7 +288,14 @@ impl Builder<'_> {
             } else {
                 requested.max((per_lambda * lam).ceil() as usize)
             };
-            let per_seg = nodes.div_ceil(segments).max(1);
+            let mut per_seg = nodes.div_ceil(segments).max(1);
+            let mut segments = segments;
+            // the defect form: the same grid, every interval a segment
+            let defect = self.m.sim.defect && collocation && !rigid && per_seg * segments > 1;
+            if defect {
+                segments *= per_seg;
+                per_seg = 1;
+            }
             let ei = l.ei();
             let ll = l.length;
             let scale = [1.0, ei / ll, ei / (ll * ll), ei / (ll * ll), ll, ll];
@@ -291,6 +308,7 @@ impl Builder<'_> {
                 first_seg: first,
                 scale,
                 collocation,
+                defect,
             });
             for _ in 0..segments {
                 self.lay.seg_link.push(i);

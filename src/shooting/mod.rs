@@ -79,6 +79,12 @@ pub struct LinkPlan {
     pub scale: State,
     /// Integrated by Hermite–Simpson collocation (else RK4).
     pub collocation: bool,
+    /// Defect form ([`crate::model::SimSettings::defect`]): one interval
+    /// per segment, every segment but the last evaluated explicitly, its
+    /// continuity residual the Hermite–Simpson defect
+    /// ([`crate::numerics::beam::defect`]); the last interval is solved
+    /// (condensed) so that the link's end stays an integrated state.
+    pub defect: bool,
 }
 
 impl LinkPlan {

@@ -135,6 +135,8 @@ impl Problem<'_> {
     pub fn integrate(&mut self, z: &[f64], sens: bool) -> Result<(), IntegrationError> {
         self.ws.open = 0.0;
         let loose = self.ws.loose;
+        // the end of the last defect interval (the next one's start)
+        let mut carry = None;
         for g in 0..self.lay.segments() {
             let lp = self.lay.seg_link[g];
             let (p, s) = self.lay.seg(g);
@@ -149,6 +151,14 @@ impl Problem<'_> {
                 &f.prev[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns]
             };
             let nodes = &mut self.ws.seg_nodes[g];
+            if f.collocation && self.lay.defect_end(g) {
+                let q1 = self.lay.start_state(z, g + 1);
+                let (sec, du) = (&p.section, p.du());
+                beam::defect(sec, &q0, &q1, du, f.k, b, r, prev, sens, &mut carry, nodes)
+                    .map_err(|error| IntegrationError { link: lp, error })?;
+                continue;
+            }
+            carry = None;
             let open = if f.collocation {
                 beam::collocate(&p.section, &q0, p.du(), f.k, b, r, prev, sens, loose, nodes)
             } else {
@@ -230,10 +240,17 @@ impl Problem<'_> {
                     Src::End(g) => {
                         let p = self.lay.seg(g).0;
                         let n = self.ws.seg_nodes[g].len() - 1;
-                        let phi = &self.ws.seg_nodes[g][n].phi;
+                        let end = &self.ws.seg_nodes[g][n];
                         for c in 0..NQ {
-                            jac[k] = w * phi[c][t.comp] * p.scale[c];
+                            jac[k] = w * end.phi[c][t.comp] * p.scale[c];
                             k += 1;
+                        }
+                        // a defect end: `dphi` holds `∂E/∂q` of the next start
+                        if self.lay.defect_end(g) {
+                            for c in 0..NQ {
+                                jac[k] = w * end.dphi[c][t.comp] * p.scale[c];
+                                k += 1;
+                            }
                         }
                     }
                     Src::Point(lp, u) => {

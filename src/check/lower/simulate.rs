@@ -119,6 +119,7 @@ impl Ck<'_> {
             max_iterations: max_it?,
             integrator: integrator?,
             accuracy: accuracy?,
+            defect: crate::model::defect_default(),
         })
     }
 

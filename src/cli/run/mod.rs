@@ -395,6 +395,7 @@ mod tests {
             max_iterations: 30,
             integrator: Default::default(),
             accuracy: None,
+            defect: cmech::model::defect_default(),
         };
         assert_eq!(auto_shapes_every(&s), 10);
         s.step = 0.05;

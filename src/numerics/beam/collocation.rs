@@ -165,7 +165,7 @@ impl Section {
     /// `f(q)` and its Jacobian blocks: directly for the standard relations
     /// ([`Section::rhs_blocks`]), from the dense tangent for the
     /// energy–momentum ones (`jt` is its scratch).
-    fn eval_blocks(
+    pub(super) fn eval_blocks(
         &self,
         q: &State,
         k: [f64; 2],

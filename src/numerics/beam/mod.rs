@@ -38,6 +38,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod collocation;
+mod defect;
 mod em;
 mod rk4;
 mod strain;
@@ -45,6 +46,7 @@ mod strain;
 mod tests;
 
 pub use collocation::collocate;
+pub use defect::{defect, DefectCarry};
 pub use em::{EmStrain, Prev};
 pub use rk4::integrate;
 pub use strain::Strain;
@@ -152,7 +154,8 @@ pub struct Node {
     pub f: State,
     /// `∂q/∂q_start` of the segment the node belongs to.
     pub phi: Sens,
-    /// `∂q'/∂q_start`.
+    /// `∂q'/∂q_start`; at the end of a [`defect`] interval `∂q/∂q_next`,
+    /// the derivative by the next segment's start.
     pub dphi: Sens,
     /// Stage states of the following interval, in displacement form
     /// (`x, y` are `ξ = x − r`).
