@@ -18,6 +18,10 @@ use super::{
 /// (each is one more inner round; then Newton steps resume).
 const MAX_REFRESHES: usize = 4;
 
+/// Chord steps on carried factors ([`solve_carried`]) before a fresh
+/// Jacobian, at most: the last one's trial is evaluated with it.
+const CARRIED_CHORDS: usize = 1;
+
 fn inf_norm(r: &[f64]) -> (f64, usize) {
     let mut m = 0.0;
     let mut w = 0;
@@ -43,6 +47,34 @@ pub fn solve(
     z: &mut [f64],
     settings: &NewtonSettings,
 ) -> NewtonReport {
+    solve_from(sys, lin, pattern, z, settings, false)
+}
+
+/// As [`solve`], starting with chord steps on the factors `lin` holds from
+/// the last solve (simplified Newton across solves): residual-only
+/// evaluations while each step contracts the residual by
+/// [`CHORD_RATE`] or more, a fresh Jacobian when one does not (or when
+/// `lin` holds no factors). Until a fresh factorisation, convergence needs
+/// `‖r‖∞ ≤ PREDICT_MARGIN · tol`, so that a step ended by chord steps lies
+/// as far below the tolerance as one ended by Newton's quadratic step.
+pub fn solve_carried(
+    sys: &mut dyn System,
+    lin: &mut Linear,
+    pattern: &[(usize, usize)],
+    z: &mut [f64],
+    settings: &NewtonSettings,
+) -> NewtonReport {
+    solve_from(sys, lin, pattern, z, settings, true)
+}
+
+fn solve_from(
+    sys: &mut dyn System,
+    lin: &mut Linear,
+    pattern: &[(usize, usize)],
+    z: &mut [f64],
+    settings: &NewtonSettings,
+    carried: bool,
+) -> NewtonReport {
     let n = sys.dim();
     let mut r = vec![0.0; n];
     let mut jac = vec![0.0; pattern.len()];
@@ -57,7 +89,8 @@ pub fn solve(
             termination: term,
         }
     };
-    if let Err(e) = sys.eval(z, &mut r, Some(&mut jac)) {
+    let first_jac = if carried { None } else { Some(&mut jac[..]) };
+    if let Err(e) = sys.eval(z, &mut r, first_jac) {
         return report(0, &r, evaluations, Termination::EvalFailed(e));
     }
     let mut zt = vec![0.0; n];
@@ -78,19 +111,27 @@ pub fn solve(
     // (residuals 0.8 → 1e-3 → 1e-7 → 2e-11) takes two factorisations and
     // two evaluations with sensitivities per step instead of three
     // (1.083 → 0.988 M instructions per step, issue 12).
-    let mut jac_valid = true;
+    let mut jac_valid = !carried;
     // z was reached by a step without the Jacobian that contracted the
     // residual by at most CHORD_RATE: step from it with `lin`'s factors
-    let mut chord = false;
+    let mut chord = carried;
+    // the factors are still the carried ones: converge with a margin
+    let mut strict = carried;
+    let mut carried_left = if carried { CARRIED_CHORDS } else { 0 };
     let mut prev_norm = f64::NAN;
     // residual-only evaluations at one z while its inner equations settle
     let mut refreshes = 0;
     for it in 0..=settings.max_iterations {
         let (mut norm, _) = inf_norm(&r);
+        let tol = if strict {
+            PREDICT_MARGIN * settings.tol
+        } else {
+            settings.tol
+        };
         // converged outside, not yet inside (the system's inner equations
         // are iterated along, `System::settled`): evaluate again at z, each
         // evaluation one more inner round
-        while norm <= settings.tol && !sys.settled() && refreshes < MAX_REFRESHES {
+        while norm <= tol && !sys.settled() && refreshes < MAX_REFRESHES {
             refreshes += 1;
             evaluations += 1;
             if let Err(e) = sys.eval(z, &mut r, None) {
@@ -106,7 +147,7 @@ pub fn solve(
                 Termination::EvalFailed("non-finite residual".into()),
             );
         }
-        if norm <= settings.tol && sys.settled() {
+        if norm <= tol && sys.settled() {
             return report(it, &r, evaluations, Termination::Converged);
         }
         if it == settings.max_iterations {
@@ -124,13 +165,17 @@ pub fn solve(
         // a trial predicted to land where one chord step from it (at the
         // rate 2·predicted/norm of a Newton step's Jacobian change) meets
         // the tolerance needs no Jacobian either
-        let skip_jac = chord
+        // the last carried chord step's trial carries the Jacobian that
+        // the Newton step after it factors
+        let last_carried = strict && chord && carried_left <= 1;
+        let skip_jac = (chord && !last_carried)
             || (norm < prev_norm
                 && (predicted <= PREDICT_MARGIN * settings.tol
                     || 2.0 * predicted / norm * predicted <= PREDICT_MARGIN * settings.tol));
         let newton_step = !chord;
         prev_norm = norm;
         if newton_step {
+            strict = false;
             if let Err(e) = lin.factor(&jac) {
                 let term = match e {
                     LinearError::Singular { row, col } => Termination::Singular { row, col },
@@ -147,6 +192,12 @@ pub fn solve(
             *d = -x;
         }
         if let Err(e) = lin.apply(&mut dz) {
+            if chord {
+                // no factors to carry: a Newton step
+                chord = false;
+                jac_valid = false;
+                continue;
+            }
             return report(it, &r, evaluations, Termination::EvalFailed(e.to_string()));
         }
         // A full step below roundoff of the scaled unknowns: the residual is
@@ -167,6 +218,7 @@ pub fn solve(
             let ft = half_sq(&rt);
             if ft.is_finite() && ft <= (1.0 - 2e-4) * f0 {
                 chord = skip_jac && inf_norm(&rt).0 <= CHORD_RATE * norm;
+                carried_left = carried_left.saturating_sub(1);
                 z.copy_from_slice(&zt);
                 std::mem::swap(&mut r, &mut rt);
                 if !skip_jac {

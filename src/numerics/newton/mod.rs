@@ -42,7 +42,7 @@ mod tests;
 pub use crate::numerics::sparse::LinearError;
 pub use block::BlockLu;
 pub use dense::DenseLu;
-pub use iteration::solve;
+pub use iteration::{solve, solve_carried};
 pub use linear::{Linear, DENSE_MAX, GROWTH_MAX};
 
 /// A square nonlinear system `r(z) = 0` with a fixed Jacobian pattern.

@@ -163,7 +163,15 @@ impl<'m> Engine<'m> {
             },
             evaluations: 0,
         };
-        let mut rep = newton::solve(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
+        // the defect form: the last step's factors first (simplified
+        // Newton), at an unchanged step only (the inertia `c` is in them)
+        let carried = same && self.lay.links.iter().any(|p| p.defect);
+        let solver = if carried {
+            newton::solve_carried
+        } else {
+            newton::solve
+        };
+        let mut rep = solver(&mut prob, &mut self.lin, &self.pattern, &mut z, &settings);
         if rep.termination != Termination::Converged && self.z_prev.is_some() {
             // retry from the last state (the extrapolation may have overshot)
             let mut z2 = self.z.clone();
