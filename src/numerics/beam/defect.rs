@@ -86,7 +86,11 @@ pub fn defect(
     qe[X] -= r[1][0];
     qe[Y] -= r[1][1];
     let (f0, b0) = match carry {
-        Some(c) if c.q == q && (!sens || c.b.is_some()) => (c.f, c.b),
+        // the same state bit for bit (the next unknown, less the same
+        // reference), so the same evaluation
+        Some(c) if c.q.map(f64::to_bits) == q.map(f64::to_bits) && (!sens || c.b.is_some()) => {
+            (c.f, c.b)
+        }
         _ => sec.eval_maybe_blocks(&q, k, b[0], pv(0), sens, &mut jt)?,
     };
     let (f1, b1) = sec.eval_maybe_blocks(&qe, k, b[3], pv(3), sens, &mut jt)?;
