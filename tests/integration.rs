@@ -7,6 +7,7 @@ mod bad_input;
 mod browser;
 mod cli;
 mod common;
+mod defect;
 mod diagnostics;
 mod elastica;
 mod energy_momentum;

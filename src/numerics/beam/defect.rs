@@ -145,3 +145,105 @@ pub fn defect(
     });
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `∂E/∂q0` (`nodes[1].phi`) and `∂E/∂q1` (`nodes[1].dphi`) against
+    /// central differences of the explicit end `E`, for the standard and
+    /// the energy–momentum relations, Timoshenko and shear-rigid: within
+    /// `1e-7` of the entries' scale (the differences' error at a step of
+    /// 1e-5 is `O(h²) ≈ 1e-10` on these O(1) functions, the roundoff
+    /// `ε/h ≈ 1e-11`); `nodes[0].dphi` is `J(q0)` against differences of
+    /// `f(q0)`; the carried start gives the same end bit for bit as the
+    /// start evaluated afresh.
+    #[test]
+    fn defect_jacobian_matches_finite_differences() {
+        let timo = Section {
+            length: 1.3,
+            ei: 2.0,
+            ea: Some(500.0),
+            kga: Some(80.0),
+            rigid: false,
+        };
+        let rigid_shear = Section { kga: None, ..timo };
+        let b: Vec<Pt> = (0..STAGES)
+            .map(|i| [3.0 + 0.1 * i as f64, -2.0, 0.5, 0.9 - 0.05 * i as f64, 0.1])
+            .collect();
+        let r = [[0.02, -0.01], [0.21, 0.03]];
+        let (k, du) = ([40.0, 0.3], 0.15);
+        let q0 = [0.3, 1.5, -2.0, 3.0, 0.1, -0.2];
+        let q1 = [0.42, 1.3, -1.7, 3.2, 0.28, -0.15];
+        let p = Prev::new(0.4, 2e-3, 0.25, 0.01);
+        let prev = vec![p; STAGES];
+        for sec in [timo, rigid_shear] {
+            for em in [false, true] {
+                let pv: &[Prev] = if em { &prev } else { &[] };
+                let end = |a: &State, c: &State, sens: bool| {
+                    let mut nodes = [Node::default(); 2];
+                    defect(&sec, a, c, du, k, &b, &r, pv, sens, &mut None, &mut nodes).unwrap();
+                    nodes
+                };
+                let nodes = end(&q0, &q1, true);
+                let h = 1e-5;
+                for c in 0..NQ {
+                    let (mut ap, mut am, mut cp, mut cm) = (q0, q0, q1, q1);
+                    ap[c] += h;
+                    am[c] -= h;
+                    cp[c] += h;
+                    cm[c] -= h;
+                    let (e0p, e0m) = (end(&ap, &q1, false)[1].q, end(&am, &q1, false)[1].q);
+                    let (e1p, e1m) = (end(&q0, &cp, false)[1].q, end(&q0, &cm, false)[1].q);
+                    let (f0p, f0m) = (end(&ap, &q1, false)[0].f, end(&am, &q1, false)[0].f);
+                    for i in 0..NQ {
+                        let fd = [
+                            (e0p[i] - e0m[i]) / (2.0 * h),
+                            (e1p[i] - e1m[i]) / (2.0 * h),
+                            (f0p[i] - f0m[i]) / (2.0 * h),
+                        ];
+                        let an = [nodes[1].phi[c][i], nodes[1].dphi[c][i], nodes[0].dphi[c][i]];
+                        for w in 0..3 {
+                            assert!(
+                                (fd[w] - an[w]).abs() <= 1e-7 * (1.0 + an[w].abs()),
+                                "{sec:?} em {em} block {w} ({i},{c}): {} vs {}",
+                                an[w],
+                                fd[w]
+                            );
+                        }
+                    }
+                }
+                // the carried start: the second interval from the first's end
+                let mut carry = None;
+                let mut a = [Node::default(); 2];
+                defect(&sec, &q0, &q1, du, k, &b, &r, pv, true, &mut carry, &mut a).unwrap();
+                let q2 = q1.map(|x| x + 0.05);
+                let r2 = [r[1], [0.4, 0.05]];
+                // the next interval's start sources are the last one's end
+                // sources (the same point and history)
+                let b = [b[3], b[1], b[2], b[0]];
+                let mut with = [Node::default(); 2];
+                let mut without = [Node::default(); 2];
+                defect(
+                    &sec, &q1, &q2, du, k, &b, &r2, pv, true, &mut carry, &mut with,
+                )
+                .unwrap();
+                defect(
+                    &sec,
+                    &q1,
+                    &q2,
+                    du,
+                    k,
+                    &b,
+                    &r2,
+                    pv,
+                    true,
+                    &mut None,
+                    &mut without,
+                )
+                .unwrap();
+                assert_eq!(with[1].q.map(f64::to_bits), without[1].q.map(f64::to_bits));
+            }
+        }
+    }
+}
