@@ -151,7 +151,9 @@ impl Problem<'_> {
                 &f.prev[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns]
             };
             let nodes = &mut self.ws.seg_nodes[g];
-            if f.collocation && self.lay.defect_end(g) {
+            // by the layout (a defect link always collocates), so that the
+            // residuals are those whose Jacobian `jacobian` assembles
+            if self.lay.defect_end(g) {
                 let q1 = self.lay.start_state(z, g + 1);
                 let (sec, du) = (&p.section, p.du());
                 beam::defect(sec, &q0, &q1, du, f.k, b, r, prev, sens, &mut carry, nodes)
