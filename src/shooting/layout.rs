@@ -85,6 +85,7 @@ impl Layout {
                 unknowns: Vec::new(),
                 residuals: Vec::new(),
                 eqs: Vec::new(),
+                continuity: Vec::new(),
                 seg_link: Vec::new(),
                 has_found: false,
                 preload: match &m.initial {
@@ -102,7 +103,8 @@ impl Layout {
         if with_find {
             b.find()?;
         }
-        let lay = b.lay;
+        let mut lay = b.lay;
+        lay.continuity = lay.eqs.iter().map(continuity_of).collect();
         if lay.unknowns.len() != lay.residuals.len() {
             return Err(LayoutError {
                 message: format!(
@@ -222,6 +224,20 @@ impl Layout {
             }
         }
         z
+    }
+}
+
+/// `Some((g, c))` when `eq` is `End(g)_c − Start(g+1)_c = 0`.
+fn continuity_of(eq: &super::Equation) -> Option<(usize, usize)> {
+    let unit = |x: f64, v: f64| x.to_bits() == v.to_bits();
+    match (eq.terms.as_slice(), eq.rhs.is_empty()) {
+        ([a, b], true) if unit(a.coef, 1.0) && unit(b.coef, -1.0) && a.comp == b.comp => {
+            match (a.src, b.src) {
+                (Src::End(g), Src::Start(h)) if h == g + 1 => Some((g, a.comp)),
+                _ => None,
+            }
+        }
+        _ => None,
     }
 }
 

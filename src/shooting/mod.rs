@@ -163,6 +163,10 @@ pub struct Layout {
     /// Residuals in vector order.
     pub residuals: Vec<Entry>,
     eqs: Vec<Equation>,
+    /// Per equation: `Some((g, c))` for a continuity equation
+    /// `End(g)_c − Start(g+1)_c = 0` (no loads), which the residual
+    /// evaluates directly.
+    continuity: Vec<Option<(usize, usize)>>,
     /// Global segment → link plan index.
     seg_link: Vec<usize>,
     /// Whether the last unknown is a found load.

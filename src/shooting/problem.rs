@@ -219,6 +219,15 @@ impl Problem<'_> {
     /// Residuals (scaled) from the current integration.
     fn residuals(&self, z: &[f64], r: &mut [f64]) {
         for (i, eq) in self.lay.eqs.iter().enumerate() {
+            // a continuity equation directly (the same operations as the
+            // terms below: `1·end − 1·start`, no loads)
+            if let Some((g, c)) = self.lay.continuity[i] {
+                let nodes = &self.ws.seg_nodes[g];
+                let end = nodes[nodes.len() - 1].q[c];
+                let start = z[NQ * (g + 1) + c] * self.lay.seg(g + 1).0.scale[c];
+                r[i] = (end - start) / eq.scale;
+                continue;
+            }
             let lhs: f64 = eq
                 .terms
                 .iter()
