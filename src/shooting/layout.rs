@@ -85,6 +85,7 @@ impl Layout {
                 unknowns: Vec::new(),
                 residuals: Vec::new(),
                 eqs: Vec::new(),
+                continuity: Vec::new(),
                 seg_link: Vec::new(),
                 has_found: false,
                 preload: match &m.initial {
@@ -102,7 +103,8 @@ impl Layout {
         if with_find {
             b.find()?;
         }
-        let lay = b.lay;
+        let mut lay = b.lay;
+        lay.continuity = lay.eqs.iter().map(continuity_of).collect();
         if lay.unknowns.len() != lay.residuals.len() {
             return Err(LayoutError {
                 message: format!(
@@ -166,6 +168,8 @@ impl Layout {
     fn term_cols(&self, t: &Term) -> Vec<usize> {
         match t.src {
             Src::Start(s) => vec![NQ * s + t.comp],
+            // a defect segment's end: its start's block and the next's
+            Src::End(s) if self.defect_end(s) => (0..2 * NQ).map(|c| NQ * s + c).collect(),
             Src::End(s) => (0..NQ).map(|c| NQ * s + c).collect(),
             Src::Point(lp, u) => {
                 let plan = &self.links[lp];
@@ -178,6 +182,14 @@ impl Layout {
             }
             Src::Found => vec![NQ * self.segments()],
         }
+    }
+
+    /// Whether global segment `g`'s end is explicit, a function of its
+    /// start and the next segment's (a defect-form link's segment other
+    /// than its last).
+    pub fn defect_end(&self, g: usize) -> bool {
+        let (p, s) = self.seg(g);
+        p.defect && s + 1 < p.segments
     }
 
     /// Unscaled start state of a global segment from the unknown vector.
@@ -212,6 +224,20 @@ impl Layout {
             }
         }
         z
+    }
+}
+
+/// `Some((g, c))` when `eq` is `End(g)_c − Start(g+1)_c = 0`.
+fn continuity_of(eq: &super::Equation) -> Option<(usize, usize)> {
+    let unit = |x: f64, v: f64| x.to_bits() == v.to_bits();
+    match (eq.terms.as_slice(), eq.rhs.is_empty()) {
+        ([a, b], true) if unit(a.coef, 1.0) && unit(b.coef, -1.0) && a.comp == b.comp => {
+            match (a.src, b.src) {
+                (Src::End(g), Src::Start(h)) if h == g + 1 => Some((g, a.comp)),
+                _ => None,
+            }
+        }
+        _ => None,
     }
 }
 
@@ -278,7 +304,14 @@ impl Builder<'_> {
             } else {
                 requested.max((per_lambda * lam).ceil() as usize)
             };
-            let per_seg = nodes.div_ceil(segments).max(1);
+            let mut per_seg = nodes.div_ceil(segments).max(1);
+            let mut segments = segments;
+            // the defect form: the same grid, every interval a segment
+            let defect = self.m.sim.defect && collocation && !rigid && per_seg * segments > 1;
+            if defect {
+                segments *= per_seg;
+                per_seg = 1;
+            }
             let ei = l.ei();
             let ll = l.length;
             let scale = [1.0, ei / ll, ei / (ll * ll), ei / (ll * ll), ll, ll];
@@ -291,6 +324,7 @@ impl Builder<'_> {
                 first_seg: first,
                 scale,
                 collocation,
+                defect,
             });
             for _ in 0..segments {
                 self.lay.seg_link.push(i);

@@ -79,6 +79,12 @@ pub struct LinkPlan {
     pub scale: State,
     /// Integrated by Hermite–Simpson collocation (else RK4).
     pub collocation: bool,
+    /// Defect form ([`crate::model::SimSettings::defect`]): one interval
+    /// per segment, every segment but the last evaluated explicitly, its
+    /// continuity residual the Hermite–Simpson defect
+    /// ([`crate::numerics::beam::defect`]); the last interval is solved
+    /// (condensed) so that the link's end stays an integrated state.
+    pub defect: bool,
 }
 
 impl LinkPlan {
@@ -157,6 +163,10 @@ pub struct Layout {
     /// Residuals in vector order.
     pub residuals: Vec<Entry>,
     eqs: Vec<Equation>,
+    /// Per equation: `Some((g, c))` for a continuity equation
+    /// `End(g)_c − Start(g+1)_c = 0` (no loads), which the residual
+    /// evaluates directly.
+    continuity: Vec<Option<(usize, usize)>>,
     /// Global segment → link plan index.
     seg_link: Vec<usize>,
     /// Whether the last unknown is a found load.
