@@ -18,6 +18,7 @@ mod moments;
 mod paths;
 mod physics;
 mod readme;
+mod resample;
 mod sparse;
 mod stress;
 mod study;

@@ -217,12 +217,11 @@ pub fn replay(
             pieces *= 2;
             split += 1;
         }
-        res.times.push(eng.t);
-        res.rows.push(eng.row());
+        transient::record(&mut res, &eng);
         peaks.record(&eng);
         if let Some(every) = opts.shapes_every {
             if every > 0 && (k.is_multiple_of(every) || k == total) {
-                res.shapes.push(eng.shape());
+                transient::record_shape(&mut res, &eng);
             }
         }
         if observer.on_step(k, total, eng.t).is_break() {

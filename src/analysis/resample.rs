@@ -2,16 +2,40 @@
 //! by piecewise cubic Hermite interpolation between the recorded times.
 //!
 //! Stage: sim (no I/O). Used by `--output-every` so that plots and spectra
-//! of an adaptive run do not see its step grid. The slopes at the recorded
-//! times are the three-point (non-uniform) derivative, so the interpolant
-//! is C¹ and third-order accurate on smooth data (second order at the two
-//! ends); at the recorded times it is exact.
+//! of an adaptive run do not see its step grid. On every interval between
+//! two recorded times the value is the cubic with the recorded values and
+//! slopes at both ends, so it is exact at the recorded times and C¹.
+//!
+//! The slopes ([`Slopes::Scheme`], the default) are the scheme's own where
+//! it carries one: the Newmark velocities of the probes' positions and
+//! angles and of the shape nodes' `x, y, ψ`
+//! ([`crate::analysis::transient::rates`]). For the trapezoidal rule this
+//! cubic is the step's own motion (constant mean acceleration: the
+//! quadratic through `z₀, ż₀` reaching `z₁, ż₁`). Forces, moments,
+//! stresses and energies have no Newmark rate; there the slope is the
+//! three-point (non-uniform) difference of the recorded values
+//! ([`Slopes::ThreePoint`], which the interpolant used everywhere before).
+//!
+//! Measured on the rod (`tests/resample.rs`): between two recorded times
+//! with the scheme's slopes the interpolation error falls ≈ 16× per
+//! halving of the step (fourth order), with three-point slopes on a record
+//! of uneven steps ≈ 8× (third order).
 
 use crate::analysis::transient::{ShapeFrame, SimResult};
 
+/// Where the interpolant's slopes come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Slopes {
+    /// The scheme's rates where recorded, three-point elsewhere.
+    #[default]
+    Scheme,
+    /// Three-point differences of the recorded values everywhere.
+    ThreePoint,
+}
+
 /// Slope at sample `i` of `(t, y)` from its neighbours (three-point
 /// formula on a non-uniform grid; one-sided at the ends).
-fn slope(t: &[f64], y: &dyn Fn(usize) -> f64, i: usize) -> f64 {
+fn three_point(t: &[f64], y: &dyn Fn(usize) -> f64, i: usize) -> f64 {
     let n = t.len();
     if n < 2 {
         return 0.0;
@@ -27,17 +51,41 @@ fn slope(t: &[f64], y: &dyn Fn(usize) -> f64, i: usize) -> f64 {
     (h1 * d0 + h0 * d1) / (h0 + h1)
 }
 
-/// Value at `s` of the cubic Hermite interpolant of `(t, y)` on the interval
-/// `[t_i, t_{i+1}]` containing `s`.
+/// A recorded series: times, values and the scheme's rates (`None`: none).
+struct Series<'a> {
+    t: &'a [f64],
+    y: &'a dyn Fn(usize) -> f64,
+    rate: &'a dyn Fn(usize) -> Option<f64>,
+}
+
+impl Series<'_> {
+    fn slope(&self, i: usize) -> f64 {
+        (self.rate)(i).unwrap_or_else(|| three_point(self.t, self.y, i))
+    }
+
+    /// Value at `s` of the cubic Hermite on the interval `[t_i, t_{i+1}]`.
+    fn at(&self, i: usize, s: f64) -> f64 {
+        let t = self.t;
+        let h = t[i + 1] - t[i];
+        let x = (s - t[i]) / h;
+        let (m0, m1) = (self.slope(i) * h, self.slope(i + 1) * h);
+        let (x2, x3) = (x * x, x * x * x);
+        (2.0 * x3 - 3.0 * x2 + 1.0) * (self.y)(i)
+            + (x3 - 2.0 * x2 + x) * m0
+            + (-2.0 * x3 + 3.0 * x2) * (self.y)(i + 1)
+            + (x3 - x2) * m1
+    }
+}
+
+/// Value at `s` of the three-point interpolant of `(t, y)` on `[t_i, t_{i+1}]`.
+#[cfg(test)]
 fn at(t: &[f64], y: &dyn Fn(usize) -> f64, i: usize, s: f64) -> f64 {
-    let h = t[i + 1] - t[i];
-    let x = (s - t[i]) / h;
-    let (m0, m1) = (slope(t, y, i) * h, slope(t, y, i + 1) * h);
-    let (x2, x3) = (x * x, x * x * x);
-    (2.0 * x3 - 3.0 * x2 + 1.0) * y(i)
-        + (x3 - 2.0 * x2 + x) * m0
-        + (-2.0 * x3 + 3.0 * x2) * y(i + 1)
-        + (x3 - x2) * m1
+    Series {
+        t,
+        y,
+        rate: &|_| None,
+    }
+    .at(i, s)
 }
 
 /// Uniform times `0, Δ, 2Δ, …` within `[t0, t_end]`, and `t_end` itself
@@ -62,22 +110,51 @@ fn interval(t: &[f64], s: f64) -> usize {
 }
 
 /// `res` with rows at uniform times `every` \[s\] apart over its recorded
-/// span; shapes too when they were recorded at every row (else kept as
-/// they are). Everything else is `res`'s.
+/// span, interpolated with the scheme's slopes ([`Slopes::Scheme`]);
+/// shapes too when they were recorded at every row (else kept as they
+/// are). Everything else is `res`'s.
 pub fn resample(res: &SimResult, every: f64) -> SimResult {
     let t = &res.times;
+    match (t.first(), t.last()) {
+        (Some(&a), Some(&b)) if t.len() >= 2 => {
+            interpolate(res, &uniform_times(a, b, every), Slopes::Scheme)
+        }
+        _ => res.clone(),
+    }
+}
+
+/// `res` with rows (and shapes, when recorded at every row) at `times`
+/// \[s\] (sorted, within the recorded span) by the cubic Hermite with
+/// `slopes`. The result carries no rates.
+pub fn interpolate(res: &SimResult, times: &[f64], slopes: Slopes) -> SimResult {
+    let t = &res.times;
     let mut out = res.clone();
+    out.rates = Vec::new();
     if t.len() < 2 {
         return out;
     }
-    let times = uniform_times(t[0], t[t.len() - 1], every);
     let ncol = res.columns.len();
+    let scheme = slopes == Slopes::Scheme && res.rates.len() == t.len();
+    let rate = |k: usize, c: usize| -> Option<f64> {
+        if scheme {
+            res.rates[k].get(c).copied().flatten()
+        } else {
+            None
+        }
+    };
     out.rows = times
         .iter()
         .map(|&s| {
             let i = interval(t, s);
             (0..ncol)
-                .map(|c| at(t, &|k| res.rows[k][c], i, s))
+                .map(|c| {
+                    Series {
+                        t,
+                        y: &|k| res.rows[k][c],
+                        rate: &|k| rate(k, c),
+                    }
+                    .at(i, s)
+                })
                 .collect()
         })
         .collect();
@@ -88,47 +165,70 @@ pub fn resample(res: &SimResult, every: f64) -> SimResult {
             .zip(t)
             .all(|(f, &tt)| (f.t - tt).abs() <= 1e-12 * (1.0 + tt.abs()));
     if shapes_at_rows {
+        let rated = slopes == Slopes::Scheme
+            && res.shapes.iter().all(|f| {
+                f.rates.len() == f.links.len()
+                    && f.rates
+                        .iter()
+                        .zip(&f.links)
+                        .all(|(r, l)| r.len() == l.len())
+            });
         out.shapes = times
             .iter()
-            .map(|&s| {
-                let i = interval(t, s);
-                let f0 = &res.shapes[i];
-                let links = (0..f0.links.len())
-                    .map(|l| {
-                        (0..f0.links[l].len())
-                            .map(|p| {
-                                let c = |k: usize| {
-                                    let v = |q: usize| res.shapes[q].links[l][p][k];
-                                    at(t, &v, i, s)
-                                };
-                                [c(0), c(1)]
-                            })
-                            .collect()
-                    })
-                    .collect();
-                let resultants = (0..f0.resultants.len())
-                    .map(|l| {
-                        (0..f0.resultants[l].len())
-                            .map(|p| {
-                                let c = |k: usize| {
-                                    let v = |q: usize| res.shapes[q].resultants[l][p][k];
-                                    at(t, &v, i, s)
-                                };
-                                [c(0), c(1), c(2), c(3)]
-                            })
-                            .collect()
-                    })
-                    .collect();
-                ShapeFrame {
-                    t: s,
-                    links,
-                    resultants,
-                }
-            })
+            .map(|&s| shape_at(res, rated, interval(t, s), s))
             .collect();
     }
-    out.times = times;
+    out.times = times.to_vec();
     out
+}
+
+/// The shape frame at `s` in the interval `[t_i, t_{i+1}]`: `x, y, ψ`
+/// with the frames' rates when `rated` (every frame has them, one per
+/// node), `M, N, Q` with three-point slopes.
+fn shape_at(res: &SimResult, rated: bool, i: usize, s: f64) -> ShapeFrame {
+    let t = &res.times;
+    let f0 = &res.shapes[i];
+    let links = (0..f0.links.len())
+        .map(|l| {
+            (0..f0.links[l].len())
+                .map(|p| {
+                    let c = |k: usize| {
+                        Series {
+                            t,
+                            y: &|q| res.shapes[q].links[l][p][k],
+                            rate: &|q| rated.then(|| res.shapes[q].rates[l][p][k]),
+                        }
+                        .at(i, s)
+                    };
+                    [c(0), c(1)]
+                })
+                .collect()
+        })
+        .collect();
+    let resultants = (0..f0.resultants.len())
+        .map(|l| {
+            (0..f0.resultants[l].len())
+                .map(|p| {
+                    let c = |k: usize| {
+                        Series {
+                            t,
+                            y: &|q| res.shapes[q].resultants[l][p][k],
+                            // ψ has the scheme's rate; M, N, Q none
+                            rate: &|q| (rated && k == 0).then(|| res.shapes[q].rates[l][p][2]),
+                        }
+                        .at(i, s)
+                    };
+                    [c(0), c(1), c(2), c(3)]
+                })
+                .collect()
+        })
+        .collect();
+    ShapeFrame {
+        t: s,
+        links,
+        resultants,
+        rates: Vec::new(),
+    }
 }
 
 #[cfg(test)]
@@ -164,6 +264,33 @@ mod tests {
             assert!((at(&t, &y, i, t[i]) - y(i)).abs() < 1e-14);
             assert!((at(&t, &y, i, t[i + 1]) - y(i + 1)).abs() < 1e-14);
         }
+    }
+
+    #[test]
+    fn given_slopes_reproduce_a_cubic_and_missing_ones_fall_back() {
+        // y = t³ − 2t with its exact slope on an uneven grid: the cubic
+        // Hermite is exact; with the slope missing at one end the
+        // three-point slope is used there (exact at the samples still)
+        let t = [0.0, 0.3, 0.5, 1.1, 1.2];
+        let f = |s: f64| s * s * s - 2.0 * s;
+        let y = |i: usize| f(t[i]);
+        let exact = Series {
+            t: &t,
+            y: &y,
+            rate: &|i| Some(3.0 * t[i] * t[i] - 2.0),
+        };
+        for s in [0.1, 0.45, 0.8, 1.15] {
+            let i = interval(&t, s);
+            assert!((exact.at(i, s) - f(s)).abs() < 1e-14, "{s}");
+        }
+        let partial = Series {
+            t: &t,
+            y: &y,
+            rate: &|i| (i != 3).then(|| 3.0 * t[i] * t[i] - 2.0),
+        };
+        assert!((partial.at(2, 0.8) - f(0.8)).abs() > 1e-6);
+        assert!((partial.at(2, 0.8) - at(&t, &y, 2, 0.8)).abs() > 1e-6);
+        assert!((partial.at(2, 1.1) - f(1.1)).abs() < 1e-14);
     }
 
     #[test]

@@ -350,6 +350,7 @@ mod tests {
                     .map(|j| [j as f64 * 0.25, j as f64 * 0.1 * (1.0 - i as f64 / 4.0)])
                     .collect()],
                 resultants: Vec::new(),
+                rates: Vec::new(),
             })
             .collect()
     }

@@ -329,12 +329,14 @@ pub(crate) mod tests {
                     .map(|j| [j as f64 * 0.25, j as f64 * 0.1 * (1.0 - i as f64 / 4.0)])
                     .collect()],
                 resultants: Vec::new(),
+                rates: Vec::new(),
             })
             .collect();
         SimResult {
             columns,
             times,
             rows,
+            rates: Vec::new(),
             shapes,
             found_load: Some(-3.25),
             stats: SimStats {

@@ -86,6 +86,7 @@ pub fn shape_frames(s: &Shape, fraction: f64) -> Vec<ShapeFrame> {
                 })
                 .collect(),
             resultants: Vec::new(),
+            rates: Vec::new(),
         })
         .collect()
 }

@@ -412,6 +412,7 @@ pub fn run(
                             eng.restore(s0.clone());
                             res.times.truncate(1);
                             res.rows.truncate(1);
+                            res.rates.truncate(1);
                             res.shapes.truncate(1);
                             steps.accepted = 0;
                             steps.smallest = f64::INFINITY;
@@ -429,13 +430,12 @@ pub fn run(
                 }
                 steps.smallest = steps.smallest.min(h);
                 steps.largest = steps.largest.max(h);
-                res.times.push(eng.t);
-                res.rows.push(eng.row());
+                transient::record(&mut res, &eng);
                 peaks.record(&eng);
                 let done = eng.t >= duration - end_tol;
                 if let Some(k) = opts.shapes_every {
                     if k > 0 && (steps.accepted.is_multiple_of(k) || done) {
-                        res.shapes.push(eng.shape());
+                        transient::record_shape(&mut res, &eng);
                     }
                 }
                 dt = ctl

@@ -146,6 +146,7 @@ pub fn extrapolate(fine: &SimResult, coarse: &SimResult, ratio: f64, order: f64)
         columns: fine.columns[..n].to_vec(),
         times,
         rows,
+        rates: Vec::new(),
         shapes: Vec::new(),
         found_load: fine.found_load,
         stats: fine.stats,

@@ -368,6 +368,7 @@ mod tests {
             ],
             rows: times.iter().map(|&t| vec![f(t), 0.0]).collect(),
             times,
+            rates: Vec::new(),
             shapes: Vec::new(),
             found_load: None,
             stats: SimStats::default(),

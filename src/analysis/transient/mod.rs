@@ -15,6 +15,7 @@ use serde::Serialize;
 use std::ops::ControlFlow;
 
 pub mod engine;
+pub mod rates;
 
 /// One output column (besides time `t`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -41,6 +42,11 @@ pub struct ShapeFrame {
     /// (positive in tension), `Q = F·n` along the left normal
     /// `n = (−sin θ, cos θ)`. May be empty (frames built without them).
     pub resultants: Vec<Vec<[f64; 4]>>,
+    /// Per link, at the same points, the scheme's rates `[ẋ, ẏ, ψ̇]`
+    /// (m/s, m/s, rad/s; [`rates`]): the slopes of the dense output. Empty
+    /// when not recorded (the resampler then takes three-point slopes).
+    #[serde(skip)]
+    pub rates: Vec<Vec<[f64; 3]>>,
 }
 
 /// The largest outer-fibre normal stress `|N|/A + |M| c/I` of one link over
@@ -83,6 +89,11 @@ pub struct SimResult {
     pub times: Vec<f64>,
     /// One row per time, values in [`SimResult::columns`] order (SI).
     pub rows: Vec<Vec<f64>>,
+    /// Per row, the scheme's rate of every column (SI per second; `None`
+    /// where the scheme carries none: forces, energies, stresses, an angle
+    /// between nodes; [`rates`]). Empty when not recorded.
+    #[serde(skip)]
+    pub rates: Vec<Vec<Option<f64>>>,
     /// Shapes at the requested times.
     pub shapes: Vec<ShapeFrame>,
     /// Value of the load component found by the initial target search.
@@ -193,12 +204,11 @@ pub fn run(
     for step in 1..=total {
         match eng.step() {
             Ok(_) => {
-                res.times.push(eng.t);
-                res.rows.push(eng.row());
+                record(&mut res, &eng);
                 peaks.record(&eng);
                 if let Some(k) = opts.shapes_every {
                     if k > 0 && (step % k == 0 || step == total) {
-                        res.shapes.push(eng.shape());
+                        record_shape(&mut res, &eng);
                     }
                 }
                 let stop = observer.on_step(step, total, eng.t).is_break()
@@ -240,6 +250,7 @@ pub(crate) fn begin(
         columns: engine::columns(mech),
         times: Vec::new(),
         rows: Vec::new(),
+        rates: Vec::new(),
         shapes: Vec::new(),
         found_load: None,
         stats: SimStats::default(),
@@ -261,13 +272,27 @@ pub(crate) fn begin(
         return Err(Box::new(res));
     }
     res.found_load = eng.found_load;
-    res.times.push(0.0);
-    res.rows.push(eng.row());
+    record(&mut res, eng);
     peaks.record(eng);
     if opts.shapes_every.is_some() {
-        res.shapes.push(eng.shape());
+        record_shape(&mut res, eng);
     }
     Ok((res, peaks))
+}
+
+/// Append the engine's state as a row: its time, values and the scheme's
+/// rates of the values.
+pub(crate) fn record(res: &mut SimResult, eng: &engine::Engine<'_>) {
+    res.times.push(eng.t);
+    res.rows.push(eng.row());
+    res.rates.push(eng.row_rates());
+}
+
+/// Append the engine's link shapes, with the scheme's rates at the nodes.
+pub(crate) fn record_shape(res: &mut SimResult, eng: &engine::Engine<'_>) {
+    let mut f = eng.shape();
+    f.rates = eng.shape_rates();
+    res.shapes.push(f);
 }
 
 /// Running maximum of each link's normal stress over the recorded times.

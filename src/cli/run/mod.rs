@@ -438,6 +438,7 @@ mod tests {
             t,
             links: vec![vec![[0.0, 0.0], [0.5, y / 2.0], [1.0, y]]],
             resultants: Vec::new(),
+            rates: Vec::new(),
         };
         SimResult {
             columns: cols
@@ -452,6 +453,7 @@ mod tests {
                 vec![1.0, 0.1, 0.0, 1.0, 0.0, 0.0],
                 vec![0.99, 0.05, 0.5, 0.5, 0.0, 0.0],
             ],
+            rates: Vec::new(),
             shapes: vec![frame(0.0, 0.1), frame(0.01, 0.05)],
             found_load: None,
             stats: SimStats {

@@ -229,6 +229,7 @@ impl<'m> Engine<'m> {
                         .collect()
                 })
                 .collect(),
+            rates: Vec::new(),
         }
     }
 
