@@ -51,7 +51,7 @@ fn midpoint_errors(file: &str, cols: &[&str], duration: f64, step: f64) -> [(f64
         let dense = interpolate(&coarse, &at, slopes);
         let (mut e_row, mut e_shape) = (0.0f64, 0.0f64);
         for (n, &i) in mids.iter().enumerate() {
-            assert_eq!(dense.times[n], r.times[i]);
+            assert_eq!(dense.times[n].to_bits(), r.times[i].to_bits());
             for &c in &cols {
                 e_row = e_row.max((dense.rows[n][c] - r.rows[i][c]).abs());
             }
@@ -144,7 +144,7 @@ fn output_every_rows_sit_on_the_uniform_times_and_repeat_byte_for_byte() {
         .collect();
     assert_eq!(t.len(), 21, "{t:?}");
     for (k, tk) in t.iter().enumerate() {
-        assert_eq!(*tk, k as f64 * every, "row {k}: {t:?}");
+        assert_eq!(tk.to_bits(), (k as f64 * every).to_bits(), "row {k}: {t:?}");
     }
     let mut frames: Vec<f64> = sh
         .lines()

@@ -12,7 +12,7 @@
 //! | [`failure`] | the failure records every analysis returns, and the one function that turns a solver failure into one |
 //! | [`adaptive`] | adaptive time steps: the local error estimate, the step-size controller with rejection, and the loop over the engine's steps |
 //! | [`accuracy`] | accuracy-controlled runs: tolerance in, the achieved error estimated and stated |
-//! | [`resample`] | a run's rows and shapes at uniform times (cubic Hermite) |
+//! | [`resample`] | a run's rows and shapes at uniform times (cubic Hermite with the scheme's slopes) |
 //! | [`testing`] | builders of small mechanisms in code, for tests and benchmarks |
 //!
 //! Shared by every analysis (reuse these for a new one beside the others):
