@@ -43,35 +43,57 @@ fn main() {
         .collect();
     let m = load(path, duration, flex);
     let opts = RunOptions::default();
-    let mut runs = Vec::new();
-    for &rel in &rels {
-        let t0 = Instant::now();
-        let r = cmech::analysis::accuracy::run(&m, rel, &opts, &mut ()).unwrap();
-        runs.push((rel, r, t0.elapsed().as_secs_f64()));
-    }
     let base = AdaptiveSettings::new(&m, 1.0);
+    let given_ref: Option<f64> = a
+        .iter()
+        .position(|s| s == "--ref-step")
+        .map(|i| a[i + 1].parse().unwrap());
+    // a reference step given: its run beside the requests (a second core)
+    let early = given_ref.filter(|_| !a.iter().any(|s| s == "--no-reference"));
+    let (runs, early_ref) = std::thread::scope(|sc| {
+        let rf = early.map(|h| {
+            let (m, opts) = (&m, &opts);
+            sc.spawn(move || {
+                let t0 = Instant::now();
+                let mut mr = m.clone();
+                mr.sim.step = h;
+                let r = cmech::analysis::transient::run(&mr, opts, &mut ()).unwrap();
+                (r, t0.elapsed().as_secs_f64())
+            })
+        });
+        let mut runs = Vec::new();
+        for &rel in &rels {
+            let t0 = Instant::now();
+            let r = cmech::analysis::accuracy::run(&m, rel, &opts, &mut ()).unwrap();
+            runs.push((rel, r, t0.elapsed().as_secs_f64()));
+        }
+        (runs, rf.map(|h| h.join().unwrap()))
+    });
     let smallest = runs
         .iter()
         .map(|r| r.1.report.steps.smallest)
         .fold(base.dt_max, f64::min);
-    let h_ref = a
-        .iter()
-        .position(|s| s == "--ref-step")
-        .map_or((smallest / 4.0).max(base.dt_max / 256.0), |i| {
-            a[i + 1].parse().unwrap()
-        });
+    let h_ref = given_ref.unwrap_or((smallest / 4.0).max(base.dt_max / 256.0));
     for (rel, r, wall) in &runs {
         println!("{rel}: est {:.2e}, {} runs, steps {} rejected {} smallest {:.3e} largest {:.3e}, {wall:.2} s {:?}", r.report.achieved, r.report.runs, r.report.steps.accepted, r.report.steps.rejected, r.report.steps.smallest, r.report.steps.largest, r.report.note);
+        println!(
+            "  tolerances {:?} run_steps {:?} evaluations {} method {}",
+            r.report.tolerances, r.report.run_steps, r.report.evaluations, r.report.method
+        );
     }
     if a.iter().any(|s| s == "--no-reference") {
         return;
     }
     let t0 = Instant::now();
     // its own grid (the node floor and segments of its step)
-    let mut mr = m.clone();
-    mr.sim.step = h_ref;
+    let (result, ref_wall) = early_ref.unwrap_or_else(|| {
+        let mut mr = m.clone();
+        mr.sim.step = h_ref;
+        let r = cmech::analysis::transient::run(&mr, &opts, &mut ()).unwrap();
+        (r, t0.elapsed().as_secs_f64())
+    });
     let reference = adaptive::AdaptiveResult {
-        result: cmech::analysis::transient::run(&mr, &opts, &mut ()).unwrap(),
+        result,
         steps: Default::default(),
     };
     assert!(
@@ -88,7 +110,7 @@ fn main() {
         } else {
             ""
         },
-        t0.elapsed().as_secs_f64()
+        ref_wall
     );
     println!("REL      estimated  true       true/REL  runs  steps(out)  rejected  smallest   largest    wall[s]");
     for (rel, r, wall) in &runs {

@@ -65,7 +65,9 @@ pub const FLOOR_SHARE: f64 = 0.1;
 
 /// A pair still held at the minimum step after [`FLOOR_SHARE`]'s looser
 /// pair is run once more with the minimum step, the node floor's and the
-/// segments' sizing step divided by this \[-\].
+/// segments' sizing step divided by this \[-\]. When the held estimate (a
+/// lower bound) already exceeds the request, the looser pair is skipped and
+/// the lowered pair is the finer tolerance and a tightened one.
 pub const MIN_STEP_LOWERING: f64 = 4.0;
 
 /// Target of a tightened run, as a fraction of the request (margin for
@@ -235,7 +237,11 @@ pub fn run_with(
         // model whose error per tolerance is below the plan's `K`; the
         // looser run's largest step may then exceed the file's `step`, it
         // is not the output)
-        if floor && !loosened && runs < MAX_RUNS && held(&coarse) <= FLOOR_SHARE {
+        // (only when the held estimate, a lower bound of the finer run's
+        // error, is within the request: else the looser partner cannot meet
+        // it either, and the run is spent on the lowered pair below)
+        if floor && !loosened && runs < MAX_RUNS && held(&coarse) <= FLOOR_SHARE && achieved <= rel
+        {
             loosened = true;
             let (tol_f, tol_c) = (tolerances[runs - 2], tolerances[runs - 2] * q);
             tolerances.push(tol_c);
@@ -265,10 +271,22 @@ pub fn run_with(
             }
         }
         // still held: the pair once more with the minimum step lowered,
-        // the node floor and the shooting segments sized for it
+        // the node floor and the shooting segments sized for it; when the
+        // held estimate (a lower bound) already exceeds the request, the
+        // lowered pair starts from the finer tolerance and is tightened as
+        // a tightened run would be (the all-flexible four-bar at 1e-3: its
+        // `K` ≈ 130 puts the model's first pair 2.6× above the request)
         if floor && held_pair.is_none() && !lowered && tolerances.len() + 2 <= MAX_RUNS {
             lowered = true;
-            let (tol_c, tol_f) = (tolerances[runs - 2], tolerances[runs - 1]);
+            let held_tols = (tolerances[runs - 2], tolerances[runs - 1]);
+            let (tol_c, tol_f) = if achieved > rel {
+                (
+                    held_tols.1,
+                    held_tols.1 / tighten_ratio(achieved, rel, plan),
+                )
+            } else {
+                held_tols
+            };
             let low = AdaptiveSettings {
                 dt_min: base.dt_min / MIN_STEP_LOWERING,
                 size_nodes: base.size_nodes / MIN_STEP_LOWERING,
@@ -281,8 +299,8 @@ pub fn run_with(
             evaluations += again.result.stats.residual_evaluations;
             if !stopped(&again) {
                 let pair = Pair {
-                    coarse: tol_c,
-                    fine: tol_f,
+                    coarse: held_tols.0,
+                    fine: held_tols.1,
                     q,
                     floor,
                 };
@@ -312,12 +330,18 @@ pub fn run_with(
             let run = report(rel, base.dt_min, fine, columns, pair, totals);
             return crate::analysis::accuracy_grid::follow(mech, &base, run, opts, observer);
         }
-        // error ∝ tolerance^⅔: aim at TIGHTEN_TARGET · rel, at least halving
-        q = (achieved / (plan.tighten_target * rel))
-            .powf(1.5)
-            .max(2f64.powf(1.5));
+        q = tighten_ratio(achieved, rel, plan);
         coarse = fine;
     }
+}
+
+/// Tolerance ratio of a tightened run: error ∝ tolerance^⅔, aimed at
+/// `tighten_target · rel` from the estimate `achieved`, at least halving
+/// the error \[-\].
+fn tighten_ratio(achieved: f64, rel: f64, plan: &Plan) -> f64 {
+    (achieved / (plan.tighten_target * rel))
+        .powf(1.5)
+        .max(2f64.powf(1.5))
 }
 
 /// A finer run's settings: steps shrunk by `(τ/τ₀)^⅓` where the
