@@ -95,7 +95,7 @@ fn scheme_slopes_interpolate_a_smooth_run_at_fourth_order() {
 /// The released rod (`steel_rod.mech`, 0.3 s at 1 ms) is not smooth at the
 /// step's scale (the release puts an amplitude ∝ ω⁻² in every mode): both
 /// rules converge at about order 1.5 there, but the scheme's slopes stay
-/// 50–60× more accurate (measured 2.0e-6 against 1.2e-4 m).
+/// 60× more accurate (measured 2.0e-6 against 1.2e-4 m).
 #[test]
 fn scheme_slopes_are_more_accurate_on_the_released_rod() {
     let [s, t] = midpoint_errors("steel_rod.mech", &["tip.x", "tip.y"], 0.3, 1e-3);
