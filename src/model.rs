@@ -602,21 +602,24 @@ pub struct SimSettings {
     /// Internal solver setting (no `.mech` syntax): collocated links in the
     /// defect form, every node's state a shooting unknown and the
     /// Hermite–Simpson defect the residual (no interval Newton), instead of
-    /// the condensed form (intervals solved inside segments). Default
+    /// the condensed form (intervals solved inside segments). A link with
+    /// `segments` set keeps the condensed form, so that setting means what it
+    /// says; equilibrium paths take the condensed form. Default
     /// [`defect_default`] (`CMECH_SOLVER=defect|condensed` overrides it).
     #[serde(default, skip_serializing)]
     pub defect: bool,
 }
 
-/// The default of [`SimSettings::defect`]: `false` (the condensed form),
-/// unless the environment variable `CMECH_SOLVER` is `defect` (read once,
-/// for A/B measurements of the same binary).
+/// The default of [`SimSettings::defect`]: `true` (the defect form, 22–35 %
+/// fewer instructions per step, BENCHMARKS.md phase 6), unless the
+/// environment variable `CMECH_SOLVER` is `condensed` (read once, for A/B
+/// measurements of the same binary).
 pub fn defect_default() -> bool {
     static D: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *D.get_or_init(|| match std::env::var("CMECH_SOLVER").as_deref() {
         Ok("defect") => true,
         Ok("condensed") => false,
-        _ => false,
+        _ => true,
     })
 }
 

@@ -413,7 +413,9 @@ fn failure_keeps_rows_and_names_the_link() {
     // t = 1.335 s: the rule's lack of energy conservation for the
     // nonlinear internal forces, see `transient::engine`): the rows so far are
     // returned with the time, the step and the declaration involved.
-    let m = four_bar(5e-3, 1.5, TRAP, 20, Theory::Rigid, Theory::EulerBernoulli);
+    // (the condensed form: the defect form, the default, passes this run)
+    let mut m = four_bar(5e-3, 1.5, TRAP, 20, Theory::Rigid, Theory::EulerBernoulli);
+    m.sim.defect = false;
     let r = run(&m, &RunOptions::default(), &mut ()).unwrap();
     let f = r.failure.expect("expected to fail");
     assert!(f.t > 0.3 && f.t < 1.5, "{}", f.t);

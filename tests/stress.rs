@@ -213,7 +213,10 @@ fn shapes_csv_header_and_root_moment() {
     };
     let root = cells(lines[1]);
     // t, i, x, y, psi, M, N, Q
-    assert_eq!(&root[..4], &[0.0, 0.0, 0.0, 0.0]);
+    // t and i exact; the clamped root at (0, 0) to round-off (the defect
+    // form's Newton leaves ~1e-29 m)
+    assert_eq!(&root[..2], &[0.0, 0.0]);
+    assert!(root[2].abs() < 1e-15 && root[3].abs() < 1e-15, "{root:?}");
     assert!(
         (root[5] / p - 1.0).abs() < 1e-6,
         "M(0) = {} vs PL = {p}",

@@ -307,7 +307,12 @@ impl Builder<'_> {
             let mut per_seg = nodes.div_ceil(segments).max(1);
             let mut segments = segments;
             // the defect form: the same grid, every interval a segment
-            let defect = self.m.sim.defect && collocation && !rigid && per_seg * segments > 1;
+            // (a link whose `segments` the file sets keeps them: the condensed form)
+            let defect = self.m.sim.defect
+                && l.segments.is_none()
+                && collocation
+                && !rigid
+                && per_seg * segments > 1;
             if defect {
                 segments *= per_seg;
                 per_seg = 1;

@@ -102,7 +102,26 @@ fn jacobian_check(m: &Mechanism, lay: &Layout, em: bool) {
 
 #[test]
 fn layout_names_and_counts() {
-    let m = testing::slider_crank(5e-3, 0.0, Scheme::Newmark { a1: 0.5, a2: 0.5 }, 20);
+    let mut m = testing::slider_crank(5e-3, 0.0, Scheme::Newmark { a1: 0.5, a2: 0.5 }, 20);
+    // the defect form: one segment per interval of the flexible conrod
+    m.sim.defect = true;
+    let lay = Layout::new(&m, 1e3, false).unwrap();
+    // the defect form: every flexible link one segment per interval, six
+    // unknowns and six defect rows more per extra segment
+    let extra: usize = lay
+        .links
+        .iter()
+        .filter(|p| p.defect)
+        .map(|p| {
+            assert_eq!((p.per_seg, p.segments), (1, p.intervals()));
+            6 * (p.segments - 1)
+        })
+        .sum();
+    assert!(extra >= 6 * 19, "{extra}");
+    assert_eq!(lay.unknowns.len(), 12 + extra);
+    assert_eq!(lay.residuals.len(), lay.unknowns.len());
+    // the condensed form: the conrod's one segment
+    m.sim.defect = false;
     let lay = Layout::new(&m, 1e3, false).unwrap();
     assert_eq!(lay.unknowns.len(), 12);
     assert_eq!(lay.residuals.len(), 12);

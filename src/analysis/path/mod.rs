@@ -125,6 +125,13 @@ pub fn trace(m: &Mechanism) -> Result<PathResult, SetupError> {
             hint: "add `path { drive LINK.end.y from 0 mm to 5 mm }`".into(),
         });
     };
+    // the condensed form: it traces a singular limit further than the
+    // defect form (a cantilever's tip driven towards its length: 45 mm and
+    // beyond against 44.9 mm, `paths::an_unreachable_drive…`); the defect
+    // form's gain was measured on transients only
+    let mut condensed = m.clone();
+    condensed.sim.defect = false;
+    let m = &condensed;
     let mut eng = Engine::new(m)?;
     let (parameter, reaction) = names(m, path);
     let cols = columns(m);
