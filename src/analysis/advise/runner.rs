@@ -155,17 +155,7 @@ pub fn run_jobs(
 ) -> Vec<Outcome> {
     run_queue(jobs, order, threads, clock)
         .into_iter()
-        .map(|s| {
-            s.unwrap_or_else(|| Outcome {
-                result: Err(SetupError {
-                    message: "the run was not made".into(),
-                    origins: Vec::new(),
-                    hint: "report this as a bug".into(),
-                }),
-                wall: 0.0,
-                stopped_at: None,
-            })
-        })
+        .map(|s| s.unwrap_or_else(super::not_run))
         .collect()
 }
 
