@@ -4,7 +4,7 @@
 //! `--output-every`, `--dt` unchanged).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers
 
-use crate::common::load_shipped;
+use crate::common::{csv_times, load_shipped};
 use cmech::analysis::transient::{RunOptions, SimResult};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -288,11 +288,7 @@ fn cli_output_every_writes_uniform_rows() {
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
     let ts = std::fs::read_to_string(dir.path().join("timeseries.csv")).unwrap();
-    let t: Vec<f64> = ts
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').next().unwrap().parse().unwrap())
-        .collect();
+    let t = csv_times(&ts);
     assert_eq!(t.len(), 11, "{t:?}");
     for (k, tk) in t.iter().enumerate() {
         assert!((tk - 0.01 * k as f64).abs() < 1e-12, "{t:?}");

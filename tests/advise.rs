@@ -2,7 +2,7 @@
 //! recommendation is verified, and it refuses a rigid link the mechanism
 //! cannot move with.
 
-use crate::common::go;
+use crate::common::{go, rich_of};
 use cmech::analysis::advise::{self, rigid_blocked, Advice, Effect, Options, Verdict};
 use cmech::analysis::testing::{end, fidelity, joint, mechanism, rect_link};
 use cmech::analysis::transient::SimResult;
@@ -217,16 +217,7 @@ fn the_recommended_model_is_within_rel_of_the_richest_by_direct_runs() {
     assert!(r.verified, "{r:?}");
     assert!(r.max_change.unwrap() <= REL);
     // rebuild the richest model from its reported choices and rerun both
-    let mut rich = four_bar();
-    for (l, c) in rich.links.iter_mut().zip(&r.richest) {
-        l.fidelity.theory = match c.model {
-            "rigid" => Theory::Rigid,
-            "euler_bernoulli" => Theory::EulerBernoulli,
-            _ => Theory::Timoshenko,
-        };
-        l.fidelity.extensible = c.extensible;
-        l.fidelity.rotary_inertia = c.rotary_inertia;
-    }
+    let rich = rich_of(&four_bar(), r);
     let c = advise::change(&go(&a.model), &go(&rich)).unwrap();
     assert!(c.max() <= REL, "measured {}", c.max());
     assert!((c.max() - r.max_change.unwrap()).abs() <= 1e-12);

@@ -2,7 +2,7 @@
 //! stopped at its first row out, whenever its reference or bound came, and
 //! the advice does not depend on how the runs were timed.
 
-use crate::common::{go, load_shipped};
+use crate::common::{go, load_shipped, rich_of};
 use cmech::analysis::advise::{
     self, run_jobs, Above, Advice, Against, Edit, Job, Options, Slots, Stop,
 };
@@ -172,19 +172,4 @@ fn a_rejected_combination_is_rejected_at_its_first_row_out_whatever_the_timing()
     assert_eq!(numerical(&a), numerical(&b));
     let strip = |r: &advise::Recommended| (r.edits.clone(), r.tried.clone(), r.max_change);
     assert_eq!(strip(&a.recommended), strip(&b.recommended));
-}
-
-/// The richest model of a recommendation, from its per-link choices.
-fn rich_of(m: &Mechanism, r: &advise::Recommended) -> Mechanism {
-    let mut x = m.clone();
-    for (l, c) in x.links.iter_mut().zip(&r.richest) {
-        l.fidelity.theory = match c.model {
-            "rigid" => Theory::Rigid,
-            "euler_bernoulli" => Theory::EulerBernoulli,
-            _ => Theory::Timoshenko,
-        };
-        l.fidelity.extensible = c.extensible;
-        l.fidelity.rotary_inertia = c.rotary_inertia;
-    }
-    x
 }

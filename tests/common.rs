@@ -70,3 +70,27 @@ pub fn load_shipped(name: &str, duration: f64) -> Mechanism {
     m.sim.duration = duration;
     m
 }
+
+/// The richest model of an advisor's recommendation, rebuilt from its
+/// reported per-link choices.
+pub fn rich_of(m: &Mechanism, r: &cmech::analysis::advise::Recommended) -> Mechanism {
+    let mut x = m.clone();
+    for (l, c) in x.links.iter_mut().zip(&r.richest) {
+        l.fidelity.theory = match c.model {
+            "rigid" => Theory::Rigid,
+            "euler_bernoulli" => Theory::EulerBernoulli,
+            _ => Theory::Timoshenko,
+        };
+        l.fidelity.extensible = c.extensible;
+        l.fidelity.rotary_inertia = c.rotary_inertia;
+    }
+    x
+}
+
+/// The time column \[s\] of a written `timeseries.csv` (header skipped).
+pub fn csv_times(csv: &str) -> Vec<f64> {
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}

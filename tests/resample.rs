@@ -2,7 +2,7 @@
 //! the scheme's own slopes, its order measured against the rows of the
 //! run it thins, uniform rows in the files, deterministic output.
 
-use crate::common::{col, load_shipped};
+use crate::common::{col, csv_times, load_shipped};
 use cmech::analysis::resample::{interpolate, Slopes};
 use cmech::analysis::transient::{run, RunOptions, SimResult};
 use std::path::Path;
@@ -137,11 +137,7 @@ fn output_every_rows_sit_on_the_uniform_times_and_repeat_byte_for_byte() {
     ];
     let (ts, sh) = out_files(&args, &dir.path().join("a"));
     let every = 5.0 * 1e-3;
-    let t: Vec<f64> = ts
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').next().unwrap().parse().unwrap())
-        .collect();
+    let t = csv_times(&ts);
     assert_eq!(t.len(), 21, "{t:?}");
     for (k, tk) in t.iter().enumerate() {
         assert_eq!(tk.to_bits(), (k as f64 * every).to_bits(), "row {k}: {t:?}");
