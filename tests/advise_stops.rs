@@ -173,3 +173,19 @@ fn a_rejected_combination_is_rejected_at_its_first_row_out_whatever_the_timing()
     let strip = |r: &advise::Recommended| (r.edits.clone(), r.tried.clone(), r.max_change);
     assert_eq!(strip(&a.recommended), strip(&b.recommended));
 }
+
+#[test]
+fn the_advisors_runs_are_the_direct_runs_without_the_stress_peaks() {
+    // `run_rows` skips only the peak search: every recorded value is the
+    // very number `run` gives (compared exactly), the peaks are not there
+    use cmech::analysis::transient::{self, RunOptions};
+    let m = four_bar();
+    let full = transient::run(&m, &RunOptions::default(), &mut ()).unwrap();
+    let rows = transient::run_rows(&m, &RunOptions::default(), &mut ()).unwrap();
+    assert!(full.failure.is_none() && !full.peak_stress.is_empty());
+    assert!(rows.peak_stress.is_empty());
+    assert_eq!(rows.times, full.times);
+    assert_eq!(rows.rows, full.rows);
+    assert_eq!(rows.stats.steps, full.stats.steps);
+    assert_eq!(rows.stats.newton_iterations, full.stats.newton_iterations);
+}

@@ -134,8 +134,8 @@ impl<'a> Job<'a> {
     }
 }
 
-/// Run every mechanism of `mechs` to its end (no shapes recorded) on
-/// `threads` threads; `clock` returns seconds.
+/// Run every mechanism of `mechs` to its end (no shapes or stress peaks
+/// recorded) on `threads` threads; `clock` returns seconds.
 pub fn run_all(
     mechs: &[Mechanism],
     threads: usize,
@@ -166,8 +166,9 @@ struct Pool {
     running: usize,
 }
 
-/// Run every job (no shapes recorded) on `threads` threads (at least 1, at
-/// most one per job), a free thread taking the first job of `order`
+/// Run every job (no shapes or stress peaks recorded: [`transient::run_rows`])
+/// on `threads` threads (at least 1, at most one per job), a free thread
+/// taking the first job of `order`
 /// (indices into `jobs`, each once) not yet taken that can start; the
 /// outcomes come back in `jobs` order (`None`: skipped by its
 /// [`Model::When`], or never ready). `clock` returns seconds.
@@ -312,8 +313,8 @@ fn run_one(
     let t0 = clock();
     let mut watch = job.stop.map(|s| Watch::new(s, slots));
     let mut result = match watch.as_mut() {
-        Some(w) => transient::run(mech, &RunOptions::default(), w),
-        None => transient::run(mech, &RunOptions::default(), &mut ()),
+        Some(w) => transient::run_rows(mech, &RunOptions::default(), w),
+        None => transient::run_rows(mech, &RunOptions::default(), &mut ()),
     };
     let wall = clock() - t0;
     let stopped_at = watch.as_ref().and_then(|w| w.stopped_at);

@@ -195,11 +195,34 @@ pub fn run(
     opts: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<SimResult, SetupError> {
+    run_tracked(mech, opts, observer, true)
+}
+
+/// As [`run`] without the stress peaks ([`SimResult::peak_stress`] empty):
+/// the same rows, for callers that only compare runs (`cmech advise`; the
+/// peak search along every link is 3–4 % of a run).
+pub fn run_rows(
+    mech: &crate::model::Mechanism,
+    opts: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<SimResult, SetupError> {
+    run_tracked(mech, opts, observer, false)
+}
+
+fn run_tracked(
+    mech: &crate::model::Mechanism,
+    opts: &RunOptions,
+    observer: &mut dyn Observer,
+    track_peaks: bool,
+) -> Result<SimResult, SetupError> {
     let mut eng = engine::Engine::new(mech)?;
     let (mut res, mut peaks) = match begin(&mut eng, mech, opts) {
         Ok(started) => started,
         Err(failed) => return Ok(*failed),
     };
+    if !track_peaks {
+        peaks.links.clear();
+    }
     let total = eng.total_steps();
     for step in 1..=total {
         match eng.step() {
