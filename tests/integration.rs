@@ -3,6 +3,7 @@
 mod accuracy;
 mod accuracy_grid;
 mod advise;
+mod advise_budget;
 mod advise_stops;
 mod bad_input;
 mod browser;

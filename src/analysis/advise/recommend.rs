@@ -2,16 +2,21 @@
 //! the richer of every needed one, run and compared with the richest model
 //! (every judged item at its richer choice); while it is not within `REL`,
 //! the negligible item with the largest single change is switched back and
-//! the combination run again. A combination's run stops once its change
+//! the combination run again. The first combination run is the first of
+//! that sequence whose single changes, summed per column over the items at
+//! their cheaper choice, stay within `REL` ([`within_sum`]): the ones
+//! before it are likely out (on every shipped file they were) and are not
+//! run. A combination's run stops once its change
 //! exceeds [`STOP_MARGIN`] · `REL` (it is rejected then: its change is a
 //! lower bound); the one accepted ran to the end.
 
 use super::runner::{run_jobs, Above, Against, Job, Outcome, Stop};
 use super::{
     change, choices, failure_words, items, ratio, to_map, Attempt, Change, Edit, Effect, Item,
-    Options, Recommended, Verdict, STOP_MARGIN,
+    Options, Recommended, Toggle, Verdict, STOP_MARGIN,
 };
 use crate::model::{Mechanism, Theory};
+use std::collections::BTreeMap;
 
 /// The richest model: every judged item at its richer choice (a skipped or
 /// failed item keeps the file's choice).
@@ -37,6 +42,54 @@ pub(super) fn first_guess(m: &Mechanism, items: &[Item]) -> Mechanism {
         }
     }
     r
+}
+
+/// The first combination's budget: starting from `rec` (every item of
+/// `cands` — negligible items, each `(toggle, per-column change)` — at its
+/// cheaper choice), switch back to the richer choice the item with the
+/// largest single change, while some column's changes summed over the
+/// items left at their cheaper choice exceed `rel`. A sum within `rel` is
+/// what the single changes allow if the effects added up (the triangle
+/// inequality, each step taken as the single toggle's change); a sum above
+/// it makes that combination's rejection likely, so it is not run.
+/// Returns the switched items (indices into `cands`), in order.
+pub(super) fn within_sum(
+    rec: &mut Mechanism,
+    cands: &[(Toggle, &[(String, f64)])],
+    rel: f64,
+) -> Vec<usize> {
+    let mut promoted = Vec::new();
+    loop {
+        let left: Vec<usize> = (0..cands.len())
+            .filter(|k| !promoted.contains(k) && cheaper_in(&cands[*k].0, rec))
+            .collect();
+        let mut sums: BTreeMap<&str, f64> = BTreeMap::new();
+        for &k in &left {
+            for (c, v) in cands[k].1 {
+                *sums.entry(c.as_str()).or_insert(0.0) += v;
+            }
+        }
+        if sums.values().all(|&s| s <= rel) {
+            return promoted;
+        }
+        let largest = |k: &usize| cands[*k].1.iter().map(|c| c.1).fold(0.0f64, f64::max);
+        let Some(k) = left
+            .iter()
+            .copied()
+            .max_by(|a, b| largest(a).total_cmp(&largest(b)))
+        else {
+            return promoted;
+        };
+        cands[k].0.set(rec, true);
+        promoted.push(k);
+    }
+}
+
+/// Whether `rec` takes the cheaper choice of `t` where it matters (an
+/// effect of a link `rec` makes rigid does not).
+pub(super) fn cheaper_in(t: &Toggle, rec: &Mechanism) -> bool {
+    !t.is_rich(rec)
+        && (t.effect == Effect::Flexible || rec.links[t.link].fidelity.theory != Theory::Rigid)
 }
 
 /// The settings `to` changes against `from`; a link rigid in `to` lists
@@ -114,6 +167,23 @@ pub(super) fn recommend(
     let base_wall = out[0].wall;
     let rich = richest(m, items);
     let mut rec = first_guess(m, items);
+    // the first combination within the budget of the summed single changes
+    let negligible: Vec<usize> = (0..items.len())
+        .filter(|&k| items[k].verdict == Verdict::Negligible)
+        .collect();
+    let columns: Vec<Vec<(String, f64)>> = negligible
+        .iter()
+        .map(|&k| items[k].change.clone().into_iter().collect())
+        .collect();
+    let cands: Vec<(Toggle, &[(String, f64)])> = negligible
+        .iter()
+        .zip(&columns)
+        .map(|(&k, c)| (items[k].toggle, c.as_slice()))
+        .collect();
+    let mut promoted: Vec<usize> = within_sum(&mut rec, &cands, opts.accuracy)
+        .into_iter()
+        .map(|j| negligible[j])
+        .collect();
     // with `full`, a bound no change reaches: no run stops
     let above = if opts.full {
         f64::INFINITY
@@ -148,7 +218,6 @@ pub(super) fn recommend(
         None => run_or_reuse(&rec, mechs, out, stop, clock),
     };
     let mut rounds = 1;
-    let mut promoted: Vec<usize> = Vec::new();
     let mut tried = Vec::new();
     let rich_failed = failure_words(&rich_out.result);
     loop {
@@ -173,9 +242,7 @@ pub(super) fn recommend(
             .filter(|(k, it)| {
                 it.verdict == Verdict::Negligible
                     && !promoted.contains(k)
-                    && !it.toggle.is_rich(&rec)
-                    && (it.toggle.effect == Effect::Flexible
-                        || rec.links[it.toggle.link].fidelity.theory != Theory::Rigid)
+                    && cheaper_in(&it.toggle, &rec)
             })
             .max_by(|a, b| {
                 let (x, y) = (a.1.max_change.unwrap_or(0.0), b.1.max_change.unwrap_or(0.0));

@@ -1,6 +1,7 @@
 //! The recommendation's first combination, started before every verdict
-//! is in: the cheaper choice of every item already judged negligible, the
-//! richer one of every item judged needed *or not judged yet* (a guess).
+//! is in: the cheaper choice of every item already judged negligible (but
+//! those the summed-change budget switches back, as `recommend.rs` does),
+//! the richer one of every item judged needed *or not judged yet* (a guess).
 //! It starts once one item is known negligible (before that the guess is
 //! the richest model itself) and runs beside the remaining toggles, stopped
 //! against the richest model's run like any combination; the
@@ -8,6 +9,7 @@
 //! first combination after all (`recommend.rs`), so the advice is the same
 //! whatever the timing: a wrong guess only costs its run.
 
+use super::recommend::within_sum;
 use super::runner::{Ready, Slots};
 use super::{change, failure_words, Toggle, Verdict};
 use crate::model::Mechanism;
@@ -19,8 +21,8 @@ pub(super) struct Verdicts<'a> {
     /// Per toggle, the index of its run or why it is not run.
     runs: &'a [Result<usize, String>],
     rel: f64,
-    /// Per toggle, its verdict once its run is in.
-    known: Vec<OnceLock<Verdict>>,
+    /// Per toggle, its verdict and per-column change once its run is in.
+    known: Vec<OnceLock<(Verdict, Vec<(String, f64)>)>>,
 }
 
 impl<'a> Verdicts<'a> {
@@ -33,26 +35,26 @@ impl<'a> Verdicts<'a> {
         }
     }
 
-    /// Toggle `k`'s verdict (as `advise` judges it) once its run and the
-    /// file's run (slot 0) are in.
-    fn verdict(&self, k: usize, slots: &Slots) -> Option<Verdict> {
-        if let Some(&v) = self.known[k].get() {
+    /// Toggle `k`'s verdict (as `advise` judges it) and change once its
+    /// run and the file's run (slot 0) are in.
+    fn verdict(&self, k: usize, slots: &Slots) -> Option<&(Verdict, Vec<(String, f64)>)> {
+        if let Some(v) = self.known[k].get() {
             return Some(v);
         }
         let v = match &self.runs[k] {
-            Err(_) => Verdict::Skipped,
+            Err(_) => (Verdict::Skipped, Vec::new()),
             Ok(i) => {
                 let base = slots.first()?.get()?.result.as_ref().ok()?;
                 let o = slots.get(*i)?.get()?;
                 let failed = failure_words(&o.result).is_some();
                 match o.result.as_ref().ok().and_then(|r| change(r, base)) {
-                    Some(c) if !failed && c.max() > self.rel => Verdict::Needed,
-                    Some(_) if !failed => Verdict::Negligible,
-                    _ => Verdict::Failed,
+                    Some(c) if !failed && c.max() > self.rel => (Verdict::Needed, c.columns),
+                    Some(c) if !failed => (Verdict::Negligible, c.columns),
+                    _ => (Verdict::Failed, Vec::new()),
                 }
             }
         };
-        Some(*self.known[k].get_or_init(|| v))
+        Some(self.known[k].get_or_init(|| v))
     }
 
     /// Whether the early combination can start, and its model (kept in
@@ -71,9 +73,10 @@ impl<'a> Verdicts<'a> {
             Some(o) if failure_words(&o.result).is_some() => return Ready::Skip,
             Some(_) => {}
         }
-        let vs: Vec<Option<Verdict>> = (0..self.toggles.len())
+        let known: Vec<Option<&(Verdict, Vec<(String, f64)>)>> = (0..self.toggles.len())
             .map(|k| self.verdict(k, slots))
             .collect();
+        let vs: Vec<Option<Verdict>> = known.iter().map(|v| v.map(|v| v.0)).collect();
         if vs.contains(&Some(Verdict::Failed)) {
             return Ready::Skip;
         }
@@ -92,6 +95,16 @@ impl<'a> Verdicts<'a> {
                 Some(Verdict::Skipped | Verdict::Failed) => {}
             }
         }
+        let cands: Vec<(Toggle, &[(String, f64)])> = self
+            .toggles
+            .iter()
+            .zip(&known)
+            .filter_map(|(t, v)| match v {
+                Some((Verdict::Negligible, c)) => Some((*t, c.as_slice())),
+                _ => None,
+            })
+            .collect();
+        within_sum(&mut guess, &cands, self.rel);
         if mechs.contains(&guess) {
             return Ready::Skip;
         }
