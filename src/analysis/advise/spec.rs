@@ -15,6 +15,9 @@ use super::{change, failure_words, Toggle, Verdict};
 use crate::model::Mechanism;
 use std::sync::OnceLock;
 
+/// A toggle's verdict and its per-column change.
+type Judged = (Verdict, Vec<(String, f64)>);
+
 /// The toggles' verdicts as their runs come in.
 pub(super) struct Verdicts<'a> {
     toggles: &'a [Toggle],
@@ -22,7 +25,7 @@ pub(super) struct Verdicts<'a> {
     runs: &'a [Result<usize, String>],
     rel: f64,
     /// Per toggle, its verdict and per-column change once its run is in.
-    known: Vec<OnceLock<(Verdict, Vec<(String, f64)>)>>,
+    known: Vec<OnceLock<Judged>>,
 }
 
 impl<'a> Verdicts<'a> {
@@ -37,7 +40,7 @@ impl<'a> Verdicts<'a> {
 
     /// Toggle `k`'s verdict (as `advise` judges it) and change once its
     /// run and the file's run (slot 0) are in.
-    fn verdict(&self, k: usize, slots: &Slots) -> Option<&(Verdict, Vec<(String, f64)>)> {
+    fn verdict(&self, k: usize, slots: &Slots) -> Option<&Judged> {
         if let Some(v) = self.known[k].get() {
             return Some(v);
         }
@@ -73,7 +76,7 @@ impl<'a> Verdicts<'a> {
             Some(o) if failure_words(&o.result).is_some() => return Ready::Skip,
             Some(_) => {}
         }
-        let known: Vec<Option<&(Verdict, Vec<(String, f64)>)>> = (0..self.toggles.len())
+        let known: Vec<Option<&Judged>> = (0..self.toggles.len())
             .map(|k| self.verdict(k, slots))
             .collect();
         let vs: Vec<Option<Verdict>> = known.iter().map(|v| v.map(|v| v.0)).collect();
