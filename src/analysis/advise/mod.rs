@@ -33,8 +33,10 @@
 //! checks (their bound is read once every toggle is in). The
 //! recommendation's first combination joins the queue as soon as one item
 //! is known negligible, the items not judged yet guessed needed (`spec.rs`);
-//! its run is used only if, every verdict in, it is the first combination.
-//! No I/O: the caller passes the clock.
+//! its run is used only if, every verdict in, it is a combination the
+//! recommendation tries. If it guessed otherwise, the first combination
+//! joins the queue once every verdict is in (beside the checks, not after
+//! them). No I/O: the caller passes the clock.
 
 use crate::analysis::failure::{SetupError, SimFailure};
 use crate::analysis::transient::{self, SimResult};
@@ -452,6 +454,15 @@ pub fn advise(
             Some(_) => verdicts.gate(m, &mechs, slots, &early_cell),
         }
     };
+    // the first combination as it is once every verdict is in, if the
+    // early one guessed otherwise (in the pool, beside the checks)
+    let late_cell: OnceLock<Mechanism> = OnceLock::new();
+    let gate_late = |slots: &Slots| -> Ready<'_> {
+        match rich_job {
+            None => Ready::Skip,
+            Some(_) => verdicts.gate_late(m, &mechs, slots, &late_cell, &early_cell),
+        }
+    };
     let stop = Stop {
         against: Against::Job(0),
         above: Above::Value(STOP_MARGIN * rel),
@@ -470,16 +481,22 @@ pub fn advise(
         jobs.push(Job::new(&c.mech, (!opts.full).then_some(stop)));
     }
     let early_job = jobs.len();
+    let comb_stop = rich_job.filter(|_| !opts.full).map(|r| Stop {
+        against: Against::Job(r),
+        above: Above::Value(STOP_MARGIN * rel),
+    });
     jobs.push(Job {
         mech: Model::When(&gate),
-        stop: rich_job.filter(|_| !opts.full).map(|r| Stop {
-            against: Against::Job(r),
-            above: Above::Value(STOP_MARGIN * rel),
-        }),
+        stop: comb_stop,
+    });
+    let late_job = jobs.len();
+    jobs.push(Job {
+        mech: Model::When(&gate_late),
+        stop: comb_stop,
     });
     // the file's run first (the stops compare with it), the early
-    // combination whenever it is ready, the rest the longest first, the
-    // checks last (their bound needs every toggle)
+    // combination (and the late one) whenever ready, the rest the longest
+    // first, the checks last (their bound needs every toggle)
     let mut order: Vec<usize> = (1..mechs.len()).collect();
     order.sort_by(|&a, &b| weight(&mechs[b]).total_cmp(&weight(&mechs[a])));
     let mut by_weight: Vec<usize> = (first_check..early_job).collect();
@@ -487,12 +504,13 @@ pub fn advise(
         let w = |i: usize| weight(&checks[i - first_check].mech);
         w(b).total_cmp(&w(a))
     });
-    let order: Vec<usize> = [0, early_job]
+    let order: Vec<usize> = [0, early_job, late_job]
         .into_iter()
         .chain(order)
         .chain(by_weight)
         .collect();
     let mut all = run_queue(&jobs, &order, opts.jobs, clock);
+    let late_out = all.pop().flatten();
     let early_out = all.pop().flatten();
     let mut check_out: Vec<Outcome> = all
         .drain(first_check..)
@@ -567,7 +585,13 @@ pub fn advise(
             above: Above::Value(largest_change / c.factor),
         })
     };
-    let early = early_cell.get().zip(early_out);
+    let early: Vec<(&Mechanism, Outcome)> = [
+        early_cell.get().zip(early_out),
+        late_cell.get().zip(late_out),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
     let (recommended, model) = recommend::recommend(m, &items, (&mechs, &out), early, opts, clock);
     // a step too long for the motion: the step halved instead
     if check_out.first().is_some_and(numerics::failed) {

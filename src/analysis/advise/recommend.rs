@@ -151,16 +151,18 @@ fn run_or_reuse(
     reuse(m, mechs, out).unwrap_or_else(|| run_jobs(&[Job::new(m, stop)], &[0], 1, clock).remove(0))
 }
 
-/// The recommendation (module doc) and its model. `early` is a run of a
-/// combination started beside the verdicts' runs, stopped like any
-/// combination against the run of `mechs[1]` (the richest model as guessed
-/// before the verdicts): used as the run of whichever combination it turns
-/// out to be, if the guess is the richest model; otherwise left unused.
+/// The recommendation (module doc) and its model. `early` are runs of
+/// combinations made in the pool (the early guess beside the verdicts'
+/// runs; the first combination once every verdict is in, if the guess was
+/// another), stopped like any combination against the run of `mechs[1]`
+/// (the richest model as guessed before the verdicts): each used as the
+/// run of whichever combination it turns out to be, if the guess is the
+/// richest model; otherwise left unused.
 pub(super) fn recommend(
     m: &Mechanism,
     items: &[Item],
     (mechs, out): (&[Mechanism], &[Outcome]),
-    early: Option<(&Mechanism, Outcome)>,
+    early: Vec<(&Mechanism, Outcome)>,
     opts: &Options,
     clock: &(dyn Fn() -> f64 + Sync),
 ) -> (Recommended, Mechanism) {
@@ -199,11 +201,15 @@ pub(super) fn recommend(
     };
     let rich_out = reuse(&rich, mechs, out)
         .unwrap_or_else(|| run_jobs(&[Job::new(&rich, None)], &[0], 1, clock).remove(0));
-    let early = early.filter(|_| mechs.get(1) == Some(&rich));
+    let early: &[(&Mechanism, Outcome)] = if mechs.get(1) == Some(&rich) {
+        &early
+    } else {
+        &[]
+    };
     let early_for = |rec: &Mechanism| {
         early
-            .as_ref()
-            .filter(|(e, _)| *e == rec)
+            .iter()
+            .find(|(e, _)| *e == rec)
             .map(|(_, o)| o.clone())
     };
     let first = early_for(&rec);

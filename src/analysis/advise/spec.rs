@@ -61,9 +61,12 @@ impl<'a> Verdicts<'a> {
     }
 
     /// Whether the early combination can start, and its model (kept in
-    /// `cell`): skipped when the file's run failed, an item failed (the
-    /// richest model is then not the one run beside) or the guess is a
-    /// model run anyway.
+    /// `cell`): skipped when the file's run failed, an item whose file
+    /// choice is the cheaper one failed (the richest model keeps that
+    /// choice: it is then not the one run beside) or, every verdict in, the
+    /// guess is a model run anyway; waiting while no item is known
+    /// negligible or the guess is a model run anyway but verdicts are
+    /// missing.
     pub(super) fn gate<'b>(
         &self,
         m: &Mechanism,
@@ -80,7 +83,12 @@ impl<'a> Verdicts<'a> {
             .map(|k| self.verdict(k, slots))
             .collect();
         let vs: Vec<Option<Verdict>> = known.iter().map(|v| v.map(|v| v.0)).collect();
-        if vs.contains(&Some(Verdict::Failed)) {
+        let cheap_failed = self
+            .toggles
+            .iter()
+            .zip(&vs)
+            .any(|(t, v)| *v == Some(Verdict::Failed) && !t.is_rich(m));
+        if cheap_failed {
             return Ready::Skip;
         }
         if !vs.contains(&Some(Verdict::Negligible)) {
@@ -109,8 +117,40 @@ impl<'a> Verdicts<'a> {
             .collect();
         within_sum(&mut guess, &cands, self.rel);
         if mechs.contains(&guess) {
-            return Ready::Skip;
+            return if vs.contains(&None) {
+                Ready::Wait
+            } else {
+                Ready::Skip
+            };
         }
         Ready::Run(cell.get_or_init(|| guess))
+    }
+
+    /// The first combination once every verdict is in, when the early one
+    /// (`early`) guessed otherwise: it then runs in the pool beside the
+    /// numerical checks rather than after them (its model kept in `cell`).
+    pub(super) fn gate_late<'b>(
+        &self,
+        m: &Mechanism,
+        mechs: &[Mechanism],
+        slots: &Slots,
+        cell: &'b OnceLock<Mechanism>,
+        early: &OnceLock<Mechanism>,
+    ) -> Ready<'b> {
+        if (0..self.toggles.len()).any(|k| self.verdict(k, slots).is_none()) {
+            return if slots
+                .first()
+                .and_then(OnceLock::get)
+                .is_some_and(|o| failure_words(&o.result).is_some())
+            {
+                Ready::Skip
+            } else {
+                Ready::Wait
+            };
+        }
+        match self.gate(m, mechs, slots, cell) {
+            Ready::Run(g) if early.get() == Some(g) => Ready::Skip,
+            r => r,
+        }
     }
 }
