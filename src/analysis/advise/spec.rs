@@ -63,10 +63,10 @@ impl<'a> Verdicts<'a> {
     /// Whether the early combination can start, and its model (kept in
     /// `cell`): skipped when the file's run failed, an item whose file
     /// choice is the cheaper one failed (the richest model keeps that
-    /// choice: it is then not the one run beside) or, every verdict in, the
-    /// guess is a model run anyway; waiting while no item is known
-    /// negligible or the guess is a model run anyway but verdicts are
-    /// missing.
+    /// choice: it is then not the one run beside) or the guess is a model
+    /// run anyway (waiting for more verdicts there would mostly start a
+    /// wrong guess: measured on the guided blade, +49 M); waiting while no
+    /// item is known negligible.
     pub(super) fn gate<'b>(
         &self,
         m: &Mechanism,
@@ -117,11 +117,7 @@ impl<'a> Verdicts<'a> {
             .collect();
         within_sum(&mut guess, &cands, self.rel);
         if mechs.contains(&guess) {
-            return if vs.contains(&None) {
-                Ready::Wait
-            } else {
-                Ready::Skip
-            };
+            return Ready::Skip;
         }
         Ready::Run(cell.get_or_init(|| guess))
     }
