@@ -64,9 +64,9 @@ impl<'a> Verdicts<'a> {
     /// `cell`): skipped when the file's run failed, an item whose file
     /// choice is the cheaper one failed (the richest model keeps that
     /// choice: it is then not the one run beside) or the guess is a model
-    /// run anyway (waiting for more verdicts there would mostly start a
-    /// wrong guess: measured on the guided blade, +49 M); waiting while no
-    /// item is known negligible.
+    /// run anyway (the late combination covers what the guess misses;
+    /// waiting for more verdicts there measured no better); waiting while
+    /// no item is known negligible.
     pub(super) fn gate<'b>(
         &self,
         m: &Mechanism,
