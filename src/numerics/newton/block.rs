@@ -66,6 +66,9 @@ pub struct BlockLu {
     /// slot's pivot column (all six for slots ≥ 6), `U` from it on (pivot
     /// slots only).
     a: Vec<[[f64; W]; CAP]>,
+    /// Work: the solution by column position, `n + 6` long (the last
+    /// block's window reads six zeros past the end).
+    x: Vec<f64>,
     growth: f64,
     factored: bool,
 }
@@ -134,6 +137,7 @@ impl BlockLu {
             carried,
             panels: vec![panel; nb],
             a: vec![[[0.0; W]; CAP]; nb],
+            x: vec![0.0; n + B],
             growth: 1.0,
             factored: false,
         })
@@ -256,13 +260,14 @@ impl BlockLu {
 
     /// Solve `A x = b` in place with the last factorisation; `false` (and
     /// `rhs` untouched) before a successful one or for a wrong length.
-    pub fn solve(&self, rhs: &mut [f64]) -> bool {
+    pub fn solve(&mut self, rhs: &mut [f64]) -> bool {
         let n = self.n;
         if !self.factored || rhs.len() != n {
             return false;
         }
-        // forward: each row's multipliers in ascending column order
-        let mut y = rhs.to_vec();
+        // forward, in place by original row: each row's multipliers in
+        // ascending column order
+        let y = rhs;
         for (p, pa) in self.panels.iter().zip(&self.a) {
             for k in 0..B {
                 let yk = y[p.rows[k]];
@@ -271,8 +276,9 @@ impl BlockLu {
                 }
             }
         }
-        // backward: U row over its window, descending column order
-        let mut x = vec![0.0; n + B];
+        // backward: U row over its window, descending column order (the
+        // six entries past `n` stay zero)
+        let x = &mut self.x;
         for (b, p) in self.panels.iter().enumerate().rev() {
             let x0 = B * b;
             for k in (0..B).rev() {
@@ -284,7 +290,7 @@ impl BlockLu {
                 x[x0 + k] = xi / u[k];
             }
         }
-        rhs.copy_from_slice(&x[..n]);
+        y.copy_from_slice(&x[..n]);
         true
     }
 }

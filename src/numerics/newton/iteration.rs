@@ -8,6 +8,7 @@
 // Index loops over small fixed-size state arrays read like the equations.
 #![allow(clippy::needless_range_loop)]
 
+use super::linear::Work;
 use super::{
     Linear, LinearError, NewtonReport, NewtonSettings, System, Termination, CHORD_RATE,
     PREDICT_MARGIN,
@@ -75,9 +76,33 @@ fn solve_from(
     settings: &NewtonSettings,
     carried: bool,
 ) -> NewtonReport {
+    // the work vectors `lin` keeps between solves (no allocation per step)
+    let mut w = std::mem::take(&mut lin.work);
+    w.fit(sys.dim(), pattern.len());
+    let rep = iterate(sys, lin, z, settings, carried, &mut w);
+    lin.work = w;
+    rep
+}
+
+fn iterate(
+    sys: &mut dyn System,
+    lin: &mut Linear,
+    z: &mut [f64],
+    settings: &NewtonSettings,
+    carried: bool,
+    w: &mut Work,
+) -> NewtonReport {
     let n = sys.dim();
-    let mut r = vec![0.0; n];
-    let mut jac = vec![0.0; pattern.len()];
+    let Work {
+        r,
+        jac,
+        zt,
+        rt,
+        jt,
+        dz,
+    } = w;
+    // a failed first evaluation reports zeros, as a fresh vector would
+    r.fill(0.0);
     let mut evaluations = 1;
     let report = |it, r: &[f64], evals, term| {
         let (norm, worst) = inf_norm(r);
@@ -90,13 +115,9 @@ fn solve_from(
         }
     };
     let first_jac = if carried { None } else { Some(&mut jac[..]) };
-    if let Err(e) = sys.eval(z, &mut r, first_jac) {
-        return report(0, &r, evaluations, Termination::EvalFailed(e));
+    if let Err(e) = sys.eval(z, r, first_jac) {
+        return report(0, r, evaluations, Termination::EvalFailed(e));
     }
-    let mut zt = vec![0.0; n];
-    let mut rt = vec![0.0; n];
-    let mut jt = vec![0.0; pattern.len()];
-    let mut dz = vec![0.0; n];
     // Measured: a residual-only evaluation (no sensitivities) costs ~2/3 of
     // a full one, too little for chord steps from the start to pay (the
     // rod: 35 ms full Newton vs 48 ms with chord steps; chord steps across
@@ -122,7 +143,7 @@ fn solve_from(
     // residual-only evaluations at one z while its inner equations settle
     let mut refreshes = 0;
     for it in 0..=settings.max_iterations {
-        let (mut norm, _) = inf_norm(&r);
+        let (mut norm, _) = inf_norm(r);
         let tol = if strict {
             PREDICT_MARGIN * settings.tol
         } else {
@@ -134,29 +155,29 @@ fn solve_from(
         while norm <= tol && !sys.settled() && refreshes < MAX_REFRESHES {
             refreshes += 1;
             evaluations += 1;
-            if let Err(e) = sys.eval(z, &mut r, None) {
-                return report(it, &r, evaluations, Termination::EvalFailed(e));
+            if let Err(e) = sys.eval(z, r, None) {
+                return report(it, r, evaluations, Termination::EvalFailed(e));
             }
-            norm = inf_norm(&r).0;
+            norm = inf_norm(r).0;
         }
         if !norm.is_finite() {
             return report(
                 it,
-                &r,
+                r,
                 evaluations,
                 Termination::EvalFailed("non-finite residual".into()),
             );
         }
         if norm <= tol && sys.settled() {
-            return report(it, &r, evaluations, Termination::Converged);
+            return report(it, r, evaluations, Termination::Converged);
         }
         if it == settings.max_iterations {
-            return report(it, &r, evaluations, Termination::MaxIterations);
+            return report(it, r, evaluations, Termination::MaxIterations);
         }
         if !jac_valid && !chord {
             evaluations += 1;
-            if let Err(e) = sys.eval(z, &mut r, Some(&mut jac)) {
-                return report(it, &r, evaluations, Termination::EvalFailed(e));
+            if let Err(e) = sys.eval(z, r, Some(&mut jac[..])) {
+                return report(it, r, evaluations, Termination::EvalFailed(e));
             }
             jac_valid = true;
         }
@@ -185,44 +206,44 @@ fn solve_from(
                     },
                     e => Termination::EvalFailed(e.to_string()),
                 };
-                return report(it, &r, evaluations, term);
+                return report(it, r, evaluations, term);
             }
         }
-        for (d, x) in dz.iter_mut().zip(&r) {
+        for (d, x) in dz.iter_mut().zip(r.iter()) {
             *d = -x;
         }
-        if let Err(e) = lin.apply(&mut dz) {
+        if let Err(e) = lin.apply(dz) {
             if chord {
                 // no factors to carry: a Newton step
                 chord = false;
                 jac_valid = false;
                 continue;
             }
-            return report(it, &r, evaluations, Termination::EvalFailed(e.to_string()));
+            return report(it, r, evaluations, Termination::EvalFailed(e.to_string()));
         }
         // A full step below roundoff of the scaled unknowns: the residual is
         // at its floor (e.g. large inertia terms cancelling at tiny Δt).
         let step = dz.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         let zmax = z.iter().fold(1.0f64, |m, d| m.max(d.abs()));
         if step <= 1e-13 * zmax && norm <= 1e3 * settings.tol && sys.settled() {
-            return report(it, &r, evaluations, Termination::Converged);
+            return report(it, r, evaluations, Termination::Converged);
         }
-        let f0 = half_sq(&r);
+        let f0 = half_sq(r);
         // the full step first
         for i in 0..n {
             zt[i] = z[i] + dz[i];
         }
         evaluations += 1;
         let jt_opt = if skip_jac { None } else { Some(&mut jt[..]) };
-        if sys.eval(&zt, &mut rt, jt_opt).is_ok() {
-            let ft = half_sq(&rt);
+        if sys.eval(zt, rt, jt_opt).is_ok() {
+            let ft = half_sq(rt);
             if ft.is_finite() && ft <= (1.0 - 2e-4) * f0 {
-                chord = skip_jac && inf_norm(&rt).0 <= CHORD_RATE * norm;
+                chord = skip_jac && inf_norm(rt).0 <= CHORD_RATE * norm;
                 carried_left = carried_left.saturating_sub(1);
-                z.copy_from_slice(&zt);
-                std::mem::swap(&mut r, &mut rt);
+                z.copy_from_slice(zt);
+                std::mem::swap(r, rt);
                 if !skip_jac {
-                    std::mem::swap(&mut jac, &mut jt);
+                    std::mem::swap(jac, jt);
                 }
                 jac_valid = !skip_jac;
                 continue;
@@ -239,8 +260,8 @@ fn solve_from(
             // at the roundoff floor: no progress is possible; leave the
             // system evaluated at z
             evaluations += 1;
-            let _ = sys.eval(z, &mut r, None);
-            return report(it, &r, evaluations, Termination::Converged);
+            let _ = sys.eval(z, r, None);
+            return report(it, r, evaluations, Termination::Converged);
         }
         let mut alpha = 0.5;
         let mut accepted = false;
@@ -250,9 +271,9 @@ fn solve_from(
                 zt[i] = z[i] + alpha * dz[i];
             }
             evaluations += 1;
-            match sys.eval(&zt, &mut rt, Some(&mut jt)) {
+            match sys.eval(zt, rt, Some(&mut jt[..])) {
                 Ok(()) => {
-                    let ft = half_sq(&rt);
+                    let ft = half_sq(rt);
                     if ft.is_finite() && ft <= (1.0 - 2e-4 * alpha) * f0 {
                         accepted = true;
                         break;
@@ -273,18 +294,18 @@ fn solve_from(
         }
         if !accepted {
             let term = match last_err {
-                Some(e) if half_sq(&rt).is_nan() => Termination::EvalFailed(e),
+                Some(e) if half_sq(rt).is_nan() => Termination::EvalFailed(e),
                 _ => Termination::LineSearchFailed,
             };
-            return report(it + 1, &r, evaluations, term);
+            return report(it + 1, r, evaluations, term);
         }
-        z.copy_from_slice(&zt);
-        std::mem::swap(&mut r, &mut rt);
-        std::mem::swap(&mut jac, &mut jt);
+        z.copy_from_slice(zt);
+        std::mem::swap(r, rt);
+        std::mem::swap(jac, jt);
     }
     report(
         settings.max_iterations,
-        &r,
+        r,
         evaluations,
         Termination::MaxIterations,
     )

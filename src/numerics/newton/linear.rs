@@ -17,6 +17,34 @@ use crate::numerics::sparse::SparseLu;
 #[derive(Debug)]
 pub struct Linear {
     solver: Solver,
+    /// Newton's vectors, kept between solves (no allocation per step).
+    pub(super) work: Work,
+}
+
+/// Newton's work vectors: residuals and Jacobian values at the current
+/// point and at the trial, the trial point and the step. Sized by
+/// [`Work::fit`]; every entry is written before it is read (the residual
+/// and the Jacobian by the system's evaluation, which fills every pattern
+/// entry), so they are never zeroed.
+#[derive(Debug, Default)]
+pub(super) struct Work {
+    pub(super) r: Vec<f64>,
+    pub(super) jac: Vec<f64>,
+    pub(super) zt: Vec<f64>,
+    pub(super) rt: Vec<f64>,
+    pub(super) jt: Vec<f64>,
+    pub(super) dz: Vec<f64>,
+}
+
+impl Work {
+    /// Size the vectors for `n` unknowns and `nnz` pattern entries.
+    pub(super) fn fit(&mut self, n: usize, nnz: usize) {
+        for v in [&mut self.r, &mut self.zt, &mut self.rt, &mut self.dz] {
+            v.resize(n, 0.0);
+        }
+        self.jac.resize(nnz, 0.0);
+        self.jt.resize(nnz, 0.0);
+    }
 }
 
 #[derive(Debug)]
@@ -80,7 +108,9 @@ impl Linear {
                 Err(_) => dense(),
             }
         };
-        Linear { solver }
+        let mut work = Work::default();
+        work.fit(n, pattern.len());
+        Linear { solver, work }
     }
 
     /// Whether the last factorisation fell back from the LU to the QR
@@ -124,8 +154,8 @@ impl Linear {
     }
 
     /// Overwrite `rhs` with the solution of the last factorisation.
-    pub(super) fn apply(&self, rhs: &mut [f64]) -> Result<(), LinearError> {
-        match &self.solver {
+    pub(super) fn apply(&mut self, rhs: &mut [f64]) -> Result<(), LinearError> {
+        match &mut self.solver {
             Solver::Dense {
                 qr: Some(Some(qr)),
                 use_qr: true,
