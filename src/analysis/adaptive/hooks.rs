@@ -26,6 +26,8 @@ pub struct Snapshot {
     z_prev: Option<Vec<f64>>,
     z_prev2: Option<Vec<f64>>,
     same_steps: bool,
+    acc_prev: Vec<[f64; 3]>,
+    kin_better: bool,
     t: f64,
     k: usize,
     energy: Energies,
@@ -63,6 +65,8 @@ impl<'m> Engine<'m> {
             z_prev: self.z_prev.clone(),
             z_prev2: self.z_prev2.clone(),
             same_steps: self.same_steps,
+            acc_prev: self.acc_prev.clone(),
+            kin_better: self.kin_better,
             t: self.t,
             k: self.k,
             energy: self.energy,
@@ -86,6 +90,8 @@ impl<'m> Engine<'m> {
         self.z_prev = s.z_prev;
         self.z_prev2 = s.z_prev2;
         self.same_steps = s.same_steps;
+        self.acc_prev = s.acc_prev;
+        self.kin_better = s.kin_better;
         self.t = s.t;
         self.k = s.k;
         self.energy = s.energy;

@@ -293,6 +293,13 @@ pub struct Engine<'m> {
     pub(in crate::analysis) z_prev2: Option<Vec<f64>>,
     /// The last two accepted steps had the same size.
     pub(in crate::analysis) same_steps: bool,
+    /// Per global segment, the scheme's accelerations `a` of `x, y, ψ` at
+    /// its start node one step before the last (`a_{n−1}`; empty until
+    /// a step was taken): the predictor's second point (`step.rs`).
+    pub(in crate::analysis) acc_prev: Vec<[f64; 3]>,
+    /// Whether the scheme's update predicted the kinematic unknowns of the
+    /// last step closer than the extrapolation of the unknowns (`step.rs`).
+    pub(in crate::analysis) kin_better: bool,
     /// Time of the last converged state \[s\].
     pub t: f64,
     /// Output steps completed (`t = k·Δt` between sub-steps).
@@ -397,6 +404,8 @@ impl<'m> Engine<'m> {
             z_prev: None,
             z_prev2: None,
             same_steps: false,
+            acc_prev: Vec::new(),
+            kin_better: true,
             t: 0.0,
             k: 0,
             energy: Energies::default(),

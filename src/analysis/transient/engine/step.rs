@@ -123,11 +123,30 @@ impl<'m> Engine<'m> {
         self.set_dynamic_forcing();
         let mut z = self.z.clone();
         let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
+        // the extrapolated unknowns and the kinematic prediction
+        let mut pair = None;
         match (&self.z_prev, &self.z_prev2) {
             (Some(zp), Some(zq)) if same => {
-                // quadratic extrapolation from three equal steps
+                // quadratic extrapolation from three equal steps; the
+                // kinematic unknowns then by the scheme's own update
                 for i in 0..z.len() {
                     z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
+                }
+                // both predictions kept: the one closer on this step
+                // predicts the next
+                if !self.em() {
+                    let mut zk = z.clone();
+                    if self.predict_kinematics(&mut zk, dt) {
+                        if self.kin_better {
+                            std::mem::swap(&mut z, &mut zk);
+                        }
+                        let (quad, kin) = if self.kin_better {
+                            (zk, z.clone())
+                        } else {
+                            (z.clone(), zk)
+                        };
+                        pair = Some((quad, kin));
+                    }
                 }
             }
             (Some(zp), Some(zq)) if self.variable_predictor => {
@@ -193,9 +212,80 @@ impl<'m> Engine<'m> {
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
         self.prev_dt = self.last_dt;
         self.last_dt = dt;
+        if let Some((quad, kin)) = pair {
+            let (eq, ek) = self.kinematic_errors(&quad, &kin, &self.z);
+            self.kin_better = ek <= eq;
+        }
+        self.acc_prev = self.start_accelerations();
         self.update_history(t1);
         self.t = t1;
         Ok(rep)
+    }
+
+    /// The scheme's accelerations `a` of `x, y, ψ` at every global
+    /// segment's start node (its stage slot 0), from the history now; a
+    /// segment without stage slots (a rigid link) gets zeros.
+    fn start_accelerations(&self) -> Vec<[f64; 3]> {
+        let mut acc = vec![[0.0; 3]; self.lay.segments()];
+        for (lp, plan) in self.lay.links.iter().enumerate() {
+            for s in 0..plan.segments {
+                if let Some(h) = self.hist[lp].get(beam::STAGES * s * plan.per_seg) {
+                    acc[plan.first_seg + s] = [h[0].a, h[1].a, h[2].a];
+                }
+            }
+        }
+        acc
+    }
+
+    /// Predict the kinematic unknowns `x, y, ψ` of every segment start
+    /// from its Newmark history (`z_n, ż_n, a_n` at the start node) with
+    /// the acceleration extrapolated linearly, `a_{n+1} = 2a_n − a_{n−1}`:
+    /// `z_{n+1} = z_n + Δt ż_n + Δt² ((½ − β) a_n + β a_{n+1})`, the
+    /// scheme's own update, so that the predicted inertia `ρA c ξ` (the
+    /// shooting residuals' dominant term, `c ∝ 1/Δt²`) is off only by the
+    /// acceleration's extrapolation error. Only for three equal steps of
+    /// size `dt` \[s\] (`acc_prev` holds `a_{n−1}`). Measured on the rod at
+    /// 1 ms (the predictor's residual against the converged step,
+    /// linearised, median over 0.2–0.4 s): 0.60 for the quadratic
+    /// extrapolation of the unknowns, 0.28 with `a_{n+1} = a_n`, 0.16 with
+    /// this; the residual is in the shear-force rows, from the transverse
+    /// positions' error times `ρA c`.
+    fn predict_kinematics(&self, z: &mut [f64], dt: f64) -> bool {
+        if self.acc_prev.len() != self.lay.segments() {
+            return false;
+        }
+        let beta = self.params.beta;
+        for (lp, plan) in self.lay.links.iter().enumerate() {
+            for s in 0..plan.segments {
+                let Some(h) = self.hist[lp].get(beam::STAGES * s * plan.per_seg) else {
+                    continue;
+                };
+                let g = plan.first_seg + s;
+                let ap = self.acc_prev[g];
+                for (kk, comp) in [(0, X), (1, Y), (2, PSI)] {
+                    let hh = &h[kk];
+                    let a1 = 2.0 * hh.a - ap[kk];
+                    let zn = hh.z + dt * hh.v + dt * dt * ((0.5 - beta) * hh.a + beta * a1);
+                    z[beam::NQ * g + comp] = zn / plan.scale[comp];
+                }
+            }
+        }
+        true
+    }
+
+    /// The largest distance over the kinematic unknowns (`x, y, ψ` of every
+    /// segment start, scaled) of two predictions `a`, `b` from the
+    /// converged `z`.
+    fn kinematic_errors(&self, a: &[f64], b: &[f64], z: &[f64]) -> (f64, f64) {
+        let (mut ea, mut eb) = (0.0f64, 0.0f64);
+        for g in 0..self.lay.segments() {
+            for comp in [X, Y, PSI] {
+                let i = beam::NQ * g + comp;
+                ea = ea.max((a[i] - z[i]).abs());
+                eb = eb.max((b[i] - z[i]).abs());
+            }
+        }
+        (ea, eb)
     }
 
     pub(in crate::analysis) fn update_history(&mut self, t1: f64) {
