@@ -197,7 +197,7 @@ fn iterate(
         prev_norm = norm;
         if newton_step {
             strict = false;
-            if let Err(e) = lin.factor(&jac) {
+            if let Err(e) = lin.factor(jac) {
                 let term = match e {
                     LinearError::Singular { row, col } => Termination::Singular { row, col },
                     LinearError::StructurallySingular { rows, cols } => Termination::Singular {
