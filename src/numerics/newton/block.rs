@@ -35,6 +35,10 @@ const MASK: [[f64; W]; B + 1] = {
 struct Panel {
     /// Original row of each slot.
     rows: [usize; CAP],
+    /// Where the solve finds each slot's right-hand side: `t < 16` the
+    /// carried slot `t` (the last block's slot `t + 6`), else the original
+    /// row `t − 16`.
+    src: [usize; CAP],
     /// Slots in use.
     m: usize,
 }
@@ -69,6 +73,9 @@ pub struct BlockLu {
     /// Work: the solution by column position, `n + 6` long (the last
     /// block's window reads six zeros past the end).
     x: Vec<f64>,
+    /// Work: the forward substitution's values of the pivot rows, by
+    /// position (block `b`'s slot `k` at `6b + k`).
+    y: Vec<f64>,
     growth: f64,
     factored: bool,
 }
@@ -128,6 +135,7 @@ impl BlockLu {
             .collect();
         let panel = Panel {
             rows: [0; CAP],
+            src: [0; CAP],
             m: 0,
         };
         Some(BlockLu {
@@ -138,6 +146,7 @@ impl BlockLu {
             panels: vec![panel; nb],
             a: vec![[[0.0; W]; CAP]; nb],
             x: vec![0.0; n + B],
+            y: vec![0.0; n],
             growth: 1.0,
             factored: false,
         })
@@ -173,8 +182,12 @@ impl BlockLu {
         for (b, p) in self.panels.iter_mut().enumerate() {
             let c = self.carried[b];
             p.m = c + self.new_rows[b].len();
+            for t in 0..c {
+                p.src[t] = t;
+            }
             for (i, &r) in self.new_rows[b].iter().enumerate() {
                 p.rows[c + i] = r;
+                p.src[c + i] = CAP + r;
                 self.a[b][c + i] = [0.0; W];
             }
         }
@@ -203,6 +216,7 @@ impl BlockLu {
                 }
                 pa.swap(q, k);
                 p.rows.swap(q, k);
+                p.src.swap(q, k);
                 let piv = pa[k][k];
                 // the pivot row's U right of the pivot, zeros elsewhere: a
                 // full-width update then leaves the multipliers exact
@@ -265,32 +279,41 @@ impl BlockLu {
         if !self.factored || rhs.len() != n {
             return false;
         }
-        // forward, in place by original row: each row's multipliers in
-        // ascending column order
-        let y = rhs;
-        for (p, pa) in self.panels.iter().zip(&self.a) {
+        // forward, one block's slots at a time in a local array (the
+        // unpivoted slots carried on): each row's multipliers in ascending
+        // column order, the same operations as by original row
+        let mut carry = [0.0f64; CAP];
+        for (b, (p, pa)) in self.panels.iter().zip(&self.a).enumerate() {
+            let mut cur = [0.0f64; CAP];
+            for s in 0..p.m {
+                let t = p.src[s];
+                cur[s] = if t < CAP { carry[t + B] } else { rhs[t - CAP] };
+            }
             for k in 0..B {
-                let yk = y[p.rows[k]];
+                let yk = cur[k];
                 for s in k + 1..p.m {
-                    y[p.rows[s]] -= pa[s][k] * yk;
+                    cur[s] -= pa[s][k] * yk;
                 }
             }
+            self.y[B * b..B * b + B].copy_from_slice(&cur[..B]);
+            carry = cur;
         }
+        let y = &self.y;
         // backward: U row over its window, descending column order (the
         // six entries past `n` stay zero)
         let x = &mut self.x;
-        for (b, p) in self.panels.iter().enumerate().rev() {
+        for b in (0..self.panels.len()).rev() {
             let x0 = B * b;
             for k in (0..B).rev() {
                 let u = &self.a[b][k];
-                let mut xi = y[p.rows[k]];
+                let mut xi = y[x0 + k];
                 for j in (k + 1..W).rev() {
                     xi -= u[j] * x[x0 + j];
                 }
                 x[x0 + k] = xi / u[k];
             }
         }
-        y.copy_from_slice(&x[..n]);
+        rhs.copy_from_slice(&x[..n]);
         true
     }
 }
