@@ -263,9 +263,7 @@ impl<'m> Engine<'m> {
                 let g = plan.first_seg + s;
                 let ap = self.acc_prev[g];
                 for (kk, comp) in [(0, X), (1, Y), (2, PSI)] {
-                    let hh = &h[kk];
-                    let a1 = 2.0 * hh.a - ap[kk];
-                    let zn = hh.z + dt * hh.v + dt * dt * ((0.5 - beta) * hh.a + beta * a1);
+                    let zn = newmark_prediction(&h[kk], ap[kk], dt, beta);
                     z[beam::NQ * g + comp] = zn / plan.scale[comp];
                 }
             }
@@ -498,6 +496,20 @@ impl<'m> Engine<'m> {
     }
 }
 
+/// The value at `t_n + dt` of a point with Newmark history `h` (`z_n, ż_n,
+/// a_n`) and the acceleration one step before, `a_prev` (`a_{n−1}`), by the
+/// scheme's update with the acceleration extrapolated linearly:
+/// `z_n + Δt ż_n + Δt² ((½ − β) a_n + β (2a_n − a_{n−1}))` (units of `z`).
+pub(in crate::analysis) fn newmark_prediction(
+    h: &PointHistory,
+    a_prev: f64,
+    dt: f64,
+    beta: f64,
+) -> f64 {
+    let a1 = 2.0 * h.a - a_prev;
+    h.z + dt * h.v + dt * dt * ((0.5 - beta) * h.a + beta * a1)
+}
+
 /// Weights `[c₂, c₁, c₀]` of the quadratic through the states at `0`,
 /// `−h₁` and `−h₁ − h₂` \[s\], evaluated at `dt`: the prediction is
 /// `c₂ z + c₁ z_prev + c₀ z_prev2` (`[3, −3, 1]` for equal steps).
@@ -511,7 +523,45 @@ pub(in crate::analysis) fn quadratic_weights(dt: f64, h1: f64, h2: f64) -> [f64;
 
 #[cfg(test)]
 mod predictor_tests {
-    use super::quadratic_weights;
+    use super::{newmark_prediction, quadratic_weights};
+    use crate::model::Scheme;
+    use crate::numerics::scheme::{PointHistory, SchemeParams};
+
+    #[test]
+    fn newmark_prediction_is_the_schemes_update_at_the_extrapolated_acceleration() {
+        // the scheme's own update of the predicted value returns the
+        // extrapolated acceleration 2a_n − a_{n−1}
+        for scheme in [
+            Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+            Scheme::GeneralizedAlpha { rho_inf: 0.5 },
+            Scheme::Newmark { a1: 0.5, a2: 0.5 },
+        ] {
+            let p = SchemeParams::from_scheme(&scheme);
+            let sc = p.step(2e-3, 0.0);
+            let h = PointHistory {
+                z: 0.31,
+                v: -1.7,
+                a: 42.0,
+                x: 0.0,
+            };
+            let z = newmark_prediction(&h, 37.5, 2e-3, p.beta);
+            let (_, a) = sc.update(&h, z);
+            assert!((a - 46.5).abs() < 1e-9, "{scheme:?}: a {a}");
+        }
+        // the linear-acceleration method (β = 1/6) predicts a cubic exactly
+        let f = |t: f64| 0.2 - 0.7 * t + 1.3 * t * t + 5.0 * t * t * t;
+        let v = |t: f64| -0.7 + 2.6 * t + 15.0 * t * t;
+        let a = |t: f64| 2.6 + 30.0 * t;
+        let (t, dt) = (0.4, 0.05);
+        let h = PointHistory {
+            z: f(t),
+            v: v(t),
+            a: a(t),
+            x: 0.0,
+        };
+        let z = newmark_prediction(&h, a(t - dt), dt, 1.0 / 6.0);
+        assert!((z - f(t + dt)).abs() < 1e-12, "{z} against {}", f(t + dt));
+    }
 
     #[test]
     fn quadratic_weights_are_exact_on_quadratics() {
