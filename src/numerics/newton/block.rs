@@ -35,6 +35,10 @@ const MASK: [[f64; W]; B + 1] = {
 struct Panel {
     /// Original row of each slot.
     rows: [usize; CAP],
+    /// Where the solve finds each slot's right-hand side: `t < 16` the
+    /// carried slot `t` (the last block's slot `t + 6`), else the original
+    /// row `t − 16`.
+    src: [usize; CAP],
     /// Slots in use.
     m: usize,
 }
@@ -66,6 +70,12 @@ pub struct BlockLu {
     /// slot's pivot column (all six for slots ≥ 6), `U` from it on (pivot
     /// slots only).
     a: Vec<[[f64; W]; CAP]>,
+    /// Work: the solution by column position, `n + 6` long (the last
+    /// block's window reads six zeros past the end).
+    x: Vec<f64>,
+    /// Work: the forward substitution's values of the pivot rows, by
+    /// position (block `b`'s slot `k` at `6b + k`).
+    y: Vec<f64>,
     growth: f64,
     factored: bool,
 }
@@ -125,6 +135,7 @@ impl BlockLu {
             .collect();
         let panel = Panel {
             rows: [0; CAP],
+            src: [0; CAP],
             m: 0,
         };
         Some(BlockLu {
@@ -134,6 +145,8 @@ impl BlockLu {
             carried,
             panels: vec![panel; nb],
             a: vec![[[0.0; W]; CAP]; nb],
+            x: vec![0.0; n + B],
+            y: vec![0.0; n],
             growth: 1.0,
             factored: false,
         })
@@ -169,8 +182,12 @@ impl BlockLu {
         for (b, p) in self.panels.iter_mut().enumerate() {
             let c = self.carried[b];
             p.m = c + self.new_rows[b].len();
+            for t in 0..c {
+                p.src[t] = t;
+            }
             for (i, &r) in self.new_rows[b].iter().enumerate() {
                 p.rows[c + i] = r;
+                p.src[c + i] = CAP + r;
                 self.a[b][c + i] = [0.0; W];
             }
         }
@@ -199,6 +216,7 @@ impl BlockLu {
                 }
                 pa.swap(q, k);
                 p.rows.swap(q, k);
+                p.src.swap(q, k);
                 let piv = pa[k][k];
                 // the pivot row's U right of the pivot, zeros elsewhere: a
                 // full-width update then leaves the multipliers exact
@@ -256,28 +274,39 @@ impl BlockLu {
 
     /// Solve `A x = b` in place with the last factorisation; `false` (and
     /// `rhs` untouched) before a successful one or for a wrong length.
-    pub fn solve(&self, rhs: &mut [f64]) -> bool {
+    pub fn solve(&mut self, rhs: &mut [f64]) -> bool {
         let n = self.n;
         if !self.factored || rhs.len() != n {
             return false;
         }
-        // forward: each row's multipliers in ascending column order
-        let mut y = rhs.to_vec();
-        for (p, pa) in self.panels.iter().zip(&self.a) {
+        // forward, one block's slots at a time in a local array (the
+        // unpivoted slots carried on): each row's multipliers in ascending
+        // column order, the same operations as by original row
+        let mut carry = [0.0f64; CAP];
+        for (b, (p, pa)) in self.panels.iter().zip(&self.a).enumerate() {
+            let mut cur = [0.0f64; CAP];
+            for s in 0..p.m {
+                let t = p.src[s];
+                cur[s] = if t < CAP { carry[t + B] } else { rhs[t - CAP] };
+            }
             for k in 0..B {
-                let yk = y[p.rows[k]];
+                let yk = cur[k];
                 for s in k + 1..p.m {
-                    y[p.rows[s]] -= pa[s][k] * yk;
+                    cur[s] -= pa[s][k] * yk;
                 }
             }
+            self.y[B * b..B * b + B].copy_from_slice(&cur[..B]);
+            carry = cur;
         }
-        // backward: U row over its window, descending column order
-        let mut x = vec![0.0; n + B];
-        for (b, p) in self.panels.iter().enumerate().rev() {
+        let y = &self.y;
+        // backward: U row over its window, descending column order (the
+        // six entries past `n` stay zero)
+        let x = &mut self.x;
+        for b in (0..self.panels.len()).rev() {
             let x0 = B * b;
             for k in (0..B).rev() {
                 let u = &self.a[b][k];
-                let mut xi = y[p.rows[k]];
+                let mut xi = y[x0 + k];
                 for j in (k + 1..W).rev() {
                     xi -= u[j] * x[x0 + j];
                 }

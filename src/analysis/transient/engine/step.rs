@@ -123,11 +123,30 @@ impl<'m> Engine<'m> {
         self.set_dynamic_forcing();
         let mut z = self.z.clone();
         let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
+        // the extrapolated unknowns and the kinematic prediction
+        let mut pair = None;
         match (&self.z_prev, &self.z_prev2) {
             (Some(zp), Some(zq)) if same => {
-                // quadratic extrapolation from three equal steps
+                // quadratic extrapolation from three equal steps; the
+                // kinematic unknowns then by the scheme's own update
                 for i in 0..z.len() {
                     z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
+                }
+                // both predictions kept: the one closer on this step
+                // predicts the next
+                if !self.em() {
+                    let mut zk = z.clone();
+                    if self.predict_kinematics(&mut zk, dt) {
+                        if self.kin_better {
+                            std::mem::swap(&mut z, &mut zk);
+                        }
+                        let (quad, kin) = if self.kin_better {
+                            (zk, z.clone())
+                        } else {
+                            (z.clone(), zk)
+                        };
+                        pair = Some((quad, kin));
+                    }
                 }
             }
             (Some(zp), Some(zq)) if self.variable_predictor => {
@@ -193,9 +212,78 @@ impl<'m> Engine<'m> {
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
         self.prev_dt = self.last_dt;
         self.last_dt = dt;
+        if let Some((quad, kin)) = pair {
+            let (eq, ek) = self.kinematic_errors(&quad, &kin, &self.z);
+            self.kin_better = ek <= eq;
+        }
+        self.acc_prev = self.start_accelerations();
         self.update_history(t1);
         self.t = t1;
         Ok(rep)
+    }
+
+    /// The scheme's accelerations `a` of `x, y, ψ` at every global
+    /// segment's start node (its stage slot 0), from the history now; a
+    /// segment without stage slots (a rigid link) gets zeros.
+    fn start_accelerations(&self) -> Vec<[f64; 3]> {
+        let mut acc = vec![[0.0; 3]; self.lay.segments()];
+        for (lp, plan) in self.lay.links.iter().enumerate() {
+            for s in 0..plan.segments {
+                if let Some(h) = self.hist[lp].get(beam::STAGES * s * plan.per_seg) {
+                    acc[plan.first_seg + s] = [h[0].a, h[1].a, h[2].a];
+                }
+            }
+        }
+        acc
+    }
+
+    /// Predict the kinematic unknowns `x, y, ψ` of every segment start
+    /// from its Newmark history (`z_n, ż_n, a_n` at the start node) with
+    /// the acceleration extrapolated linearly, `a_{n+1} = 2a_n − a_{n−1}`:
+    /// `z_{n+1} = z_n + Δt ż_n + Δt² ((½ − β) a_n + β a_{n+1})`, the
+    /// scheme's own update, so that the predicted inertia `ρA c ξ` (the
+    /// shooting residuals' dominant term, `c ∝ 1/Δt²`) is off only by the
+    /// acceleration's extrapolation error. Only for three equal steps of
+    /// size `dt` \[s\] (`acc_prev` holds `a_{n−1}`). Measured on the rod at
+    /// 1 ms (the predictor's residual against the converged step,
+    /// linearised, median over 0.2–0.4 s): 0.60 for the quadratic
+    /// extrapolation of the unknowns, 0.28 with `a_{n+1} = a_n`, 0.16 with
+    /// this; the residual is in the shear-force rows, from the transverse
+    /// positions' error times `ρA c`.
+    fn predict_kinematics(&self, z: &mut [f64], dt: f64) -> bool {
+        if self.acc_prev.len() != self.lay.segments() {
+            return false;
+        }
+        let beta = self.params.beta;
+        for (lp, plan) in self.lay.links.iter().enumerate() {
+            for s in 0..plan.segments {
+                let Some(h) = self.hist[lp].get(beam::STAGES * s * plan.per_seg) else {
+                    continue;
+                };
+                let g = plan.first_seg + s;
+                let ap = self.acc_prev[g];
+                for (kk, comp) in [(0, X), (1, Y), (2, PSI)] {
+                    let zn = newmark_prediction(&h[kk], ap[kk], dt, beta);
+                    z[beam::NQ * g + comp] = zn / plan.scale[comp];
+                }
+            }
+        }
+        true
+    }
+
+    /// The largest distance over the kinematic unknowns (`x, y, ψ` of every
+    /// segment start, scaled) of two predictions `a`, `b` from the
+    /// converged `z`.
+    fn kinematic_errors(&self, a: &[f64], b: &[f64], z: &[f64]) -> (f64, f64) {
+        let (mut ea, mut eb) = (0.0f64, 0.0f64);
+        for g in 0..self.lay.segments() {
+            for comp in [X, Y, PSI] {
+                let i = beam::NQ * g + comp;
+                ea = ea.max((a[i] - z[i]).abs());
+                eb = eb.max((b[i] - z[i]).abs());
+            }
+        }
+        (ea, eb)
     }
 
     pub(in crate::analysis) fn update_history(&mut self, t1: f64) {
@@ -408,6 +496,20 @@ impl<'m> Engine<'m> {
     }
 }
 
+/// The value at `t_n + dt` of a point with Newmark history `h` (`z_n, ż_n,
+/// a_n`) and the acceleration one step before, `a_prev` (`a_{n−1}`), by the
+/// scheme's update with the acceleration extrapolated linearly:
+/// `z_n + Δt ż_n + Δt² ((½ − β) a_n + β (2a_n − a_{n−1}))` (units of `z`).
+pub(in crate::analysis) fn newmark_prediction(
+    h: &PointHistory,
+    a_prev: f64,
+    dt: f64,
+    beta: f64,
+) -> f64 {
+    let a1 = 2.0 * h.a - a_prev;
+    h.z + dt * h.v + dt * dt * ((0.5 - beta) * h.a + beta * a1)
+}
+
 /// Weights `[c₂, c₁, c₀]` of the quadratic through the states at `0`,
 /// `−h₁` and `−h₁ − h₂` \[s\], evaluated at `dt`: the prediction is
 /// `c₂ z + c₁ z_prev + c₀ z_prev2` (`[3, −3, 1]` for equal steps).
@@ -421,7 +523,45 @@ pub(in crate::analysis) fn quadratic_weights(dt: f64, h1: f64, h2: f64) -> [f64;
 
 #[cfg(test)]
 mod predictor_tests {
-    use super::quadratic_weights;
+    use super::{newmark_prediction, quadratic_weights};
+    use crate::model::Scheme;
+    use crate::numerics::scheme::{PointHistory, SchemeParams};
+
+    #[test]
+    fn newmark_prediction_is_the_schemes_update_at_the_extrapolated_acceleration() {
+        // the scheme's own update of the predicted value returns the
+        // extrapolated acceleration 2a_n − a_{n−1}
+        for scheme in [
+            Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+            Scheme::GeneralizedAlpha { rho_inf: 0.5 },
+            Scheme::Newmark { a1: 0.5, a2: 0.5 },
+        ] {
+            let p = SchemeParams::from_scheme(&scheme);
+            let sc = p.step(2e-3, 0.0);
+            let h = PointHistory {
+                z: 0.31,
+                v: -1.7,
+                a: 42.0,
+                x: 0.0,
+            };
+            let z = newmark_prediction(&h, 37.5, 2e-3, p.beta);
+            let (_, a) = sc.update(&h, z);
+            assert!((a - 46.5).abs() < 1e-9, "{scheme:?}: a {a}");
+        }
+        // the linear-acceleration method (β = 1/6) predicts a cubic exactly
+        let f = |t: f64| 0.2 - 0.7 * t + 1.3 * t * t + 5.0 * t * t * t;
+        let v = |t: f64| -0.7 + 2.6 * t + 15.0 * t * t;
+        let a = |t: f64| 2.6 + 30.0 * t;
+        let (t, dt) = (0.4, 0.05);
+        let h = PointHistory {
+            z: f(t),
+            v: v(t),
+            a: a(t),
+            x: 0.0,
+        };
+        let z = newmark_prediction(&h, a(t - dt), dt, 1.0 / 6.0);
+        assert!((z - f(t + dt)).abs() < 1e-12, "{z} against {}", f(t + dt));
+    }
 
     #[test]
     fn quadratic_weights_are_exact_on_quadratics() {
