@@ -31,6 +31,14 @@ impl Layout {
     }
 }
 
+/// Unscaled start state of global segment `g` with its link's scales
+/// (what [`Layout::start_state`] computes, the same products).
+#[inline(always)]
+fn start_of(z: &[f64], g: usize, scale: &State) -> State {
+    let zs = &z[NQ * g..NQ * (g + 1)];
+    std::array::from_fn(|i| zs[i] * scale[i])
+}
+
 /// Integration buffers of every segment and the forcing of every link.
 #[derive(Debug, Clone)]
 pub struct Workspace {
@@ -133,15 +141,25 @@ impl<'a> Problem<'a> {
 impl Problem<'_> {
     /// Integrate every segment from the unknowns `z`.
     pub fn integrate(&mut self, z: &[f64], sens: bool) -> Result<(), IntegrationError> {
-        self.ws.open = 0.0;
-        let loose = self.ws.loose;
+        let lay = self.lay;
+        let ws = &mut *self.ws;
+        ws.open = 0.0;
+        let loose = ws.loose;
+        let (forcing, seg_nodes) = (&ws.forcing, &mut ws.seg_nodes);
         // the end of the last defect interval (the next one's start)
         let mut carry = None;
-        for g in 0..self.lay.segments() {
-            let lp = self.lay.seg_link[g];
-            let (p, s) = self.lay.seg(g);
-            let q0 = self.lay.start_state(z, g);
-            let f = &self.ws.forcing[lp];
+        // the last defect interval's end unknowns, the next segment's start
+        // (`start_state(z, g + 1)`, the same product)
+        let mut next: Option<State> = None;
+        let mut open: f64 = 0.0;
+        for (g, (&lp, nodes)) in lay.seg_link.iter().zip(seg_nodes.iter_mut()).enumerate() {
+            let p = &lay.links[lp];
+            let s = g - p.first_seg;
+            let q0 = match next.take() {
+                Some(q) => q,
+                None => start_of(z, g, &p.scale),
+            };
+            let f = &forcing[lp];
             let ns = p.per_seg;
             let b = &f.b[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns];
             let r = &f.r[s * ns..=(s + 1) * ns];
@@ -150,25 +168,28 @@ impl Problem<'_> {
             } else {
                 &f.prev[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns]
             };
-            let nodes = &mut self.ws.seg_nodes[g];
-            // by the layout (a defect link always collocates), so that the
-            // residuals are those whose Jacobian `jacobian` assembles
-            if self.lay.defect_end(g) {
-                let q1 = self.lay.start_state(z, g + 1);
+            // by the layout (`Layout::defect_end`: a defect link always
+            // collocates), so that the residuals are those whose Jacobian
+            // `jacobian` assembles
+            if p.defect && s + 1 < p.segments {
+                // the same link: the same scales
+                let q1 = start_of(z, g + 1, &p.scale);
                 let (sec, du) = (&p.section, p.du());
                 beam::defect(sec, &q0, &q1, du, f.k, b, r, prev, sens, &mut carry, nodes)
                     .map_err(|error| IntegrationError { link: lp, error })?;
+                next = Some(q1);
                 continue;
             }
             carry = None;
-            let open = if f.collocation {
+            let o = if f.collocation {
                 beam::collocate(&p.section, &q0, p.du(), f.k, b, r, prev, sens, loose, nodes)
             } else {
                 beam::integrate(&p.section, &q0, p.du(), f.k, b, r, prev, sens, nodes).map(|_| 0.0)
             }
             .map_err(|error| IntegrationError { link: lp, error })?;
-            self.ws.open = self.ws.open.max(open);
+            open = open.max(o);
         }
+        ws.open = open;
         Ok(())
     }
 
@@ -218,14 +239,14 @@ impl Problem<'_> {
 
     /// Residuals (scaled) from the current integration.
     fn residuals(&self, z: &[f64], r: &mut [f64]) {
-        for (i, eq) in self.lay.eqs.iter().enumerate() {
+        let lay = self.lay;
+        for ((eq, cont), ri) in lay.eqs.iter().zip(&lay.continuity).zip(r.iter_mut()) {
             // a continuity equation directly (the same operations as the
             // terms below: `1·end − 1·start`, no loads)
-            if let Some((g, c)) = self.lay.continuity[i] {
-                let nodes = &self.ws.seg_nodes[g];
-                let end = nodes[nodes.len() - 1].q[c];
-                let start = z[NQ * (g + 1) + c] * self.lay.seg(g + 1).0.scale[c];
-                r[i] = (end - start) / eq.scale;
+            if let Some((g, c)) = *cont {
+                let end = self.ws.seg_nodes[g].last().map_or(0.0, |n| n.q[c]);
+                let start = z[NQ * (g + 1) + c] * lay.seg(g + 1).0.scale[c];
+                *ri = (end - start) / eq.scale;
                 continue;
             }
             let lhs: f64 = eq
@@ -234,13 +255,37 @@ impl Problem<'_> {
                 .map(|t| t.coef * self.term_value(t, z))
                 .sum();
             let rhs: f64 = eq.rhs.iter().map(|x| self.rhs_value(x, z)).sum();
-            r[i] = (lhs - rhs) / eq.scale;
+            *ri = (lhs - rhs) / eq.scale;
         }
     }
 
     fn jacobian(&self, jac: &mut [f64]) {
+        let lay = self.lay;
         let mut k = 0;
-        for eq in &self.lay.eqs {
+        for (eq, cont) in lay.eqs.iter().zip(&lay.continuity) {
+            // a continuity equation `1·End(g)_c − 1·Start(g+1)_c`: its
+            // entries in the terms' order, the same products as below
+            if let Some((g, c)) = *cont {
+                let (w, wm) = (1.0 / eq.scale, -1.0 / eq.scale);
+                let p = lay.seg(g).0;
+                let defect = lay.defect_end(g);
+                let n = if defect { 2 * NQ } else { NQ };
+                let out = &mut jac[k..=k + n];
+                if let Some(end) = self.ws.seg_nodes[g].last() {
+                    for cc in 0..NQ {
+                        out[cc] = w * end.phi[cc][c] * p.scale[cc];
+                    }
+                    // a defect end: `dphi` holds `∂E/∂q` of the next start
+                    if defect {
+                        for cc in 0..NQ {
+                            out[NQ + cc] = w * end.dphi[cc][c] * p.scale[cc];
+                        }
+                    }
+                }
+                out[n] = wm * lay.seg(g + 1).0.scale[c];
+                k += n + 1;
+                continue;
+            }
             for t in &eq.terms {
                 let w = t.coef / eq.scale;
                 match t.src {

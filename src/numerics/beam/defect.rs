@@ -26,7 +26,10 @@ pub struct DefectCarry {
 }
 
 impl Section {
-    /// `f(q)`, with its Jacobian blocks when `sens`.
+    /// `f(q)`, with its Jacobian blocks when `sens` (the energy–momentum
+    /// relations' dense tangent in a scratch of its own: the standard
+    /// relations' residual-only and block evaluations need none).
+    #[inline(always)]
     fn eval_maybe_blocks(
         &self,
         q: &State,
@@ -34,13 +37,18 @@ impl Section {
         b: Pt,
         p: Option<&Prev>,
         sens: bool,
-        jt: &mut Sens,
     ) -> Result<(State, Option<Blocks>), BeamError> {
-        if sens {
-            let (f, bl) = self.eval_blocks(q, k, b, p, jt)?;
-            Ok((f, Some(bl)))
-        } else {
-            Ok((self.eval(q, k, b, p)?, None))
+        match (sens, p) {
+            (false, _) => Ok((self.eval(q, k, b, p)?, None)),
+            (true, None) => {
+                let (f, bl) = self.rhs_blocks(q, k, b)?;
+                Ok((f, Some(bl)))
+            }
+            (true, Some(_)) => {
+                let mut jt = [[0.0; NQ]; NQ];
+                let (f, bl) = self.eval_blocks(q, k, b, p, &mut jt)?;
+                Ok((f, Some(bl)))
+            }
         }
     }
 }
@@ -79,7 +87,6 @@ pub fn defect(
 ) -> Result<(), BeamError> {
     let pv = |p: usize| prev.get(p);
     let slope = |f: &State, pt: &Pt| [f[X] + pt[3], f[Y] + pt[4]];
-    let mut jt = [[0.0; NQ]; NQ];
     let (mut q, mut qe) = (*q0, *q1);
     q[X] -= r[0][0];
     q[Y] -= r[0][1];
@@ -91,14 +98,14 @@ pub fn defect(
         Some(c) if c.q.map(f64::to_bits) == q.map(f64::to_bits) && (!sens || c.b.is_some()) => {
             (c.f, c.b)
         }
-        _ => sec.eval_maybe_blocks(&q, k, b[0], pv(0), sens, &mut jt)?,
+        _ => sec.eval_maybe_blocks(&q, k, b[0], pv(0), sens)?,
     };
-    let (f1, b1) = sec.eval_maybe_blocks(&qe, k, b[3], pv(3), sens, &mut jt)?;
+    let (f1, b1) = sec.eval_maybe_blocks(&qe, k, b[3], pv(3), sens)?;
     let mut qm = [0.0; NQ];
     for i in 0..NQ {
         qm[i] = 0.5 * (q[i] + qe[i]) + du / 8.0 * (f0[i] - f1[i]);
     }
-    let (fm, bm) = sec.eval_maybe_blocks(&qm, k, b[1], pv(1), sens, &mut jt)?;
+    let (fm, bm) = sec.eval_maybe_blocks(&qm, k, b[1], pv(1), sens)?;
     let mut e = [0.0; NQ];
     for i in 0..NQ {
         e[i] = q[i] + du / 6.0 * (f0[i] + 4.0 * fm[i] + f1[i]);
