@@ -25,6 +25,42 @@ pub(super) fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) 
     (d, sl)
 }
 
+/// `(sin θ, cos θ)` of the tangent angle from the centre-line slope
+/// `(x', y') = L(1+ε)(cos θ, sin θ)` that an evaluation of the standard
+/// relations found at a point (`None` for a zero or non-finite slope).
+pub(super) fn tangent(sl: [f64; 2]) -> Option<(f64, f64)> {
+    let len = (sl[0] * sl[0] + sl[1] * sl[1]).sqrt();
+    (len > 0.0 && len.is_finite()).then(|| (sl[1] / len, sl[0] / len))
+}
+
+/// [`energy_density`]'s density at `q` from the slope `sl` the last
+/// evaluation found there (the standard relations), instead of solving the
+/// shear relation again: `N`, `Q` at the slope's `θ`, `ε = N/EA`, `κGA γ =
+/// (1+ε) Q`. The bending part is the same product; the others agree to
+/// roundoff (`θ` from the slope: 1e-16 rad).
+pub(super) fn energy_density_from_slope(sec: &beam::Section, q: &State, sl: [f64; 2]) -> f64 {
+    if sec.rigid {
+        return 0.0;
+    }
+    let mut d = q[MOM] * q[MOM] / sec.ei;
+    if sec.kga.is_none() && sec.ea.is_none() {
+        return d;
+    }
+    let Some((s, c)) = tangent(sl) else {
+        return energy_density(sec, q).0;
+    };
+    let n = q[H] * c + q[V] * s;
+    let eps = sec.ea.map_or(0.0, |ea| n / ea);
+    if let Some(kga) = sec.kga {
+        let gamma = (1.0 + eps) * (q[V] * c - q[H] * s) / kga;
+        d += kga * gamma * gamma;
+    }
+    if let Some(ea) = sec.ea {
+        d += ea * eps * eps;
+    }
+    d
+}
+
 /// Previous-step fields of the energy–momentum scheme from a state that
 /// satisfies the standard relations (`M = EI ψ_s`, the shear/axial root).
 pub(super) fn standard_prev(sec: &beam::Section, q: &State) -> beam::Prev {
@@ -254,8 +290,19 @@ impl<'m> Engine<'m> {
             at: 0.0,
             shear: 0.0,
         };
-        let mut visit = |q: &State, u: f64| {
-            let [_, m, nn, qq] = resultants(&plan.section, q);
+        // the standard relations: θ at a node from its slope, at a
+        // collocated interval's midpoint (the Hermite midpoint is the
+        // collocation point) from the stage slope, both of the last
+        // evaluation; elsewhere (and for the energy–momentum relations,
+        // whose slope is the new fields') the shear relation is solved
+        let f = self.ws.forcing.get(lp);
+        let standard = f.is_some_and(|f| f.prev.is_empty());
+        let collocated = standard && f.is_some_and(|f| f.collocation);
+        let mut visit = |q: &State, u: f64, t: Option<(f64, f64)>| {
+            let [_, m, nn, qq] = match t {
+                Some(t) => resultants_with(q, t),
+                None => resultants(&plan.section, q),
+            };
             let sigma = nn.abs() / a + m.abs() * c / i2;
             if sigma > best.max {
                 best.max = sigma;
@@ -265,14 +312,24 @@ impl<'m> Engine<'m> {
         };
         for j in 0..=n {
             let nd = self.ws.node(&self.lay, lp, j);
-            visit(&nd.q, j as f64 * du);
+            let at_node = if standard {
+                tangent([nd.f[X], nd.f[Y]])
+            } else {
+                None
+            };
+            visit(&nd.q, j as f64 * du, at_node);
             if j < n {
                 let nb = self.ws.node(&self.lay, lp, j + 1);
                 let [r0, r1] = moment_extrema(nd.q[MOM], nb.q[MOM], du * nd.f[MOM], du * nb.f[MOM]);
                 let mut ts = [0.5, r0, r1];
                 ts.sort_by(f64::total_cmp);
                 for t in ts.into_iter().filter(|t| !t.is_nan()) {
-                    visit(&beam::hermite(nd, nb, du, t), (j as f64 + t) * du);
+                    let mid = if collocated && t == 0.5 {
+                        tangent(nd.ss[1])
+                    } else {
+                        None
+                    };
+                    visit(&beam::hermite(nd, nb, du, t), (j as f64 + t) * du, mid);
                 }
             }
         }
@@ -359,6 +416,11 @@ pub fn resultants(sec: &beam::Section, q: &State) -> [f64; 4] {
         Ok(st) => (st.sin_t, st.cos_t),
         Err(_) => q[PSI].sin_cos(),
     };
+    [q[PSI], q[MOM], q[H] * c + q[V] * s, q[V] * c - q[H] * s]
+}
+
+/// [`resultants`] with the tangent angle's `(sin θ, cos θ)` given.
+fn resultants_with(q: &State, (s, c): (f64, f64)) -> [f64; 4] {
     [q[PSI], q[MOM], q[H] * c + q[V] * s, q[V] * c - q[H] * s]
 }
 

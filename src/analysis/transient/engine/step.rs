@@ -2,7 +2,7 @@
 //! step control (halving after a failed Newton solve, sub-steps), the
 //! Newton solve on the shooting problem and the history update.
 
-use super::observe::{em_density, energy_density};
+use super::observe::{em_density, energy_density, energy_density_from_slope};
 use super::*;
 
 impl<'m> Engine<'m> {
@@ -229,8 +229,6 @@ impl<'m> Engine<'m> {
             let mut mid = ([0.0; beam::NQ], [0.0; 2], 0.0);
             // energy–momentum: the new fields become the previous ones
             let mut new_prev = Vec::new();
-            // the last slot's (ψ, M, h, v) bits and strain-energy density
-            let mut last: (Option<[u64; 4]>, f64) = (None, 0.0);
             // stage records: the node of the slot's interval, fetched once
             // per interval (what `Engine::slot` reads)
             let stages = self.recovery[lp] == Recovery::Stages;
@@ -268,17 +266,9 @@ impl<'m> Engine<'m> {
                             new_prev.push(np);
                             d
                         }
-                        None => {
-                            // the density reads (ψ, M, h, v) only: a slot
-                            // equal in them to the one before (the
-                            // collocation's shared midpoint, an interval's
-                            // end and the next one's start) repeats it
-                            let key = [q[PSI], q[MOM], q[H], q[V]].map(f64::to_bits);
-                            if last.0 != Some(key) {
-                                last = (Some(key), energy_density(&plan.section, &q).0);
-                            }
-                            last.1
-                        }
+                        // the standard relations: the slot's slope is the
+                        // last evaluation's at its state, and gives θ
+                        None => energy_density_from_slope(&plan.section, &q, sl),
                     };
                     strain += w[p] * 0.5 * dens;
                     (q, sl)
