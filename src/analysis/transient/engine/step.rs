@@ -233,9 +233,13 @@ impl<'m> Engine<'m> {
             // per interval (what `Engine::slot` reads)
             let stages = self.recovery[lp] == Recovery::Stages;
             let mut cur = (0, self.ws.node(&self.lay, lp, 0));
-            for p in 0..self.hist[lp].len() {
-                let b = self.ws.forcing[lp].b[p];
-                let h = self.hist[lp][p];
+            let hermite_recovery = self.recovery[lp] == Recovery::Hermite;
+            let (rho_a, rho_i, damping) = (l.rho_a(), l.rho_i(), l.damping);
+            // the slots' records, out of `self` while they are rewritten
+            let mut hist = std::mem::take(&mut self.hist[lp]);
+            let f = &self.ws.forcing[lp];
+            for (p, ((slot, b), &wp)) in hist.iter_mut().zip(&f.b).zip(&w).enumerate() {
+                let h = *slot;
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
                 let j = p / beam::STAGES;
                 let (q, sl) = if !hermite {
@@ -250,16 +254,14 @@ impl<'m> Engine<'m> {
                     } else {
                         self.slot(lp, p, r)
                     };
-                    let dens = match self.ws.forcing[lp].prev.get(p) {
+                    let dens = match f.prev.get(p) {
                         Some(pv) => {
                             // energy–momentum (either recovery): the new
                             // fields of the recorded state with this slot's
                             // previous ones; at a Hermite midpoint the slope
                             // is that of the scheme's relations
                             let (d, np) = em_density(&plan.section, &q, pv);
-                            if self.recovery[lp] == Recovery::Hermite
-                                && matches!(p % beam::STAGES, 1 | 2)
-                            {
+                            if hermite_recovery && matches!(p % beam::STAGES, 1 | 2) {
                                 let l = plan.section.length * (1.0 + np.eps);
                                 sl = [l * np.theta.cos(), l * np.theta.sin()];
                             }
@@ -270,7 +272,7 @@ impl<'m> Engine<'m> {
                         // last evaluation's at its state, and gives θ
                         None => energy_density_from_slope(&plan.section, &q, sl),
                     };
-                    strain += w[p] * 0.5 * dens;
+                    strain += wp * 0.5 * dens;
                     (q, sl)
                 } else {
                     let dens = match p % beam::STAGES {
@@ -286,7 +288,7 @@ impl<'m> Engine<'m> {
                             mid.2
                         }
                     };
-                    strain += w[p] * 0.5 * dens;
+                    strain += wp * 0.5 * dens;
                     match p % beam::STAGES {
                         1 | 2 => (mid.0, mid.1),
                         _ => self.slot(lp, p, r),
@@ -321,21 +323,20 @@ impl<'m> Engine<'m> {
                         x: 0.0,
                     };
                 }
-                grav_work +=
-                    w[p] * l.rho_a() * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                grav_work += wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
                 let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
                 let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
-                let ke = l.rho_a() * vv + l.rho_i() * rv;
-                kin += w[p] * 0.5 * ke;
-                rate += w[p] * l.damping * ke;
+                let ke = rho_a * vv + rho_i * rv;
+                kin += wp * 0.5 * ke;
+                rate += wp * damping * ke;
                 // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
                 let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
                 let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
-                em_loss += w[p]
-                    * l.damping
-                    * (l.rho_a() * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + l.rho_i() * rdv);
-                self.hist[lp][p] = nh;
+                em_loss +=
+                    wp * damping * (rho_a * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + rho_i * rdv);
+                *slot = nh;
             }
+            self.hist[lp] = hist;
             if !new_prev.is_empty() {
                 self.ws.forcing[lp].prev = new_prev;
             }
