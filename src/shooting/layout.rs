@@ -86,6 +86,7 @@ impl Layout {
                 residuals: Vec::new(),
                 eqs: Vec::new(),
                 continuity: Vec::new(),
+                runs: Vec::new(),
                 seg_link: Vec::new(),
                 has_found: false,
                 preload: match &m.initial {
@@ -105,6 +106,7 @@ impl Layout {
         }
         let mut lay = b.lay;
         lay.continuity = lay.eqs.iter().map(continuity_of).collect();
+        lay.runs = runs_of(&lay.continuity);
         if lay.unknowns.len() != lay.residuals.len() {
             return Err(LayoutError {
                 message: format!(
@@ -239,6 +241,25 @@ fn continuity_of(eq: &super::Equation) -> Option<(usize, usize)> {
         }
         _ => None,
     }
+}
+
+/// The equations in runs: six consecutive continuity equations of one
+/// boundary in component order are one [`super::Run::Boundary`].
+fn runs_of(cont: &[Option<(usize, usize)>]) -> Vec<super::Run> {
+    let mut runs = Vec::new();
+    let mut i = 0;
+    while i < cont.len() {
+        if let Some((g, 0)) = cont[i] {
+            if i + NQ <= cont.len() && (0..NQ).all(|c| cont[i + c] == Some((g, c))) {
+                runs.push(super::Run::Boundary { row: i, g });
+                i += NQ;
+                continue;
+            }
+        }
+        runs.push(super::Run::One(i));
+        i += 1;
+    }
+    runs
 }
 
 pub(super) fn point_interval(plan: &LinkPlan, u: f64) -> (usize, f64) {

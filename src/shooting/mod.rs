@@ -167,12 +167,25 @@ pub struct Layout {
     /// `End(g)_c − Start(g+1)_c = 0` (no loads), which the residual
     /// evaluates directly.
     continuity: Vec<Option<(usize, usize)>>,
+    /// The equations in evaluation order, grouped (see [`Run`]).
+    runs: Vec<Run>,
     /// Global segment → link plan index.
     seg_link: Vec<usize>,
     /// Whether the last unknown is a found load.
     pub has_found: bool,
     preload: Vec<Load>,
     loads: Vec<Load>,
+}
+
+/// Equations the residual and its Jacobian evaluate together: the six
+/// continuity equations of one segment boundary (`End(g)_c − Start(g+1)_c`
+/// for `c = 0..6` at rows `row..row + 6`), or one equation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Run {
+    /// Rows `row..row + 6`, the boundary after global segment `g`.
+    Boundary { row: usize, g: usize },
+    /// One row.
+    One(usize),
 }
 
 /// Why a layout could not be built.

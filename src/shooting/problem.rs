@@ -4,7 +4,7 @@
 //! [`System`]).
 
 use super::layout::point_interval;
-use super::{Context, Layout, Rhs, Src, Term};
+use super::{Context, Layout, Rhs, Run, Src, Term};
 use crate::model::{Load, LoadComponent};
 use crate::numerics::beam::{self, Forcing, Node, State, NQ};
 use crate::numerics::newton::System;
@@ -240,103 +240,144 @@ impl Problem<'_> {
     /// Residuals (scaled) from the current integration.
     fn residuals(&self, z: &[f64], r: &mut [f64]) {
         let lay = self.lay;
-        for ((eq, cont), ri) in lay.eqs.iter().zip(&lay.continuity).zip(r.iter_mut()) {
-            // a continuity equation directly (the same operations as the
-            // terms below: `1·end − 1·start`, no loads)
-            if let Some((g, c)) = *cont {
-                let end = self.ws.seg_nodes[g].last().map_or(0.0, |n| n.q[c]);
-                let start = z[NQ * (g + 1) + c] * lay.seg(g + 1).0.scale[c];
-                *ri = (end - start) / eq.scale;
-                continue;
+        for run in &lay.runs {
+            match *run {
+                // a boundary's six continuity equations at once (the same
+                // operations as the terms: `1·end − 1·start`, no loads)
+                Run::Boundary { row, g } => {
+                    let (Some(end), Some(eqs), Some(out)) = (
+                        self.ws.seg_nodes[g].last(),
+                        lay.eqs.get(row..row + NQ),
+                        r.get_mut(row..row + NQ),
+                    ) else {
+                        continue;
+                    };
+                    let scale = &lay.seg(g + 1).0.scale;
+                    let zs = &z[NQ * (g + 1)..NQ * (g + 2)];
+                    for c in 0..NQ {
+                        out[c] = (end.q[c] - zs[c] * scale[c]) / eqs[c].scale;
+                    }
+                }
+                Run::One(i) => r[i] = self.residual(i, z),
             }
-            let lhs: f64 = eq
-                .terms
-                .iter()
-                .map(|t| t.coef * self.term_value(t, z))
-                .sum();
-            let rhs: f64 = eq.rhs.iter().map(|x| self.rhs_value(x, z)).sum();
-            *ri = (lhs - rhs) / eq.scale;
         }
+    }
+
+    /// Residual `i` (scaled).
+    fn residual(&self, i: usize, z: &[f64]) -> f64 {
+        let eq = &self.lay.eqs[i];
+        if let Some((g, c)) = self.lay.continuity[i] {
+            let end = self.ws.seg_nodes[g].last().map_or(0.0, |n| n.q[c]);
+            let start = z[NQ * (g + 1) + c] * self.lay.seg(g + 1).0.scale[c];
+            return (end - start) / eq.scale;
+        }
+        let lhs: f64 = eq
+            .terms
+            .iter()
+            .map(|t| t.coef * self.term_value(t, z))
+            .sum();
+        let rhs: f64 = eq.rhs.iter().map(|x| self.rhs_value(x, z)).sum();
+        (lhs - rhs) / eq.scale
     }
 
     fn jacobian(&self, jac: &mut [f64]) {
         let lay = self.lay;
         let mut k = 0;
-        for (eq, cont) in lay.eqs.iter().zip(&lay.continuity) {
-            // a continuity equation `1·End(g)_c − 1·Start(g+1)_c`: its
-            // entries in the terms' order, the same products as below
-            if let Some((g, c)) = *cont {
-                let (w, wm) = (1.0 / eq.scale, -1.0 / eq.scale);
-                let p = lay.seg(g).0;
-                let defect = lay.defect_end(g);
-                let n = if defect { 2 * NQ } else { NQ };
-                let out = &mut jac[k..=k + n];
-                if let Some(end) = self.ws.seg_nodes[g].last() {
-                    for cc in 0..NQ {
-                        out[cc] = w * end.phi[cc][c] * p.scale[cc];
-                    }
-                    // a defect end: `dphi` holds `∂E/∂q` of the next start
-                    if defect {
-                        for cc in 0..NQ {
-                            out[NQ + cc] = w * end.dphi[cc][c] * p.scale[cc];
-                        }
+        for run in &lay.runs {
+            match *run {
+                Run::Boundary { row, g } => {
+                    for c in 0..NQ {
+                        k = self.continuity_row(lay.eqs[row + c].scale, g, c, jac, k);
                     }
                 }
-                out[n] = wm * lay.seg(g + 1).0.scale[c];
-                k += n + 1;
-                continue;
+                Run::One(i) => k = self.jacobian_row(i, jac, k),
             }
-            for t in &eq.terms {
-                let w = t.coef / eq.scale;
-                match t.src {
-                    Src::Start(g) => {
-                        jac[k] = w * self.lay.seg(g).0.scale[t.comp];
-                        k += 1;
-                    }
-                    Src::End(g) => {
-                        let p = self.lay.seg(g).0;
-                        let n = self.ws.seg_nodes[g].len() - 1;
-                        let end = &self.ws.seg_nodes[g][n];
-                        for c in 0..NQ {
-                            jac[k] = w * end.phi[c][t.comp] * p.scale[c];
-                            k += 1;
-                        }
-                        // a defect end: `dphi` holds `∂E/∂q` of the next start
-                        if self.lay.defect_end(g) {
-                            for c in 0..NQ {
-                                jac[k] = w * end.dphi[c][t.comp] * p.scale[c];
-                                k += 1;
-                            }
-                        }
-                    }
-                    Src::Point(lp, u) => {
-                        let p = &self.lay.links[lp];
-                        let (j, tt) = point_interval(p, u);
-                        let hw = beam::hermite_weights(tt);
-                        let du = p.du();
-                        for (node, wa, wb) in [(j, hw[0], hw[2]), (j + 1, hw[1], hw[3])] {
-                            let nd = self.ws.node(self.lay, lp, node);
-                            let (s, _) = p.locate(node);
-                            let _ = s;
-                            for c in 0..NQ {
-                                jac[k] = w
-                                    * (wa * nd.phi[c][t.comp] + du * wb * nd.dphi[c][t.comp])
-                                    * p.scale[c];
-                                k += 1;
-                            }
-                        }
-                    }
-                    Src::Found => {
-                        jac[k] = if self.lay.has_found {
-                            w * self.lay.unknowns[self.lay.dim() - 1].scale
-                        } else {
-                            0.0
-                        };
-                        k += 1;
-                    }
+        }
+    }
+
+    /// The entries of a continuity equation `1·End(g)_c − 1·Start(g+1)_c`
+    /// of scale `scale` from `jac[k]` on, in the terms' order (the products
+    /// of [`Problem::jacobian_row`]'s term loop); the next `k`.
+    #[inline(always)]
+    fn continuity_row(&self, scale: f64, g: usize, c: usize, jac: &mut [f64], k: usize) -> usize {
+        let lay = self.lay;
+        let (w, wm) = (1.0 / scale, -1.0 / scale);
+        let p = lay.seg(g).0;
+        let defect = lay.defect_end(g);
+        let n = if defect { 2 * NQ } else { NQ };
+        let out = &mut jac[k..=k + n];
+        if let Some(end) = self.ws.seg_nodes[g].last() {
+            for cc in 0..NQ {
+                out[cc] = w * end.phi[cc][c] * p.scale[cc];
+            }
+            // a defect end: `dphi` holds `∂E/∂q` of the next start
+            if defect {
+                for cc in 0..NQ {
+                    out[NQ + cc] = w * end.dphi[cc][c] * p.scale[cc];
                 }
             }
         }
+        out[n] = wm * lay.seg(g + 1).0.scale[c];
+        k + n + 1
+    }
+
+    /// The entries of equation `i` from `jac[k]` on; the next `k`.
+    fn jacobian_row(&self, i: usize, jac: &mut [f64], mut k: usize) -> usize {
+        let eq = &self.lay.eqs[i];
+        if let Some((g, c)) = self.lay.continuity[i] {
+            return self.continuity_row(eq.scale, g, c, jac, k);
+        }
+        for t in &eq.terms {
+            let w = t.coef / eq.scale;
+            match t.src {
+                Src::Start(g) => {
+                    jac[k] = w * self.lay.seg(g).0.scale[t.comp];
+                    k += 1;
+                }
+                Src::End(g) => {
+                    let p = self.lay.seg(g).0;
+                    let n = self.ws.seg_nodes[g].len() - 1;
+                    let end = &self.ws.seg_nodes[g][n];
+                    for c in 0..NQ {
+                        jac[k] = w * end.phi[c][t.comp] * p.scale[c];
+                        k += 1;
+                    }
+                    // a defect end: `dphi` holds `∂E/∂q` of the next start
+                    if self.lay.defect_end(g) {
+                        for c in 0..NQ {
+                            jac[k] = w * end.dphi[c][t.comp] * p.scale[c];
+                            k += 1;
+                        }
+                    }
+                }
+                Src::Point(lp, u) => {
+                    let p = &self.lay.links[lp];
+                    let (j, tt) = point_interval(p, u);
+                    let hw = beam::hermite_weights(tt);
+                    let du = p.du();
+                    for (node, wa, wb) in [(j, hw[0], hw[2]), (j + 1, hw[1], hw[3])] {
+                        let nd = self.ws.node(self.lay, lp, node);
+                        let (s, _) = p.locate(node);
+                        let _ = s;
+                        for c in 0..NQ {
+                            jac[k] = w
+                                * (wa * nd.phi[c][t.comp] + du * wb * nd.dphi[c][t.comp])
+                                * p.scale[c];
+                            k += 1;
+                        }
+                    }
+                }
+                Src::Found => {
+                    jac[k] = if self.lay.has_found {
+                        w * self.lay.unknowns[self.lay.dim() - 1].scale
+                    } else {
+                        0.0
+                    };
+                    k += 1;
+                }
+            }
+        }
+        k
     }
 }
 
