@@ -85,6 +85,36 @@ pub fn defect(
     carry: &mut Option<DefectCarry>,
     nodes: &mut [Node],
 ) -> Result<(), BeamError> {
+    if sens {
+        defect_in::<true>(sec, q0, q1, du, k, b, r, prev, carry, nodes)
+    } else {
+        defect_in::<false>(sec, q0, q1, du, k, b, r, prev, carry, nodes)
+    }
+}
+
+/// `a == b` bit for bit.
+#[inline(always)]
+fn same_bits(a: &State, b: &State) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// [`defect`] with `sens` known at compile time (the residual-only
+/// evaluation carries no blocks).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn defect_in<const SENS: bool>(
+    sec: &Section,
+    q0: &State,
+    q1: &State,
+    du: f64,
+    k: [f64; 2],
+    b: &[Pt],
+    r: &[[f64; 2]],
+    prev: &[Prev],
+    carry: &mut Option<DefectCarry>,
+    nodes: &mut [Node],
+) -> Result<(), BeamError> {
+    let sens = SENS;
     let pv = |p: usize| prev.get(p);
     let slope = |f: &State, pt: &Pt| [f[X] + pt[3], f[Y] + pt[4]];
     let (mut q, mut qe) = (*q0, *q1);
@@ -95,7 +125,7 @@ pub fn defect(
     let (f0, b0) = match carry {
         // the same state bit for bit (the next unknown, less the same
         // reference), so the same evaluation
-        Some(c) if c.q.map(f64::to_bits) == q.map(f64::to_bits) && (!sens || c.b.is_some()) => {
+        Some(c) if same_bits(&c.q, &q) && (!sens || c.b.is_some()) => {
             (c.f, c.b)
         }
         _ => sec.eval_maybe_blocks(&q, k, b[0], pv(0), sens)?,
