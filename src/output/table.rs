@@ -49,7 +49,7 @@ pub fn write_timeseries(w: &mut impl Write, res: &SimResult) -> io::Result<()> {
                 None => w.write_all(b",")?,
             }
         }
-        writeln!(w)?;
+        w.write_all(b"\n")?;
     }
     Ok(())
 }
@@ -69,15 +69,25 @@ pub const SHAPES_HEADER: &str = "t,link,i,x,y,psi,M,N,Q";
 pub fn write_shapes(w: &mut impl Write, res: &SimResult, link_names: &[String]) -> io::Result<()> {
     writeln!(w, "{SHAPES_HEADER}")?;
     let mut buf = zmij::Buffer::new();
+    // the line's start `t,link,` once per link, the node index by `itoa`:
+    // the bytes `write!` gave, without `core::fmt` on every line
+    let mut index = itoa::Buffer::new();
+    let mut head = Vec::new();
     for frame in &res.shapes {
         let t = num(frame.t);
         for (k, pts) in frame.links.iter().enumerate() {
             let name = link_names
                 .get(k)
                 .map_or_else(|| k.to_string(), |n| field(n));
+            head.clear();
+            head.extend_from_slice(t.as_bytes());
+            head.push(b',');
+            head.extend_from_slice(name.as_bytes());
+            head.push(b',');
             let forces = frame.resultants.get(k);
             for (i, p) in pts.iter().enumerate() {
-                write!(w, "{t},{name},{i}")?;
+                w.write_all(&head)?;
+                w.write_all(index.format(i).as_bytes())?;
                 put(w, &mut buf, true, p[0])?;
                 put(w, &mut buf, true, p[1])?;
                 match forces.and_then(|f| f.get(i)) {
@@ -85,9 +95,9 @@ pub fn write_shapes(w: &mut impl Write, res: &SimResult, link_names: &[String]) 
                         for x in r {
                             put(w, &mut buf, true, *x)?;
                         }
-                        writeln!(w)?;
+                        w.write_all(b"\n")?;
                     }
-                    None => writeln!(w, ",,,,")?,
+                    None => w.write_all(b",,,,\n")?,
                 }
             }
         }
