@@ -125,9 +125,7 @@ fn defect_in<const SENS: bool>(
     let (f0, b0) = match carry {
         // the same state bit for bit (the next unknown, less the same
         // reference), so the same evaluation
-        Some(c) if same_bits(&c.q, &q) && (!sens || c.b.is_some()) => {
-            (c.f, c.b)
-        }
+        Some(c) if same_bits(&c.q, &q) && (!sens || c.b.is_some()) => (c.f, c.b),
         _ => sec.eval_maybe_blocks(&q, k, b[0], pv(0), sens)?,
     };
     let (f1, b1) = sec.eval_maybe_blocks(&qe, k, b[3], pv(3), sens)?;

@@ -310,8 +310,10 @@ impl<'m> Engine<'m> {
             }
             best.shear = best.shear.max(tau * qq.abs() / a);
         };
+        // each node fetched once: the interval's end is the next one's start
+        let mut nb = self.ws.node(&self.lay, lp, 0);
         for j in 0..=n {
-            let nd = self.ws.node(&self.lay, lp, j);
+            let nd = nb;
             let at_node = if standard {
                 tangent([nd.f[X], nd.f[Y]])
             } else {
@@ -319,17 +321,20 @@ impl<'m> Engine<'m> {
             };
             visit(&nd.q, j as f64 * du, at_node);
             if j < n {
-                let nb = self.ws.node(&self.lay, lp, j + 1);
+                nb = self.ws.node(&self.lay, lp, j + 1);
                 let [r0, r1] = moment_extrema(nd.q[MOM], nb.q[MOM], du * nd.f[MOM], du * nb.f[MOM]);
                 let mut ts = [0.5, r0, r1];
-                ts.sort_by(f64::total_cmp);
+                // no extremum inside (most intervals): the midpoint alone
+                if !(r0.is_nan() && r1.is_nan()) {
+                    ts.sort_by(f64::total_cmp);
+                }
                 for t in ts.into_iter().filter(|t| !t.is_nan()) {
                     let mid = if collocated && t == 0.5 {
                         tangent(nd.ss[1])
                     } else {
                         None
                     };
-                    visit(&beam::hermite(nd, nb, du, t), (j as f64 + t) * du, mid);
+                    visit(&section_state(nd, nb, du, t), (j as f64 + t) * du, mid);
                 }
             }
         }
@@ -417,6 +422,18 @@ pub fn resultants(sec: &beam::Section, q: &State) -> [f64; 4] {
         Err(_) => q[PSI].sin_cos(),
     };
     [q[PSI], q[MOM], q[H] * c + q[V] * s, q[V] * c - q[H] * s]
+}
+
+/// The Hermite interpolant's `(ψ, M, h, v)` between two nodes at fraction
+/// `t` (as [`beam::hermite`], the same products; `x, y` left zero: the
+/// resultants do not read them).
+fn section_state(a: &beam::Node, b: &beam::Node, du: f64, t: f64) -> State {
+    let w = beam::hermite_weights(t);
+    let mut r = [0.0; beam::NQ];
+    for i in [PSI, MOM, H, V] {
+        r[i] = w[0] * a.q[i] + w[1] * b.q[i] + du * (w[2] * a.f[i] + w[3] * b.f[i]);
+    }
+    r
 }
 
 /// [`resultants`] with the tangent angle's `(sin θ, cos θ)` given.
