@@ -264,7 +264,7 @@ impl Problem<'_> {
     }
 
     /// Residual `i` (scaled).
-    fn residual(&self, i: usize, z: &[f64]) -> f64 {
+    pub(super) fn residual(&self, i: usize, z: &[f64]) -> f64 {
         let eq = &self.lay.eqs[i];
         if let Some((g, c)) = self.lay.continuity[i] {
             let end = self.ws.seg_nodes[g].last().map_or(0.0, |n| n.q[c]);
@@ -322,7 +322,7 @@ impl Problem<'_> {
     }
 
     /// The entries of equation `i` from `jac[k]` on; the next `k`.
-    fn jacobian_row(&self, i: usize, jac: &mut [f64], mut k: usize) -> usize {
+    pub(super) fn jacobian_row(&self, i: usize, jac: &mut [f64], mut k: usize) -> usize {
         let eq = &self.lay.eqs[i];
         if let Some((g, c)) = self.lay.continuity[i] {
             return self.continuity_row(eq.scale, g, c, jac, k);

@@ -100,6 +100,78 @@ fn jacobian_check(m: &Mechanism, lay: &Layout, em: bool) {
     }
 }
 
+/// The residuals and the Jacobian evaluated by runs (a boundary's six
+/// continuity rows at once) are bit for bit those of each equation alone,
+/// on the condensed four-bar with a two-segment link and on the defect
+/// slider-crank (one boundary per interval); the runs cover every row
+/// once, in order, and group every boundary.
+#[test]
+fn runs_evaluate_every_equation_as_alone() {
+    let mut four = testing::four_bar(
+        1e-3,
+        0.0,
+        Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+        8,
+        Theory::Timoshenko,
+        Theory::Timoshenko,
+    );
+    four.links[1].segments = Some(2);
+    let mut slider = testing::slider_crank(5e-3, 0.0, Scheme::Newmark { a1: 0.5, a2: 0.5 }, 20);
+    slider.sim.defect = true;
+    for (m, boundaries) in [(&four, 1), (&slider, 19)] {
+        let lay = Layout::new(m, 1e4, false).unwrap();
+        let mut rows = Vec::new();
+        let mut grouped = 0;
+        for run in &lay.runs {
+            match *run {
+                Run::Boundary { row, .. } => {
+                    rows.extend(row..row + beam::NQ);
+                    grouped += 1;
+                }
+                Run::One(i) => rows.push(i),
+            }
+        }
+        assert_eq!(rows, (0..lay.dim()).collect::<Vec<_>>());
+        assert!(grouped >= boundaries, "{grouped} boundaries grouped");
+        let mut ws = Workspace::new(&lay);
+        for (lp, f) in ws.forcing.iter_mut().enumerate() {
+            f.collocation = true;
+            f.k = [50.0 * (lp as f64 + 1.0), 0.01];
+            for (i, b) in f.b.iter_mut().enumerate() {
+                let u = i as f64 * 0.01;
+                *b = [10.0 * u, -5.0 + u, 0.3 * u, 0.05, -0.02 * u];
+            }
+        }
+        let mut z = lay.straight(m);
+        for (i, x) in z.iter_mut().enumerate() {
+            *x += 0.01 * ((i * 7919 % 13) as f64 - 6.0) / 6.0;
+        }
+        let pattern = lay.pattern();
+        let mut prob = Problem {
+            lay: &lay,
+            ws: &mut ws,
+            ctx: Context {
+                t: 0.3,
+                lambda: None,
+                mean: None,
+            },
+            evaluations: 0,
+        };
+        let mut r = vec![0.0; lay.dim()];
+        let mut jac = vec![0.0; pattern.len()];
+        prob.eval(&z, &mut r, Some(&mut jac)).unwrap();
+        let mut alone = vec![f64::NAN; pattern.len()];
+        let mut k = 0;
+        for (i, ri) in r.iter().enumerate() {
+            assert_eq!(ri.to_bits(), prob.residual(i, &z).to_bits(), "row {i}");
+            k = prob.jacobian_row(i, &mut alone, k);
+        }
+        assert_eq!(k, pattern.len());
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&jac), bits(&alone));
+    }
+}
+
 #[test]
 fn layout_names_and_counts() {
     let mut m = testing::slider_crank(5e-3, 0.0, Scheme::Newmark { a1: 0.5, a2: 0.5 }, 20);

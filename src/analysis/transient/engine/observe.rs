@@ -477,6 +477,84 @@ fn moment_extrema(ma: f64, mb: f64, da: f64, db: f64) -> [f64; 2] {
 mod tests {
     use super::*;
 
+    /// The recovery from an evaluation's slope (`θ` from `(x', y')`)
+    /// against the shear relation solved again: strain-energy density
+    /// within 1e-14 of `M²/EI + |F|²/κGA + |F|²/EA` (its scale), `sin θ`,
+    /// `cos θ` within 4.5e-16 (2 ulp; 1 ulp seen) and `N`, `Q` within 1e-15 |F|, for Timoshenko
+    /// links extensible or not, shear-rigid extensible, Euler–Bernoulli and
+    /// rigid ones, at angles in every quadrant and forces up to 0.8 κGA;
+    /// the section components of the interpolant equal `beam::hermite`'s.
+    #[test]
+    fn slope_recovery_matches_the_shear_solve() {
+        let base = beam::Section {
+            length: 0.7,
+            ei: 3.0,
+            ea: Some(900.0),
+            kga: Some(300.0),
+            rigid: false,
+        };
+        let sections = [
+            base,
+            beam::Section { ea: None, ..base },
+            beam::Section { kga: None, ..base },
+            beam::Section {
+                ea: None,
+                kga: None,
+                ..base
+            },
+            beam::Section {
+                rigid: true,
+                ..base
+            },
+        ];
+        let mut checked = 0;
+        for sec in sections {
+            for psi in [-2.9, -1.2, -0.3, 0.0, 0.4, 1.7, 3.0] {
+                for (h, v) in [(0.0, 0.0), (5.0, -3.0), (-40.0, 90.0), (180.0, 160.0)] {
+                    let q = [psi, 1.3, h, v, 0.2, -0.1];
+                    let Ok(st) = sec.strain(psi, h, v) else {
+                        continue;
+                    };
+                    let sl = sec.slope(&q).unwrap();
+                    let (s, c) = tangent(sl).unwrap();
+                    let off = (s - st.sin_t).abs().max((c - st.cos_t).abs());
+                    assert!(off <= 4.5e-16, "{sec:?} {q:?}: θ off by {off}");
+                    let f2 = h * h + v * v;
+                    let scale = q[MOM] * q[MOM] / sec.ei
+                        + sec.kga.map_or(0.0, |k| f2 / k)
+                        + sec.ea.map_or(0.0, |e| f2 / e);
+                    let (d, _) = energy_density(&sec, &q);
+                    let e = energy_density_from_slope(&sec, &q, sl);
+                    assert!((d - e).abs() <= 1e-14 * scale, "{sec:?} {q:?}: {d} vs {e}");
+                    let (a, b) = (resultants(&sec, &q), resultants_with(&q, (s, c)));
+                    for i in 0..4 {
+                        assert!(
+                            (a[i] - b[i]).abs() <= 1e-15 * (1.0 + f2.sqrt()),
+                            "{a:?} {b:?}"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 130, "{checked}");
+        let mut a = beam::Node::default();
+        let mut b = beam::Node::default();
+        a.q = [0.3, 1.1, -2.0, 4.0, 0.5, 0.6];
+        a.f = [0.2, -0.7, 1.5, 0.1, 0.9, 0.4];
+        b.q = [0.5, 0.8, -1.0, 3.0, 0.7, 0.9];
+        b.f = [0.1, -0.2, 0.5, 0.6, 0.8, 0.3];
+        for t in [0.0, 0.21, 0.5, 0.93] {
+            let (x, y) = (
+                section_state(&a, &b, 0.05, t),
+                beam::hermite(&a, &b, 0.05, t),
+            );
+            for i in [PSI, MOM, H, V] {
+                assert_eq!(x[i].to_bits(), y[i].to_bits());
+            }
+        }
+    }
+
     #[test]
     fn moment_extrema_are_the_roots_of_the_cubic_derivative() {
         let found = |r: [f64; 2]| -> Vec<f64> {
