@@ -329,7 +329,7 @@ impl<'m> Engine<'m> {
                     ts.sort_by(f64::total_cmp);
                 }
                 for t in ts.into_iter().filter(|t| !t.is_nan()) {
-                    let mid = if collocated && t == 0.5 {
+                    let mid = if collocated && t.to_bits() == 0.5_f64.to_bits() {
                         tangent(nd.ss[1])
                     } else {
                         None
