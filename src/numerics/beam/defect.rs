@@ -26,7 +26,10 @@ pub struct DefectCarry {
 }
 
 impl Section {
-    /// `f(q)`, with its Jacobian blocks when `sens`.
+    /// `f(q)`, with its Jacobian blocks when `sens` (the energy–momentum
+    /// relations' dense tangent in a scratch of its own: the standard
+    /// relations' residual-only and block evaluations need none).
+    #[inline(always)]
     fn eval_maybe_blocks(
         &self,
         q: &State,
@@ -34,13 +37,18 @@ impl Section {
         b: Pt,
         p: Option<&Prev>,
         sens: bool,
-        jt: &mut Sens,
     ) -> Result<(State, Option<Blocks>), BeamError> {
-        if sens {
-            let (f, bl) = self.eval_blocks(q, k, b, p, jt)?;
-            Ok((f, Some(bl)))
-        } else {
-            Ok((self.eval(q, k, b, p)?, None))
+        match (sens, p) {
+            (false, _) => Ok((self.eval(q, k, b, p)?, None)),
+            (true, None) => {
+                let (f, bl) = self.rhs_blocks(q, k, b)?;
+                Ok((f, Some(bl)))
+            }
+            (true, Some(_)) => {
+                let mut jt = [[0.0; NQ]; NQ];
+                let (f, bl) = self.eval_blocks(q, k, b, p, &mut jt)?;
+                Ok((f, Some(bl)))
+            }
         }
     }
 }
@@ -77,9 +85,38 @@ pub fn defect(
     carry: &mut Option<DefectCarry>,
     nodes: &mut [Node],
 ) -> Result<(), BeamError> {
+    if sens {
+        defect_in::<true>(sec, q0, q1, du, k, b, r, prev, carry, nodes)
+    } else {
+        defect_in::<false>(sec, q0, q1, du, k, b, r, prev, carry, nodes)
+    }
+}
+
+/// `a == b` bit for bit.
+#[inline(always)]
+fn same_bits(a: &State, b: &State) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// [`defect`] with `sens` known at compile time (the residual-only
+/// evaluation carries no blocks).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn defect_in<const SENS: bool>(
+    sec: &Section,
+    q0: &State,
+    q1: &State,
+    du: f64,
+    k: [f64; 2],
+    b: &[Pt],
+    r: &[[f64; 2]],
+    prev: &[Prev],
+    carry: &mut Option<DefectCarry>,
+    nodes: &mut [Node],
+) -> Result<(), BeamError> {
+    let sens = SENS;
     let pv = |p: usize| prev.get(p);
     let slope = |f: &State, pt: &Pt| [f[X] + pt[3], f[Y] + pt[4]];
-    let mut jt = [[0.0; NQ]; NQ];
     let (mut q, mut qe) = (*q0, *q1);
     q[X] -= r[0][0];
     q[Y] -= r[0][1];
@@ -88,17 +125,15 @@ pub fn defect(
     let (f0, b0) = match carry {
         // the same state bit for bit (the next unknown, less the same
         // reference), so the same evaluation
-        Some(c) if c.q.map(f64::to_bits) == q.map(f64::to_bits) && (!sens || c.b.is_some()) => {
-            (c.f, c.b)
-        }
-        _ => sec.eval_maybe_blocks(&q, k, b[0], pv(0), sens, &mut jt)?,
+        Some(c) if same_bits(&c.q, &q) && (!sens || c.b.is_some()) => (c.f, c.b),
+        _ => sec.eval_maybe_blocks(&q, k, b[0], pv(0), sens)?,
     };
-    let (f1, b1) = sec.eval_maybe_blocks(&qe, k, b[3], pv(3), sens, &mut jt)?;
+    let (f1, b1) = sec.eval_maybe_blocks(&qe, k, b[3], pv(3), sens)?;
     let mut qm = [0.0; NQ];
     for i in 0..NQ {
         qm[i] = 0.5 * (q[i] + qe[i]) + du / 8.0 * (f0[i] - f1[i]);
     }
-    let (fm, bm) = sec.eval_maybe_blocks(&qm, k, b[1], pv(1), sens, &mut jt)?;
+    let (fm, bm) = sec.eval_maybe_blocks(&qm, k, b[1], pv(1), sens)?;
     let mut e = [0.0; NQ];
     for i in 0..NQ {
         e[i] = q[i] + du / 6.0 * (f0[i] + 4.0 * fm[i] + f1[i]);

@@ -25,6 +25,42 @@ pub(super) fn energy_density(sec: &beam::Section, q: &State) -> (f64, [f64; 2]) 
     (d, sl)
 }
 
+/// `(sin θ, cos θ)` of the tangent angle from the centre-line slope
+/// `(x', y') = L(1+ε)(cos θ, sin θ)` that an evaluation of the standard
+/// relations found at a point (`None` for a zero or non-finite slope).
+pub(super) fn tangent(sl: [f64; 2]) -> Option<(f64, f64)> {
+    let len = (sl[0] * sl[0] + sl[1] * sl[1]).sqrt();
+    (len > 0.0 && len.is_finite()).then(|| (sl[1] / len, sl[0] / len))
+}
+
+/// [`energy_density`]'s density at `q` from the slope `sl` the last
+/// evaluation found there (the standard relations), instead of solving the
+/// shear relation again: `N`, `Q` at the slope's `θ`, `ε = N/EA`, `κGA γ =
+/// (1+ε) Q`. The bending part is the same product; the others agree to
+/// roundoff (`θ` from the slope: 1e-16 rad).
+pub(super) fn energy_density_from_slope(sec: &beam::Section, q: &State, sl: [f64; 2]) -> f64 {
+    if sec.rigid {
+        return 0.0;
+    }
+    let mut d = q[MOM] * q[MOM] / sec.ei;
+    if sec.kga.is_none() && sec.ea.is_none() {
+        return d;
+    }
+    let Some((s, c)) = tangent(sl) else {
+        return energy_density(sec, q).0;
+    };
+    let n = q[H] * c + q[V] * s;
+    let eps = sec.ea.map_or(0.0, |ea| n / ea);
+    if let Some(kga) = sec.kga {
+        let gamma = (1.0 + eps) * (q[V] * c - q[H] * s) / kga;
+        d += kga * gamma * gamma;
+    }
+    if let Some(ea) = sec.ea {
+        d += ea * eps * eps;
+    }
+    d
+}
+
 /// Previous-step fields of the energy–momentum scheme from a state that
 /// satisfies the standard relations (`M = EI ψ_s`, the shear/axial root).
 pub(super) fn standard_prev(sec: &beam::Section, q: &State) -> beam::Prev {
@@ -254,8 +290,19 @@ impl<'m> Engine<'m> {
             at: 0.0,
             shear: 0.0,
         };
-        let mut visit = |q: &State, u: f64| {
-            let [_, m, nn, qq] = resultants(&plan.section, q);
+        // the standard relations: θ at a node from its slope, at a
+        // collocated interval's midpoint (the Hermite midpoint is the
+        // collocation point) from the stage slope, both of the last
+        // evaluation; elsewhere (and for the energy–momentum relations,
+        // whose slope is the new fields') the shear relation is solved
+        let f = self.ws.forcing.get(lp);
+        let standard = f.is_some_and(|f| f.prev.is_empty());
+        let collocated = standard && f.is_some_and(|f| f.collocation);
+        let mut visit = |q: &State, u: f64, t: Option<(f64, f64)>| {
+            let [_, m, nn, qq] = match t {
+                Some(t) => resultants_with(q, t),
+                None => resultants(&plan.section, q),
+            };
             let sigma = nn.abs() / a + m.abs() * c / i2;
             if sigma > best.max {
                 best.max = sigma;
@@ -263,16 +310,31 @@ impl<'m> Engine<'m> {
             }
             best.shear = best.shear.max(tau * qq.abs() / a);
         };
+        // each node fetched once: the interval's end is the next one's start
+        let mut nb = self.ws.node(&self.lay, lp, 0);
         for j in 0..=n {
-            let nd = self.ws.node(&self.lay, lp, j);
-            visit(&nd.q, j as f64 * du);
+            let nd = nb;
+            let at_node = if standard {
+                tangent([nd.f[X], nd.f[Y]])
+            } else {
+                None
+            };
+            visit(&nd.q, j as f64 * du, at_node);
             if j < n {
-                let nb = self.ws.node(&self.lay, lp, j + 1);
+                nb = self.ws.node(&self.lay, lp, j + 1);
                 let [r0, r1] = moment_extrema(nd.q[MOM], nb.q[MOM], du * nd.f[MOM], du * nb.f[MOM]);
                 let mut ts = [0.5, r0, r1];
-                ts.sort_by(f64::total_cmp);
+                // no extremum inside (most intervals): the midpoint alone
+                if !(r0.is_nan() && r1.is_nan()) {
+                    ts.sort_by(f64::total_cmp);
+                }
                 for t in ts.into_iter().filter(|t| !t.is_nan()) {
-                    visit(&beam::hermite(nd, nb, du, t), (j as f64 + t) * du);
+                    let mid = if collocated && t.to_bits() == 0.5_f64.to_bits() {
+                        tangent(nd.ss[1])
+                    } else {
+                        None
+                    };
+                    visit(&section_state(nd, nb, du, t), (j as f64 + t) * du, mid);
                 }
             }
         }
@@ -362,6 +424,23 @@ pub fn resultants(sec: &beam::Section, q: &State) -> [f64; 4] {
     [q[PSI], q[MOM], q[H] * c + q[V] * s, q[V] * c - q[H] * s]
 }
 
+/// The Hermite interpolant's `(ψ, M, h, v)` between two nodes at fraction
+/// `t` (as [`beam::hermite`], the same products; `x, y` left zero: the
+/// resultants do not read them).
+fn section_state(a: &beam::Node, b: &beam::Node, du: f64, t: f64) -> State {
+    let w = beam::hermite_weights(t);
+    let mut r = [0.0; beam::NQ];
+    for i in [PSI, MOM, H, V] {
+        r[i] = w[0] * a.q[i] + w[1] * b.q[i] + du * (w[2] * a.f[i] + w[3] * b.f[i]);
+    }
+    r
+}
+
+/// [`resultants`] with the tangent angle's `(sin θ, cos θ)` given.
+fn resultants_with(q: &State, (s, c): (f64, f64)) -> [f64; 4] {
+    [q[PSI], q[MOM], q[H] * c + q[V] * s, q[V] * c - q[H] * s]
+}
+
 /// Where the cubic Hermite interpolant with end values `ma, mb` and end
 /// slopes `da, db` (per unit of `t ∈ [0, 1]`) has its extrema inside the
 /// interval: the roots in `(0, 1)` of its derivative
@@ -397,6 +476,84 @@ fn moment_extrema(ma: f64, mb: f64, da: f64, db: f64) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The recovery from an evaluation's slope (`θ` from `(x', y')`)
+    /// against the shear relation solved again: strain-energy density
+    /// within 1e-14 of `M²/EI + |F|²/κGA + |F|²/EA` (its scale), `sin θ`,
+    /// `cos θ` within 4.5e-16 (2 ulp; 1 ulp seen) and `N`, `Q` within 1e-15 |F|, for Timoshenko
+    /// links extensible or not, shear-rigid extensible, Euler–Bernoulli and
+    /// rigid ones, at angles in every quadrant and forces up to 0.8 κGA;
+    /// the section components of the interpolant equal `beam::hermite`'s.
+    #[test]
+    fn slope_recovery_matches_the_shear_solve() {
+        let base = beam::Section {
+            length: 0.7,
+            ei: 3.0,
+            ea: Some(900.0),
+            kga: Some(300.0),
+            rigid: false,
+        };
+        let sections = [
+            base,
+            beam::Section { ea: None, ..base },
+            beam::Section { kga: None, ..base },
+            beam::Section {
+                ea: None,
+                kga: None,
+                ..base
+            },
+            beam::Section {
+                rigid: true,
+                ..base
+            },
+        ];
+        let mut checked = 0;
+        for sec in sections {
+            for psi in [-2.9, -1.2, -0.3, 0.0, 0.4, 1.7, 3.0] {
+                for (h, v) in [(0.0, 0.0), (5.0, -3.0), (-40.0, 90.0), (180.0, 160.0)] {
+                    let q = [psi, 1.3, h, v, 0.2, -0.1];
+                    let Ok(st) = sec.strain(psi, h, v) else {
+                        continue;
+                    };
+                    let sl = sec.slope(&q).unwrap();
+                    let (s, c) = tangent(sl).unwrap();
+                    let off = (s - st.sin_t).abs().max((c - st.cos_t).abs());
+                    assert!(off <= 4.5e-16, "{sec:?} {q:?}: θ off by {off}");
+                    let f2 = h * h + v * v;
+                    let scale = q[MOM] * q[MOM] / sec.ei
+                        + sec.kga.map_or(0.0, |k| f2 / k)
+                        + sec.ea.map_or(0.0, |e| f2 / e);
+                    let (d, _) = energy_density(&sec, &q);
+                    let e = energy_density_from_slope(&sec, &q, sl);
+                    assert!((d - e).abs() <= 1e-14 * scale, "{sec:?} {q:?}: {d} vs {e}");
+                    let (a, b) = (resultants(&sec, &q), resultants_with(&q, (s, c)));
+                    for i in 0..4 {
+                        assert!(
+                            (a[i] - b[i]).abs() <= 1e-15 * (1.0 + f2.sqrt()),
+                            "{a:?} {b:?}"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 130, "{checked}");
+        let mut a = beam::Node::default();
+        let mut b = beam::Node::default();
+        a.q = [0.3, 1.1, -2.0, 4.0, 0.5, 0.6];
+        a.f = [0.2, -0.7, 1.5, 0.1, 0.9, 0.4];
+        b.q = [0.5, 0.8, -1.0, 3.0, 0.7, 0.9];
+        b.f = [0.1, -0.2, 0.5, 0.6, 0.8, 0.3];
+        for t in [0.0, 0.21, 0.5, 0.93] {
+            let (x, y) = (
+                section_state(&a, &b, 0.05, t),
+                beam::hermite(&a, &b, 0.05, t),
+            );
+            for i in [PSI, MOM, H, V] {
+                assert_eq!(x[i].to_bits(), y[i].to_bits());
+            }
+        }
+    }
 
     #[test]
     fn moment_extrema_are_the_roots_of_the_cubic_derivative() {
