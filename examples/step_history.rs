@@ -56,10 +56,13 @@ fn main() {
     let m = load(path, duration, flex);
     let opts = RunOptions::default();
     let nw = (duration / w).ceil() as usize;
-    let mut mr = m.clone();
-    mr.sim.step = h_ref;
-    let reference = cmech::analysis::transient::run(&mr, &opts, &mut ()).unwrap();
-    assert!(reference.failure.is_none(), "{:?}", reference.failure);
+    let reference = (h_ref > 0.0).then(|| {
+        let mut mr = m.clone();
+        mr.sim.step = h_ref;
+        let r = cmech::analysis::transient::run(&mr, &opts, &mut ()).unwrap();
+        assert!(r.failure.is_none(), "{:?}", r.failure);
+        r
+    });
     let opt = |name: &str| {
         a.iter()
             .position(|s| s == name)
@@ -77,6 +80,7 @@ fn main() {
     println!("{plan:?}");
     plan.variable_predictor = opt("--vp").is_none_or(|x| x != 0.0);
     plan.two_step_estimate = opt("--two").is_none_or(|x| x != 0.0);
+    plan.spatial = opt("--spatial").is_none_or(|x| x != 0.0);
     let base = AdaptiveSettings {
         controller: plan.controller,
         variable_predictor: plan.variable_predictor,
@@ -104,8 +108,13 @@ fn main() {
                 "target" => plan.tighten_target = x,
                 "kp" => plan.controller.k_p = x,
                 "ki" => plan.controller.k_i = x,
+                "safety" => plan.controller.safety = x,
+                "grow" => plan.controller.grow = x,
+                "lo" => plan.controller.hold[0] = x,
+                "hi" => plan.controller.hold[1] = x,
                 "vp" => plan.variable_predictor = x != 0.0,
                 "two" => plan.two_step_estimate = x != 0.0,
+                "spatial" => plan.spatial = x != 0.0,
                 _ => panic!("unknown plan key {key}"),
             }
         }
@@ -139,8 +148,14 @@ fn main() {
             }
         };
         let wall = t0.elapsed().as_secs_f64();
-        let errs = study::column_errors(&res, &reference);
-        let tru = study::probe_columns(&reference)
+        let Some(reference) = reference.as_ref() else {
+            println!(
+                "{spec}: {steps} steps, {rejected} rejected, {runs} runs, {evals} evaluations"
+            );
+            continue;
+        };
+        let errs = study::column_errors(&res, reference);
+        let tru = study::probe_columns(reference)
             .into_iter()
             .map(|c| errs[c].map_or(f64::INFINITY, |e| e.rel))
             .fold(0.0, f64::max);
@@ -149,7 +164,7 @@ fn main() {
             res.failure.as_ref().map_or(String::new(), |f| format!(" FAILED at {}", f.t))
         );
         print!("{:<16}", "  error");
-        for e in windows(&res, &reference, w, nw) {
+        for e in windows(&res, reference, w, nw) {
             print!(" {e:>8.1e}");
         }
         println!();

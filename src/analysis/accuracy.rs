@@ -94,6 +94,10 @@ pub struct Plan {
     pub variable_predictor: bool,
     /// [`AdaptiveSettings::two_step_estimate`] of every run.
     pub two_step_estimate: bool,
+    /// Run the spatial stage ([`crate::analysis::accuracy_grid::follow`])
+    /// after the temporal runs (off: the time steps' cost alone, for the
+    /// benchmarks).
+    pub spatial: bool,
 }
 
 impl Default for Plan {
@@ -106,6 +110,7 @@ impl Default for Plan {
             controller: adaptive::Controller::default(),
             variable_predictor: true,
             two_step_estimate: true,
+            spatial: true,
         }
     }
 }
@@ -224,7 +229,7 @@ pub fn run_with(
                         f.t
                     ));
                 }
-                return crate::analysis::accuracy_grid::follow(mech, &before, run, opts, observer);
+                return follow(plan, mech, &before, run, opts, observer);
             }
             return Ok(unfinished(fine, rel, tolerances, run_steps, evaluations));
         }
@@ -264,9 +269,7 @@ pub fn run_with(
                         evaluations,
                     };
                     let run = report(rel, base.dt_min, coarse, columns, pair, totals);
-                    return crate::analysis::accuracy_grid::follow(
-                        mech, &base, run, opts, observer,
-                    );
+                    return follow(plan, mech, &base, run, opts, observer);
                 }
             }
         }
@@ -328,10 +331,26 @@ pub fn run_with(
                 evaluations,
             };
             let run = report(rel, base.dt_min, fine, columns, pair, totals);
-            return crate::analysis::accuracy_grid::follow(mech, &base, run, opts, observer);
+            return follow(plan, mech, &base, run, opts, observer);
         }
         q = tighten_ratio(achieved, rel, plan);
         coarse = fine;
+    }
+}
+
+/// The spatial stage when `plan` asks for it.
+fn follow(
+    plan: &Plan,
+    mech: &Mechanism,
+    set: &AdaptiveSettings,
+    run: AccuracyRun,
+    opts: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<AccuracyRun, SetupError> {
+    if plan.spatial {
+        crate::analysis::accuracy_grid::follow(mech, set, run, opts, observer)
+    } else {
+        Ok(run)
     }
 }
 

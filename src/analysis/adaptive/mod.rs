@@ -163,6 +163,12 @@ pub struct Controller {
     pub k_i: f64,
     /// Proportional gain `k_P` \[-\].
     pub k_p: f64,
+    /// Dead band `[lo, hi]` of the step ratio \[-\]: after an accepted
+    /// step, a proposed step within `lo·Δt … hi·Δt` keeps `Δt` unchanged
+    /// ([`Controller::hold`]), so that the next step may start from the
+    /// last step's factors (the defect form's carried chord, valid at an
+    /// unchanged step only). `[1, 1]`: no band.
+    pub hold: [f64; 2],
 }
 
 impl Default for Controller {
@@ -174,6 +180,7 @@ impl Default for Controller {
             unit_step: 0.0,
             k_i: 1.0,
             k_p: 0.0,
+            hold: [1.0, 1.0],
         }
     }
 }
@@ -193,6 +200,19 @@ impl Controller {
     /// `r ≤ 1`); `may_grow` false right after a rejection.
     pub fn next(&self, dt: f64, r: f64, may_grow: bool) -> f64 {
         self.next_pi(dt, r, None, may_grow)
+    }
+
+    /// The step after an accepted step `dt` whose controller proposes
+    /// `proposed`: `dt` itself when `proposed / dt` lies in the dead band
+    /// [`Controller::hold`] (with `lo ≥ safety`, a kept step's error ratio
+    /// was at most `(safety / lo)³ ≤ 1`: it was accepted with margin).
+    pub fn hold(&self, dt: f64, proposed: f64) -> f64 {
+        let f = proposed / dt;
+        if f >= self.hold[0] && f <= self.hold[1] {
+            dt
+        } else {
+            proposed
+        }
     }
 
     /// As [`Controller::next`], with the ratio `r_prev` of the last
@@ -438,10 +458,14 @@ pub fn run(
                         transient::record_shape(&mut res, &eng);
                     }
                 }
-                dt = ctl
-                    .next_pi(h, r, r_prev, may_grow)
-                    .min(set.dt_max)
-                    .max(set.dt_min);
+                let proposed = ctl.next_pi(h, r, r_prev, may_grow);
+                dt = if releasing {
+                    proposed
+                } else {
+                    ctl.hold(h, proposed)
+                }
+                .min(set.dt_max)
+                .max(set.dt_min);
                 may_grow = true;
                 r_prev = (!releasing).then_some(r);
                 // the release step's jump in acceleration is physical
@@ -516,6 +540,27 @@ mod tests {
         assert!((c.next(1.0, 1e-12, false) - 1.0).abs() < 1e-15);
         // huge error: shrink floor
         assert!((c.next(1.0, 1e6, true) - c.shrink).abs() < 1e-15);
+    }
+
+    #[test]
+    fn dead_band_keeps_the_step_and_only_inside_it() {
+        let c = Controller {
+            hold: [0.9, 1.3],
+            ..Controller::default()
+        };
+        // proposed ×0.9 … ×1.3 of the step: the step kept, bit for bit
+        assert_eq!(c.hold(1e-3, 0.9e-3).to_bits(), 1e-3f64.to_bits());
+        assert_eq!(c.hold(1e-3, 1.25e-3).to_bits(), 1e-3f64.to_bits());
+        // outside: the proposal
+        assert_eq!(c.hold(1e-3, 0.85e-3).to_bits(), 0.85e-3f64.to_bits());
+        assert_eq!(c.hold(1e-3, 1.4e-3).to_bits(), 1.4e-3f64.to_bits());
+        // a kept step had r ≤ (safety / lo)³ < 1: accepted with margin
+        let r_kept = (c.safety / c.hold[0]).powi(3);
+        assert!(r_kept < 1.0);
+        assert!((c.next(1.0, r_kept, true) - 0.9).abs() < 1e-12);
+        // no band by default
+        let d = Controller::default();
+        assert_eq!(d.hold(1e-3, 1.1e-3).to_bits(), 1.1e-3f64.to_bits());
     }
 
     #[test]
