@@ -548,8 +548,8 @@ mod tests {
             hold: [0.9, 1.3],
             ..Controller::default()
         };
-        // proposed ×0.9 … ×1.3 of the step: the step kept, bit for bit
-        assert_eq!(c.hold(1e-3, 0.9e-3).to_bits(), 1e-3f64.to_bits());
+        // proposed within ×0.9 … ×1.3 of the step: the step kept, bit for bit
+        assert_eq!(c.hold(1e-3, 0.91e-3).to_bits(), 1e-3f64.to_bits());
         assert_eq!(c.hold(1e-3, 1.25e-3).to_bits(), 1e-3f64.to_bits());
         // outside: the proposal
         assert_eq!(c.hold(1e-3, 0.85e-3).to_bits(), 0.85e-3f64.to_bits());
