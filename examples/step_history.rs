@@ -9,7 +9,11 @@
 //!
 //! `RUN` is `fixed:DT` (fixed steps on the adaptive grid), `tol:TOL` (one
 //! adaptive run at local tolerance `TOL`) or `acc:REL` (the whole
-//! `--accuracy REL` request).
+//! `--accuracy REL` request; `acc:REL,key=value,…` changes that request's
+//! plan: `k`, `q`, `first`, `target`, `ki`, `kp`, `safety`, `grow`, `lo`
+//! and `hi` (the controller's dead band), `vp`, `two`, `spatial` (0: no
+//! grid stage)). `HREF = 0` skips the reference and the errors: the runs
+//! alone, for counting their instructions (`tools/accuracy_cost.sh`).
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
 use cmech::analysis::adaptive::{self, AdaptiveSettings};
