@@ -116,6 +116,7 @@ fn main() {
                 "grow" => plan.controller.grow = x,
                 "lo" => plan.controller.hold[0] = x,
                 "hi" => plan.controller.hold[1] = x,
+                "hw" => plan.controller.hold_window = x as usize,
                 "vp" => plan.variable_predictor = x != 0.0,
                 "two" => plan.two_step_estimate = x != 0.0,
                 "spatial" => plan.spatial = x != 0.0,

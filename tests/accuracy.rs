@@ -357,3 +357,40 @@ fn simulate_accuracy_without_step_checks_and_bad_values_are_refused() {
     let src = cmech::SourceFile::new("c.mech", none.as_str());
     assert!(cmech::check::check(&src, &cmech::check::NoLibraries).is_err());
 }
+
+/// The controller's dead band after a rejection (`Controller::hold`,
+/// `hold_window`): on the released rod, whose highest modes make the plain
+/// controller reject about 8 % of its steps, the band keeps steps instead
+/// of chasing every proposal. Measured over 1 s at 1e-2 (BENCHMARKS.md):
+/// 181 → 114 rejected, the true error 2.17e-3 → 1.72e-3. Here 0.5 s
+/// (measured: 108 → 65 rejected, true error 1.29e-3 → 1.19e-3): fewer
+/// rejections by at least a fifth, the error no larger than the plain
+/// controller's bound 2e-3, the estimate not optimistic by more than 2×.
+#[test]
+fn the_dead_band_after_a_rejection_cuts_the_rods_rejections() {
+    use cmech::analysis::accuracy::{run_with, Plan};
+    let m = load_shipped("steel_rod.mech", 0.5);
+    let opts = RunOptions::default();
+    let band = Plan {
+        spatial: false,
+        ..Plan::default()
+    };
+    let mut plain = band;
+    plain.controller.hold = [1.0, 1.0];
+    let with = run_with(&m, 1e-2, &band, &opts, &mut ()).unwrap();
+    let without = run_with(&m, 1e-2, &plain, &opts, &mut ()).unwrap();
+    let (rb, rp) = (with.report.steps.rejected, without.report.steps.rejected);
+    assert!(
+        (rb as f64) < 0.8 * rp as f64,
+        "rejected {rb} with the band, {rp} without"
+    );
+    let mut mr = m.clone();
+    mr.sim.step = 5e-5;
+    let tru = true_error(&mr, &with.result);
+    assert!(tru <= 2e-3, "true error {tru:.3e} with the band");
+    assert!(
+        with.report.achieved >= 0.5 * tru,
+        "estimate {:.3e} against true {tru:.3e}",
+        with.report.achieved
+    );
+}

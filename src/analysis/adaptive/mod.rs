@@ -167,8 +167,16 @@ pub struct Controller {
     /// step, a proposed step within `lo·Δt … hi·Δt` keeps `Δt` unchanged
     /// ([`Controller::hold`]), so that the next step may start from the
     /// last step's factors (the defect form's carried chord, valid at an
-    /// unchanged step only). `[1, 1]`: no band.
+    /// unchanged step only). `[1, 1]`: no band. Default `[0.9, 1.3]` with
+    /// [`Controller::hold_window`] 20: the released rod's request 1.93 →
+    /// 1.39× (1e-2) and 1.96 → 1.73× (3e-3) the fixed step's instructions
+    /// at equal error, the four-bar unchanged (1.78, 1.01); always on, the
+    /// band cost the four-bar 20–60 % (BENCHMARKS.md).
     pub hold: [f64; 2],
+    /// When positive, the dead band applies only within this many
+    /// accepted steps after a rejected one (where the controller
+    /// oscillates) \[-\]; 0: always.
+    pub hold_window: usize,
 }
 
 impl Default for Controller {
@@ -180,7 +188,8 @@ impl Default for Controller {
             unit_step: 0.0,
             k_i: 1.0,
             k_p: 0.0,
-            hold: [1.0, 1.0],
+            hold: [0.9, 1.3],
+            hold_window: 20,
         }
     }
 }
@@ -379,6 +388,8 @@ pub fn run(
     let scheme_beta = eng.scheme_params().beta;
     let mut dt = set.dt_first.min(set.dt_max);
     let mut may_grow = true;
+    // accepted steps since the last rejection (the dead band's window)
+    let mut since_reject = usize::MAX / 2;
     let end_tol = 1e-9 * set.dt_min;
     // A released preload: the release step is not estimated (its jump in
     // acceleration is physical); the step after it is, and when that step
@@ -423,6 +434,7 @@ pub fn run(
                     eng.restore(before);
                     eng.stats.steps -= 1;
                     steps.rejected += 1;
+                    since_reject = 0;
                     dt = ctl.next(h, r, false).max(set.dt_min);
                     may_grow = false;
                     r_prev = None;
@@ -459,7 +471,9 @@ pub fn run(
                     }
                 }
                 let proposed = ctl.next_pi(h, r, r_prev, may_grow);
-                dt = if releasing {
+                let banded = ctl.hold_window == 0 || since_reject < ctl.hold_window;
+                since_reject += 1;
+                dt = if releasing || !banded {
                     proposed
                 } else {
                     ctl.hold(h, proposed)
@@ -558,8 +572,11 @@ mod tests {
         let r_kept = (c.safety / c.hold[0]).powi(3);
         assert!(r_kept < 1.0);
         assert!((c.next(1.0, r_kept, true) - 0.9).abs() < 1e-12);
-        // no band by default
-        let d = Controller::default();
+        // no band when [1, 1]
+        let d = Controller {
+            hold: [1.0, 1.0],
+            ..Controller::default()
+        };
         assert_eq!(d.hold(1e-3, 1.1e-3).to_bits(), 1.1e-3f64.to_bits());
     }
 
