@@ -39,8 +39,12 @@
 //! after a rejection ([`Controller`] also offers the error per unit step
 //! and a PI controller: on the four-bar both took more steps for the same
 //! error, the PI controller cut the rod's rejections 3× for no net gain,
-//! BENCHMARKS.md). A step of a new size is predicted by the quadratic
-//! through the last three states at their own times.
+//! BENCHMARKS.md). Within 20 accepted steps after a rejection, a
+//! proposal within ×0.9…×1.3 of the step keeps the step
+//! ([`Controller::hold`]): the controller stops chasing the released rod's
+//! highest modes, and equal steps reuse the last step's factors. A step of
+//! a new size is predicted by the quadratic through the last three states
+//! at their own times.
 //!
 //! The release step of a preload is not estimated (its jump in
 //! acceleration is physical: a delta at the loaded end); when the step
