@@ -11,7 +11,7 @@
 //! adaptive run at local tolerance `TOL`) or `acc:REL` (the whole
 //! `--accuracy REL` request; `acc:REL,key=value,…` changes that request's
 //! plan: `k`, `q`, `first`, `target`, `ki`, `kp`, `safety`, `grow`, `lo`
-//! and `hi` (the controller's dead band), `vp`, `two`, `spatial` (0: no
+//! and `hi` (the controller's dead band), `hw` (its window), `vp`, `two`, `spatial` (0: no
 //! grid stage)). `HREF = 0` skips the reference and the errors: the runs
 //! alone, for counting their instructions (`tools/accuracy_cost.sh`).
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
