@@ -39,8 +39,12 @@
 //! after a rejection ([`Controller`] also offers the error per unit step
 //! and a PI controller: on the four-bar both took more steps for the same
 //! error, the PI controller cut the rod's rejections 3× for no net gain,
-//! BENCHMARKS.md). A step of a new size is predicted by the quadratic
-//! through the last three states at their own times.
+//! BENCHMARKS.md). Within 20 accepted steps after a rejection, a
+//! proposal within ×0.9…×1.3 of the step keeps the step
+//! ([`Controller::hold`]): the controller stops chasing the released rod's
+//! highest modes, and equal steps reuse the last step's factors. A step of
+//! a new size is predicted by the quadratic through the last three states
+//! at their own times.
 //!
 //! The release step of a preload is not estimated (its jump in
 //! acceleration is physical: a delta at the loaded end); when the step
@@ -163,6 +167,20 @@ pub struct Controller {
     pub k_i: f64,
     /// Proportional gain `k_P` \[-\].
     pub k_p: f64,
+    /// Dead band `[lo, hi]` of the step ratio \[-\]: after an accepted
+    /// step, a proposed step within `lo·Δt … hi·Δt` keeps `Δt` unchanged
+    /// ([`Controller::hold`]), so that the next step may start from the
+    /// last step's factors (the defect form's carried chord, valid at an
+    /// unchanged step only). `[1, 1]`: no band. Default `[0.9, 1.3]` with
+    /// [`Controller::hold_window`] 20: the released rod's request 1.93 →
+    /// 1.39× (1e-2) and 1.96 → 1.73× (3e-3) the fixed step's instructions
+    /// at equal error, the four-bar unchanged (1.78, 1.01); always on, the
+    /// band cost the four-bar 20–60 % (BENCHMARKS.md).
+    pub hold: [f64; 2],
+    /// When positive, the dead band applies only within this many
+    /// accepted steps after a rejected one (where the controller
+    /// oscillates) \[-\]; 0: always.
+    pub hold_window: usize,
 }
 
 impl Default for Controller {
@@ -174,6 +192,8 @@ impl Default for Controller {
             unit_step: 0.0,
             k_i: 1.0,
             k_p: 0.0,
+            hold: [0.9, 1.3],
+            hold_window: 20,
         }
     }
 }
@@ -193,6 +213,19 @@ impl Controller {
     /// `r ≤ 1`); `may_grow` false right after a rejection.
     pub fn next(&self, dt: f64, r: f64, may_grow: bool) -> f64 {
         self.next_pi(dt, r, None, may_grow)
+    }
+
+    /// The step after an accepted step `dt` whose controller proposes
+    /// `proposed`: `dt` itself when `proposed / dt` lies in the dead band
+    /// [`Controller::hold`] (with `lo ≥ safety`, a kept step's error ratio
+    /// was at most `(safety / lo)³ ≤ 1`: it was accepted with margin).
+    pub fn hold(&self, dt: f64, proposed: f64) -> f64 {
+        let f = proposed / dt;
+        if f >= self.hold[0] && f <= self.hold[1] {
+            dt
+        } else {
+            proposed
+        }
     }
 
     /// As [`Controller::next`], with the ratio `r_prev` of the last
@@ -359,6 +392,8 @@ pub fn run(
     let scheme_beta = eng.scheme_params().beta;
     let mut dt = set.dt_first.min(set.dt_max);
     let mut may_grow = true;
+    // accepted steps since the last rejection (the dead band's window)
+    let mut since_reject = usize::MAX / 2;
     let end_tol = 1e-9 * set.dt_min;
     // A released preload: the release step is not estimated (its jump in
     // acceleration is physical); the step after it is, and when that step
@@ -403,6 +438,7 @@ pub fn run(
                     eng.restore(before);
                     eng.stats.steps -= 1;
                     steps.rejected += 1;
+                    since_reject = 0;
                     dt = ctl.next(h, r, false).max(set.dt_min);
                     may_grow = false;
                     r_prev = None;
@@ -438,10 +474,16 @@ pub fn run(
                         transient::record_shape(&mut res, &eng);
                     }
                 }
-                dt = ctl
-                    .next_pi(h, r, r_prev, may_grow)
-                    .min(set.dt_max)
-                    .max(set.dt_min);
+                let proposed = ctl.next_pi(h, r, r_prev, may_grow);
+                let banded = ctl.hold_window == 0 || since_reject < ctl.hold_window;
+                since_reject += 1;
+                dt = if releasing || !banded {
+                    proposed
+                } else {
+                    ctl.hold(h, proposed)
+                }
+                .min(set.dt_max)
+                .max(set.dt_min);
                 may_grow = true;
                 r_prev = (!releasing).then_some(r);
                 // the release step's jump in acceleration is physical
@@ -516,6 +558,30 @@ mod tests {
         assert!((c.next(1.0, 1e-12, false) - 1.0).abs() < 1e-15);
         // huge error: shrink floor
         assert!((c.next(1.0, 1e6, true) - c.shrink).abs() < 1e-15);
+    }
+
+    #[test]
+    fn dead_band_keeps_the_step_and_only_inside_it() {
+        let c = Controller {
+            hold: [0.9, 1.3],
+            ..Controller::default()
+        };
+        // proposed within ×0.9 … ×1.3 of the step: the step kept, bit for bit
+        assert_eq!(c.hold(1e-3, 0.91e-3).to_bits(), 1e-3f64.to_bits());
+        assert_eq!(c.hold(1e-3, 1.25e-3).to_bits(), 1e-3f64.to_bits());
+        // outside: the proposal
+        assert_eq!(c.hold(1e-3, 0.85e-3).to_bits(), 0.85e-3f64.to_bits());
+        assert_eq!(c.hold(1e-3, 1.4e-3).to_bits(), 1.4e-3f64.to_bits());
+        // a kept step had r ≤ (safety / lo)³ < 1: accepted with margin
+        let r_kept = (c.safety / c.hold[0]).powi(3);
+        assert!(r_kept < 1.0);
+        assert!((c.next(1.0, r_kept, true) - 0.9).abs() < 1e-12);
+        // no band when [1, 1]
+        let d = Controller {
+            hold: [1.0, 1.0],
+            ..Controller::default()
+        };
+        assert_eq!(d.hold(1e-3, 1.1e-3).to_bits(), 1.1e-3f64.to_bits());
     }
 
     #[test]
