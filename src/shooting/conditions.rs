@@ -51,8 +51,9 @@ impl Layout {
                 let plan = self.seg_link[g];
                 let p = &self.links[plan];
                 let local = g - p.first_seg;
+                // a defect-form link's terminal segment ends at its start
                 let node = if at_end {
-                    (local + 1) * p.per_seg
+                    ((local + 1) * p.per_seg).min(p.intervals())
                 } else {
                     local * p.per_seg
                 };

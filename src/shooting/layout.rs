@@ -187,8 +187,8 @@ impl Layout {
     }
 
     /// Whether global segment `g`'s end is explicit, a function of its
-    /// start and the next segment's (a defect-form link's segment other
-    /// than its last).
+    /// start and the next segment's (a defect-form link's interval, every
+    /// segment but its terminal one).
     pub fn defect_end(&self, g: usize) -> bool {
         let (p, s) = self.seg(g);
         p.defect && s + 1 < p.segments
@@ -210,7 +210,7 @@ impl Layout {
         for p in &self.links {
             let l = &m.links[p.link.index()];
             for s in 0..p.segments {
-                let u = s as f64 / p.segments as f64;
+                let u = (s * p.per_seg) as f64 / p.intervals() as f64;
                 let (sn, cs) = l.placement.angle.sin_cos();
                 let q = [
                     l.placement.angle,
@@ -334,8 +334,10 @@ impl Builder<'_> {
                 && collocation
                 && !rigid
                 && per_seg * segments > 1;
+            // and one terminal segment without an interval, whose start
+            // unknowns are the link's end state (`LinkPlan::defect`)
             if defect {
-                segments *= per_seg;
+                segments = segments * per_seg + 1;
                 per_seg = 1;
             }
             let ei = l.ei();

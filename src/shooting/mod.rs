@@ -80,17 +80,19 @@ pub struct LinkPlan {
     /// Integrated by Hermite–Simpson collocation (else RK4).
     pub collocation: bool,
     /// Defect form ([`crate::model::SimSettings::defect`]): one interval
-    /// per segment, every segment but the last evaluated explicitly, its
-    /// continuity residual the Hermite–Simpson defect
-    /// ([`crate::numerics::beam::defect`]); the last interval is solved
-    /// (condensed) so that the link's end stays an integrated state.
+    /// per segment, each evaluated explicitly, its continuity residual the
+    /// Hermite–Simpson defect ([`crate::numerics::beam::defect`]); then one
+    /// terminal segment without an interval, whose start unknowns are the
+    /// link's end state (its end is its start: the joint rows read the
+    /// unknowns). `segments` is the intervals plus one.
     pub defect: bool,
 }
 
 impl LinkPlan {
-    /// Total RK4 intervals along the link.
+    /// Total intervals along the link (a defect-form link's terminal
+    /// segment has none).
     pub fn intervals(&self) -> usize {
-        self.per_seg * self.segments
+        self.per_seg * self.segments - usize::from(self.defect)
     }
     /// Grid step in `u`.
     pub fn du(&self) -> f64 {

@@ -23,9 +23,15 @@ impl Builder<'_> {
     pub(super) fn unknowns(&mut self) {
         for p in &self.lay.links {
             for s in 0..p.segments {
+                // a defect-form link's terminal segment: its end state
+                let at = if p.defect && s + 1 == p.segments {
+                    "end".to_string()
+                } else {
+                    format!("seg{s}.start")
+                };
                 for (c, comp) in COMP.iter().enumerate() {
                     self.lay.unknowns.push(Entry {
-                        name: format!("{}.seg{s}.start.{comp}", p.name),
+                        name: format!("{}.{at}.{comp}", p.name),
                         kind: COMP_KIND[c],
                         scale: p.scale[c],
                         origin: Origin::Link(p.link),

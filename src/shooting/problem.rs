@@ -160,6 +160,17 @@ impl Problem<'_> {
                 None => start_of(z, g, &p.scale),
             };
             let f = &forcing[lp];
+            // a defect-form link's terminal segment: its end state, with the
+            // last interval's end stage (slot 3) and reference
+            if p.defect && s + 1 == p.segments {
+                let n = p.intervals();
+                let slot = beam::STAGES * (n - 1) + 3;
+                let (sec, pv) = (&p.section, f.prev.get(slot));
+                beam::defect_end(sec, &q0, f.k, f.b[slot], f.r[n], pv, sens, &carry, nodes)
+                    .map_err(|error| IntegrationError { link: lp, error })?;
+                carry = None;
+                continue;
+            }
             let ns = p.per_seg;
             let b = &f.b[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns];
             let r = &f.r[s * ns..=(s + 1) * ns];

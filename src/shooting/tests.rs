@@ -178,18 +178,20 @@ fn layout_names_and_counts() {
     // the defect form: one segment per interval of the flexible conrod
     m.sim.defect = true;
     let lay = Layout::new(&m, 1e3, false).unwrap();
-    // the defect form: every flexible link one segment per interval, six
-    // unknowns and six defect rows more per extra segment
+    // the defect form: every flexible link one segment per interval and a
+    // terminal segment (its end state), six unknowns and six defect rows
+    // more per extra segment
     let extra: usize = lay
         .links
         .iter()
         .filter(|p| p.defect)
         .map(|p| {
-            assert_eq!((p.per_seg, p.segments), (1, p.intervals()));
+            assert_eq!((p.per_seg, p.segments), (1, p.intervals() + 1));
             6 * (p.segments - 1)
         })
         .sum();
-    assert!(extra >= 6 * 19, "{extra}");
+    assert!(extra >= 6 * 20, "{extra}");
+    assert!(lay.unknowns.iter().any(|e| e.name == "conrod.end.h"));
     assert_eq!(lay.unknowns.len(), 12 + extra);
     assert_eq!(lay.residuals.len(), lay.unknowns.len());
     // the condensed form: the conrod's one segment

@@ -181,6 +181,54 @@ fn defect_in<const SENS: bool>(
     Ok(())
 }
 
+/// The end node of a defect-form link (its terminal segment, no
+/// interval): `nodes[0]` and `nodes[1]` both hold the end state `q`
+/// (absolute, the shooting unknowns) and `f(q)` (absolute slopes) at the
+/// last interval's end stage source `b`, reference `r` and history `prev`,
+/// with `sens` `phi = I`, `dphi = J(q)` (as at a defect interval's start);
+/// the stage states are all `q` in displacement form. `carry` is the last
+/// interval's end: used when it is this state bit for bit (it always is,
+/// the same unknowns less the same reference).
+#[allow(clippy::too_many_arguments)]
+pub fn defect_end(
+    sec: &Section,
+    q: &State,
+    k: [f64; 2],
+    b: Pt,
+    r: [f64; 2],
+    prev: Option<&Prev>,
+    sens: bool,
+    carry: &Option<DefectCarry>,
+    nodes: &mut [Node],
+) -> Result<(), BeamError> {
+    let mut qe = *q;
+    qe[X] -= r[0];
+    qe[Y] -= r[1];
+    let (f, bl) = match carry {
+        Some(c) if same_bits(&c.q, &qe) && (!sens || c.b.is_some()) => (c.f, c.b),
+        _ => sec.eval_maybe_blocks(&qe, k, b, prev, sens)?,
+    };
+    let node = &mut nodes[0];
+    node.q = *q;
+    node.f = f;
+    node.f[X] += b[3];
+    node.f[Y] += b[4];
+    node.sq = [qe; STAGES];
+    node.ss = [[node.f[X], node.f[Y]]; STAGES];
+    node.warm = false;
+    if let (true, Some(bl)) = (sens, bl) {
+        node.phi = IDENTITY;
+        for c in 0..NQ {
+            node.dphi[c] = bl.mul(&IDENTITY[c]);
+        }
+    }
+    let first = *node;
+    for n in &mut nodes[1..] {
+        *n = first;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -46,7 +46,7 @@ mod strain;
 mod tests;
 
 pub use collocation::collocate;
-pub use defect::{defect, DefectCarry};
+pub use defect::{defect, defect_end, DefectCarry};
 pub use em::{EmStrain, Prev};
 pub use rk4::integrate;
 pub use strain::Strain;
