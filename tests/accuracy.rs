@@ -247,8 +247,10 @@ fn cli_accuracy_extremes_finish_or_refuse_clearly() {
 fn cli_accuracy_failure_below_the_minimum_step_names_the_time() {
     let dir = tempfile::tempdir().unwrap();
     let file = mechanism("slider_crank.mech");
-    // one Newton iteration cannot converge: every step is rejected down to
-    // the minimum step, then the run fails as a fixed-step run does
+    // one Newton iteration cannot converge on the condensed RK4 segments:
+    // every step is rejected down to the minimum step, then the run fails
+    // as a fixed-step run does (the collocation default's defect form
+    // converges in one iteration once the step is small enough, 0.6 ms)
     let out = run(
         &[
             file.to_str().unwrap(),
@@ -258,6 +260,8 @@ fn cli_accuracy_failure_below_the_minimum_step_names_the_time() {
             "1e-2",
             "--max-iterations",
             "1",
+            "--integrator",
+            "rk4",
         ],
         dir.path(),
     );

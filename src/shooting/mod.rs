@@ -94,6 +94,12 @@ impl LinkPlan {
     pub fn intervals(&self) -> usize {
         self.per_seg * self.segments - usize::from(self.defect)
     }
+    /// The segments the intervals are grouped in (a defect-form link's
+    /// terminal segment, which has none, not counted): the `segments` a
+    /// file sets for this grid.
+    pub fn grid_segments(&self) -> usize {
+        self.segments - usize::from(self.defect)
+    }
     /// Grid step in `u`.
     pub fn du(&self) -> f64 {
         1.0 / self.intervals() as f64

@@ -204,7 +204,7 @@ fn refined(m: &Mechanism, lay: &Layout) -> Mechanism {
     let mut fine = m.clone();
     for p in &lay.links {
         fine.links[p.link.index()].nodes = Some(2 * p.intervals() as u32);
-        fine.links[p.link.index()].segments = Some(p.segments as u32);
+        fine.links[p.link.index()].segments = Some(p.grid_segments() as u32);
     }
     fine
 }

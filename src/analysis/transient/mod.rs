@@ -173,7 +173,7 @@ pub fn grid_sized(
         .map(|p| LinkGrid {
             link: p.name.clone(),
             intervals: p.intervals(),
-            segments: p.segments,
+            segments: p.grid_segments(),
             integrator: if p.collocation {
                 crate::model::Integrator::Collocation
             } else {
