@@ -62,8 +62,14 @@ impl Workspace {
     pub fn new(lay: &Layout) -> Self {
         let mut seg_nodes = Vec::new();
         for g in 0..lay.segments() {
-            let (p, _) = lay.seg(g);
-            seg_nodes.push(vec![Node::default(); p.per_seg + 1]);
+            let (p, s) = lay.seg(g);
+            // a defect-form link's terminal segment: one node, its start and end
+            let n = if p.defect && s + 1 == p.segments {
+                1
+            } else {
+                p.per_seg + 1
+            };
+            seg_nodes.push(vec![Node::default(); n]);
         }
         let forcing = lay
             .links

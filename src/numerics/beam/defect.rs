@@ -182,7 +182,7 @@ fn defect_in<const SENS: bool>(
 }
 
 /// The end node of a defect-form link (its terminal segment, no
-/// interval): `nodes[0]` and `nodes[1]` both hold the end state `q`
+/// interval): every node of `nodes` (the caller's one) holds the end state `q`
 /// (absolute, the shooting unknowns) and `f(q)` (absolute slopes) at the
 /// last interval's end stage source `b`, reference `r` and history `prev`,
 /// with `sens` `phi = I`, `dphi = J(q)` (as at a defect interval's start);
@@ -222,9 +222,10 @@ pub fn defect_end(
             node.dphi[c] = bl.mul(&IDENTITY[c]);
         }
     }
-    let first = *node;
-    for n in &mut nodes[1..] {
-        *n = first;
+    if let [first, rest @ ..] = nodes {
+        for n in rest {
+            *n = *first;
+        }
     }
     Ok(())
 }
