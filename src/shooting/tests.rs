@@ -30,6 +30,33 @@ fn jacobian_matches_central_differences() {
     }
 }
 
+/// The same in the defect form (every collocation interval a segment,
+/// each flexible link's end state a terminal segment's unknowns that the
+/// joint rows read): its staircase Jacobian against central differences,
+/// with the standard and the energy–momentum relations.
+#[test]
+fn defect_jacobian_matches_central_differences() {
+    let mut m = testing::four_bar(
+        1e-3,
+        0.0,
+        Scheme::GeneralizedAlpha { rho_inf: 0.8 },
+        8,
+        Theory::Timoshenko,
+        Theory::Timoshenko,
+    );
+    m.links[1].fidelity.extensible = true;
+    m.sim.defect = true;
+    let lay = Layout::new(&m, 1e4, false).unwrap();
+    let defect: Vec<_> = lay.links.iter().filter(|p| p.defect).collect();
+    assert!(!defect.is_empty());
+    for p in defect {
+        assert_eq!(p.segments, p.intervals() + 1, "{}", p.name);
+    }
+    for em in [false, true] {
+        jacobian_check(&m, &lay, em);
+    }
+}
+
 fn jacobian_check(m: &Mechanism, lay: &Layout, em: bool) {
     let mut ws = Workspace::new(lay);
     for (lp, f) in ws.forcing.iter_mut().enumerate() {
