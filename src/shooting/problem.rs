@@ -62,8 +62,14 @@ impl Workspace {
     pub fn new(lay: &Layout) -> Self {
         let mut seg_nodes = Vec::new();
         for g in 0..lay.segments() {
-            let (p, _) = lay.seg(g);
-            seg_nodes.push(vec![Node::default(); p.per_seg + 1]);
+            let (p, s) = lay.seg(g);
+            // a defect-form link's terminal segment: one node, its start and end
+            let n = if p.defect && s + 1 == p.segments {
+                1
+            } else {
+                p.per_seg + 1
+            };
+            seg_nodes.push(vec![Node::default(); n]);
         }
         let forcing = lay
             .links
@@ -160,6 +166,17 @@ impl Problem<'_> {
                 None => start_of(z, g, &p.scale),
             };
             let f = &forcing[lp];
+            // a defect-form link's terminal segment: its end state, with the
+            // last interval's end stage (slot 3) and reference
+            if p.defect && s + 1 == p.segments {
+                let n = p.intervals();
+                let slot = beam::STAGES * (n - 1) + 3;
+                let (sec, pv) = (&p.section, f.prev.get(slot));
+                beam::defect_end(sec, &q0, f.k, f.b[slot], f.r[n], pv, sens, &carry, nodes)
+                    .map_err(|error| IntegrationError { link: lp, error })?;
+                carry = None;
+                continue;
+            }
             let ns = p.per_seg;
             let b = &f.b[beam::STAGES * s * ns..beam::STAGES * (s + 1) * ns];
             let r = &f.r[s * ns..=(s + 1) * ns];
