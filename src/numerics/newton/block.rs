@@ -13,20 +13,6 @@ const B: usize = 6;
 const W: usize = 2 * B;
 /// Most rows live in one block column (its own and those carried over).
 const CAP: usize = 16;
-/// `MASK[k][j]` = 1 for the window columns `j ≥ k`, else 0.
-const MASK: [[f64; W]; B + 1] = {
-    let mut m = [[0.0; W]; B + 1];
-    let mut k = 0;
-    while k <= B {
-        let mut j = k;
-        while j < W {
-            m[k][j] = 1.0;
-            j += 1;
-        }
-        k += 1;
-    }
-    m
-};
 
 /// One block column's rows in slot order (slots `0..6` the pivot rows);
 /// their 12-wide windows from the block's first column are in
@@ -160,24 +146,6 @@ impl BlockLu {
         if values.len() != self.place.len() {
             return false;
         }
-        // the largest |value|, and a NaN sum unless all are finite
-        let (mut lanes, mut fin) = ([0.0f64; 4], [0.0f64; 4]);
-        let mut chunks = values.chunks_exact(4);
-        for c in &mut chunks {
-            for i in 0..4 {
-                let x = c[i].abs();
-                lanes[i] = if x > lanes[i] { x } else { lanes[i] };
-                fin[i] += c[i] * 0.0;
-            }
-        }
-        for (i, &v) in chunks.remainder().iter().enumerate() {
-            lanes[i] = lanes[i].max(v.abs());
-            fin[i] += v * 0.0;
-        }
-        if fin.iter().sum::<f64>() != 0.0 {
-            return false;
-        }
-        let amax = lanes.iter().fold(0.0f64, |m, &x| m.max(x));
         let nb = self.panels.len();
         for (b, p) in self.panels.iter_mut().enumerate() {
             let c = self.carried[b];
@@ -191,10 +159,34 @@ impl BlockLu {
                 self.a[b][c + i] = [0.0; W];
             }
         }
+        // the scatter, with the largest |value| and a NaN sum unless all
+        // are finite (four lanes: no long dependency chain)
         let flat = self.a.as_flattened_mut().as_flattened_mut();
-        for (&v, &at) in values.iter().zip(&self.place) {
+        let (mut lanes, mut fin) = ([0.0f64; 4], [0.0f64; 4]);
+        let mut chunks = values.chunks_exact(4);
+        let mut places = self.place.chunks_exact(4);
+        for (c, at) in (&mut chunks).zip(&mut places) {
+            for i in 0..4 {
+                let x = c[i].abs();
+                lanes[i] = if x > lanes[i] { x } else { lanes[i] };
+                fin[i] += c[i] * 0.0;
+                flat[at[i] as usize] += c[i];
+            }
+        }
+        for (i, (&v, &at)) in chunks
+            .remainder()
+            .iter()
+            .zip(places.remainder())
+            .enumerate()
+        {
+            lanes[i] = lanes[i].max(v.abs());
+            fin[i] += v * 0.0;
             flat[at as usize] += v;
         }
+        if fin.iter().sum::<f64>() != 0.0 {
+            return false;
+        }
+        let amax = lanes.iter().fold(0.0f64, |m, &x| m.max(x));
         let tiny = 1e-14 * amax.max(f64::MIN_POSITIVE);
         let mut ulanes = [0.0f64; W];
         for b in 0..nb {
@@ -214,32 +206,19 @@ impl BlockLu {
                 if best <= tiny {
                     return false;
                 }
-                pa.swap(q, k);
-                p.rows.swap(q, k);
-                p.src.swap(q, k);
-                let piv = pa[k][k];
-                // the pivot row's U right of the pivot, zeros elsewhere: a
-                // full-width update then leaves the multipliers exact
-                let mut u = [0.0; W];
-                for j in 0..W {
-                    let x = pa[k][j] * MASK[k][j];
-                    ulanes[j] = if x.abs() > ulanes[j] {
-                        x.abs()
-                    } else {
-                        ulanes[j]
-                    };
-                    u[j] = pa[k][j] * MASK[k + 1][j];
+                if q != k {
+                    pa.swap(q, k);
+                    p.rows.swap(q, k);
+                    p.src.swap(q, k);
                 }
-                for s in k + 1..m {
-                    let row = &mut pa[s];
-                    let x = row[k];
-                    if x != 0.0 {
-                        let l = x / piv;
-                        for j in 0..W {
-                            row[j] -= l * u[j];
-                        }
-                        row[k] = l;
-                    }
+                // the column's bounds known at compile time
+                match k {
+                    0 => eliminate::<0>(pa, m, &mut ulanes),
+                    1 => eliminate::<1>(pa, m, &mut ulanes),
+                    2 => eliminate::<2>(pa, m, &mut ulanes),
+                    3 => eliminate::<3>(pa, m, &mut ulanes),
+                    4 => eliminate::<4>(pa, m, &mut ulanes),
+                    _ => eliminate::<5>(pa, m, &mut ulanes),
                 }
             }
             // the unpivoted rows move on, their window shifted one block
@@ -315,5 +294,30 @@ impl BlockLu {
         }
         rhs.copy_from_slice(&x[..n]);
         true
+    }
+}
+
+/// Eliminate window column `K` of one block column's slots `0..m` with the
+/// pivot at slot `K`: each row's multiplier into column `K`, its update
+/// over the columns `K + 1..12` (the textbook LU's operations, in its
+/// order; a zero entry is left as it is), and the pivot row's `|U|` from
+/// column `K` on into `ulanes`.
+#[inline(always)]
+fn eliminate<const K: usize>(pa: &mut [[f64; W]; CAP], m: usize, ulanes: &mut [f64; W]) {
+    let u = pa[K];
+    for j in K..W {
+        let x = u[j].abs();
+        ulanes[j] = if x > ulanes[j] { x } else { ulanes[j] };
+    }
+    let piv = u[K];
+    for row in &mut pa[K + 1..m] {
+        let x = row[K];
+        if x != 0.0 {
+            let l = x / piv;
+            for j in K + 1..W {
+                row[j] -= l * u[j];
+            }
+            row[K] = l;
+        }
     }
 }
