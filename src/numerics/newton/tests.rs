@@ -487,3 +487,28 @@ fn block_lu_refuses_what_does_not_fit_and_leaves_singular_pivots_to_the_dense_lu
     let mut lu = BlockLu::new(nan.n, &nan.pattern).unwrap();
     assert!(!lu.refactor(&nan.values));
 }
+
+#[test]
+fn block_lu_refuses_a_non_finite_value_anywhere_and_leaves_no_trace() {
+    let sys = chain(4, 1.0, false, false, 6);
+    let b: Vec<f64> = (0..sys.n).map(|k| (k as f64 * 0.3).cos()).collect();
+    let want = textbook(sys.n, &sys.pattern, &sys.values, &b).unwrap();
+    let mut lu = BlockLu::new(sys.n, &sys.pattern).unwrap();
+    // every position: the four folding lanes and the remainder
+    for e in 0..sys.values.len() {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut v = sys.values.clone();
+            v[e] = bad;
+            assert!(!lu.refactor(&v), "entry {e} = {bad} accepted");
+            let mut x = b.clone();
+            assert!(!lu.solve(&mut x), "solve after a refused factorisation");
+        }
+    }
+    // the next finite factorisation is the textbook's, bit for bit
+    assert!(lu.refactor(&sys.values));
+    let mut x = b.clone();
+    assert!(lu.solve(&mut x));
+    for (k, (x, w)) in x.iter().zip(&want).enumerate() {
+        assert_eq!(x.to_bits(), w.to_bits(), "x[{k}] {x} vs {w}");
+    }
+}
