@@ -4,8 +4,8 @@
 //! cheaper choice, stay within `REL`; the ones before it are not run. On
 //! the shipped bistable beam they are out, by direct runs.
 
-use crate::common::{go, load_shipped, rich_of};
-use cmech::analysis::advise::{self, Advice, Edit, Effect, Item, Options, Verdict};
+use crate::common::{go, load_shipped, rich_of, with_edits};
+use cmech::analysis::advise::{self, Advice, Effect, Item, Options, Verdict};
 use cmech::model::{Mechanism, Theory};
 use std::collections::BTreeMap;
 
@@ -24,26 +24,6 @@ fn advice(m: &Mechanism, jobs: usize) -> Advice {
         full: false,
     };
     advise::advise(m, &opts, &ticks()).unwrap()
-}
-
-/// `m` with `edits` made.
-fn with_edits(m: &Mechanism, edits: &[Edit]) -> Mechanism {
-    let mut x = m.clone();
-    for e in edits {
-        let l = x.links.iter_mut().find(|l| l.name == e.link).unwrap();
-        match e.key {
-            "model" => {
-                l.fidelity.theory = match e.to {
-                    "rigid" => Theory::Rigid,
-                    "euler_bernoulli" => Theory::EulerBernoulli,
-                    _ => Theory::Timoshenko,
-                }
-            }
-            "extensible" => l.fidelity.extensible = e.to == "on",
-            _ => l.fidelity.rotary_inertia = e.to == "on",
-        }
-    }
-    x
 }
 
 /// Whether `x` takes the cheaper choice of item `it` where it matters.

@@ -2,12 +2,10 @@
 //! stopped at its first row out, whenever its reference or bound came, and
 //! the advice does not depend on how the runs were timed.
 
-use crate::common::{go, load_shipped, rich_of};
-use cmech::analysis::advise::{
-    self, run_jobs, Above, Advice, Against, Edit, Job, Options, Slots, Stop,
-};
+use crate::common::{go, load_shipped, rich_of, with_edits};
+use cmech::analysis::advise::{self, run_jobs, Above, Advice, Against, Job, Options, Slots, Stop};
 use cmech::analysis::transient::SimResult;
-use cmech::model::{Mechanism, Theory};
+use cmech::model::Mechanism;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The shipped four-bar up to 0.5 s (through the snap-through).
@@ -94,26 +92,6 @@ fn stop<'a>(base: &'a SimResult, a: Above<'a>) -> Option<Stop<'a>> {
         against: Against::Run(base),
         above: a,
     })
-}
-
-/// `m` with `edits` made.
-fn with_edits(m: &Mechanism, edits: &[Edit]) -> Mechanism {
-    let mut x = m.clone();
-    for e in edits {
-        let l = x.links.iter_mut().find(|l| l.name == e.link).unwrap();
-        match e.key {
-            "model" => {
-                l.fidelity.theory = match e.to {
-                    "rigid" => Theory::Rigid,
-                    "euler_bernoulli" => Theory::EulerBernoulli,
-                    _ => Theory::Timoshenko,
-                }
-            }
-            "extensible" => l.fidelity.extensible = e.to == "on",
-            _ => l.fidelity.rotary_inertia = e.to == "on",
-        }
-    }
-    x
 }
 
 fn advice(jobs: usize, rel: f64) -> Advice {

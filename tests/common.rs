@@ -87,6 +87,26 @@ pub fn rich_of(m: &Mechanism, r: &cmech::analysis::advise::Recommended) -> Mecha
     x
 }
 
+/// `m` with an advisor's `edits` made (its per-link setting changes).
+pub fn with_edits(m: &Mechanism, edits: &[cmech::analysis::advise::Edit]) -> Mechanism {
+    let mut x = m.clone();
+    for e in edits {
+        let l = x.links.iter_mut().find(|l| l.name == e.link).unwrap();
+        match e.key {
+            "model" => {
+                l.fidelity.theory = match e.to {
+                    "rigid" => Theory::Rigid,
+                    "euler_bernoulli" => Theory::EulerBernoulli,
+                    _ => Theory::Timoshenko,
+                }
+            }
+            "extensible" => l.fidelity.extensible = e.to == "on",
+            _ => l.fidelity.rotary_inertia = e.to == "on",
+        }
+    }
+    x
+}
+
 /// The time column \[s\] of a written `timeseries.csv` (header skipped).
 pub fn csv_times(csv: &str) -> Vec<f64> {
     csv.lines()
