@@ -7,18 +7,24 @@ use crate::model::{End, Scheme, Theory};
 use crate::numerics::beam;
 use crate::numerics::newton::System;
 
-/// The assembled Jacobian (sensitivities through every segment, joint
-/// and load term) against central differences of the residuals.
-#[test]
-fn jacobian_matches_central_differences() {
-    let mut m = testing::four_bar(
+/// The Timoshenko four-bar (8 coupler intervals, generalized-α 0.8 at
+/// 1 ms) the Jacobian and layout tests start from.
+fn four_bar() -> crate::model::Mechanism {
+    testing::four_bar(
         1e-3,
         0.0,
         Scheme::GeneralizedAlpha { rho_inf: 0.8 },
         8,
         Theory::Timoshenko,
         Theory::Timoshenko,
-    );
+    )
+}
+
+/// The assembled Jacobian (sensitivities through every segment, joint
+/// and load term) against central differences of the residuals.
+#[test]
+fn jacobian_matches_central_differences() {
+    let mut m = four_bar();
     m.links[1].fidelity.extensible = true;
     m.links[1].segments = Some(2);
     let lay = Layout::new(&m, 1e4, false).unwrap();
@@ -36,14 +42,7 @@ fn jacobian_matches_central_differences() {
 /// with the standard and the energy–momentum relations.
 #[test]
 fn defect_jacobian_matches_central_differences() {
-    let mut m = testing::four_bar(
-        1e-3,
-        0.0,
-        Scheme::GeneralizedAlpha { rho_inf: 0.8 },
-        8,
-        Theory::Timoshenko,
-        Theory::Timoshenko,
-    );
+    let mut m = four_bar();
     m.links[1].fidelity.extensible = true;
     m.sim.defect = true;
     let lay = Layout::new(&m, 1e4, false).unwrap();
@@ -134,14 +133,7 @@ fn jacobian_check(m: &Mechanism, lay: &Layout, em: bool) {
 /// once, in order, and group every boundary.
 #[test]
 fn runs_evaluate_every_equation_as_alone() {
-    let mut four = testing::four_bar(
-        1e-3,
-        0.0,
-        Scheme::GeneralizedAlpha { rho_inf: 0.8 },
-        8,
-        Theory::Timoshenko,
-        Theory::Timoshenko,
-    );
+    let mut four = four_bar();
     four.links[1].segments = Some(2);
     let mut slider = testing::slider_crank(5e-3, 0.0, Scheme::Newmark { a1: 0.5, a2: 0.5 }, 20);
     slider.sim.defect = true;
