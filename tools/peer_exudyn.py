@@ -19,6 +19,8 @@ cached in target/peer/). Not part of `cargo test`.
 
     python3 tools/peer_exudyn.py                 # build release first: cargo build --release
     python3 tools/peer_exudyn.py --cmech-dt 1ms 2ms --exudyn-dt 0.625e-3 1.25e-3
+    python3 tools/peer_exudyn.py --case slider [--check]   # tools/peer_exudyn_mechanisms.py
+    python3 tools/peer_exudyn.py --case fourbar [--check]
 """
 
 import argparse
@@ -61,9 +63,9 @@ def read_series(path, col):
     return ts, ys
 
 
-def run_cmech(out, args):
-    """Run cmech: (wall, CPU) time of the whole process [s] and its summary."""
-    cmd = [cmech_bin(), "run", ROD, "-o", out] + args
+def run_cmech(out, args, mech=ROD):
+    """Run cmech on `mech`: (wall, CPU) time of the whole process [s] and its summary."""
+    cmd = [cmech_bin(), "run", mech, "-o", out] + args
     c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -159,10 +161,19 @@ def exudyn_rod(p, dt, t_end, elements=32):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cmech-dt", nargs="+", default=["1ms", "2ms"])
-    ap.add_argument("--exudyn-dt", nargs="+", type=float, default=[0.625e-3])
-    ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--case", choices=["rod", "slider", "fourbar"], default="rod",
+                    help="slider, fourbar: tools/peer_exudyn_mechanisms.py")
+    ap.add_argument("--cmech-dt", nargs="+", default=None, help="rod: 1ms 2ms")
+    ap.add_argument("--exudyn-dt", nargs="+", type=float, default=[0.625e-3], help="rod only")
+    ap.add_argument("--duration", type=float, default=2.0, help="rod only")
+    ap.add_argument("--check", action="store_true",
+                    help="slider, fourbar: also a converged Exudyn run against the reference")
     args = ap.parse_args()
+    if args.case != "rod":
+        import peer_exudyn_mechanisms
+        peer_exudyn_mechanisms.main(args)
+        return
+    args.cmech_dt = args.cmech_dt or ["1ms", "2ms"]
     cache = os.path.join(ROOT, "target", "peer")
     os.makedirs(cache, exist_ok=True)
     ref = reference(cache)
