@@ -163,9 +163,16 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", choices=["rod", "slider", "fourbar"], default="rod",
                     help="slider, fourbar: tools/peer_exudyn_mechanisms.py")
-    ap.add_argument("--cmech-dt", nargs="+", default=None, help="rod: 1ms 2ms")
+    ap.add_argument("--cmech-dt", nargs="+", default=None, metavar="DT[,NODES]",
+                    help="rod: 1ms 2ms; slider, fourbar: also the intervals (`--nodes`)")
     ap.add_argument("--exudyn-dt", nargs="+", type=float, default=[0.625e-3], help="rod only")
     ap.add_argument("--duration", type=float, default=2.0, help="rod only")
+    ap.add_argument("--exudyn", nargs="+", default=None, metavar="DT,N[,N]",
+                    help="slider, fourbar: Exudyn runs, step [s] and elements per flexible link")
+    ap.add_argument("--cmech-scheme", default=None,
+                    help="slider, fourbar: cmech's --scheme (default: the file's)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="slider, fourbar: the fastest of N runs (wall and CPU each)")
     ap.add_argument("--check", action="store_true",
                     help="slider, fourbar: also a converged Exudyn run against the reference")
     args = ap.parse_args()

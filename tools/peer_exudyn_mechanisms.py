@@ -15,7 +15,8 @@ in Exudyn (`pip install exudyn`, 1.13.6):
   of a flexible link and the slider (y = 0 of the conrod's end, massless,
   frictionless) as `ObjectConnectorCoordinate`s to ground;
 - the input torque M(t) of the file as a `LoadCoordinate` on the crank's
-  rotation coordinate (a Python load user function);
+  rotation coordinate (a symbolic load user function: evaluated in C++, no
+  Python call during the solve);
 - no gravity (neither file has it); at rest and straight at t = 0.
 
 Exudyn's beam is always extensible and has rotary inertia; the shipped files
@@ -55,43 +56,52 @@ def beam_props(e, nu, rho, d):
                 axialStiffness=e * a, shearStiffness=KAPPA_CIRCLE * g * a)
 
 
-def torque_slider(t):
-    """Lan & Lee Example I, M(t) [N m]."""
-    if t < 0.5:
-        return 0.02 * t
-    if t < 0.7:
-        return 0.01
-    if t < 1.2:
-        return 0.01 - 0.02 * (t - 0.7)
-    return 0.0
+def torque_slider(t, ite):
+    """Lan & Lee Example I, M(t) [N m]; `ite(c, a, b)` is `a if c else b`
+    (Python's or Exudyn's symbolic IfThenElse, evaluated in C++)."""
+    return ite(t < 0.5, 0.02 * t, ite(t < 0.7, 0.01 + 0 * t,
+                                      ite(t < 1.2, 0.01 - 0.02 * (t - 0.7), 0 * t)))
 
 
-def torque_fourbar(t):
-    """Lan & Lee Example II, M(t) [N m]."""
-    if t < 0.2:
-        return 500.0 * t
-    if t < 0.4:
-        return 100.0
-    if t < 0.6:
-        return 100.0 - 500.0 * (t - 0.4)
-    return 0.0
+def torque_fourbar(t, ite):
+    """Lan & Lee Example II, M(t) [N m]; `ite` as in `torque_slider`."""
+    return ite(t < 0.2, 500.0 * t, ite(t < 0.4, 100.0 + 0 * t,
+                                       ite(t < 0.6, 100.0 - 500.0 * (t - 0.4), 0 * t)))
+
+
+def torque_load(exu, mbs, node, torque):
+    """The input torque on `node`'s rotation coordinate, as a symbolic load
+    user function (no Python call in the solve); returns the handle to keep."""
+    from exudyn.itemInterface import MarkerNodeCoordinate, LoadCoordinate
+    from exudyn.utilities import CreateSymbolicUserFunction
+
+    def uf(mbs, t, load):
+        return torque(t, exu.symbolic.IfThenElse)
+
+    m_rot = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=2))
+    load = mbs.AddLoad(LoadCoordinate(markerNumber=m_rot, loadUserFunction=uf))
+    sym = CreateSymbolicUserFunction(mbs, uf, "loadUserFunction", load)
+    mbs.SetLoadParameter(load, "loadUserFunction", sym)
+    return sym
 
 
 CASES = {
     "slider": dict(
         file="slider_crank.mech", duration=2.0, t_err=2.0, cols=["crank.angle", "slider.x"],
         extra=["mid.deflection"],
-        # cmech's shipped setting, and the reference
-        cmech_scheme=None, cmech_dt=["5ms", "2.5ms", "1.25ms"],
-        exudyn=[(2.5e-3, 8, 16), (1.25e-3, 8, 16), (0.625e-3, 8, 16), (1.25e-3, 4, 8)],
+        cmech_dt=["20ms,5", "10ms,5", "5ms,5", "5ms", "2.5ms,5", "2.5ms", "1.25ms,5", "1.25ms",
+                  "0.625ms"],
+        exudyn=[(10e-3, 2, 8), (5e-3, 2, 8), (5e-3, 4, 16), (2.5e-3, 4, 16), (2.5e-3, 4, 32),
+                (1.25e-3, 4, 32), (1.25e-3, 4, 64)],
         exudyn_check=(0.3125e-3, 4, 64), ref_dt="0.3125ms",
         edits=[(r"extensible(\s*)= off", r"extensible\1= on"),
                (r"rotary_inertia(\s*)= off", r"rotary_inertia\1= on")]),
     "fourbar": dict(
         file="four_bar.mech", duration=1.5, t_err=0.9, cols=["crank.angle", "mid.deflection"],
         extra=[],
-        cmech_scheme=None, cmech_dt=["5ms", "2.5ms", "1.25ms"],
-        exudyn=[(2.5e-3, 16, 0), (1.25e-3, 16, 0), (0.625e-3, 16, 0), (1.25e-3, 8, 0)],
+        cmech_dt=["10ms,10", "5ms,10", "5ms", "2.5ms,10", "2.5ms", "1.25ms", "0.625ms"],
+        exudyn=[(5e-3, 8, 0), (5e-3, 16, 0), (2.5e-3, 16, 0), (2.5e-3, 32, 0), (1.25e-3, 32, 0),
+                (1.25e-3, 64, 0), (0.625e-3, 64, 0), (0.625e-3, 128, 0)],
         exudyn_check=(0.15625e-3, 128, 0), ref_dt="0.15625ms",
         edits=[(r"extensible = off; rotary_inertia = off", "extensible = on; rotary_inertia = on")]),
 }
@@ -147,8 +157,7 @@ def exudyn_slider(dt, t_end, n_crank, n_conrod, scheme):
     import exudyn as exu
     from exudyn.itemInterface import (
         NodeRigidBody2D, NodePointGround, ObjectBeamGeometricallyExact2D, MarkerNodeCoordinate,
-        MarkerNodePosition, ObjectConnectorCoordinate, ObjectJointRevolute2D, LoadCoordinate,
-        SensorNode)
+        MarkerNodePosition, ObjectConnectorCoordinate, ObjectJointRevolute2D, SensorNode)
 
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
@@ -178,9 +187,7 @@ def exudyn_slider(dt, t_end, n_crank, n_conrod, scheme):
     mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[
         mbs.AddMarker(MarkerNodePosition(nodeNumber=crank[-1])),
         mbs.AddMarker(MarkerNodePosition(nodeNumber=conrod[0]))]))  # C
-    m_rot = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=crank[0], coordinate=2))
-    mbs.AddLoad(LoadCoordinate(markerNumber=m_rot, loadUserFunction=lambda m, t, l:
-                               torque_slider(t)))
+    keep = torque_load(exu, mbs, crank[0], torque_slider)  # noqa: F841 (held for the solve)
     sens = {k: mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=v))
             for k, n, v in [("rot", crank[0], exu.OutputVariableType.Coordinates),
                             ("a", conrod[0], exu.OutputVariableType.Position),
@@ -201,8 +208,7 @@ def exudyn_fourbar(dt, t_end, n_coupler, scheme):
     import exudyn as exu
     from exudyn.itemInterface import (
         NodeRigidBody2D, ObjectGround, ObjectRigidBody2D, ObjectBeamGeometricallyExact2D,
-        MarkerNodeCoordinate, MarkerNodePosition, MarkerBodyPosition, ObjectJointRevolute2D,
-        LoadCoordinate, SensorNode)
+        MarkerNodePosition, MarkerBodyPosition, ObjectJointRevolute2D, SensorNode)
 
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
@@ -242,9 +248,7 @@ def exudyn_fourbar(dt, t_end, n_coupler, scheme):
         MarkerBodyPosition(bodyNumber=rocker, localPosition=[-lr / 2, 0, 0]))  # P
     pin(MarkerBodyPosition(bodyNumber=rocker, localPosition=[lr / 2, 0, 0]),
         MarkerBodyPosition(bodyNumber=ground, localPosition=[q[0], q[1], 0]))  # Q
-    m_rot = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=crank_node, coordinate=2))
-    mbs.AddLoad(LoadCoordinate(markerNumber=m_rot, loadUserFunction=lambda m, t, l:
-                               torque_fourbar(t)))
+    keep = torque_load(exu, mbs, crank_node, torque_fourbar)  # noqa: F841
     assert n_coupler % 2 == 0
     sens = {k: mbs.AddSensor(SensorNode(nodeNumber=n, storeInternal=True, outputVariableType=v))
             for k, n, v in [("rot", crank_node, exu.OutputVariableType.Coordinates),
@@ -304,6 +308,48 @@ def exudyn_case(case, dt, n1, n2, scheme):
     return exudyn_fourbar(dt, c["duration"], n1, scheme)
 
 
+def fastest(a, b):
+    """Elementwise minimum of two (wall, CPU) pairs."""
+    return (min(a[0], b[0]), min(a[1], b[1]))
+
+
+def cost_at(front, err):
+    """Exudyn's CPU time [s] at error `err` on its error-vs-CPU Pareto front
+    `front` ((error, CPU) sorted by error), log-log linear between the two
+    runs that bracket `err`; None outside the front."""
+    for (e1, c1), (e2, c2) in zip(front, front[1:]):
+        if e1 <= err <= e2:
+            w = math.log(err / e1) / math.log(e2 / e1) if e2 > e1 else 0.0
+            return math.exp((1 - w) * math.log(c1) + w * math.log(c2))
+    return front[0][1] if front and err == front[0][0] else None
+
+
+def pareto(points):
+    """The non-dominated (error, CPU) points, sorted by error."""
+    out = []
+    for e, c in sorted(points):
+        if not out or c < out[-1][1]:
+            out.append((e, c))
+    return out
+
+
+def ratios(rows, key):
+    """For every cmech row: Exudyn's cheapest run at equal or better error
+    (CPU ratio, that run) and the interpolated CPU ratio on Exudyn's front."""
+    ex = [(key(r[1]), r[2][1], r[0]) for r in rows if r[0].startswith("Exudyn")]
+    front = pareto([(e, c) for e, c, _ in ex])
+    out = []
+    for name, e, (_, cpu), _, _ in rows:
+        if not name.startswith("cmech"):
+            continue
+        err = key(e)
+        better = [(c, n) for ee, c, n in ex if ee <= err]
+        cheapest = min(better) if better else None
+        interp = cost_at(front, err)
+        out.append((name, err, cpu, cheapest, interp))
+    return out
+
+
 def main(args):
     case = args.case
     c = CASES[case]
@@ -330,16 +376,28 @@ def main(args):
               + ", ".join(f"{k} {v:.2e}" for k, v in e.items()))
 
     rows = []
-    for dt in args.cmech_dt or c["cmech_dt"]:
-        out = os.path.join(cache, f"{case}_cmech_{dt}")
-        wall, summary = pe.run_cmech(out, ["--dt", dt], mech)
+    for spec in args.cmech_dt or c["cmech_dt"]:
+        dt, _, nodes = spec.partition(",")
+        out = os.path.join(cache, f"{case}_cmech_{dt}_{nodes}")
+        run = ["--dt", dt] + (["--scheme", args.cmech_scheme] if args.cmech_scheme else [])
+        run += ["--nodes", nodes] if nodes else []
+        wall, summary = pe.run_cmech(out, run, mech)
+        for _ in range(args.repeat - 1):
+            wall = fastest(wall, pe.run_cmech(out, run, mech)[0])
         ts, ys = read_cols(os.path.join(out, "timeseries.csv"), cols)
         grid = "+".join(str(g["intervals"]) for g in summary["settings"]["grid"])
-        rows.append((f"cmech dt = {dt} ({grid} intervals)",
+        rows.append((f"cmech {args.cmech_scheme or 'file'} dt = {dt} ({grid} int.)",
                      rel_errors(ref, ts, ys, cols, c["t_err"]), wall, "whole process",
                      summary["newton_iterations"]["total"] / summary["steps"]))
-    for dt, n1, n2 in c["exudyn"]:
+    runs = c["exudyn"]
+    if args.exudyn:
+        runs = [tuple(float(v) if k == 0 else int(v) for k, v in enumerate(r.split(",")))
+                for r in args.exudyn]
+        runs = [r if len(r) == 3 else r + (0,) for r in runs]
+    for dt, n1, n2 in runs:
         wall, ts, ys, its = exudyn_case(case, dt, n1, n2, scheme_ex)
+        for _ in range(args.repeat - 1):
+            wall = fastest(wall, exudyn_case(case, dt, n1, n2, scheme_ex)[0])
         els = f"{n1}+{n2}" if n2 else f"{n1}"
         rows.append((f"Exudyn {'trap' if scheme_ex == 'trap' else 'ga(0.8)'} dt = {dt * 1e3:g} ms "
                      f"({els} el.)", rel_errors(ref, ts, ys, cols, c["t_err"]), wall,
@@ -355,3 +413,12 @@ def main(args):
         worst = max(e[k] for k in c["cols"])
         vals = "".join(f" {e[k]:>15.2e}" for k in cols)
         print(f"{name:<40}{vals} {worst:>9.2e} {wall:>9.3f} {cpu:>8.3f}  {what:<14} {its:>8.2f}")
+    keys = [("worst", lambda e: max(e[k] for k in c["cols"]))]
+    keys += [(k, lambda e, k=k: e[k]) for k in c["extra"]]
+    for label, key in keys:
+        print(f"CPU ratio Exudyn / cmech at equal or better accuracy ({label}): the cheapest "
+              "Exudyn run at <= cmech's error; interpolated log-log on Exudyn's error-CPU front")
+        for name, err, cpu, cheapest, interp in ratios(rows, key):
+            a = f"{cheapest[0] / cpu:6.2f}x ({cheapest[1]})" if cheapest else "  none"
+            b = f"{interp / cpu:6.2f}x" if interp else "outside the front"
+            print(f"  {name:<38} error {err:.2e}: {a}; interpolated {b}")
