@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Peer comparison on the paper's slider-crank and four-bar (issue 12): Exudyn against cmech.
 
-Run through `python3 tools/peer_exudyn.py --case slider|fourbar` (or this file
-with `--case`). Builds `mechanisms/slider_crank.mech` / `mechanisms/four_bar.mech`
+Run through `python3 tools/peer_exudyn.py --case slider|fourbar` (this module
+has no command line of its own). Builds `mechanisms/slider_crank.mech` / `mechanisms/four_bar.mech`
 in Exudyn (`pip install exudyn`, 1.13.6):
 
 - flexible links: `ObjectBeamGeometricallyExact2D` 2-node elements on
@@ -17,7 +17,12 @@ in Exudyn (`pip install exudyn`, 1.13.6):
 - the input torque M(t) of the file as a `LoadCoordinate` on the crank's
   rotation coordinate (a symbolic load user function: evaluated in C++, no
   Python call during the solve);
-- no gravity (neither file has it); at rest and straight at t = 0.
+- no gravity (neither file has it); at rest and straight at t = 0;
+- Exudyn's solver: trapezoidal (`TrapezoidalIndex2`, the slider-crank file's
+  newmark(1/2, 1/2)) or generalized-alpha rho_inf = 0.8 (the four-bar file's),
+  modified Newton at relative tolerance 1e-6: at its default 1e-8 the Newton
+  stalls on these axially stiff links (55-260 iterations per step) and the
+  answer is wrong (the four-bar's crank angle at t = 0.1 s off by ≈ 1 %).
 
 Exudyn's beam is always extensible and has rotary inertia; the shipped files
 model the flexible links inextensible without rotary inertia (the paper's
@@ -25,13 +30,19 @@ eq. 18). So cmech runs a variant of the file with `extensible = on` and
 `rotary_inertia = on` on those links (written to target/peer/), the same
 physical model as Exudyn's. Both are Timoshenko (shear-deformable).
 
-Error of a run: max over t of |probe - reference| / max |reference| for the
+Exudyn's SolveDynamic is timed alone (not the model build, Assemble or
+Python), cmech's whole process (`cmech run`: parse, solve, every output),
+the fastest of `--repeat` runs each. Error of a run: max over t of
+|probe - reference| / max |reference| for the
 crank angle and the slider.x (slider-crank) or the coupler's mid deflection
 (four-bar; t <= 0.9 s as in BENCHMARKS "Speed/accuracy", before the motion
 after the snap-through loses its memory of the start), against a converged
 cmech run (energy-momentum, small step, many intervals; cached in
 target/peer/). `--check` also runs a converged Exudyn model and prints its
-distance from that reference.
+distance from that reference. The ratios printed last: Exudyn's CPU time
+over cmech's at equal or better accuracy, both as the cheapest Exudyn run
+at most as wrong as cmech's and interpolated (log-log) on Exudyn's
+error-vs-CPU Pareto front.
 """
 
 import math
@@ -99,7 +110,7 @@ CASES = {
     "fourbar": dict(
         file="four_bar.mech", duration=1.5, t_err=0.9, cols=["crank.angle", "mid.deflection"],
         extra=[],
-        cmech_dt=["10ms,10", "5ms,10", "5ms", "2.5ms,10", "2.5ms", "1.25ms", "0.625ms"],
+        cmech_dt=["10ms,10", "5ms,10", "5ms", "2.5ms", "1.25ms", "0.625ms"],
         exudyn=[(5e-3, 8, 0), (5e-3, 16, 0), (2.5e-3, 16, 0), (2.5e-3, 32, 0), (1.25e-3, 32, 0),
                 (1.25e-3, 64, 0), (0.625e-3, 64, 0), (0.625e-3, 128, 0)],
         exudyn_check=(0.15625e-3, 128, 0), ref_dt="0.15625ms",
