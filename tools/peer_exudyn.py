@@ -177,6 +177,7 @@ def main():
                     help="slider, fourbar: also a converged Exudyn run against the reference")
     args = ap.parse_args()
     if args.case != "rod":
+        sys.dont_write_bytecode = True  # no tools/__pycache__
         import peer_exudyn_mechanisms
         peer_exudyn_mechanisms.main(args)
         return

@@ -114,9 +114,10 @@ CASES = {
         exudyn=[(5e-3, 8, 0), (5e-3, 16, 0), (2.5e-3, 16, 0), (2.5e-3, 32, 0), (1.25e-3, 32, 0),
                 (1.25e-3, 64, 0), (0.625e-3, 64, 0), (0.625e-3, 128, 0)],
         exudyn_check=(0.15625e-3, 128, 0), ref_dt="0.15625ms",
-        edits=[(r"extensible = off; rotary_inertia = off", "extensible = on; rotary_inertia = on")]),
+        edits=[(r"extensible = off; rotary_inertia = off",
+                "extensible = on; rotary_inertia = on")]),
 }
-# Exudyn's Newton: modified (its default tolerances: relative 1e-8)
+# Exudyn's Newton: modified, relative tolerance 1e-6 (not its default 1e-8: the module doc)
 NEWTON = dict(modified=True, rtol=1e-6)
 REF_ARGS = ["--nodes", "80", "--scheme", "energy-momentum", "--shapes-every", "100000"]
 
@@ -382,7 +383,8 @@ def main(args):
         dt, n1, n2 = c["exudyn_check"]
         wall, ts, ys, its = exudyn_case(case, dt, n1, n2, scheme_ex)
         e = rel_errors(ref, ts, ys, cols, c["t_err"])
-        print(f"converged Exudyn (dt = {dt * 1e3:g} ms, {n1}/{n2} elements, {wall[0]:.1f} s) "
+        els = f"{n1}+{n2}" if n2 else f"{n1}"
+        print(f"converged Exudyn (dt = {dt * 1e3:g} ms, {els} elements, {wall[0]:.1f} s) "
               "against the cmech reference: "
               + ", ".join(f"{k} {v:.2e}" for k, v in e.items()))
 
