@@ -7,8 +7,9 @@ material and section (E = 200 GPa, G = 80 GPa, rho = 7850 kg/m^3, 12.7 x 3.2 mm,
 kappa = 5/6, rotary inertia rho*I), clamped at the origin along x, bent by the
 vertical tip force P that cmech's `initial static` finds (read from its
 summary.json) and released from rest at t = 0. Exudyn: static solve under P,
-then trapezoidal (TrapezoidalIndex2, Newmark 1/4, 1/2) with modified Newton,
-dt = 0.625 ms, 2 s. cmech cannot be made extensible-free in Exudyn's element:
+then trapezoidal (TrapezoidalIndex2, Newmark 1/4, 1/2) with modified Newton at
+relative tolerance 1e-6 (`--exudyn-rtol`; Exudyn's default 1e-8 gives the same
+error about 15 % slower), dt = 0.625 ms, 2 s. cmech cannot be made extensible-free in Exudyn's element:
 EA = E*A (inextensibility in cmech; the axial strain is ~1e-6).
 
 Times Exudyn's SolveDynamic alone and cmech's whole process (`cmech run`,
@@ -100,7 +101,7 @@ def max_error(ref, ts, ys, t_max=1.0):
     return max(abs(y - interp(rt, ry, t)) for t, y in zip(ts, ys) if t <= t_max + 1e-12)
 
 
-def exudyn_rod(p, dt, t_end, elements=32):
+def exudyn_rod(p, dt, t_end, elements=32, rtol=1e-6):
     """Exudyn's solve of the released rod: ((wall, CPU) of the solve [s], t,
     tip.y, Newton iterations, the static tip position)."""
     import exudyn as exu
@@ -150,6 +151,7 @@ def exudyn_rod(p, dt, t_end, elements=32):
     ti.endTime = t_end
     ti.verboseMode = 0
     ti.newton.useModifiedNewton = True
+    ti.newton.relativeTolerance = rtol
     ti.generalizedAlpha.computeInitialAccelerations = True
     c0, t0 = time.process_time(), time.perf_counter()
     mbs.SolveDynamic(st, solverType=exu.DynamicSolverType.TrapezoidalIndex2)
@@ -167,6 +169,9 @@ def main():
                     help="rod: 1ms 2ms; slider, fourbar: also the intervals (`--nodes`)")
     ap.add_argument("--exudyn-dt", nargs="+", type=float, default=[0.625e-3], help="rod only")
     ap.add_argument("--duration", type=float, default=2.0, help="rod only")
+    ap.add_argument("--exudyn-rtol", type=float, default=1e-6,
+                    help="rod only: Exudyn's Newton relative tolerance (its default is 1e-8; "
+                         "1e-6 gives the same error faster, as on the slider-crank and four-bar)")
     ap.add_argument("--exudyn", nargs="+", default=None, metavar="DT,N[,N]",
                     help="slider, fourbar: Exudyn runs, step [s] and elements per flexible link")
     ap.add_argument("--cmech-scheme", default=None,
@@ -198,10 +203,10 @@ def main():
                      max_error(ref, ts, ys), wall, "whole process",
                      summary["newton_iterations"]["total"] / summary["steps"]))
     for dt in args.exudyn_dt:
-        wall, ts, ys, its, tip0 = exudyn_rod(p, dt, args.duration)
+        wall, ts, ys, its, tip0 = exudyn_rod(p, dt, args.duration, rtol=args.exudyn_rtol)
         print(f"Exudyn static tip ({tip0[0]:.5f}, {tip0[1]:.5f}) m under P = {p:.4f} N "
               f"(cmech: y = {TIP_Y})", file=sys.stderr)
-        rows.append((f"Exudyn trapezoidal dt = {dt * 1e3:g} ms (32 elements)",
+        rows.append((f"Exudyn trapezoidal dt = {dt * 1e3:g} ms (32 el., rtol {args.exudyn_rtol:g})",
                      max_error(ref, ts, ys), wall, "solve only", its / (args.duration / dt)))
 
     print(f"steel rod released from P = {p:.4f} N, {args.duration:g} s; "
