@@ -7,13 +7,18 @@
 //! cargo run --release --example step_history -- FILE DURATION HREF WINDOW RUN… [--flex]
 //! ```
 //!
-//! `RUN` is `fixed:DT` (fixed steps on the adaptive grid), `tol:TOL` (one
-//! adaptive run at local tolerance `TOL`) or `acc:REL` (the whole
-//! `--accuracy REL` request; `acc:REL,key=value,…` changes that request's
-//! plan: `k`, `q`, `first`, `target`, `ki`, `kp`, `safety`, `grow`, `lo`
-//! and `hi` (the controller's dead band), `hw` (its window), `vp`, `two`, `spatial` (0: no
-//! grid stage)). `HREF = 0` skips the reference and the errors: the runs
-//! alone, for counting their instructions (`tools/accuracy_cost.sh`).
+//! `RUN` is `fixed:DT` (fixed steps on the adaptive grid), `dfix:DT` (fixed
+//! steps on the grid `cmech run --dt DT` gives: the λ-floor sized for `DT`),
+//! `tol:TOL` (one adaptive run at local tolerance `TOL`) or `acc:REL` (the
+//! whole `--accuracy REL` request; `acc:REL,key=value,…` changes that
+//! request's plan: `k`, `q`, `first`, `target`, `ki`, `kp`, `safety`,
+//! `grow`, `lo` and `hi` (the controller's dead band), `hw` (its window),
+//! `vp`, `two`, `spatial` (0: no grid stage), `grid` (0: the λ-floored grid,
+//! not the requested one), `gfr` (the requested grid's floor sized for the
+//! largest step / `gfr`)). `--grid 0` puts the `fixed:` and `tol:` runs on
+//! the λ-floored adaptive grid too. `HREF = 0` skips the reference and the
+//! errors: the runs alone, for counting their instructions
+//! (`tools/accuracy_cost.sh`).
 #![allow(clippy::print_stdout, clippy::unwrap_used, clippy::expect_used)]
 
 use cmech::analysis::adaptive::{self, AdaptiveSettings};
@@ -85,11 +90,19 @@ fn main() {
     plan.variable_predictor = opt("--vp").is_none_or(|x| x != 0.0);
     plan.two_step_estimate = opt("--two").is_none_or(|x| x != 0.0);
     plan.spatial = opt("--spatial").is_none_or(|x| x != 0.0);
+    plan.requested_grid = opt("--grid").is_none_or(|x| x != 0.0);
+    plan.grid_floor_range = opt("--gfr").unwrap_or(plan.grid_floor_range);
     let base = AdaptiveSettings {
         controller: plan.controller,
         variable_predictor: plan.variable_predictor,
         two_step_estimate: plan.two_step_estimate,
         ..AdaptiveSettings::new(&m, 1.0)
+    };
+    let base = AdaptiveSettings {
+        requested_grid: plan
+            .requested_grid
+            .then_some(base.dt_max / plan.grid_floor_range),
+        ..base
     };
     print!("{:<16}", "window start");
     for k in 0..nw {
@@ -120,6 +133,8 @@ fn main() {
                 "vp" => plan.variable_predictor = x != 0.0,
                 "two" => plan.two_step_estimate = x != 0.0,
                 "spatial" => plan.spatial = x != 0.0,
+                "grid" => plan.requested_grid = x != 0.0,
+                "gfr" => plan.grid_floor_range = x,
                 _ => panic!("unknown plan key {key}"),
             }
         }
@@ -130,9 +145,18 @@ fn main() {
                 let e = r.result.stats.residual_evaluations;
                 (r.result, r.steps.accepted, 0, 1, e)
             }
+            "dfix" => {
+                let mut md = m.clone();
+                md.sim.step = v;
+                let r = cmech::analysis::transient::run(&md, &opts, &mut ()).unwrap();
+                let e = r.stats.residual_evaluations;
+                let n = r.times.len() - 1;
+                (r, n, 0, 1, e)
+            }
             "tol" => {
                 let s = AdaptiveSettings { tol: v, ..base };
                 let r = adaptive::run(&m, &opts, &s, &mut ()).unwrap();
+                println!("  {spec}: {:?}", r.steps);
                 let e = r.result.stats.residual_evaluations;
                 (r.result, r.steps.accepted, r.steps.rejected, 1, e)
             }
@@ -142,6 +166,22 @@ fn main() {
                     "  {spec}: est {:.3e}, runs {}, steps {:?}, tolerances {:?}",
                     r.report.achieved, r.report.runs, r.report.run_steps, r.report.tolerances
                 );
+                if let Some(sp) = &r.report.spatial {
+                    let links: Vec<String> = sp
+                        .links
+                        .iter()
+                        .map(|l| format!("{} {} → {} → {}", l.link, l.before, l.check, l.after))
+                        .collect();
+                    println!(
+                        "  {spec}: grid {}, temporal {:.3e}, file grid {:.3e}, after {:.3e}, {} replays, {} evaluations",
+                        links.join(", "),
+                        sp.temporal,
+                        sp.file_grid,
+                        sp.achieved,
+                        sp.replays,
+                        sp.evaluations
+                    );
+                }
                 let e = r.report.evaluations;
                 (
                     r.result,

@@ -117,21 +117,23 @@ fn the_grid_estimate_matches_a_grid_twice_as_fine() {
 
 #[test]
 fn a_grid_above_its_floor_is_checked_on_a_coarser_one() {
-    // the rod on 40 intervals (floor 20): checked on 30, estimate 0.96 of
-    // the error against 80
+    // the rod on 40 intervals (floor 20): checked on 27 (30 while the
+    // temporal grid was rounded to the segments), estimate 0.96 of the
+    // error against 80
     let m = with_nodes(&load_shipped("steel_rod.mech", 0.2), |_| 40);
     let (sp, tru) = against_twice_as_fine(&m, 1e-2);
     assert!(sp.method.contains("coarser"), "{}", sp.method);
-    assert_eq!((sp.links[0].before, sp.links[0].check), (40, 30));
+    assert_eq!((sp.links[0].before, sp.links[0].check), (40, 27));
     assert_estimate_within_2x("rod on 40", &sp, &tru);
 }
 
 #[test]
 fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
-    // the rod with `nodes = 4` and a 5 ms largest step: the λ-floor sized
-    // for that step raises it to 28 intervals, but the steps of 3e-4 fall
-    // to ~0.1 ms, where 28 intervals cost 7e-5 of tip.y, more than the
-    // tenth of the request; raised (measured 28 → 56)
+    // the rod with `nodes = 4` and a 5 ms largest step: the λ-floor of
+    // that step raises it to 11 intervals (the accuracy run's grid, not
+    // rounded to the segments; 28 with the fixed-step floor), but the steps
+    // of 3e-4 fall to ~0.1 ms, where 11 intervals cost 5e-4 of tip.y, more
+    // than the tenth of the request; raised (measured 11 → 17 → 41)
     let rel = 3e-4;
     let mut m = with_nodes(&load_shipped("steel_rod.mech", 0.1), |_| 4);
     m.sim.step = 0.005;
@@ -145,15 +147,17 @@ fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
     // at 3e-4 the plan's first pair asks too much of this model: its finer
     // run holds nearly every step at the minimum (5 ms / 64), where the
     // pair's difference says little (it was stated as met with 1.7e-5
-    // against a true 8.4e-5); the pair is taken a ratio looser instead,
-    // the unheld run the output
+    // against a true 8.4e-5). On 28 intervals the pair was taken a ratio
+    // looser (3 runs); on the 11 of the accuracy run's grid the looser run
+    // holds 20 % of its steps too, so the pair is rerun with the minimum
+    // lowered (5 runs; measured stated 8.9e-5 against a true 6.9e-5)
     let held = run.report.steps.at_minimum as f64 / run.report.steps.accepted as f64;
     assert!(
         held <= cmech::analysis::accuracy::FLOOR_SHARE,
         "{:?}",
         run.report.steps
     );
-    assert_eq!(run.report.runs, 3, "{:?}", run.report.tolerances);
+    assert_eq!(run.report.runs, 5, "{:?}", run.report.tolerances);
     assert!(run.report.met, "{:?}", run.report);
     // the output's total error against a converged run: fixed steps of
     // half the smallest adaptive step on the grid floored for that step

@@ -5,7 +5,8 @@
 #
 #   tools/accuracy_cost.sh FILE DURATION HREF RUN… [-- STEP_HISTORY_FLAGS…]
 #
-# RUN as in `examples/step_history.rs` (`acc:REL[,k=…,q=…]`, `fixed:DT`).
+# RUN as in `examples/step_history.rs` (`acc:REL[,k=…,q=…]`, `fixed:DT` on the
+# adaptive grid, `dfix:DT` on the grid `cmech run --dt DT` gives).
 # First one native `step_history` run with the reference at HREF gives every
 # run's true error and residual evaluations; then every RUN alone (HREF = 0,
 # no reference) is counted by cachegrind (`--cache-sim=no`: instructions
@@ -36,7 +37,7 @@ chmod +x "$bin"
 # NOFIXED=1: count the requests only (the fixed ladder's counts from an
 # earlier output, e.g. `grep ^count:fixed`)
 for r in "${runs[@]}"; do
-    [[ -n ${NOFIXED:-} && $r == fixed:* ]] && continue
+    [[ -n ${NOFIXED:-} && ( $r == fixed:* || $r == dfix:* ) ]] && continue
     n=$(valgrind --tool=cachegrind --cache-sim=no --cachegrind-out-file=/dev/null \
         "$bin" "$file" "$dur" 0 "$dur" "$r" "${extra[@]}" 2>&1 >/dev/null |
         grep -E '^==[0-9]+== I +refs:' | awk '{gsub(",", "", $4); print $4}')

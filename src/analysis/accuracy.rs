@@ -25,10 +25,11 @@
 //! `K =` [`GLOBAL_PER_LOCAL`] (the same model), or, with
 //! [`Plan::global_per_local`] `= 0`, `τ = REL · FIRST_TOLERANCE / q` (the
 //! former rule).
+use crate::analysis::accuracy_grid;
 use crate::analysis::adaptive::{self, AdaptiveResult, AdaptiveSettings, StepStats};
 use crate::analysis::failure::SetupError;
 use crate::analysis::study;
-use crate::analysis::transient::{Observer, RunOptions, SimResult};
+use crate::analysis::transient::{LinkGrid, Observer, RunOptions, SimResult};
 use crate::model::Mechanism;
 use serde::Serialize;
 
@@ -74,6 +75,10 @@ pub const MIN_STEP_LOWERING: f64 = 4.0;
 /// the estimate's own error).
 pub const TIGHTEN_TARGET: f64 = 0.6;
 
+/// The temporal runs' grid (defect-form links): the requested intervals,
+/// raised only to the λ-floor of the largest step divided by this \[-\].
+pub const GRID_FLOOR_RANGE: f64 = 1.0;
+
 /// How an accuracy request spends its runs (the defaults are the
 /// constants above; the benchmarks try others).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,6 +103,14 @@ pub struct Plan {
     /// after the temporal runs (off: the time steps' cost alone, for the
     /// benchmarks).
     pub spatial: bool,
+    /// [`AdaptiveSettings::requested_grid`] of every run: the defect-form
+    /// links on the requested intervals, which the spatial stage checks
+    /// and raises (off: the λ-floor of a fixed step, for the benchmarks).
+    pub requested_grid: bool,
+    /// With `requested_grid`, the requested intervals are raised to the
+    /// λ-floor of the largest step divided by this \[-\]
+    /// ([`GRID_FLOOR_RANGE`]).
+    pub grid_floor_range: f64,
 }
 
 impl Default for Plan {
@@ -111,6 +124,8 @@ impl Default for Plan {
             variable_predictor: true,
             two_step_estimate: true,
             spatial: true,
+            requested_grid: true,
+            grid_floor_range: GRID_FLOOR_RANGE,
         }
     }
 }
@@ -168,6 +183,9 @@ pub struct AccuracyRun {
     pub result: SimResult,
     /// The report.
     pub report: AccuracyReport,
+    /// The output run's grid, per link in model order (after the spatial
+    /// stage's raise, if any).
+    pub grid: Vec<LinkGrid>,
 }
 
 /// Run `mech` to the accuracy `rel` (relative, per probe column), with the
@@ -195,12 +213,23 @@ pub fn run_with(
         two_step_estimate: plan.two_step_estimate,
         ..AdaptiveSettings::new(mech, first_tolerance(plan, rel))
     };
+    if plan.requested_grid {
+        base.requested_grid = Some(base.dt_max / plan.grid_floor_range);
+    }
     let mut tolerances = vec![base.tol];
     let mut coarse = adaptive::run(mech, opts, &base, observer)?;
     let mut run_steps = vec![coarse.steps.accepted];
     let mut evaluations = coarse.result.stats.residual_evaluations;
     if stopped(&coarse) {
-        return Ok(unfinished(coarse, rel, tolerances, run_steps, evaluations));
+        let grid = accuracy_grid::grid_of(mech, &base);
+        return Ok(unfinished(
+            coarse,
+            rel,
+            tolerances,
+            run_steps,
+            evaluations,
+            grid,
+        ));
     }
     let mut q = plan.pair_ratio;
     let mut loosened = false;
@@ -231,7 +260,15 @@ pub fn run_with(
                 }
                 return follow(plan, mech, &before, run, opts, observer);
             }
-            return Ok(unfinished(fine, rel, tolerances, run_steps, evaluations));
+            let grid = accuracy_grid::grid_of(mech, &base);
+            return Ok(unfinished(
+                fine,
+                rel,
+                tolerances,
+                run_steps,
+                evaluations,
+                grid,
+            ));
         }
         let columns = estimate(&coarse.result, &fine.result, q);
         let achieved = columns.iter().map(|c| c.rel).fold(0.0f64, f64::max);
@@ -347,11 +384,16 @@ fn follow(
     opts: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<AccuracyRun, SetupError> {
-    if plan.spatial {
-        crate::analysis::accuracy_grid::follow(mech, set, run, opts, observer)
+    let mut run = if plan.spatial {
+        accuracy_grid::follow(mech, set, run, opts, observer)?
     } else {
-        Ok(run)
+        run
+    };
+    run.grid = accuracy_grid::grid_of(mech, set);
+    if let Some(sp) = &run.report.spatial {
+        sp.apply(&mut run.grid);
     }
+    Ok(run)
 }
 
 /// Tolerance ratio of a tightened run: error ∝ tolerance^⅔, aimed at
@@ -451,6 +493,7 @@ fn report(
     AccuracyRun {
         result: fine.result,
         report,
+        grid: Vec::new(),
     }
 }
 
@@ -474,6 +517,7 @@ fn unfinished(
     tolerances: Vec<f64>,
     run_steps: Vec<usize>,
     evaluations: usize,
+    grid: Vec<LinkGrid>,
 ) -> AccuracyRun {
     let note = if r.result.interrupted {
         "interrupted".to_string()
@@ -496,6 +540,7 @@ fn unfinished(
             spatial: None,
         },
         result: r.result,
+        grid,
     }
 }
 

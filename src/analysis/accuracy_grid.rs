@@ -40,6 +40,8 @@ use crate::analysis::study;
 use crate::analysis::transient::engine::Engine;
 use crate::analysis::transient::{self, LinkGrid, Observer, RunOptions, SimResult};
 use crate::model::{Mechanism, Theory};
+use crate::numerics::scheme::SchemeParams;
+use crate::shooting;
 use serde::Serialize;
 
 /// Spatial order `p` of the integrators (Hermite–Simpson collocation and
@@ -120,7 +122,7 @@ impl SpatialReport {
 
 /// The grid of `m` as the adaptive runs of `set` size it.
 pub fn grid_of(m: &Mechanism, set: &AdaptiveSettings) -> Vec<LinkGrid> {
-    transient::grid_sized(m, set.size_nodes, set.size_segments)
+    transient::grid_with(m, set.sizing())
 }
 
 /// `m` with every flexible link's requested intervals `f` times those of
@@ -137,6 +139,30 @@ fn scaled(m: &Mechanism, counts: &[(String, usize)], f: f64) -> Mechanism {
         }
     }
     o
+}
+
+/// Each flexible link's λ-floor in link order: the intervals that keep
+/// `λ·Δu` within the integrator's bound (collocation 1, RK4 ¼;
+/// [`crate::shooting::NODES_PER_LAMBDA_COLLOCATION`]) at the step the node
+/// floor of `set` is sized for. A coarser grid leaves the boundary layers
+/// (width `L/λ`) unresolved, outside the range where the error is `C hᵖ`.
+fn floors(m: &Mechanism, set: &AdaptiveSettings) -> Vec<(String, usize)> {
+    let params = SchemeParams::from_scheme(&m.sim.scheme);
+    let c = params.step(set.size_nodes, 0.0).c();
+    m.links
+        .iter()
+        .filter(|l| l.fidelity.theory != Theory::Rigid)
+        .map(|l| {
+            let integrator = l.integrator.unwrap_or(m.sim.integrator);
+            let per_lambda = if shooting::collocates(integrator, &m.sim.scheme) {
+                shooting::NODES_PER_LAMBDA_COLLOCATION
+            } else {
+                shooting::NODES_PER_LAMBDA
+            };
+            let n = (per_lambda * shooting::growth(l, c)).ceil().max(1.0);
+            (l.name.clone(), n as usize)
+        })
+        .collect()
 }
 
 /// Interval counts of the flexible links of `m` in `grid`, in link order.
@@ -175,7 +201,7 @@ pub fn replay(
     opts: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<(SimResult, usize), SetupError> {
-    let mut eng = Engine::sized(mech, set.size_nodes, set.size_segments)?;
+    let mut eng = Engine::sized(mech, set.sizing())?;
     eng.variable_predictor = set.variable_predictor;
     let (mut res, mut peaks) = match transient::begin(&mut eng, mech, opts) {
         Ok(started) => started,
@@ -322,11 +348,16 @@ pub fn follow(
     }
     let times = run.result.times.clone();
     let quiet = RunOptions { shapes_every: None };
-    // coarser where every link's floor allows, else finer
+    // coarser where every link changes and stays at or above its λ-floor,
+    // else finer
     let coarse = scaled(mech, &n0, 1.0 / CHECK_RATIO);
     let nc = flexible(&coarse, &grid_of(&coarse, set));
     let (s_c, all_c) = ratio(&nc, &n0);
-    let (check_mech, finer) = if all_c {
+    let inside = nc
+        .iter()
+        .zip(floors(mech, set))
+        .all(|((_, n), (_, f))| *n >= f);
+    let (check_mech, finer) = if all_c && inside {
         (coarse, false)
     } else {
         (scaled(mech, &n0, CHECK_RATIO), true)

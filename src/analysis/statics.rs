@@ -75,10 +75,10 @@ impl<'m> Engine<'m> {
     pub(in crate::analysis) fn statics(
         &mut self,
     ) -> Result<(), (SolveFailure, Option<(String, Origin)>)> {
-        let (dt_nodes, dt_segments) = self.sizing;
-        let c = self.params.step(dt_nodes, 0.0).c();
-        let c_seg = segment_c(&self.params, dt_segments);
-        let slay = match Layout::with_segment_c(self.m, c, c_seg, true) {
+        let sz = self.sizing;
+        let c = self.params.step(sz.dt_nodes, 0.0).c();
+        let c_seg = segment_c(&self.params, sz.dt_segments);
+        let slay = match Layout::sized(self.m, c, c_seg, sz.requested_c(&self.params), true) {
             Ok(l) => l,
             Err(e) => {
                 return Err((

@@ -78,7 +78,28 @@ impl Layout {
         c_seg: f64,
         with_find: bool,
     ) -> Result<Layout, LayoutError> {
+        Layout::sized(m, c, c_seg, None, with_find)
+    }
+
+    /// As [`Layout::with_segment_c`]; with `requested = Some(c_r)`, every
+    /// link in the defect form (collocated, `segments` not set,
+    /// `sim.defect`) gets its requested intervals raised only to the λ-floor
+    /// of the inertia coefficient `c_r` ≤ `c` \[1/s²\] and not rounded up
+    /// to a multiple of the segment count (each interval is its own
+    /// segment, so no shooting across intervals needs `λ` bounded).
+    /// Condensed and RK4 links keep both (RK4's floor bounds the energy its
+    /// interpolated history creates, `docs/energy-growth.md`; a condensed
+    /// segment shoots across its intervals). For the grid an accuracy run
+    /// measures and raises itself ([`crate::analysis::accuracy_grid`]).
+    pub fn sized(
+        m: &Mechanism,
+        c: f64,
+        c_seg: f64,
+        requested: Option<f64>,
+        with_find: bool,
+    ) -> Result<Layout, LayoutError> {
         let mut b = Builder {
+            requested,
             m,
             lay: Layout {
                 links: Vec::new(),
@@ -320,13 +341,22 @@ impl Builder<'_> {
             } else {
                 NODES_PER_LAMBDA
             };
-            let nodes = if rigid {
-                requested
-            } else {
-                requested.max((per_lambda * lam).ceil() as usize)
+            // the defect form as requested (`Layout::sized`): the requested
+            // grid (at least the floor of `c_r`), every interval its own
+            // segment
+            let exact = self.requested.filter(|_| {
+                self.m.sim.defect && l.segments.is_none() && collocation && !rigid && requested > 1
+            });
+            let nodes = match exact {
+                _ if rigid => requested,
+                Some(c_r) => requested.max((per_lambda * growth(l, c_r)).ceil() as usize),
+                None => requested.max((per_lambda * lam).ceil() as usize),
             };
-            let mut per_seg = nodes.div_ceil(segments).max(1);
-            let mut segments = segments;
+            let (mut per_seg, mut segments) = if exact.is_some() {
+                (nodes, 1)
+            } else {
+                (nodes.div_ceil(segments).max(1), segments)
+            };
             // the defect form: the same grid, every interval a segment
             // (a link whose `segments` the file sets keeps them: the condensed form)
             let defect = self.m.sim.defect

@@ -236,4 +236,7 @@ struct Builder<'a> {
     m: &'a Mechanism,
     lay: Layout,
     with_find: bool,
+    /// Defect-form links on their requested intervals, floored for this
+    /// inertia coefficient only ([`Layout::sized`]).
+    requested: Option<f64>,
 }

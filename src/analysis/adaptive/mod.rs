@@ -60,7 +60,7 @@
 //! 871–887.
 
 use crate::analysis::failure::{self, SetupError, Solve};
-use crate::analysis::transient::engine::Engine;
+use crate::analysis::transient::engine::{Engine, Sizing};
 use crate::analysis::transient::{self, Observer, PeakTracker, RunOptions, SimResult};
 use crate::model::{JointKind, Load, Mechanism, Profile};
 use crate::numerics::scheme::PointHistory;
@@ -85,6 +85,11 @@ pub struct AdaptiveSettings {
     pub size_nodes: f64,
     /// Step the shooting segments are sized for \[s\].
     pub size_segments: f64,
+    /// `Some(dt)`: defect-form links on their requested intervals, raised
+    /// only to the λ-floor of the step `dt` \[s\] and not rounded to the
+    /// segments ([`Sizing::requested`]; accuracy runs, whose spatial stage
+    /// checks the grid). `None` in [`AdaptiveSettings::new`].
+    pub requested_grid: Option<f64>,
     /// The step-size controller.
     pub controller: Controller,
     /// Predict each step by the quadratic through the last three states
@@ -126,9 +131,19 @@ impl AdaptiveSettings {
             dt_min: dt_max / MIN_STEP_RANGE,
             size_nodes: dt_max / NODE_RANGE,
             size_segments: dt_max / SEGMENT_RANGE,
+            requested_grid: None,
             controller: Controller::default(),
             variable_predictor: true,
             two_step_estimate: true,
+        }
+    }
+
+    /// How the runs of `self` size their grid.
+    pub fn sizing(&self) -> Sizing {
+        Sizing {
+            dt_nodes: self.size_nodes,
+            dt_segments: self.size_segments,
+            requested: self.requested_grid,
         }
     }
 
@@ -364,7 +379,7 @@ pub fn run(
     set: &AdaptiveSettings,
     observer: &mut dyn Observer,
 ) -> Result<AdaptiveResult, SetupError> {
-    let mut eng = Engine::sized(mech, set.size_nodes, set.size_segments)?;
+    let mut eng = Engine::sized(mech, set.sizing())?;
     eng.variable_predictor = set.variable_predictor;
     let mut steps = StepStats {
         smallest: f64::INFINITY,

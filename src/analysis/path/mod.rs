@@ -313,10 +313,11 @@ impl<'e, 'm> Tracer<'e, 'm> {
             loads,
             find: Some(find),
         };
-        let (dt_nodes, dt_segments) = eng.sizing;
-        let c = eng.params.step(dt_nodes, 0.0).c();
-        let c_seg = segment_c(&eng.params, dt_segments);
-        let lay = Layout::with_segment_c(&mp, c, c_seg, true).map_err(|e| SetupError {
+        let sz = eng.sizing;
+        let c = eng.params.step(sz.dt_nodes, 0.0).c();
+        let c_seg = segment_c(&eng.params, sz.dt_segments);
+        let c_r = sz.requested_c(&eng.params);
+        let lay = Layout::sized(&mp, c, c_seg, c_r, true).map_err(|e| SetupError {
             message: e.message,
             origins: e.origins,
             hint: "a drive needs a coordinate the joints leave free".into(),

@@ -140,7 +140,9 @@ pub struct LinkGrid {
     pub link: String,
     /// Intervals along the link: the requested count raised to the
     /// integrator's floor per unit of the step's growth rate λ (RK4: 4,
-    /// [`crate::shooting::NODES_PER_LAMBDA`]; collocation: 1).
+    /// [`crate::shooting::NODES_PER_LAMBDA`]; collocation: 1), except in
+    /// an accuracy run's defect-form links (the requested count,
+    /// [`crate::shooting::Layout::sized`]).
     pub intervals: usize,
     /// Shooting segments the link is split into.
     pub segments: usize,
@@ -151,20 +153,33 @@ pub struct LinkGrid {
 /// The grids the time steps of `mech` use, per link in model order (empty
 /// when the mechanism cannot be compiled; [`run`] reports why).
 pub fn grid(mech: &crate::model::Mechanism) -> Vec<LinkGrid> {
-    grid_sized(mech, mech.sim.step, mech.sim.step)
+    grid_with(mech, engine::Sizing::fixed(mech.sim.step))
 }
 
 /// As [`grid`], for the node floor sized for `dt_nodes` and the segments
-/// for `dt_segments` \[s\] ([`engine::Engine::sized`]).
+/// for `dt_segments` \[s\].
 pub fn grid_sized(
     mech: &crate::model::Mechanism,
     dt_nodes: f64,
     dt_segments: f64,
 ) -> Vec<LinkGrid> {
+    grid_with(
+        mech,
+        engine::Sizing {
+            dt_nodes,
+            dt_segments,
+            requested: None,
+        },
+    )
+}
+
+/// As [`grid`], for the grid `sizing` gives ([`engine::Engine::sized`]).
+pub fn grid_with(mech: &crate::model::Mechanism, sizing: engine::Sizing) -> Vec<LinkGrid> {
     let params = crate::numerics::scheme::SchemeParams::from_scheme(&mech.sim.scheme);
-    let c = params.step(dt_nodes, 0.0).c();
-    let c_seg = engine::segment_c(&params, dt_segments);
-    let Ok(lay) = crate::shooting::Layout::with_segment_c(mech, c, c_seg, false) else {
+    let c = params.step(sizing.dt_nodes, 0.0).c();
+    let c_seg = engine::segment_c(&params, sizing.dt_segments);
+    let c_r = sizing.requested_c(&params);
+    let Ok(lay) = crate::shooting::Layout::sized(mech, c, c_seg, c_r, false) else {
         return Vec::new();
     };
     let mut out: Vec<LinkGrid> = lay

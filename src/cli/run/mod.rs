@@ -137,7 +137,7 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
     let outcome = match mech.sim.accuracy {
         None => transient::run(&mech, &opts, &mut progress).map(|r| (r, None)),
         Some(rel) => cmech::analysis::accuracy::run(&mech, rel, &opts, &mut progress)
-            .map(|a| (a.result, Some(a.report))),
+            .map(|a| (a.result, Some((a.report, a.grid)))),
     };
     let wall = started.elapsed().as_secs_f64();
     progress.finish();
@@ -165,16 +165,13 @@ pub(crate) fn execute(args: &RunArgs) -> ExitCode {
         format!("{}:{l}:{c}", src.name)
     });
     let mut summary = Summary::new(&res, &mech, &src.name, overrides, wall, location);
-    if let Some(a) = &accuracy {
+    let accuracy = accuracy.map(|(a, grid)| {
         summary.step_statistics = Some(a.steps);
-        // the grid of the adaptive runs (it does not depend on the tolerance)
-        let set = cmech::analysis::adaptive::AdaptiveSettings::new(&mech, 1.0);
-        summary.settings.grid = transient::grid_sized(&mech, set.size_nodes, set.size_segments);
-        if let Some(sp) = &a.spatial {
-            sp.apply(&mut summary.settings.grid);
-        }
+        // the grid the output run used (the accuracy run chooses it)
+        summary.settings.grid = grid;
         summary.accuracy = Some(a.clone());
-    }
+        a
+    });
     let balance = summary.energy_balance_error;
     let mut out = OutDir {
         dir: dir.clone(),

@@ -274,9 +274,8 @@ pub struct Engine<'m> {
     /// states at their own times (adaptive runs; fixed-step runs keep the
     /// linear predictor after a change of size, so their output is as before).
     pub(in crate::analysis) variable_predictor: bool,
-    /// Steps the node floor and the segments are sized for \[s\]
-    /// ([`Engine::sized`]).
-    pub(in crate::analysis) sizing: (f64, f64),
+    /// How the grid was sized ([`Engine::sized`]).
+    pub(in crate::analysis) sizing: Sizing,
     /// What the history records at each link's stage slots.
     pub(in crate::analysis) recovery: Vec<Recovery>,
     /// How a released preload starts (read by [`Engine::initialize`]).
@@ -331,13 +330,18 @@ pub struct SolveFailure {
 impl<'m> Engine<'m> {
     /// Compile `m` and set up the grid.
     pub fn new(m: &'m Mechanism) -> Result<Self, SetupError> {
-        Engine::sized(m, m.sim.step, m.sim.step)
+        Engine::sized(m, Sizing::fixed(m.sim.step))
     }
 
-    /// As [`Engine::new`], with the node floor sized for the step `dt_nodes`
-    /// and the shooting segments for `dt_segments` \[s\] (adaptive runs:
-    /// the largest and the smallest step expected to stay well conditioned).
-    pub fn sized(m: &'m Mechanism, dt_nodes: f64, dt_segments: f64) -> Result<Self, SetupError> {
+    /// As [`Engine::new`], with the grid sized as `sizing` says (adaptive
+    /// runs: the node floor and the segments for the largest and the
+    /// smallest step expected to stay well conditioned).
+    pub fn sized(m: &'m Mechanism, sizing: Sizing) -> Result<Self, SetupError> {
+        let Sizing {
+            dt_nodes,
+            dt_segments,
+            ..
+        } = sizing;
         let s = &m.sim;
         if !(s.step.is_finite() && s.step > 0.0 && s.duration.is_finite() && s.duration >= 0.0) {
             return Err(SetupError {
@@ -348,8 +352,9 @@ impl<'m> Engine<'m> {
         }
         let params = SchemeParams::from_scheme(&s.scheme);
         let c = params.step(dt_nodes, 0.0).c();
+        let c_r = sizing.requested_c(&params);
         let lay =
-            Layout::with_segment_c(m, c, segment_c(&params, dt_segments), false).map_err(|e| {
+            Layout::sized(m, c, segment_c(&params, dt_segments), c_r, false).map_err(|e| {
                 SetupError {
                     message: e.message,
                     origins: e.origins,
@@ -395,7 +400,7 @@ impl<'m> Engine<'m> {
             last_dt: s.step,
             prev_dt: s.step,
             variable_predictor: false,
-            sizing: (dt_nodes, dt_segments),
+            sizing,
             recovery,
             start: Start::Release,
             start_pending: false,
@@ -561,6 +566,39 @@ impl<'m> Engine<'m> {
         (0..beam::STAGES * p.intervals())
             .map(|i| ds * [1.0, 2.0, 2.0, 1.0][i % beam::STAGES] / 6.0)
             .collect()
+    }
+}
+
+/// How a run sizes its grid: the steps the node floor and the shooting
+/// segments are sized for, and whether defect-form links take their
+/// requested intervals instead ([`Layout::sized`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sizing {
+    /// Step the node floor is sized for \[s\].
+    pub dt_nodes: f64,
+    /// Step the shooting segments are sized for \[s\] ([`segment_c`]).
+    pub dt_segments: f64,
+    /// `Some(dt)`: defect-form links on their requested intervals, raised
+    /// only to the λ-floor of the step `dt` ≥ `dt_nodes` \[s\] and not
+    /// rounded to the segments (accuracy runs, whose spatial stage measures
+    /// the grid's error and raises it where needed); `None`: as every link.
+    pub requested: Option<f64>,
+}
+
+impl Sizing {
+    /// The grid of a fixed-step run of step `dt` \[s\] (`cmech run --dt`,
+    /// `cmech study`): floors and segments sized for `dt`.
+    pub fn fixed(dt: f64) -> Self {
+        Sizing {
+            dt_nodes: dt,
+            dt_segments: dt,
+            requested: None,
+        }
+    }
+
+    /// Inertia coefficient of [`Sizing::requested`]'s floor \[1/s²\].
+    pub fn requested_c(&self, params: &SchemeParams) -> Option<f64> {
+        self.requested.map(|dt| params.step(dt, 0.0).c())
     }
 }
 
