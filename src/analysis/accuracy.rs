@@ -384,16 +384,13 @@ fn follow(
     opts: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<AccuracyRun, SetupError> {
-    let mut run = if plan.spatial {
-        accuracy_grid::follow(mech, set, run, opts, observer)?
-    } else {
-        run
-    };
+    let mut run = run;
     run.grid = accuracy_grid::grid_of(mech, set);
-    if let Some(sp) = &run.report.spatial {
-        sp.apply(&mut run.grid);
+    if plan.spatial {
+        accuracy_grid::follow(mech, set, run, opts, observer)
+    } else {
+        Ok(run)
     }
-    Ok(run)
 }
 
 /// Tolerance ratio of a tightened run: error ∝ tolerance^⅔, aimed at

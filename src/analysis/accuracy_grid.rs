@@ -4,10 +4,25 @@
 //!
 //! Stage: analysis (no I/O). The temporal pair of [`crate::analysis::accuracy`]
 //! runs both its runs on one grid, so its estimate is the time steps'
-//! only. Here the output run's accepted step sequence is *replayed* (the
-//! same times, no estimator, no rejections) on a grid with every flexible
-//! link's intervals scaled: coarser by [`CHECK_RATIO`] where every link's
-//! λ-floor allows, else finer by as much. With the same steps the
+//! only. That grid is the file's requested intervals for every link in
+//! the defect form, raised only to the λ-floor of the largest step and not
+//! rounded to the segments ([`AdaptiveSettings::requested_grid`]): the run
+//! measures its grid here instead of guessing it from the steps (the
+//! four-bar's coupler 20 intervals where a fixed step's floor gives 44 at
+//! 1.25 ms and 88 at 0.3125 ms). Here the output run's accepted step
+//! sequence is *replayed* (the same times, no estimator, no rejections) on
+//! a grid with every flexible link's intervals scaled: coarser by
+//! [`CHECK_RATIO`] where every link changes and stays at or above its
+//! λ-floor for the step the adaptive floor is sized for
+//! ([`AdaptiveSettings::size_nodes`]), else finer by as much. Below that
+//! floor the coarser grid leaves the boundary layers unresolved and its
+//! difference grows faster than `hᵖ`: the rod's 20 intervals checked on 14
+//! were estimated at 0.57–0.62 of their error against 160, on 30 at 1.01;
+//! the four-bar's 20 at 0.93 and 1.00 (`examples/grid_check.rs`). The finer
+//! check's factor `1/(1 − s⁻ᵖ)` hardly depends on the order (1.25 at
+//! `p = 4`, 1.8 at `p = 2`), the coarser one's `1/(sᵖ − 1)` does (0.25
+//! against 0.8), and where a raise follows the finer check is reused as
+//! the raised grid. With the same steps the
 //! difference is spatial only, and with the collocation's leading error
 //! `C hᵖ` (`p =` [`SPACE_ORDER`], measured in `tests/accuracy_grid.rs`)
 //! Richardson gives the output grid's error per probe column
@@ -107,17 +122,6 @@ pub struct SpatialReport {
     pub split_steps: usize,
     /// Why the bound was not met, or the estimate not made.
     pub note: Option<String>,
-}
-
-impl SpatialReport {
-    /// `grid` (the temporal runs') with the output run's intervals.
-    pub fn apply(&self, grid: &mut [LinkGrid]) {
-        for g in grid.iter_mut() {
-            if let Some(l) = self.links.iter().find(|l| l.link == g.link) {
-                g.intervals = l.after;
-            }
-        }
-    }
 }
 
 /// The grid of `m` as the adaptive runs of `set` size it.
@@ -304,7 +308,8 @@ fn how_ended(r: &SimResult) -> String {
 
 /// The spatial stage of the accuracy run `run` (its result on the grid of
 /// `set`, `mech` the model): estimate, raise where needed, and the run
-/// with the spatial part added to its report (`run` unchanged when it did
+/// with the spatial part added to its report and, when raised, the raised
+/// grid's result and [`AccuracyRun::grid`] (`run` unchanged when it did
 /// not finish).
 pub fn follow(
     mech: &Mechanism,
@@ -404,9 +409,10 @@ pub fn follow(
         if finer { "finer" } else { "coarser" },
     );
     // every grid run so far (rows at the same times) and the output's index
-    let mut done = vec![(run.result.clone(), n0)];
+    let mut done = vec![(run.result.clone(), n0, g0)];
     if finer {
-        done.push((check, n1));
+        let g1 = grid_of(&check_mech, set);
+        done.push((check, n1, g1));
     }
     let mut out = 0;
     let mut raises = 0;
@@ -421,7 +427,7 @@ pub fn follow(
         raises += 1;
         let target = RAISE_TARGET * bound;
         // a finer grid already run that is predicted to meet the target
-        let reuse = done.iter().position(|(_, n)| {
+        let reuse = done.iter().position(|(_, n, _)| {
             let (s, _) = ratio(&done[out].1, n);
             s > 1.0 && sp.achieved * s.powf(-p) <= target
         });
@@ -443,7 +449,7 @@ pub fn follow(
                     ));
                     break;
                 }
-                done.push((r, nn));
+                done.push((r, nn, grid_of(&m1, set)));
                 done.len() - 1
             }
         };
@@ -452,7 +458,7 @@ pub fn follow(
         let Some((near, s)) = done
             .iter()
             .enumerate()
-            .map(|(j, (_, n))| (j, ratio(n, &done[next].1).0))
+            .map(|(j, (_, n, _))| (j, ratio(n, &done[next].1).0))
             .filter(|&(_, s)| s > 1.0)
             .min_by(|a, b| a.1.total_cmp(&b.1))
         else {
@@ -473,7 +479,9 @@ pub fn follow(
         out = next;
     }
     if sp.raised {
-        run.result = done.swap_remove(out).0;
+        let (result, _, grid) = done.swap_remove(out);
+        run.result = result;
+        run.grid = grid;
     }
     Ok(attach(run, sp))
 }
