@@ -212,3 +212,84 @@ fn the_grid_error_grows_as_the_steps_shrink() {
         );
     }
 }
+
+/// The output's largest peak-relative error over the probe columns against
+/// a fixed-step run of `m` at `dt` on the grid `cmech run --dt` gives.
+fn against_fixed(m: &Mechanism, dt: f64, out: &SimResult) -> f64 {
+    let mut mr = m.clone();
+    mr.sim.step = dt;
+    let r = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    diffs(out, &r).into_iter().map(|c| c.1).fold(0.0, f64::max)
+}
+
+/// Intervals of `link` in `grid`.
+fn intervals(grid: &[cmech::analysis::transient::LinkGrid], link: &str) -> usize {
+    grid.iter().find(|g| g.link == link).unwrap().intervals
+}
+
+#[test]
+fn the_four_bars_accuracy_run_keeps_its_requested_grid_and_meets_the_request() {
+    // the accuracy run's temporal runs on the coupler's requested 20
+    // intervals (the λ-floor of the 5 ms step is 16), not the 44 of the
+    // floor sized for a quarter of that step and rounded to the segments;
+    // the check on 30 (20 is below that floor) finds 9e-5, under the
+    // tenth of 3e-3, so the output stays on 20. Against a fixed 0.2 ms run
+    // on its own floored grid (138 intervals; its error about 2e-4 over
+    // 1.5 s): measured stated 1.21e-3, true 7.46e-4
+    let rel = 3e-3;
+    let m = load_shipped("four_bar.mech", 1.1);
+    let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
+    assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
+    let sp = run.report.spatial.clone().unwrap();
+    assert_eq!(sp.links[0].before, 20, "{sp:?}");
+    assert!(sp.method.contains("finer"), "{}", sp.method);
+    let set = AdaptiveSettings::new(&m, 1.0);
+    let floored = cmech::analysis::transient::grid_sized(&m, set.size_nodes, set.size_segments);
+    let used = intervals(&run.grid, "coupler");
+    assert_eq!(used, sp.links[0].after);
+    assert!(
+        used < intervals(&floored, "coupler"),
+        "{used} against the floor's {}",
+        intervals(&floored, "coupler")
+    );
+    let tru = against_fixed(&m, 2e-4, &run.result);
+    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
+    assert!(
+        run.report.achieved >= 0.5 * tru,
+        "stated {:.3e} against true {tru:.3e}",
+        run.report.achieved
+    );
+}
+
+#[test]
+fn where_the_floor_was_needed_the_spatial_stage_raises_the_grid() {
+    // the rod over 0.2 s at 1e-3: the output's steps fall to ~0.17 ms,
+    // where a fixed step's λ-floor would give the rod 57 intervals; the
+    // accuracy run keeps the requested 20, whose error the check on 30
+    // measures at 2.1e-4, over the tenth of the request: raised to 30 (the
+    // check's grid reused). Against a fixed 40 µs run on its floored grid:
+    // measured stated 3.65e-4, true 4.15e-4
+    let rel = 1e-3;
+    let m = load_shipped("steel_rod.mech", 0.2);
+    let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
+    assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
+    let sp = run.report.spatial.clone().unwrap();
+    let l = &sp.links[0];
+    let smallest = run.report.steps.smallest;
+    let floor = intervals(
+        &cmech::analysis::transient::grid_sized(&m, smallest, smallest),
+        "rod",
+    );
+    assert!(l.before == 20 && floor > l.before, "{sp:?}, floor {floor}");
+    assert!(sp.raised && l.after > l.before, "{sp:?}");
+    assert!(sp.file_grid > sp.bound && sp.achieved <= sp.bound, "{sp:?}");
+    assert_eq!(intervals(&run.grid, "rod"), l.after);
+    let tru = against_fixed(&m, 4e-5, &run.result);
+    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
+    assert!(
+        run.report.achieved >= 0.5 * tru,
+        "stated {:.3e} against true {tru:.3e}",
+        run.report.achieved
+    );
+}
