@@ -1,7 +1,9 @@
 //! The spatial part of accuracy runs (`src/analysis/accuracy_grid.rs`):
 //! the collocation's spatial order, the stated grid estimate against a
-//! grid twice as fine, and a too-coarse file grid raised until the run
-//! meets the request against a converged run.
+//! grid twice as fine, a too-coarse file grid raised until the run
+//! meets the request against a converged run, and the accuracy run's own
+//! grid (the requested intervals, not a fixed step's λ-floor) kept where
+//! it suffices and raised where it does not.
 
 use crate::common::load_shipped;
 use cmech::analysis::accuracy_grid::{self, SpatialReport};

@@ -8,8 +8,9 @@
 //! the defect form, raised only to the λ-floor of the largest step and not
 //! rounded to the segments ([`AdaptiveSettings::requested_grid`]): the run
 //! measures its grid here instead of guessing it from the steps (the
-//! four-bar's coupler 20 intervals where a fixed step's floor gives 44 at
-//! 1.25 ms and 88 at 0.3125 ms). Here the output run's accepted step
+//! four-bar's coupler: 20 intervals, where the floor sized for a quarter
+//! of the largest step gave 44 and a fixed 0.3125 ms step's gives 88).
+//! Here the output run's accepted step
 //! sequence is *replayed* (the same times, no estimator, no rejections) on
 //! a grid with every flexible link's intervals scaled: coarser by
 //! [`CHECK_RATIO`] where every link changes and stays at or above its
