@@ -1,7 +1,9 @@
 //! The spatial part of accuracy runs (`src/analysis/accuracy_grid.rs`):
 //! the collocation's spatial order, the stated grid estimate against a
-//! grid twice as fine, and a too-coarse file grid raised until the run
-//! meets the request against a converged run.
+//! grid twice as fine, a too-coarse file grid raised until the run
+//! meets the request against a converged run, and the accuracy run's own
+//! grid (the requested intervals, not a fixed step's λ-floor) kept where
+//! it suffices and raised where it does not.
 
 use crate::common::load_shipped;
 use cmech::analysis::accuracy_grid::{self, SpatialReport};
@@ -117,21 +119,23 @@ fn the_grid_estimate_matches_a_grid_twice_as_fine() {
 
 #[test]
 fn a_grid_above_its_floor_is_checked_on_a_coarser_one() {
-    // the rod on 40 intervals (floor 20): checked on 30, estimate 0.96 of
-    // the error against 80
+    // the rod on 40 intervals (floor 20): checked on 27 (30 while the
+    // temporal grid was rounded to the segments), estimate 0.96 of the
+    // error against 80
     let m = with_nodes(&load_shipped("steel_rod.mech", 0.2), |_| 40);
     let (sp, tru) = against_twice_as_fine(&m, 1e-2);
     assert!(sp.method.contains("coarser"), "{}", sp.method);
-    assert_eq!((sp.links[0].before, sp.links[0].check), (40, 30));
+    assert_eq!((sp.links[0].before, sp.links[0].check), (40, 27));
     assert_estimate_within_2x("rod on 40", &sp, &tru);
 }
 
 #[test]
 fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
-    // the rod with `nodes = 4` and a 5 ms largest step: the λ-floor sized
-    // for that step raises it to 28 intervals, but the steps of 3e-4 fall
-    // to ~0.1 ms, where 28 intervals cost 7e-5 of tip.y, more than the
-    // tenth of the request; raised (measured 28 → 56)
+    // the rod with `nodes = 4` and a 5 ms largest step: the λ-floor of
+    // that step raises it to 11 intervals (the accuracy run's grid, not
+    // rounded to the segments; 28 with the fixed-step floor), but the steps
+    // of 3e-4 fall to ~0.1 ms, where 11 intervals cost 5e-4 of tip.y, more
+    // than the tenth of the request; raised (measured 11 → 17 → 41)
     let rel = 3e-4;
     let mut m = with_nodes(&load_shipped("steel_rod.mech", 0.1), |_| 4);
     m.sim.step = 0.005;
@@ -145,15 +149,17 @@ fn a_coarse_file_grid_is_raised_and_its_true_error_meets_the_request() {
     // at 3e-4 the plan's first pair asks too much of this model: its finer
     // run holds nearly every step at the minimum (5 ms / 64), where the
     // pair's difference says little (it was stated as met with 1.7e-5
-    // against a true 8.4e-5); the pair is taken a ratio looser instead,
-    // the unheld run the output
+    // against a true 8.4e-5). On 28 intervals the pair was taken a ratio
+    // looser (3 runs); on the 11 of the accuracy run's grid the looser run
+    // holds 20 % of its steps too, so the pair is rerun with the minimum
+    // lowered (5 runs; measured stated 8.9e-5 against a true 6.9e-5)
     let held = run.report.steps.at_minimum as f64 / run.report.steps.accepted as f64;
     assert!(
         held <= cmech::analysis::accuracy::FLOOR_SHARE,
         "{:?}",
         run.report.steps
     );
-    assert_eq!(run.report.runs, 3, "{:?}", run.report.tolerances);
+    assert_eq!(run.report.runs, 5, "{:?}", run.report.tolerances);
     assert!(run.report.met, "{:?}", run.report);
     // the output's total error against a converged run: fixed steps of
     // half the smallest adaptive step on the grid floored for that step
@@ -207,4 +213,85 @@ fn the_grid_error_grows_as_the_steps_shrink() {
             "{c}: {small:.3e} at 0.4 ms against {large:.3e} at 1.2 ms"
         );
     }
+}
+
+/// The output's largest peak-relative error over the probe columns against
+/// a fixed-step run of `m` at `dt` on the grid `cmech run --dt` gives.
+fn against_fixed(m: &Mechanism, dt: f64, out: &SimResult) -> f64 {
+    let mut mr = m.clone();
+    mr.sim.step = dt;
+    let r = cmech::analysis::transient::run(&mr, &RunOptions::default(), &mut ()).unwrap();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    diffs(out, &r).into_iter().map(|c| c.1).fold(0.0, f64::max)
+}
+
+/// Intervals of `link` in `grid`.
+fn intervals(grid: &[cmech::analysis::transient::LinkGrid], link: &str) -> usize {
+    grid.iter().find(|g| g.link == link).unwrap().intervals
+}
+
+#[test]
+fn the_four_bars_accuracy_run_keeps_its_requested_grid_and_meets_the_request() {
+    // the accuracy run's temporal runs on the coupler's requested 20
+    // intervals (the λ-floor of the 5 ms step is 16), not the 44 of the
+    // floor sized for a quarter of that step and rounded to the segments;
+    // the check on 30 (20 is below that floor) finds 9e-5, under the
+    // tenth of 3e-3, so the output stays on 20. Against a fixed 0.2 ms run
+    // on its own floored grid (138 intervals; its error about 2e-4 over
+    // 1.5 s): measured stated 1.21e-3, true 7.46e-4
+    let rel = 3e-3;
+    let m = load_shipped("four_bar.mech", 1.1);
+    let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
+    assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
+    let sp = run.report.spatial.clone().unwrap();
+    assert_eq!(sp.links[0].before, 20, "{sp:?}");
+    assert!(sp.method.contains("finer"), "{}", sp.method);
+    let set = AdaptiveSettings::new(&m, 1.0);
+    let floored = cmech::analysis::transient::grid_sized(&m, set.size_nodes, set.size_segments);
+    let used = intervals(&run.grid, "coupler");
+    assert_eq!(used, sp.links[0].after);
+    assert!(
+        used < intervals(&floored, "coupler"),
+        "{used} against the floor's {}",
+        intervals(&floored, "coupler")
+    );
+    let tru = against_fixed(&m, 2e-4, &run.result);
+    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
+    assert!(
+        run.report.achieved >= 0.5 * tru,
+        "stated {:.3e} against true {tru:.3e}",
+        run.report.achieved
+    );
+}
+
+#[test]
+fn where_the_floor_was_needed_the_spatial_stage_raises_the_grid() {
+    // the rod over 0.2 s at 1e-3: the output's steps fall to ~0.17 ms,
+    // where a fixed step's λ-floor would give the rod 57 intervals; the
+    // accuracy run keeps the requested 20, whose error the check on 30
+    // measures at 2.1e-4, over the tenth of the request: raised to 30 (the
+    // check's grid reused). Against a fixed 40 µs run on its floored grid:
+    // measured stated 3.65e-4, true 4.15e-4
+    let rel = 1e-3;
+    let m = load_shipped("steel_rod.mech", 0.2);
+    let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
+    assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
+    let sp = run.report.spatial.clone().unwrap();
+    let l = &sp.links[0];
+    let smallest = run.report.steps.smallest;
+    let floor = intervals(
+        &cmech::analysis::transient::grid_sized(&m, smallest, smallest),
+        "rod",
+    );
+    assert!(l.before == 20 && floor > l.before, "{sp:?}, floor {floor}");
+    assert!(sp.raised && l.after > l.before, "{sp:?}");
+    assert!(sp.file_grid > sp.bound && sp.achieved <= sp.bound, "{sp:?}");
+    assert_eq!(intervals(&run.grid, "rod"), l.after);
+    let tru = against_fixed(&m, 4e-5, &run.result);
+    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
+    assert!(
+        run.report.achieved >= 0.5 * tru,
+        "stated {:.3e} against true {tru:.3e}",
+        run.report.achieved
+    );
 }
