@@ -36,6 +36,30 @@ fn inf_norm(r: &[f64]) -> (f64, usize) {
     (m, w)
 }
 
+/// `‖r‖∞` as [`inf_norm`] gives it (NaN when any entry is NaN), without
+/// the index: four lanes of a branch-free max, and the exact fold only when
+/// an entry is not finite (`x · 0` is then NaN).
+fn max_norm(r: &[f64]) -> f64 {
+    let (mut lanes, mut fin) = ([0.0f64; 4], [0.0f64; 4]);
+    let mut chunks = r.chunks_exact(4);
+    for c in &mut chunks {
+        for i in 0..4 {
+            let a = c[i].abs();
+            lanes[i] = if a > lanes[i] { a } else { lanes[i] };
+            fin[i] += c[i] * 0.0;
+        }
+    }
+    for (i, &x) in chunks.remainder().iter().enumerate() {
+        let a = x.abs();
+        lanes[i] = if a > lanes[i] { a } else { lanes[i] };
+        fin[i] += x * 0.0;
+    }
+    if fin.iter().sum::<f64>() != 0.0 {
+        return inf_norm(r).0;
+    }
+    lanes.iter().fold(0.0f64, |m, &x| if x > m { x } else { m })
+}
+
 fn half_sq(r: &[f64]) -> f64 {
     0.5 * r.iter().map(|x| x * x).sum::<f64>()
 }
@@ -143,7 +167,7 @@ fn iterate(
     // residual-only evaluations at one z while its inner equations settle
     let mut refreshes = 0;
     for it in 0..=settings.max_iterations {
-        let (mut norm, _) = inf_norm(r);
+        let mut norm = max_norm(r);
         let tol = if strict {
             PREDICT_MARGIN * settings.tol
         } else {
@@ -158,7 +182,7 @@ fn iterate(
             if let Err(e) = sys.eval(z, r, None) {
                 return report(it, r, evaluations, Termination::EvalFailed(e));
             }
-            norm = inf_norm(r).0;
+            norm = max_norm(r);
         }
         if !norm.is_finite() {
             return report(
@@ -238,7 +262,7 @@ fn iterate(
         if sys.eval(zt, rt, jt_opt).is_ok() {
             let ft = half_sq(rt);
             if ft.is_finite() && ft <= (1.0 - 2e-4) * f0 {
-                chord = skip_jac && inf_norm(rt).0 <= CHORD_RATE * norm;
+                chord = skip_jac && max_norm(rt) <= CHORD_RATE * norm;
                 carried_left = carried_left.saturating_sub(1);
                 z.copy_from_slice(zt);
                 std::mem::swap(r, rt);
@@ -309,4 +333,30 @@ fn iterate(
         evaluations,
         Termination::MaxIterations,
     )
+}
+
+#[cfg(test)]
+mod norm_tests {
+    use super::{inf_norm, max_norm};
+
+    #[test]
+    fn max_norm_is_inf_norm_bit_for_bit() {
+        // lengths around the four lanes, signs, zeros, an inf, a NaN
+        let mut x = 0.37f64;
+        for n in [0usize, 1, 3, 4, 5, 7, 150, 151] {
+            let mut r: Vec<f64> = (0..n)
+                .map(|i| {
+                    x = (x * 3.9 * (1.0 - x)).clamp(1e-3, 0.999);
+                    (x - 0.5) * 10f64.powi(i as i32 % 7 - 3)
+                })
+                .collect();
+            assert_eq!(max_norm(&r).to_bits(), inf_norm(&r).0.to_bits(), "n = {n}");
+            if n > 2 {
+                r[n / 2] = -f64::INFINITY;
+                assert_eq!(max_norm(&r), f64::INFINITY, "n = {n}");
+                r[n - 1] = f64::NAN;
+                assert!(max_norm(&r).is_nan() && inf_norm(&r).0.is_nan(), "n = {n}");
+            }
+        }
+    }
 }
