@@ -36,6 +36,24 @@ fn inf_norm(r: &[f64]) -> (f64, usize) {
     (m, w)
 }
 
+/// The largest of `floor` and every `|x|` (NaN entries ignored, as
+/// `f64::max` does), in four lanes.
+fn abs_max(xs: &[f64], floor: f64) -> f64 {
+    let mut lanes = [floor; 4];
+    let mut chunks = xs.chunks_exact(4);
+    for c in &mut chunks {
+        for i in 0..4 {
+            let a = c[i].abs();
+            lanes[i] = if a > lanes[i] { a } else { lanes[i] };
+        }
+    }
+    for (i, &x) in chunks.remainder().iter().enumerate() {
+        let a = x.abs();
+        lanes[i] = if a > lanes[i] { a } else { lanes[i] };
+    }
+    lanes.iter().fold(floor, |m, &x| if x > m { x } else { m })
+}
+
 /// `‖r‖∞` as [`inf_norm`] gives it (NaN when any entry is NaN), without
 /// the index: four lanes of a branch-free max, and the exact fold only when
 /// an entry is not finite (`x · 0` is then NaN).
@@ -247,8 +265,8 @@ fn iterate(
         }
         // A full step below roundoff of the scaled unknowns: the residual is
         // at its floor (e.g. large inertia terms cancelling at tiny Δt).
-        let step = dz.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        let zmax = z.iter().fold(1.0f64, |m, d| m.max(d.abs()));
+        let step = abs_max(dz, 0.0);
+        let zmax = abs_max(z, 1.0);
         if step <= 1e-13 * zmax && norm <= 1e3 * settings.tol && sys.settled() {
             return report(it, r, evaluations, Termination::Converged);
         }
@@ -338,6 +356,21 @@ fn iterate(
 #[cfg(test)]
 mod norm_tests {
     use super::{inf_norm, max_norm};
+
+    #[test]
+    fn abs_max_is_the_max_fold() {
+        let r = [0.5, -3.0, f64::NAN, 2.0, -0.0, 7.5, -7.5, 1.0, 0.25];
+        for n in 0..=r.len() {
+            for floor in [0.0, 1.0] {
+                let fold = r[..n].iter().fold(floor, |m: f64, d| m.max(d.abs()));
+                assert_eq!(
+                    super::abs_max(&r[..n], floor).to_bits(),
+                    fold.to_bits(),
+                    "n = {n}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn max_norm_is_inf_norm_bit_for_bit() {
