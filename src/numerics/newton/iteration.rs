@@ -78,6 +78,17 @@ fn max_norm(r: &[f64]) -> f64 {
     lanes.iter().fold(0.0f64, |m, &x| if x > m { x } else { m })
 }
 
+/// [`inf_norm`]'s value and index: the index that of the first largest
+/// `|x|` (found after the four-lane max), the exact fold when the norm is
+/// not finite.
+fn norm_and_worst(r: &[f64]) -> (f64, usize) {
+    let norm = max_norm(r);
+    if !norm.is_finite() {
+        return inf_norm(r);
+    }
+    (norm, r.iter().position(|x| x.abs() == norm).unwrap_or(0))
+}
+
 fn half_sq(r: &[f64]) -> f64 {
     0.5 * r.iter().map(|x| x * x).sum::<f64>()
 }
@@ -147,7 +158,7 @@ fn iterate(
     r.fill(0.0);
     let mut evaluations = 1;
     let report = |it, r: &[f64], evals, term| {
-        let (norm, worst) = inf_norm(r);
+        let (norm, worst) = norm_and_worst(r);
         NewtonReport {
             iterations: it,
             residual_norm: norm,
@@ -182,10 +193,13 @@ fn iterate(
     let mut strict = carried;
     let mut carried_left = if carried { CARRIED_CHORDS } else { 0 };
     let mut prev_norm = f64::NAN;
+    // `‖r‖∞` and `½‖r‖²` of the accepted trial, computed on it, while `r`
+    // is that trial's residual (no evaluation into `r` since)
+    let (mut r_norm, mut r_sq): (Option<f64>, Option<f64>) = (None, None);
     // residual-only evaluations at one z while its inner equations settle
     let mut refreshes = 0;
     for it in 0..=settings.max_iterations {
-        let mut norm = max_norm(r);
+        let mut norm = r_norm.take().unwrap_or_else(|| max_norm(r));
         let tol = if strict {
             PREDICT_MARGIN * settings.tol
         } else {
@@ -197,6 +211,7 @@ fn iterate(
         while norm <= tol && !sys.settled() && refreshes < MAX_REFRESHES {
             refreshes += 1;
             evaluations += 1;
+            r_sq = None;
             if let Err(e) = sys.eval(z, r, None) {
                 return report(it, r, evaluations, Termination::EvalFailed(e));
             }
@@ -218,6 +233,7 @@ fn iterate(
         }
         if !jac_valid && !chord {
             evaluations += 1;
+            r_sq = None;
             if let Err(e) = sys.eval(z, r, Some(&mut jac[..])) {
                 return report(it, r, evaluations, Termination::EvalFailed(e));
             }
@@ -270,7 +286,7 @@ fn iterate(
         if step <= 1e-13 * zmax && norm <= 1e3 * settings.tol && sys.settled() {
             return report(it, r, evaluations, Termination::Converged);
         }
-        let f0 = half_sq(r);
+        let f0 = r_sq.take().unwrap_or_else(|| half_sq(r));
         // the full step first
         for i in 0..n {
             zt[i] = z[i] + dz[i];
@@ -280,10 +296,12 @@ fn iterate(
         if sys.eval(zt, rt, jt_opt).is_ok() {
             let ft = half_sq(rt);
             if ft.is_finite() && ft <= (1.0 - 2e-4) * f0 {
-                chord = skip_jac && max_norm(rt) <= CHORD_RATE * norm;
+                let trial_norm = skip_jac.then(|| max_norm(rt));
+                chord = trial_norm.is_some_and(|t| t <= CHORD_RATE * norm);
                 carried_left = carried_left.saturating_sub(1);
                 z.copy_from_slice(zt);
                 std::mem::swap(r, rt);
+                (r_norm, r_sq) = (trial_norm, Some(ft));
                 if !skip_jac {
                     std::mem::swap(jac, jt);
                 }
@@ -356,6 +374,23 @@ fn iterate(
 #[cfg(test)]
 mod norm_tests {
     use super::{inf_norm, max_norm};
+
+    #[test]
+    fn norm_and_worst_is_inf_norm() {
+        // ties (the first largest wins), all zeros, an inf, NaNs, empty
+        let cases: [&[f64]; 6] = [
+            &[0.5, -3.0, 2.0, 3.0, -3.0, 1.0, 0.25],
+            &[0.0, -0.0, 0.0, 0.0, 0.0],
+            &[1.0, f64::INFINITY, 2.0, -f64::INFINITY, 0.5],
+            &[1.0, f64::NAN, 7.0, f64::NAN, 0.5],
+            &[],
+            &[-2.5],
+        ];
+        for r in cases {
+            let (a, b) = (super::norm_and_worst(r), inf_norm(r));
+            assert_eq!((a.0.to_bits(), a.1), (b.0.to_bits(), b.1), "{r:?}");
+        }
+    }
 
     #[test]
     fn abs_max_is_the_max_fold() {
