@@ -302,14 +302,40 @@ impl Problem<'_> {
         let mut k = 0;
         for run in &lay.runs {
             match *run {
-                Run::Boundary { row, g } => {
-                    for c in 0..NQ {
-                        k = self.continuity_row(lay.eqs[row + c].scale, g, c, jac, k);
-                    }
-                }
+                Run::Boundary { row, g } => k = self.continuity_rows(row, g, jac, k),
                 Run::One(i) => k = self.jacobian_row(i, jac, k),
             }
         }
+    }
+
+    /// The entries of a boundary's six continuity equations (rows `row..row
+    /// + 6`, segment `g`'s end against `g + 1`'s start) from `jac[k]` on:
+    /// [`Problem::continuity_row`]'s products, with the segment, its end
+    /// node and the next segment's scales looked up once; the next `k`.
+    fn continuity_rows(&self, row: usize, g: usize, jac: &mut [f64], mut k: usize) -> usize {
+        let lay = self.lay;
+        let p = lay.seg(g).0;
+        let next = &lay.seg(g + 1).0.scale;
+        let defect = lay.defect_end(g);
+        let n = if defect { 2 * NQ } else { NQ };
+        let end = self.ws.seg_nodes[g].last();
+        for (c, eq) in lay.eqs[row..row + NQ].iter().enumerate() {
+            let (w, wm) = (1.0 / eq.scale, -1.0 / eq.scale);
+            let out = &mut jac[k..=k + n];
+            if let Some(end) = end {
+                for cc in 0..NQ {
+                    out[cc] = w * end.phi[cc][c] * p.scale[cc];
+                }
+                if defect {
+                    for cc in 0..NQ {
+                        out[NQ + cc] = w * end.dphi[cc][c] * p.scale[cc];
+                    }
+                }
+            }
+            out[n] = wm * next[c];
+            k += n + 1;
+        }
+        k
     }
 
     /// The entries of a continuity equation `1·End(g)_c − 1·Start(g+1)_c`
