@@ -556,11 +556,18 @@ impl<'m> Engine<'m> {
     /// RK4 quadrature weights of the stage slots over a link of length
     /// `len`: `Δs (1, 2, 2, 1)/6` per interval.
     pub(in crate::analysis) fn stage_weights(&self, lp: usize) -> Vec<f64> {
+        let w = self.interval_weights(lp);
+        (0..beam::STAGES * self.lay.links[lp].intervals())
+            .map(|i| w[i % beam::STAGES])
+            .collect()
+    }
+
+    /// The weights [`Engine::stage_weights`] repeats on every interval
+    /// \[m\]: `Δs (1, 2, 2, 1)/6`.
+    pub(in crate::analysis) fn interval_weights(&self, lp: usize) -> [f64; beam::STAGES] {
         let p = &self.lay.links[lp];
         let ds = p.section.length * p.du();
-        (0..beam::STAGES * p.intervals())
-            .map(|i| ds * [1.0, 2.0, 2.0, 1.0][i % beam::STAGES] / 6.0)
-            .collect()
+        [1.0, 2.0, 2.0, 1.0].map(|c| ds * c / 6.0)
     }
 }
 

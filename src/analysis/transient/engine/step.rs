@@ -216,7 +216,8 @@ impl<'m> Engine<'m> {
             let (eq, ek) = self.kinematic_errors(&quad, &kin, &self.z);
             self.kin_better = ek <= eq;
         }
-        self.acc_prev = self.start_accelerations();
+        let acc = std::mem::take(&mut self.acc_prev);
+        self.acc_prev = self.start_accelerations(acc);
         self.update_history(t1);
         self.t = t1;
         Ok(rep)
@@ -224,9 +225,11 @@ impl<'m> Engine<'m> {
 
     /// The scheme's accelerations `a` of `x, y, ψ` at every global
     /// segment's start node (its stage slot 0), from the history now; a
-    /// segment without stage slots (a rigid link) gets zeros.
-    fn start_accelerations(&self) -> Vec<[f64; 3]> {
-        let mut acc = vec![[0.0; 3]; self.lay.segments()];
+    /// segment without stage slots (a rigid link) gets zeros. Written into
+    /// `acc` (its old contents dropped, its buffer kept).
+    fn start_accelerations(&self, mut acc: Vec<[f64; 3]>) -> Vec<[f64; 3]> {
+        acc.clear();
+        acc.resize(self.lay.segments(), [0.0; 3]);
         for (lp, plan) in self.lay.links.iter().enumerate() {
             for s in 0..plan.segments {
                 if let Some(h) = self.hist[lp].get(beam::STAGES * s * plan.per_seg) {
@@ -300,7 +303,7 @@ impl<'m> Engine<'m> {
             let plan = &self.lay.links[lp];
             let l = &self.m.links[plan.link.index()];
             let k = self.ws.forcing[lp].k;
-            let w = self.stage_weights(lp);
+            let w = self.interval_weights(lp);
             let rot = l.fidelity.rotary_inertia;
             let c = sc.c();
             let em = !self.ws.forcing[lp].prev.is_empty();
@@ -326,7 +329,8 @@ impl<'m> Engine<'m> {
             // the slots' records, out of `self` while they are rewritten
             let mut hist = std::mem::take(&mut self.hist[lp]);
             let f = &self.ws.forcing[lp];
-            for (p, ((slot, b), &wp)) in hist.iter_mut().zip(&f.b).zip(&w).enumerate() {
+            for (p, (slot, b)) in hist.iter_mut().zip(&f.b).enumerate() {
+                let wp = w[p % beam::STAGES];
                 let h = *slot;
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
                 let j = p / beam::STAGES;
