@@ -86,7 +86,13 @@ fn norm_and_worst(r: &[f64]) -> (f64, usize) {
     if !norm.is_finite() {
         return inf_norm(r);
     }
-    (norm, r.iter().position(|x| x.abs() == norm).unwrap_or(0))
+    let bits = norm.to_bits();
+    (
+        norm,
+        r.iter()
+            .position(|x| x.abs().to_bits() == bits)
+            .unwrap_or(0),
+    )
 }
 
 fn half_sq(r: &[f64]) -> f64 {
@@ -421,7 +427,7 @@ mod norm_tests {
             assert_eq!(max_norm(&r).to_bits(), inf_norm(&r).0.to_bits(), "n = {n}");
             if n > 2 {
                 r[n / 2] = -f64::INFINITY;
-                assert_eq!(max_norm(&r), f64::INFINITY, "n = {n}");
+                assert_eq!(max_norm(&r).to_bits(), f64::INFINITY.to_bits(), "n = {n}");
                 r[n - 1] = f64::NAN;
                 assert!(max_norm(&r).is_nan() && inf_norm(&r).0.is_nan(), "n = {n}");
             }
