@@ -36,6 +36,65 @@ fn inf_norm(r: &[f64]) -> (f64, usize) {
     (m, w)
 }
 
+/// The largest of `floor` and every `|x|` (NaN entries ignored, as
+/// `f64::max` does), in four lanes.
+fn abs_max(xs: &[f64], floor: f64) -> f64 {
+    let mut lanes = [floor; 4];
+    let mut chunks = xs.chunks_exact(4);
+    for c in &mut chunks {
+        for i in 0..4 {
+            let a = c[i].abs();
+            lanes[i] = if a > lanes[i] { a } else { lanes[i] };
+        }
+    }
+    for (i, &x) in chunks.remainder().iter().enumerate() {
+        let a = x.abs();
+        lanes[i] = if a > lanes[i] { a } else { lanes[i] };
+    }
+    lanes.iter().fold(floor, |m, &x| if x > m { x } else { m })
+}
+
+/// `‖r‖∞` as [`inf_norm`] gives it (NaN when any entry is NaN), without
+/// the index: four lanes of a branch-free max, and the exact fold only when
+/// an entry is not finite (`x · 0` is then NaN).
+fn max_norm(r: &[f64]) -> f64 {
+    let (mut lanes, mut fin) = ([0.0f64; 4], [0.0f64; 4]);
+    let mut chunks = r.chunks_exact(4);
+    for c in &mut chunks {
+        for i in 0..4 {
+            let a = c[i].abs();
+            lanes[i] = if a > lanes[i] { a } else { lanes[i] };
+            fin[i] += c[i] * 0.0;
+        }
+    }
+    for (i, &x) in chunks.remainder().iter().enumerate() {
+        let a = x.abs();
+        lanes[i] = if a > lanes[i] { a } else { lanes[i] };
+        fin[i] += x * 0.0;
+    }
+    if fin.iter().sum::<f64>() != 0.0 {
+        return inf_norm(r).0;
+    }
+    lanes.iter().fold(0.0f64, |m, &x| if x > m { x } else { m })
+}
+
+/// [`inf_norm`]'s value and index: the index that of the first largest
+/// `|x|` (found after the four-lane max), the exact fold when the norm is
+/// not finite.
+fn norm_and_worst(r: &[f64]) -> (f64, usize) {
+    let norm = max_norm(r);
+    if !norm.is_finite() {
+        return inf_norm(r);
+    }
+    let bits = norm.to_bits();
+    (
+        norm,
+        r.iter()
+            .position(|x| x.abs().to_bits() == bits)
+            .unwrap_or(0),
+    )
+}
+
 fn half_sq(r: &[f64]) -> f64 {
     0.5 * r.iter().map(|x| x * x).sum::<f64>()
 }
@@ -105,7 +164,7 @@ fn iterate(
     r.fill(0.0);
     let mut evaluations = 1;
     let report = |it, r: &[f64], evals, term| {
-        let (norm, worst) = inf_norm(r);
+        let (norm, worst) = norm_and_worst(r);
         NewtonReport {
             iterations: it,
             residual_norm: norm,
@@ -140,10 +199,13 @@ fn iterate(
     let mut strict = carried;
     let mut carried_left = if carried { CARRIED_CHORDS } else { 0 };
     let mut prev_norm = f64::NAN;
+    // `‖r‖∞` and `½‖r‖²` of the accepted trial, computed on it, while `r`
+    // is that trial's residual (no evaluation into `r` since)
+    let (mut r_norm, mut r_sq): (Option<f64>, Option<f64>) = (None, None);
     // residual-only evaluations at one z while its inner equations settle
     let mut refreshes = 0;
     for it in 0..=settings.max_iterations {
-        let (mut norm, _) = inf_norm(r);
+        let mut norm = r_norm.take().unwrap_or_else(|| max_norm(r));
         let tol = if strict {
             PREDICT_MARGIN * settings.tol
         } else {
@@ -155,10 +217,11 @@ fn iterate(
         while norm <= tol && !sys.settled() && refreshes < MAX_REFRESHES {
             refreshes += 1;
             evaluations += 1;
+            r_sq = None;
             if let Err(e) = sys.eval(z, r, None) {
                 return report(it, r, evaluations, Termination::EvalFailed(e));
             }
-            norm = inf_norm(r).0;
+            norm = max_norm(r);
         }
         if !norm.is_finite() {
             return report(
@@ -176,6 +239,7 @@ fn iterate(
         }
         if !jac_valid && !chord {
             evaluations += 1;
+            r_sq = None;
             if let Err(e) = sys.eval(z, r, Some(&mut jac[..])) {
                 return report(it, r, evaluations, Termination::EvalFailed(e));
             }
@@ -223,12 +287,12 @@ fn iterate(
         }
         // A full step below roundoff of the scaled unknowns: the residual is
         // at its floor (e.g. large inertia terms cancelling at tiny Δt).
-        let step = dz.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        let zmax = z.iter().fold(1.0f64, |m, d| m.max(d.abs()));
+        let step = abs_max(dz, 0.0);
+        let zmax = abs_max(z, 1.0);
         if step <= 1e-13 * zmax && norm <= 1e3 * settings.tol && sys.settled() {
             return report(it, r, evaluations, Termination::Converged);
         }
-        let f0 = half_sq(r);
+        let f0 = r_sq.take().unwrap_or_else(|| half_sq(r));
         // the full step first
         for i in 0..n {
             zt[i] = z[i] + dz[i];
@@ -238,10 +302,12 @@ fn iterate(
         if sys.eval(zt, rt, jt_opt).is_ok() {
             let ft = half_sq(rt);
             if ft.is_finite() && ft <= (1.0 - 2e-4) * f0 {
-                chord = skip_jac && inf_norm(rt).0 <= CHORD_RATE * norm;
+                let trial_norm = skip_jac.then(|| max_norm(rt));
+                chord = trial_norm.is_some_and(|t| t <= CHORD_RATE * norm);
                 carried_left = carried_left.saturating_sub(1);
                 z.copy_from_slice(zt);
                 std::mem::swap(r, rt);
+                (r_norm, r_sq) = (trial_norm, Some(ft));
                 if !skip_jac {
                     std::mem::swap(jac, jt);
                 }
@@ -309,4 +375,62 @@ fn iterate(
         evaluations,
         Termination::MaxIterations,
     )
+}
+
+#[cfg(test)]
+mod norm_tests {
+    use super::{inf_norm, max_norm};
+
+    #[test]
+    fn norm_and_worst_is_inf_norm() {
+        // ties (the first largest wins), all zeros, an inf, NaNs, empty
+        let cases: [&[f64]; 6] = [
+            &[0.5, -3.0, 2.0, 3.0, -3.0, 1.0, 0.25],
+            &[0.0, -0.0, 0.0, 0.0, 0.0],
+            &[1.0, f64::INFINITY, 2.0, -f64::INFINITY, 0.5],
+            &[1.0, f64::NAN, 7.0, f64::NAN, 0.5],
+            &[],
+            &[-2.5],
+        ];
+        for r in cases {
+            let (a, b) = (super::norm_and_worst(r), inf_norm(r));
+            assert_eq!((a.0.to_bits(), a.1), (b.0.to_bits(), b.1), "{r:?}");
+        }
+    }
+
+    #[test]
+    fn abs_max_is_the_max_fold() {
+        let r = [0.5, -3.0, f64::NAN, 2.0, -0.0, 7.5, -7.5, 1.0, 0.25];
+        for n in 0..=r.len() {
+            for floor in [0.0, 1.0] {
+                let fold = r[..n].iter().fold(floor, |m: f64, d| m.max(d.abs()));
+                assert_eq!(
+                    super::abs_max(&r[..n], floor).to_bits(),
+                    fold.to_bits(),
+                    "n = {n}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn max_norm_is_inf_norm_bit_for_bit() {
+        // lengths around the four lanes, signs, zeros, an inf, a NaN
+        let mut x = 0.37f64;
+        for n in [0usize, 1, 3, 4, 5, 7, 150, 151] {
+            let mut r: Vec<f64> = (0..n)
+                .map(|i| {
+                    x = (x * 3.9 * (1.0 - x)).clamp(1e-3, 0.999);
+                    (x - 0.5) * 10f64.powi(i as i32 % 7 - 3)
+                })
+                .collect();
+            assert_eq!(max_norm(&r).to_bits(), inf_norm(&r).0.to_bits(), "n = {n}");
+            if n > 2 {
+                r[n / 2] = -f64::INFINITY;
+                assert_eq!(max_norm(&r).to_bits(), f64::INFINITY.to_bits(), "n = {n}");
+                r[n - 1] = f64::NAN;
+                assert!(max_norm(&r).is_nan() && inf_norm(&r).0.is_nan(), "n = {n}");
+            }
+        }
+    }
 }
