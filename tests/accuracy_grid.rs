@@ -295,3 +295,44 @@ fn where_the_floor_was_needed_the_spatial_stage_raises_the_grid() {
         run.report.achieved
     );
 }
+
+#[test]
+fn an_undamped_scheme_keeps_the_floored_grid_and_meets_the_request() {
+    // the shipped slider-crank is trapezoidal (no numerical dissipation):
+    // on its 20 requested intervals a 3e-3 request over the 2 s failed at
+    // 1.81 s (the steps shrank to the minimum, the energy balance grew
+    // ×1.4 every two steps), on a fixed step's floored grid it is met.
+    // Measured: conrod 34 intervals, 3 runs, stated 9.5e-4, true 1.1e-3
+    // against a fixed 0.1 ms run (conrod 104 intervals)
+    let rel = 3e-3;
+    let m = load_shipped("slider_crank.mech", 2.0);
+    assert!(!cmech::analysis::accuracy::damps_or_conserves(
+        &m.sim.scheme
+    ));
+    let run = cmech::analysis::accuracy::run(&m, rel, &RunOptions::default(), &mut ()).unwrap();
+    assert!(run.result.failure.is_none(), "{:?}", run.result.failure);
+    assert!(run.report.met, "{:?}", run.report.note);
+    let set = AdaptiveSettings::new(&m, 1.0);
+    let floored = cmech::analysis::transient::grid_sized(&m, set.size_nodes, set.size_segments);
+    let sp = run.report.spatial.clone().unwrap();
+    let conrod = sp.links.iter().find(|l| l.link == "conrod").unwrap();
+    assert_eq!(conrod.before, intervals(&floored, "conrod"), "{sp:?}");
+    assert!(conrod.before > 20, "{sp:?}");
+    let tru = against_fixed(&m, 1e-4, &run.result);
+    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
+    assert!(
+        run.report.achieved >= 0.5 * tru,
+        "stated {:.3e} against true {tru:.3e}",
+        run.report.achieved
+    );
+    // the same file under a damped scheme takes the requested grid
+    let mut ga = load_shipped("slider_crank.mech", 0.2);
+    ga.sim.scheme = cmech::model::Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+    assert!(cmech::analysis::accuracy::damps_or_conserves(
+        &ga.sim.scheme
+    ));
+    let run = cmech::analysis::accuracy::run(&ga, rel, &RunOptions::default(), &mut ()).unwrap();
+    let sp = run.report.spatial.clone().unwrap();
+    let conrod = sp.links.iter().find(|l| l.link == "conrod").unwrap();
+    assert_eq!(conrod.before, 20, "{sp:?}");
+}

@@ -79,6 +79,24 @@ pub const TIGHTEN_TARGET: f64 = 0.6;
 /// raised only to the λ-floor of the largest step divided by this \[-\].
 pub const GRID_FLOOR_RANGE: f64 = 1.0;
 
+/// Whether an accuracy run may take the requested grid under `scheme`
+/// ([`Plan::requested_grid`]): energy–momentum (which conserves `K + V`)
+/// and the schemes that damp the highest frequencies (generalized-α with
+/// `ρ∞ < 1`, Newmark with `γ > ½`). An undamped one (the trapezoidal rule,
+/// generalized-α at `ρ∞ = 1`) keeps a fixed step's λ-floor: measured on the
+/// shipped slider-crank (trapezoidal, 2 s), fixed steps of 0.156 ms and
+/// 78 µs on its 20 requested intervals fail at 1.98 s and 0.82 s where the
+/// floored grid runs the 2 s, and a 3e-3 request on the requested grid
+/// fails at 1.81 s where the floored one is met.
+pub fn damps_or_conserves(scheme: &crate::model::Scheme) -> bool {
+    use crate::model::Scheme;
+    match *scheme {
+        Scheme::EnergyMomentum => true,
+        Scheme::Newmark { a1, .. } => a1 > 0.5 + 1e-9,
+        Scheme::GeneralizedAlpha { rho_inf } => rho_inf < 1.0 - 1e-9,
+    }
+}
+
 /// How an accuracy request spends its runs (the defaults are the
 /// constants above; the benchmarks try others).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -213,7 +231,7 @@ pub fn run_with(
         two_step_estimate: plan.two_step_estimate,
         ..AdaptiveSettings::new(mech, first_tolerance(plan, rel))
     };
-    if plan.requested_grid {
+    if plan.requested_grid && damps_or_conserves(&mech.sim.scheme) {
         base.requested_grid = Some(base.dt_max / plan.grid_floor_range);
     }
     let mut tolerances = vec![base.tol];
