@@ -164,7 +164,7 @@ use crate::model::{End, Initial, JointKind, LinkEnd, Load, Mechanism, Origin, Pr
 use crate::numerics::beam::{self, State, H, MOM, PSI, V, X, Y};
 use crate::numerics::newton::{self, Linear, NewtonReport, NewtonSettings, Termination};
 use crate::numerics::scheme::{PointHistory, SchemeParams, StepCoefficients};
-use crate::shooting::{Context, Layout, LoadMean, Problem, Workspace};
+use crate::shooting::{Context, Layout, LinkPlan, LoadMean, Problem, Workspace};
 
 /// The mechanism cannot be turned into a solvable shooting problem (found
 /// before any solve).
@@ -284,6 +284,10 @@ pub struct Engine<'m> {
     pub(in crate::analysis) start_pending: bool,
     /// Per link, the history of every RK4 stage (`STAGES` per interval).
     pub(in crate::analysis) hist: Vec<Vec<StageHist>>,
+    /// Per link and slot, whether the slot records the same state as the
+    /// slot before it, bit for bit ([`twin_slots`]): its forcing and
+    /// history are copied from that slot instead of computed again.
+    pub(in crate::analysis) twins: Vec<Vec<bool>>,
     /// Per link, the history of `x, y` at the nodes (reference positions).
     pub(in crate::analysis) nhist: Vec<Vec<[PointHistory; 2]>>,
     /// Unknowns of the last converged step and the one before.
@@ -374,7 +378,8 @@ impl<'m> Engine<'m> {
                     Recovery::Hermite
                 }
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let twins = twin_table(&lay, &recovery);
         let pattern = lay.pattern();
         let lin = Linear::new(lay.dim(), &pattern);
         let hist = lay
@@ -405,6 +410,7 @@ impl<'m> Engine<'m> {
             start: Start::Release,
             start_pending: false,
             hist,
+            twins,
             z,
             z_prev: None,
             z_prev2: None,
@@ -428,6 +434,7 @@ impl<'m> Engine<'m> {
     /// [`Recovery::Hermite`]). Call before [`Engine::initialize`].
     pub fn set_recovery(&mut self, r: Recovery) {
         self.recovery.iter_mut().for_each(|x| *x = r);
+        self.twins = twin_table(&self.lay, &self.recovery);
     }
 
     pub(in crate::analysis) fn settings(&self) -> NewtonSettings {
@@ -574,6 +581,46 @@ impl<'m> Engine<'m> {
         let ds = p.section.length * p.du();
         [1.0, 2.0, 2.0, 1.0].map(|c| ds * c / 6.0)
     }
+}
+
+/// [`twin_slots`] of every link plan of `lay` with its recovery.
+fn twin_table(lay: &Layout, recovery: &[Recovery]) -> Vec<Vec<bool>> {
+    lay.links
+        .iter()
+        .zip(recovery)
+        .map(|(p, &r)| twin_slots(p, r))
+        .collect()
+}
+
+/// Per stage slot (`STAGES·j + s`) of link plan `p` recorded as `r`,
+/// whether it is a twin of slot `STAGES·j + s − 1`: the same state and
+/// slope bit for bit at every evaluation, so (by induction from
+/// [`Engine::init_history`], which records both from the same state) the
+/// same history and forcing. Twins are
+/// - the midpoint pair (`s = 2`): collocation stores the one Hermite
+///   midpoint in stages 1 and 2, and the Hermite record computes it once;
+///   RK4's own stages (an RK4 link recorded as [`Recovery::Stages`]) differ;
+/// - an interior node (`s = 0`, `j > 0`) as the end of interval `j − 1`
+///   and the start of interval `j`: the Hermite record reads the same node;
+///   collocation starts interval `j` from the end it solved for `j − 1`
+///   within a segment, and a defect-form link starts it from the same
+///   unknowns less the same reference. A shooting segment's start (its
+///   own unknowns, continuous with the last end only to Newton's
+///   tolerance) is no twin.
+///
+/// On the rod (24 defect-form intervals) 47 of the 96 slots are twins.
+pub(in crate::analysis) fn twin_slots(p: &LinkPlan, r: Recovery) -> Vec<bool> {
+    let hermite = r == Recovery::Hermite;
+    (0..beam::STAGES * p.intervals())
+        .map(|i| {
+            let (j, s) = (i / beam::STAGES, i % beam::STAGES);
+            match s {
+                2 => hermite || p.collocation,
+                0 if j > 0 => hermite || (p.collocation && (p.defect || j % p.per_seg != 0)),
+                _ => false,
+            }
+        })
+        .collect()
 }
 
 /// How a run sizes its grid: the steps the node floor and the shooting

@@ -31,7 +31,13 @@ impl<'m> Engine<'m> {
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
             // reference r = d/c; the stages integrate ξ = x − r with the
             // reference slope r' from the slope history (linear in u).
+            let twins = &self.twins[lp];
             for (p, h) in self.hist[lp].iter().enumerate() {
+                if twins[p] {
+                    // the same history as slot p − 1 (`twin_slots`)
+                    f.b[p] = f.b[p - 1];
+                    continue;
+                }
                 f.b[p] = [
                     sc.x_term(&h[0]),
                     sc.x_term(&h[1]),
@@ -329,7 +335,29 @@ impl<'m> Engine<'m> {
             // the slots' records, out of `self` while they are rewritten
             let mut hist = std::mem::take(&mut self.hist[lp]);
             let f = &self.ws.forcing[lp];
+            let twins = &self.twins[lp];
+            // the last computed slot's new record and its terms of
+            // (strain, gravity's work, kinetic, damping rate, damping loss)
+            let mut last_terms = [0.0; 5];
+            let mut last_nh = [PointHistory::default(); 5];
+            let mut last_prev = None;
             for (p, (slot, b)) in hist.iter_mut().zip(&f.b).enumerate() {
+                if twins[p] {
+                    // the same state and history as slot p − 1
+                    // (`twin_slots`): the same record and terms, summed
+                    // in the same order as when computed
+                    let t = last_terms;
+                    strain += t[0];
+                    grav_work += t[1];
+                    kin += t[2];
+                    rate += t[3];
+                    em_loss += t[4];
+                    if let Some(np) = last_prev {
+                        new_prev.push(np);
+                    }
+                    *slot = last_nh;
+                    continue;
+                }
                 let wp = w[p % beam::STAGES];
                 let h = *slot;
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
@@ -358,13 +386,15 @@ impl<'m> Engine<'m> {
                                 sl = [l * np.theta.cos(), l * np.theta.sin()];
                             }
                             new_prev.push(np);
+                            last_prev = Some(np);
                             d
                         }
                         // the standard relations: the slot's slope is the
                         // last evaluation's at its state, and gives θ
                         None => energy_density_from_slope(&plan.section, &q, sl),
                     };
-                    strain += wp * 0.5 * dens;
+                    last_terms[0] = wp * 0.5 * dens;
+                    strain += last_terms[0];
                     (q, sl)
                 } else {
                     let dens = match p % beam::STAGES {
@@ -380,7 +410,8 @@ impl<'m> Engine<'m> {
                             mid.2
                         }
                     };
-                    strain += wp * 0.5 * dens;
+                    last_terms[0] = wp * 0.5 * dens;
+                    strain += last_terms[0];
                     match p % beam::STAGES {
                         1 | 2 => (mid.0, mid.1),
                         _ => self.slot(lp, p, r),
@@ -415,17 +446,23 @@ impl<'m> Engine<'m> {
                         x: 0.0,
                     };
                 }
-                grav_work += wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                last_terms[1] =
+                    wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                grav_work += last_terms[1];
                 let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
                 let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
                 let ke = rho_a * vv + rho_i * rv;
-                kin += wp * 0.5 * ke;
-                rate += wp * damping * ke;
+                last_terms[2] = wp * 0.5 * ke;
+                kin += last_terms[2];
+                last_terms[3] = wp * damping * ke;
+                rate += last_terms[3];
                 // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
                 let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
                 let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
-                em_loss +=
+                last_terms[4] =
                     wp * damping * (rho_a * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + rho_i * rdv);
+                em_loss += last_terms[4];
+                last_nh = nh;
                 *slot = nh;
             }
             self.hist[lp] = hist;
