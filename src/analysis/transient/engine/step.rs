@@ -610,3 +610,79 @@ mod predictor_tests {
         assert!((p - f(dt)).abs() < 1e-12, "{p} against {}", f(dt));
     }
 }
+
+#[cfg(test)]
+mod twin_tests {
+    use crate::analysis::testing::{slider_crank, steel_rod};
+    use crate::analysis::transient::engine::Engine;
+    use crate::model::{Integrator, Mechanism, Scheme};
+
+    const GEN_ALPHA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+
+    /// Every bit of the state after `steps` steps: unknowns, energies and
+    /// the history (`{:?}` prints each `f64` so that it reads back exactly).
+    fn run(m: &Mechanism, steps: usize, copy_twins: bool) -> (String, usize) {
+        let mut eng = Engine::new(m).expect("setup");
+        if !copy_twins {
+            eng.twins.iter_mut().for_each(|t| t.fill(false));
+        }
+        let twins = eng.twins.iter().flatten().filter(|&&t| t).count();
+        eng.initialize().expect("initial state");
+        for _ in 0..steps {
+            eng.step().expect("step");
+        }
+        let bits = format!(
+            "{:?} {:?} {:?} {:?}",
+            eng.z, eng.energy, eng.hist, eng.ws.forcing
+        );
+        (bits, twins)
+    }
+
+    /// Copying the twin slots (`twin_slots`) instead of updating them leaves
+    /// every bit of the unknowns, the energies, the history and the forcing
+    /// as the full per-slot update does, after 6 steps (the released rod at
+    /// 1 ms: defect form, the condensed form in several segments, RK4 with
+    /// the Hermite record, the energy–momentum scheme; the slider-crank's
+    /// two links), and the table marks the expected twins: `2n − 1` of the
+    /// `4n` slots of `n` intervals in the defect form and with the Hermite
+    /// record, `2n − segments` in the condensed form.
+    #[test]
+    fn twin_slots_copy_changes_no_bit() {
+        let rod = |integrator, defect, scheme| {
+            let mut m = steel_rod(1e-3, 0.1, scheme, 24);
+            m.sim.integrator = integrator;
+            m.sim.defect = defect;
+            m
+        };
+        let cases = [
+            ("rod, defect", rod(Integrator::Collocation, true, GEN_ALPHA)),
+            (
+                "rod, condensed",
+                rod(Integrator::Collocation, false, GEN_ALPHA),
+            ),
+            ("rod, RK4", rod(Integrator::Rk4, false, GEN_ALPHA)),
+            (
+                "rod, energy–momentum",
+                rod(Integrator::Collocation, true, Scheme::EnergyMomentum),
+            ),
+            ("slider-crank", slider_crank(5e-3, 0.1, GEN_ALPHA, 20)),
+        ];
+        for (name, m) in cases {
+            let eng = Engine::new(&m).expect("setup");
+            for (plan, twins) in eng.lay.links.iter().zip(&eng.twins) {
+                let n = plan.intervals();
+                let expected = if plan.defect || !plan.collocation {
+                    2 * n - 1
+                } else {
+                    2 * n - plan.segments
+                };
+                let count = twins.iter().filter(|&&t| t).count();
+                assert_eq!(count, expected, "{name}: {} twins of {}", count, 4 * n);
+            }
+            let (copied, twins) = run(&m, 6, true);
+            let (full, none) = run(&m, 6, false);
+            assert!(twins > 0 && none == 0, "{name}: {twins} twins");
+            assert!(copied == full, "{name}: the copied twins changed the state");
+        }
+    }
+}
