@@ -31,7 +31,13 @@ impl<'m> Engine<'m> {
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
             // reference r = d/c; the stages integrate ξ = x − r with the
             // reference slope r' from the slope history (linear in u).
+            let twins = &self.twins[lp];
             for (p, h) in self.hist[lp].iter().enumerate() {
+                if twins[p] {
+                    // the same history as slot p − 1 (`twin_slots`)
+                    f.b[p] = f.b[p - 1];
+                    continue;
+                }
                 f.b[p] = [
                     sc.x_term(&h[0]),
                     sc.x_term(&h[1]),
@@ -329,7 +335,29 @@ impl<'m> Engine<'m> {
             // the slots' records, out of `self` while they are rewritten
             let mut hist = std::mem::take(&mut self.hist[lp]);
             let f = &self.ws.forcing[lp];
+            let twins = &self.twins[lp];
+            // the last computed slot's new record and its terms of
+            // (strain, gravity's work, kinetic, damping rate, damping loss)
+            let mut last_terms = [0.0; 5];
+            let mut last_nh = [PointHistory::default(); 5];
+            let mut last_prev = None;
             for (p, (slot, b)) in hist.iter_mut().zip(&f.b).enumerate() {
+                if twins[p] {
+                    // the same state and history as slot p − 1
+                    // (`twin_slots`): the same record and terms, summed
+                    // in the same order as when computed
+                    let t = last_terms;
+                    strain += t[0];
+                    grav_work += t[1];
+                    kin += t[2];
+                    rate += t[3];
+                    em_loss += t[4];
+                    if let Some(np) = last_prev {
+                        new_prev.push(np);
+                    }
+                    *slot = last_nh;
+                    continue;
+                }
                 let wp = w[p % beam::STAGES];
                 let h = *slot;
                 let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
@@ -358,13 +386,15 @@ impl<'m> Engine<'m> {
                                 sl = [l * np.theta.cos(), l * np.theta.sin()];
                             }
                             new_prev.push(np);
+                            last_prev = Some(np);
                             d
                         }
                         // the standard relations: the slot's slope is the
                         // last evaluation's at its state, and gives θ
                         None => energy_density_from_slope(&plan.section, &q, sl),
                     };
-                    strain += wp * 0.5 * dens;
+                    last_terms[0] = wp * 0.5 * dens;
+                    strain += last_terms[0];
                     (q, sl)
                 } else {
                     let dens = match p % beam::STAGES {
@@ -380,7 +410,8 @@ impl<'m> Engine<'m> {
                             mid.2
                         }
                     };
-                    strain += wp * 0.5 * dens;
+                    last_terms[0] = wp * 0.5 * dens;
+                    strain += last_terms[0];
                     match p % beam::STAGES {
                         1 | 2 => (mid.0, mid.1),
                         _ => self.slot(lp, p, r),
@@ -415,17 +446,23 @@ impl<'m> Engine<'m> {
                         x: 0.0,
                     };
                 }
-                grav_work += wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                last_terms[1] =
+                    wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+                grav_work += last_terms[1];
                 let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
                 let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
                 let ke = rho_a * vv + rho_i * rv;
-                kin += wp * 0.5 * ke;
-                rate += wp * damping * ke;
+                last_terms[2] = wp * 0.5 * ke;
+                kin += last_terms[2];
+                last_terms[3] = wp * damping * ke;
+                rate += last_terms[3];
                 // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
                 let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
                 let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
-                em_loss +=
+                last_terms[4] =
                     wp * damping * (rho_a * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + rho_i * rdv);
+                em_loss += last_terms[4];
+                last_nh = nh;
                 *slot = nh;
             }
             self.hist[lp] = hist;
@@ -571,5 +608,81 @@ mod predictor_tests {
         let [c2, c1, c0] = quadratic_weights(dt, h1, h2);
         let p = c2 * f(0.0) + c1 * f(-h1) + c0 * f(-h1 - h2);
         assert!((p - f(dt)).abs() < 1e-12, "{p} against {}", f(dt));
+    }
+}
+
+#[cfg(test)]
+mod twin_tests {
+    use crate::analysis::testing::{slider_crank, steel_rod};
+    use crate::analysis::transient::engine::Engine;
+    use crate::model::{Integrator, Mechanism, Scheme};
+
+    const GEN_ALPHA: Scheme = Scheme::GeneralizedAlpha { rho_inf: 0.8 };
+
+    /// Every bit of the state after `steps` steps: unknowns, energies and
+    /// the history (`{:?}` prints each `f64` so that it reads back exactly).
+    fn run(m: &Mechanism, steps: usize, copy_twins: bool) -> (String, usize) {
+        let mut eng = Engine::new(m).expect("setup");
+        if !copy_twins {
+            eng.twins.iter_mut().for_each(|t| t.fill(false));
+        }
+        let twins = eng.twins.iter().flatten().filter(|&&t| t).count();
+        eng.initialize().expect("initial state");
+        for _ in 0..steps {
+            eng.step().expect("step");
+        }
+        let bits = format!(
+            "{:?} {:?} {:?} {:?}",
+            eng.z, eng.energy, eng.hist, eng.ws.forcing
+        );
+        (bits, twins)
+    }
+
+    /// Copying the twin slots (`twin_slots`) instead of updating them leaves
+    /// every bit of the unknowns, the energies, the history and the forcing
+    /// as the full per-slot update does, after 6 steps (the released rod at
+    /// 1 ms: defect form, the condensed form in several segments, RK4 with
+    /// the Hermite record, the energy–momentum scheme; the slider-crank's
+    /// two links), and the table marks the expected twins: `2n − 1` of the
+    /// `4n` slots of `n` intervals in the defect form and with the Hermite
+    /// record, `2n − segments` in the condensed form.
+    #[test]
+    fn twin_slots_copy_changes_no_bit() {
+        let rod = |integrator, defect, scheme| {
+            let mut m = steel_rod(1e-3, 0.1, scheme, 24);
+            m.sim.integrator = integrator;
+            m.sim.defect = defect;
+            m
+        };
+        let cases = [
+            ("rod, defect", rod(Integrator::Collocation, true, GEN_ALPHA)),
+            (
+                "rod, condensed",
+                rod(Integrator::Collocation, false, GEN_ALPHA),
+            ),
+            ("rod, RK4", rod(Integrator::Rk4, false, GEN_ALPHA)),
+            (
+                "rod, energy–momentum",
+                rod(Integrator::Collocation, true, Scheme::EnergyMomentum),
+            ),
+            ("slider-crank", slider_crank(5e-3, 0.1, GEN_ALPHA, 20)),
+        ];
+        for (name, m) in cases {
+            let eng = Engine::new(&m).expect("setup");
+            for (plan, twins) in eng.lay.links.iter().zip(&eng.twins) {
+                let n = plan.intervals();
+                let expected = if plan.defect || !plan.collocation {
+                    2 * n - 1
+                } else {
+                    2 * n - plan.segments
+                };
+                let count = twins.iter().filter(|&&t| t).count();
+                assert_eq!(count, expected, "{name}: {} twins of {}", count, 4 * n);
+            }
+            let (copied, twins) = run(&m, 6, true);
+            let (full, none) = run(&m, 6, false);
+            assert!(twins > 0 && none == 0, "{name}: {twins} twins");
+            assert!(copied == full, "{name}: the copied twins changed the state");
+        }
     }
 }
