@@ -123,7 +123,8 @@ pub struct Plan {
     pub spatial: bool,
     /// [`AdaptiveSettings::requested_grid`] of every run: the defect-form
     /// links on the requested intervals, which the spatial stage checks
-    /// and raises (off: the λ-floor of a fixed step, for the benchmarks).
+    /// and raises, where the scheme [`damps_or_conserves`] (off: the
+    /// λ-floor of a fixed step, for the benchmarks).
     pub requested_grid: bool,
     /// With `requested_grid`, the requested intervals are raised to the
     /// λ-floor of the largest step divided by this \[-\]
