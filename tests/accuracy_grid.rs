@@ -225,6 +225,24 @@ fn against_fixed(m: &Mechanism, dt: f64, out: &SimResult) -> f64 {
     diffs(out, &r).into_iter().map(|c| c.1).fold(0.0, f64::max)
 }
 
+/// The true error of the accuracy run `run` (against a fixed `dt` \[s\]
+/// run of `m` on its floored grid) within twice `rel`, and its stated
+/// error at least half the true one.
+fn assert_true_error_within_2x(
+    m: &Mechanism,
+    dt: f64,
+    run: &cmech::analysis::accuracy::AccuracyRun,
+    rel: f64,
+) {
+    let tru = against_fixed(m, dt, &run.result);
+    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
+    assert!(
+        run.report.achieved >= 0.5 * tru,
+        "stated {:.3e} against true {tru:.3e}",
+        run.report.achieved
+    );
+}
+
 /// Intervals of `link` in `grid`.
 fn intervals(grid: &[cmech::analysis::transient::LinkGrid], link: &str) -> usize {
     grid.iter().find(|g| g.link == link).unwrap().intervals
@@ -255,13 +273,7 @@ fn the_four_bars_accuracy_run_keeps_its_requested_grid_and_meets_the_request() {
         "{used} against the floor's {}",
         intervals(&floored, "coupler")
     );
-    let tru = against_fixed(&m, 2e-4, &run.result);
-    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
-    assert!(
-        run.report.achieved >= 0.5 * tru,
-        "stated {:.3e} against true {tru:.3e}",
-        run.report.achieved
-    );
+    assert_true_error_within_2x(&m, 2e-4, &run, rel);
 }
 
 #[test]
@@ -287,13 +299,7 @@ fn where_the_floor_was_needed_the_spatial_stage_raises_the_grid() {
     assert!(sp.raised && l.after > l.before, "{sp:?}");
     assert!(sp.file_grid > sp.bound && sp.achieved <= sp.bound, "{sp:?}");
     assert_eq!(intervals(&run.grid, "rod"), l.after);
-    let tru = against_fixed(&m, 4e-5, &run.result);
-    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
-    assert!(
-        run.report.achieved >= 0.5 * tru,
-        "stated {:.3e} against true {tru:.3e}",
-        run.report.achieved
-    );
+    assert_true_error_within_2x(&m, 4e-5, &run, rel);
 }
 
 #[test]
@@ -318,13 +324,7 @@ fn an_undamped_scheme_keeps_the_floored_grid_and_meets_the_request() {
     let conrod = sp.links.iter().find(|l| l.link == "conrod").unwrap();
     assert_eq!(conrod.before, intervals(&floored, "conrod"), "{sp:?}");
     assert!(conrod.before > 20, "{sp:?}");
-    let tru = against_fixed(&m, 1e-4, &run.result);
-    assert!(tru <= 2.0 * rel, "true error {tru:.3e}");
-    assert!(
-        run.report.achieved >= 0.5 * tru,
-        "stated {:.3e} against true {tru:.3e}",
-        run.report.achieved
-    );
+    assert_true_error_within_2x(&m, 1e-4, &run, rel);
     // the same file under a damped scheme takes the requested grid
     let mut ga = load_shipped("slider_crank.mech", 0.2);
     ga.sim.scheme = cmech::model::Scheme::GeneralizedAlpha { rho_inf: 0.8 };
