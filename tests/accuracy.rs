@@ -114,6 +114,14 @@ fn a_pair_held_at_the_minimum_is_rerun_with_it_lowered() {
     );
 }
 
+/// Both blades flexible, the stage pushed by a ramp: the temporal pair
+/// and the spatial check together (measured over 0.3 s: stated 9.5e-4,
+/// of which the grid 7.9e-5, against a true 8.8e-4 from a 0.1 ms run).
+#[test]
+fn parallel_flexure_meets_1e_3_against_a_converged_run() {
+    assert_honest("parallel_flexure.mech", 0.3, 1e-3, 1e-4);
+}
+
 #[test]
 fn four_bar_meets_1e_2_against_a_converged_run() {
     assert_honest("four_bar.mech", 0.2, 1e-2, 1e-4);
