@@ -17,16 +17,60 @@ const CAP: usize = 16;
 /// One block column's rows in slot order (slots `0..6` the pivot rows);
 /// their 12-wide windows from the block's first column are in
 /// [`BlockLu`]'s `a`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 struct Panel {
-    /// Original row of each slot.
-    rows: [usize; CAP],
     /// Where the solve finds each slot's right-hand side: `t < 16` the
     /// carried slot `t` (the last block's slot `t + 6`), else the original
     /// row `t − 16`.
     src: [usize; CAP],
     /// Slots in use.
     m: usize,
+}
+
+/// How [`BlockLu::refactor`] places the values into the windows, computed
+/// once from the pattern: each window position of a block's new rows is
+/// set by the first entry that hits it (`0 + v`, the textbook's sum from
+/// zero), later hits add to it in pattern order, and the positions no
+/// entry hits are zeroed (the elimination fills them in).
+#[derive(Debug, Clone, Default)]
+struct Scatter {
+    /// First hits consecutive in both the values and the windows: `(value
+    /// index, flat place, length)`.
+    runs: Vec<(u32, u32, u32)>,
+    /// Later hits in pattern order: `(value index, flat place)`.
+    dups: Vec<(u32, u32)>,
+    /// Flat places in new rows' windows that no entry hits.
+    holes: Vec<u32>,
+}
+
+impl Scatter {
+    /// The plan for these flat places (one per pattern entry) in windows
+    /// of `nb` blocks whose new rows occupy the slots `new[b]`.
+    fn new(place: &[u32], nb: usize, new: &[std::ops::Range<usize>]) -> Self {
+        let mut hit = vec![false; nb * CAP * W];
+        let mut sc = Scatter::default();
+        for (k, &at) in place.iter().enumerate() {
+            if std::mem::replace(&mut hit[at as usize], true) {
+                sc.dups.push((k as u32, at));
+                continue;
+            }
+            match sc.runs.last_mut() {
+                Some((v, a, len)) if *v + *len == k as u32 && *a + *len == at => *len += 1,
+                _ => sc.runs.push((k as u32, at, 1)),
+            }
+        }
+        for (b, slots) in new.iter().enumerate() {
+            for s in slots.clone() {
+                for j in 0..W {
+                    let at = ((b * CAP + s) * W + j) as u32;
+                    if !hit[at as usize] {
+                        sc.holes.push(at);
+                    }
+                }
+            }
+        }
+        sc
+    }
 }
 
 /// LU with partial pivoting (`P A = L U`) of an `n × n` matrix (`n` a
@@ -44,13 +88,14 @@ struct Panel {
 #[derive(Debug, Clone)]
 pub struct BlockLu {
     n: usize,
-    /// Per block: its new rows (original index) in ascending order.
-    new_rows: Vec<Vec<usize>>,
-    /// Per pattern entry: `(block · 16 + slot) · 12 + column` (the slot
-    /// counts the block's new rows after the carried ones).
-    place: Vec<u32>,
-    /// Rows carried into each block from the one before.
-    carried: Vec<usize>,
+    /// Pattern entries.
+    nnz: usize,
+    /// The values' placement into `a` (flat places `(block · 16 + slot) ·
+    /// 12 + column`, the slot counting the block's new rows after the
+    /// carried ones).
+    scatter: Scatter,
+    /// The panels before pivoting (the same every call).
+    panels0: Vec<Panel>,
     panels: Vec<Panel>,
     /// Per block, the slot rows' windows: multipliers of `L` left of the
     /// slot's pivot column (all six for slots ≥ 6), `U` from it on (pivot
@@ -112,24 +157,38 @@ impl BlockLu {
                 slot_of[r] = (carried[b] + i) as u8;
             }
         }
-        let place = pattern
+        let place: Vec<u32> = pattern
             .iter()
             .map(|&(r, c)| {
                 let b = start[r] / B;
                 ((b * CAP + slot_of[r] as usize) * W + c - B * b) as u32
             })
             .collect();
-        let panel = Panel {
-            rows: [0; CAP],
-            src: [0; CAP],
-            m: 0,
-        };
+        let mut panels0 = vec![
+            Panel {
+                src: [0; CAP],
+                m: 0
+            };
+            nb
+        ];
+        let mut new = Vec::with_capacity(nb);
+        for (b, p) in panels0.iter_mut().enumerate() {
+            let c = carried[b];
+            p.m = c + new_rows[b].len();
+            for t in 0..c {
+                p.src[t] = t;
+            }
+            for (i, &r) in new_rows[b].iter().enumerate() {
+                p.src[c + i] = CAP + r;
+            }
+            new.push(c..p.m);
+        }
         Some(BlockLu {
             n,
-            new_rows,
-            place,
-            carried,
-            panels: vec![panel; nb],
+            nnz: pattern.len(),
+            scatter: Scatter::new(&place, nb, &new),
+            panels: panels0.clone(),
+            panels0,
             a: vec![[[0.0; W]; CAP]; nb],
             x: vec![0.0; n + B],
             y: vec![0.0; n],
@@ -143,56 +202,51 @@ impl BlockLu {
     /// non-finite value, or a value count other than the pattern length.
     pub fn refactor(&mut self, values: &[f64]) -> bool {
         self.factored = false;
-        if values.len() != self.place.len() {
+        if values.len() != self.nnz {
             return false;
         }
         let nb = self.panels.len();
-        for (b, p) in self.panels.iter_mut().enumerate() {
-            let c = self.carried[b];
-            p.m = c + self.new_rows[b].len();
-            for t in 0..c {
-                p.src[t] = t;
-            }
-            for (i, &r) in self.new_rows[b].iter().enumerate() {
-                p.rows[c + i] = r;
-                p.src[c + i] = CAP + r;
-                self.a[b][c + i] = [0.0; W];
-            }
-        }
-        // the scatter, with the largest |value| and a NaN sum unless all
-        // are finite (four lanes: no long dependency chain)
-        let flat = self.a.as_flattened_mut().as_flattened_mut();
+        self.panels.copy_from_slice(&self.panels0);
+        // the largest |value| and a NaN sum unless all are finite (four
+        // lanes: no long dependency chain)
         let (mut lanes, mut fin) = ([0.0f64; 4], [0.0f64; 4]);
         let mut chunks = values.chunks_exact(4);
-        let mut places = self.place.chunks_exact(4);
-        for (c, at) in (&mut chunks).zip(&mut places) {
+        for c in &mut chunks {
             for i in 0..4 {
                 let x = c[i].abs();
                 lanes[i] = if x > lanes[i] { x } else { lanes[i] };
                 fin[i] += c[i] * 0.0;
-                flat[at[i] as usize] += c[i];
             }
         }
-        for (i, (&v, &at)) in chunks
-            .remainder()
-            .iter()
-            .zip(places.remainder())
-            .enumerate()
-        {
+        for (i, &v) in chunks.remainder().iter().enumerate() {
             lanes[i] = lanes[i].max(v.abs());
             fin[i] += v * 0.0;
-            flat[at as usize] += v;
         }
         if fin.iter().sum::<f64>() != 0.0 {
             return false;
+        }
+        // the placement: first hits `0 + v` by runs, later hits summed in
+        // pattern order, the holes zeroed
+        let flat = self.a.as_flattened_mut().as_flattened_mut();
+        let sc = &self.scatter;
+        for &(k, at, len) in &sc.runs {
+            let (k, at, len) = (k as usize, at as usize, len as usize);
+            for (a, &v) in flat[at..at + len].iter_mut().zip(&values[k..k + len]) {
+                *a = 0.0 + v;
+            }
+        }
+        for &(k, at) in &sc.dups {
+            flat[at as usize] += values[k as usize];
+        }
+        for &at in &sc.holes {
+            flat[at as usize] = 0.0;
         }
         let amax = lanes.iter().fold(0.0f64, |m, &x| m.max(x));
         let tiny = 1e-14 * amax.max(f64::MIN_POSITIVE);
         let mut ulanes = [0.0f64; W];
         for b in 0..nb {
-            let (done, rest) = self.panels.split_at_mut(b + 1);
             let (adone, arest) = self.a.split_at_mut(b + 1);
-            let (p, pa) = (&mut done[b], &mut adone[b]);
+            let (p, pa) = (&mut self.panels[b], &mut adone[b]);
             let m = p.m;
             for k in 0..B {
                 let (mut q, mut best) = (k, 0.0f64);
@@ -208,7 +262,6 @@ impl BlockLu {
                 }
                 if q != k {
                     pa.swap(q, k);
-                    p.rows.swap(q, k);
                     p.src.swap(q, k);
                 }
                 // the column's bounds known at compile time
@@ -222,10 +275,9 @@ impl BlockLu {
                 }
             }
             // the unpivoted rows move on, their window shifted one block
-            if let (Some(next), Some(na)) = (rest.first_mut(), arest.first_mut()) {
+            if let Some(na) = arest.first_mut() {
                 for s in B..m {
                     let t = s - B;
-                    next.rows[t] = p.rows[s];
                     let mut w = [0.0; W];
                     w[..B].copy_from_slice(&pa[s][B..]);
                     na[t] = w;
