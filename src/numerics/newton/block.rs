@@ -231,8 +231,16 @@ impl BlockLu {
         let sc = &self.scatter;
         for &(k, at, len) in &sc.runs {
             let (k, at, len) = (k as usize, at as usize, len as usize);
-            for (a, &v) in flat[at..at + len].iter_mut().zip(&values[k..k + len]) {
-                *a = 0.0 + v;
+            let (a, v) = (&mut flat[at..at + len], &values[k..k + len]);
+            // a whole window (a continuity row's 12 entries), unrolled
+            if let (Ok(a), Ok(v)) = (<&mut [f64; W]>::try_from(&mut *a), <&[f64; W]>::try_from(v)) {
+                for j in 0..W {
+                    a[j] = 0.0 + v[j];
+                }
+            } else {
+                for (a, &v) in a.iter_mut().zip(v) {
+                    *a = 0.0 + v;
+                }
             }
         }
         for &(k, at) in &sc.dups {
