@@ -256,31 +256,16 @@ impl BlockLu {
             let (adone, arest) = self.a.split_at_mut(b + 1);
             let (p, pa) = (&mut self.panels[b], &mut adone[b]);
             let m = p.m;
-            for k in 0..B {
-                let (mut q, mut best) = (k, 0.0f64);
-                for s in k..m {
-                    let x = pa[s][k].abs();
-                    if x > best {
-                        best = x;
-                        q = s;
-                    }
-                }
-                if best <= tiny {
-                    return false;
-                }
-                if q != k {
-                    pa.swap(q, k);
-                    p.src.swap(q, k);
-                }
-                // the column's bounds known at compile time
-                match k {
-                    0 => eliminate::<0>(pa, m, &mut ulanes),
-                    1 => eliminate::<1>(pa, m, &mut ulanes),
-                    2 => eliminate::<2>(pa, m, &mut ulanes),
-                    3 => eliminate::<3>(pa, m, &mut ulanes),
-                    4 => eliminate::<4>(pa, m, &mut ulanes),
-                    _ => eliminate::<5>(pa, m, &mut ulanes),
-                }
+            // the slot count known at compile time for the common panels
+            // (a chain's interior: 3 carried rows and 6 new)
+            let (src, u) = (&mut p.src, &mut ulanes);
+            let ok = match m {
+                9 => panel(pa, src, 9, tiny, u),
+                12 => panel(pa, src, 12, tiny, u),
+                _ => panel(pa, src, m, tiny, u),
+            };
+            if !ok {
+                return false;
             }
             // the unpivoted rows move on, their window shifted one block
             if let Some(na) = arest.first_mut() {
@@ -355,6 +340,55 @@ impl BlockLu {
         rhs.copy_from_slice(&x[..n]);
         true
     }
+}
+
+/// Factor one block column's slots `0..m` (pivot search, row swap and
+/// elimination of each of its six columns in turn); `false` on a pivot at
+/// or below `tiny`.
+#[inline(always)]
+fn panel(
+    pa: &mut [[f64; W]; CAP],
+    src: &mut [usize; CAP],
+    m: usize,
+    tiny: f64,
+    ulanes: &mut [f64; W],
+) -> bool {
+    column::<0>(pa, src, m, tiny, ulanes)
+        && column::<1>(pa, src, m, tiny, ulanes)
+        && column::<2>(pa, src, m, tiny, ulanes)
+        && column::<3>(pa, src, m, tiny, ulanes)
+        && column::<4>(pa, src, m, tiny, ulanes)
+        && column::<5>(pa, src, m, tiny, ulanes)
+}
+
+/// Column `K` of a panel: the largest `|a_sK|` over the slots `K..m`
+/// (the first by slot order on ties) swapped into slot `K`, then its
+/// elimination; `false` on a pivot at or below `tiny`.
+#[inline(always)]
+fn column<const K: usize>(
+    pa: &mut [[f64; W]; CAP],
+    src: &mut [usize; CAP],
+    m: usize,
+    tiny: f64,
+    ulanes: &mut [f64; W],
+) -> bool {
+    let (mut q, mut best) = (K, 0.0f64);
+    for s in K..m {
+        let x = pa[s][K].abs();
+        if x > best {
+            best = x;
+            q = s;
+        }
+    }
+    if best <= tiny {
+        return false;
+    }
+    if q != K {
+        pa.swap(q, K);
+        src.swap(q, K);
+    }
+    eliminate::<K>(pa, m, ulanes);
+    true
 }
 
 /// Eliminate window column `K` of one block column's slots `0..m` with the
