@@ -256,13 +256,13 @@ impl BlockLu {
             let (adone, arest) = self.a.split_at_mut(b + 1);
             let (p, pa) = (&mut self.panels[b], &mut adone[b]);
             let m = p.m;
-            // the slot count known at compile time for the common panels
-            // (a chain's interior: 3 carried rows and 6 new)
+            // the slot count known at compile time for the common panel (a
+            // chain's interior: 3 carried rows and 6 new)
             let (src, u) = (&mut p.src, &mut ulanes);
-            let ok = match m {
-                9 => panel(pa, src, 9, tiny, u),
-                12 => panel(pa, src, 12, tiny, u),
-                _ => panel(pa, src, m, tiny, u),
+            let ok = if m == 9 {
+                panel(pa, src, 9, tiny, u)
+            } else {
+                panel(pa, src, m, tiny, u)
             };
             if !ok {
                 return false;
@@ -308,17 +308,12 @@ impl BlockLu {
         // column order, the same operations as by original row
         let mut carry = [0.0f64; CAP];
         for (b, (p, pa)) in self.panels.iter().zip(&self.a).enumerate() {
-            let mut cur = [0.0f64; CAP];
-            for s in 0..p.m {
-                let t = p.src[s];
-                cur[s] = if t < CAP { carry[t + B] } else { rhs[t - CAP] };
-            }
-            for k in 0..B {
-                let yk = cur[k];
-                for s in k + 1..p.m {
-                    cur[s] -= pa[s][k] * yk;
-                }
-            }
+            // the common panel's slot count known at compile time
+            let cur = if p.m == 9 {
+                forward(p, 9, pa, &carry, rhs)
+            } else {
+                forward(p, p.m, pa, &carry, rhs)
+            };
             self.y[B * b..B * b + B].copy_from_slice(&cur[..B]);
             carry = cur;
         }
@@ -340,6 +335,31 @@ impl BlockLu {
         rhs.copy_from_slice(&x[..n]);
         true
     }
+}
+
+/// One panel's forward substitution over its slots `0..m`: their
+/// right-hand sides gathered (from the last panel's `carry` or `rhs`),
+/// then each multiplier column in turn.
+#[inline(always)]
+fn forward(
+    p: &Panel,
+    m: usize,
+    pa: &[[f64; W]; CAP],
+    carry: &[f64; CAP],
+    rhs: &[f64],
+) -> [f64; CAP] {
+    let mut cur = [0.0f64; CAP];
+    for s in 0..m {
+        let t = p.src[s];
+        cur[s] = if t < CAP { carry[t + B] } else { rhs[t - CAP] };
+    }
+    for k in 0..B {
+        let yk = cur[k];
+        for s in k + 1..m {
+            cur[s] -= pa[s][k] * yk;
+        }
+    }
+    cur
 }
 
 /// Factor one block column's slots `0..m` (pivot search, row swap and
