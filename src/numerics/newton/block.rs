@@ -269,11 +269,10 @@ impl BlockLu {
             }
             // the unpivoted rows move on, their window shifted one block
             if let Some(na) = arest.first_mut() {
-                for s in B..m {
-                    let t = s - B;
-                    let mut w = [0.0; W];
-                    w[..B].copy_from_slice(&pa[s][B..]);
-                    na[t] = w;
+                if m == 9 {
+                    carry_on(pa, na, 9);
+                } else {
+                    carry_on(pa, na, m);
                 }
             }
         }
@@ -334,6 +333,18 @@ impl BlockLu {
         }
         rhs.copy_from_slice(&x[..n]);
         true
+    }
+}
+
+/// The unpivoted slots `6..m` of a factored panel `pa` into the next
+/// panel's first slots, their windows shifted one block (the right half
+/// zero).
+#[inline(always)]
+fn carry_on(pa: &[[f64; W]; CAP], na: &mut [[f64; W]; CAP], m: usize) {
+    for s in B..m {
+        let mut w = [0.0; W];
+        w[..B].copy_from_slice(&pa[s][B..]);
+        na[s - B] = w;
     }
 }
 
