@@ -512,3 +512,69 @@ fn block_lu_refuses_a_non_finite_value_anywhere_and_leaves_no_trace() {
         assert_eq!(x.to_bits(), w.to_bits(), "x[{k}] {x} vs {w}");
     }
 }
+
+/// A defect-form staircase (the shooting Jacobian of a collocated link):
+/// continuity rows `[G_j | H_j]` over two whole blocks in column order
+/// with the `−I` of the next start a second entry on the diagonal of
+/// `H_j`, 3 base rows on segment 0 and 3 tip rows on segment m−1.
+fn defect_chain(m: usize, seed: u64) -> Sys {
+    let n = 6 * m;
+    let mut rng = Rng(seed);
+    let (mut pattern, mut values) = (Vec::new(), Vec::new());
+    for j in 0..m - 1 {
+        for i in 0..6 {
+            for k in 0..12 {
+                pattern.push((6 * j + i, 6 * j + k));
+                values.push(rng.sym());
+            }
+            pattern.push((6 * j + i, 6 * (j + 1) + i));
+            values.push(-1.0);
+        }
+    }
+    let base = 6 * (m - 1);
+    for i in 0..3 {
+        for k in [0, 2, 4] {
+            pattern.push((base + i, k + (i % 2)));
+            values.push(rng.sym());
+        }
+        for k in 0..6 {
+            pattern.push((base + 3 + i, n - 6 + k));
+            values.push(rng.sym());
+        }
+    }
+    Sys { n, pattern, values }
+}
+
+#[test]
+fn block_lu_is_bit_identical_to_the_textbook_lu_on_defect_staircases() {
+    for m in [2, 5, 9] {
+        let sys = defect_chain(m, 40 + m as u64);
+        let b: Vec<f64> = (0..sys.n).map(|k| (k as f64 * 0.9).cos()).collect();
+        let want = textbook(sys.n, &sys.pattern, &sys.values, &b).unwrap();
+        let mut lu = BlockLu::new(sys.n, &sys.pattern).expect("a staircase fits");
+        // a NaN inside a whole-window run is refused; a factorisation of
+        // other values in between leaves no trace
+        let mut bad = sys.values.clone();
+        bad[7] = f64::NAN;
+        assert!(!lu.refactor(&bad), "m {m}: NaN accepted");
+        let other: Vec<f64> = sys.values.iter().map(|v| v * 0.5 + 0.3).collect();
+        assert!(lu.refactor(&other));
+        assert!(lu.refactor(&sys.values));
+        let mut x = b.clone();
+        assert!(lu.solve(&mut x));
+        for (k, (x, w)) in x.iter().zip(&want).enumerate() {
+            assert_eq!(x.to_bits(), w.to_bits(), "m {m}: x[{k}] {x} vs {w}");
+        }
+        // and the residual is round-off: ‖A x − b‖∞ ≤ 1e-12 ‖b‖∞ · n
+        let mut ax = vec![0.0; sys.n];
+        for (&(r, c), v) in sys.pattern.iter().zip(&sys.values) {
+            ax[r] += v * x[c];
+        }
+        let res = ax
+            .iter()
+            .zip(&b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(res < 1e-12 * sys.n as f64, "m {m}: residual {res}");
+    }
+}
