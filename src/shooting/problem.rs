@@ -322,15 +322,27 @@ impl Problem<'_> {
         for (c, eq) in lay.eqs[row..row + NQ].iter().enumerate() {
             let (w, wm) = (1.0 / eq.scale, -1.0 / eq.scale);
             let out = &mut jac[k..=k + n];
-            if let Some(end) = end {
-                for cc in 0..NQ {
-                    out[cc] = w * end.phi[cc][c] * p.scale[cc];
-                }
-                if defect {
-                    for cc in 0..NQ {
-                        out[NQ + cc] = w * end.dphi[cc][c] * p.scale[cc];
+            match end {
+                // a defect end: its blocks by rows, `dphi` the next start's
+                Some(end) if defect => {
+                    // fixed-size rows, so that the products vectorise
+                    let (pr, dr, sc) = (&end.phi[c], &end.dphi[c], &p.scale);
+                    if let Some(o) = out.first_chunk_mut::<{ 2 * NQ }>() {
+                        let (a, b) = o.split_at_mut(NQ);
+                        for ((o, x), s) in a.iter_mut().zip(pr).zip(sc) {
+                            *o = w * x * s;
+                        }
+                        for ((o, x), s) in b.iter_mut().zip(dr).zip(sc) {
+                            *o = w * x * s;
+                        }
                     }
                 }
+                Some(end) => {
+                    for cc in 0..NQ {
+                        out[cc] = w * end.phi[cc][c] * p.scale[cc];
+                    }
+                }
+                None => {}
             }
             out[n] = wm * next[c];
             k += n + 1;
@@ -349,16 +361,23 @@ impl Problem<'_> {
         let defect = lay.defect_end(g);
         let n = if defect { 2 * NQ } else { NQ };
         let out = &mut jac[k..=k + n];
-        if let Some(end) = self.ws.seg_nodes[g].last() {
-            for cc in 0..NQ {
-                out[cc] = w * end.phi[cc][c] * p.scale[cc];
-            }
-            // a defect end: `dphi` holds `∂E/∂q` of the next start
-            if defect {
+        match self.ws.seg_nodes[g].last() {
+            // a defect end: its blocks by rows, `dphi` holds `∂E/∂q` of the
+            // next start
+            Some(end) if defect => {
                 for cc in 0..NQ {
-                    out[NQ + cc] = w * end.dphi[cc][c] * p.scale[cc];
+                    out[cc] = w * end.phi[c][cc] * p.scale[cc];
+                }
+                for cc in 0..NQ {
+                    out[NQ + cc] = w * end.dphi[c][cc] * p.scale[cc];
                 }
             }
+            Some(end) => {
+                for cc in 0..NQ {
+                    out[cc] = w * end.phi[cc][c] * p.scale[cc];
+                }
+            }
+            None => {}
         }
         out[n] = wm * lay.seg(g + 1).0.scale[c];
         k + n + 1
@@ -381,14 +400,20 @@ impl Problem<'_> {
                     let p = self.lay.seg(g).0;
                     let n = self.ws.seg_nodes[g].len() - 1;
                     let end = &self.ws.seg_nodes[g][n];
-                    for c in 0..NQ {
-                        jac[k] = w * end.phi[c][t.comp] * p.scale[c];
-                        k += 1;
-                    }
-                    // a defect end: `dphi` holds `∂E/∂q` of the next start
+                    // a defect end: its blocks by rows, `dphi` holds
+                    // `∂E/∂q` of the next start
                     if self.lay.defect_end(g) {
                         for c in 0..NQ {
-                            jac[k] = w * end.dphi[c][t.comp] * p.scale[c];
+                            jac[k] = w * end.phi[t.comp][c] * p.scale[c];
+                            k += 1;
+                        }
+                        for c in 0..NQ {
+                            jac[k] = w * end.dphi[t.comp][c] * p.scale[c];
+                            k += 1;
+                        }
+                    } else {
+                        for c in 0..NQ {
+                            jac[k] = w * end.phi[c][t.comp] * p.scale[c];
                             k += 1;
                         }
                     }

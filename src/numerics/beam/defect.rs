@@ -64,7 +64,9 @@ impl Section {
 ///   with `sens` `phi = I`, `dphi = J(q0)`;
 /// - `nodes[1]`: `q = E` (absolute), `f = f(q1)`, with `sens`
 ///   `phi = ∂E/∂q0 = I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))` and
-///   `dphi = ∂E/∂q1 = Δu/6 (4 Jm (½ I − Δu/8 J1) + J1)` (column-major).
+///   `dphi = ∂E/∂q1 = Δu/6 (4 Jm (½ I − Δu/8 J1) + J1)`, both **row-major**
+///   (`phi[i][c] = ∂E_i/∂q0_c`; every other node's sensitivities are
+///   column-major).
 ///
 /// `carry` holds the last interval's end; it is used when it is this
 /// interval's start (bitwise) and carries the Jacobian blocks `sens`
@@ -163,13 +165,14 @@ fn defect_in<const SENS: bool>(
         for c in 0..NQ {
             start.dphi[c] = b0.mul(&IDENTITY[c]);
         }
-        // row-major `∂E/∂q0` and `I − ∂R/∂q1` into column-major
+        // `∂E/∂q0` and `I − ∂R/∂q1`, row-major as built (the end node of a
+        // defect interval is read by rows: `Node::phi`)
         let (s, a) = (step_matrix(du, &b0, &bm), collocation_matrix(du, &b1, &bm));
         let end = &mut nodes[1];
-        for c in 0..NQ {
-            for i in 0..NQ {
-                end.phi[c][i] = s[i][c];
-                end.dphi[c][i] = if i == c { 1.0 - a[i][c] } else { -a[i][c] };
+        end.phi = s;
+        for i in 0..NQ {
+            for c in 0..NQ {
+                end.dphi[i][c] = if i == c { 1.0 - a[i][c] } else { -a[i][c] };
             }
         }
     }
@@ -286,7 +289,7 @@ mod tests {
                             (e1p[i] - e1m[i]) / (2.0 * h),
                             (f0p[i] - f0m[i]) / (2.0 * h),
                         ];
-                        let an = [nodes[1].phi[c][i], nodes[1].dphi[c][i], nodes[0].dphi[c][i]];
+                        let an = [nodes[1].phi[i][c], nodes[1].dphi[i][c], nodes[0].dphi[c][i]];
                         for w in 0..3 {
                             assert!(
                                 (fd[w] - an[w]).abs() <= 1e-7 * (1.0 + an[w].abs()),

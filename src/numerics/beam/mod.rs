@@ -152,10 +152,12 @@ pub struct Node {
     pub q: State,
     /// `q'` (the ODE right-hand side, absolute slopes).
     pub f: State,
-    /// `∂q/∂q_start` of the segment the node belongs to.
+    /// `∂q/∂q_start` of the segment the node belongs to (column-major:
+    /// `phi[c][i] = ∂q_i/∂q_start_c`); at the end of a [`defect`]
+    /// interval row-major, `phi[i][c]`, as the Jacobian's rows read it.
     pub phi: Sens,
-    /// `∂q'/∂q_start`; at the end of a [`defect`] interval `∂q/∂q_next`,
-    /// the derivative by the next segment's start.
+    /// `∂q'/∂q_start` (column-major); at the end of a [`defect`] interval
+    /// `∂q/∂q_next`, the derivative by the next segment's start, row-major.
     pub dphi: Sens,
     /// Stage states of the following interval, in displacement form
     /// (`x, y` are `ξ = x − r`).
