@@ -294,6 +294,9 @@ pub struct Engine<'m> {
     pub(in crate::analysis) z: Vec<f64>,
     pub(in crate::analysis) z_prev: Option<Vec<f64>>,
     pub(in crate::analysis) z_prev2: Option<Vec<f64>>,
+    /// Spent unknown vectors, reused by the next step's iterate and
+    /// predictions (`step.rs`) so that a step allocates none; no state.
+    pub(in crate::analysis) spare: Vec<Vec<f64>>,
     /// The last two accepted steps had the same size.
     pub(in crate::analysis) same_steps: bool,
     /// Per global segment, the scheme's accelerations `a` of `x, y, ψ` at
@@ -414,6 +417,7 @@ impl<'m> Engine<'m> {
             z,
             z_prev: None,
             z_prev2: None,
+            spare: Vec::new(),
             same_steps: false,
             acc_prev: Vec::new(),
             kin_better: true,

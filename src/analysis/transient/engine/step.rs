@@ -127,7 +127,7 @@ impl<'m> Engine<'m> {
         let dt = t1 - self.t;
         self.dt = dt;
         self.set_dynamic_forcing();
-        let mut z = self.z.clone();
+        let mut z = self.copy_of_z();
         let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
         // the extrapolated unknowns and the kinematic prediction
         let mut pair = None;
@@ -141,17 +141,15 @@ impl<'m> Engine<'m> {
                 // both predictions kept: the one closer on this step
                 // predicts the next
                 if !self.em() {
-                    let mut zk = z.clone();
+                    let mut zk = self.spare_copy(&z);
                     if self.predict_kinematics(&mut zk, dt) {
+                        let quad = self.spare_copy(&z);
                         if self.kin_better {
-                            std::mem::swap(&mut z, &mut zk);
+                            z.copy_from_slice(&zk);
                         }
-                        let (quad, kin) = if self.kin_better {
-                            (zk, z.clone())
-                        } else {
-                            (z.clone(), zk)
-                        };
-                        pair = Some((quad, kin));
+                        pair = Some((quad, zk));
+                    } else {
+                        self.spare.push(zk);
                     }
                 }
             }
@@ -214,19 +212,40 @@ impl<'m> Engine<'m> {
         }
         // fields are in ws (the accepted point was the last evaluation)
         self.same_steps = (dt / self.last_dt - 1.0).abs() < 1e-12;
-        self.z_prev2 = self.z_prev.take();
+        if let Some(old) = std::mem::replace(&mut self.z_prev2, self.z_prev.take()) {
+            self.spare.push(old);
+        }
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
         self.prev_dt = self.last_dt;
         self.last_dt = dt;
         if let Some((quad, kin)) = pair {
             let (eq, ek) = self.kinematic_errors(&quad, &kin, &self.z);
             self.kin_better = ek <= eq;
+            self.spare.extend([quad, kin]);
         }
+        // at most the three buffers a step takes
+        self.spare.truncate(3);
         let acc = std::mem::take(&mut self.acc_prev);
         self.acc_prev = self.start_accelerations(acc);
         self.update_history(t1);
         self.t = t1;
         Ok(rep)
+    }
+
+    /// A copy of `self.z` in a spare buffer (a new one if none is left).
+    fn copy_of_z(&mut self) -> Vec<f64> {
+        let mut v = self.spare.pop().unwrap_or_default();
+        v.clear();
+        v.extend_from_slice(&self.z);
+        v
+    }
+
+    /// A copy of `src` in a spare buffer (a new one if none is left).
+    fn spare_copy(&mut self, src: &[f64]) -> Vec<f64> {
+        let mut v = self.spare.pop().unwrap_or_default();
+        v.clear();
+        v.extend_from_slice(src);
+        v
     }
 
     /// The scheme's accelerations `a` of `x, y, ψ` at every global
