@@ -360,7 +360,56 @@ impl<'m> Engine<'m> {
             let mut last_terms = [0.0; 5];
             let mut last_nh = [PointHistory::default(); 5];
             let mut last_prev = None;
-            for (p, (slot, b)) in hist.iter_mut().zip(&f.b).enumerate() {
+            let lc = LinkConsts {
+                g,
+                rho_a,
+                rho_i,
+                damping,
+                rot,
+            };
+            // the standard relations with stage records (the defect and
+            // collocation default): by interval, its node fetched once and
+            // its four slots by position; the same operations as below
+            let fast = stages && f.prev.is_empty();
+            let chunks = hist
+                .chunks_exact_mut(beam::STAGES)
+                .zip(f.b.chunks_exact(beam::STAGES))
+                .zip(twins.chunks_exact(beam::STAGES));
+            for (j, ((slots, bs), tw)) in chunks.enumerate().filter(|_| fast) {
+                let nd = self.ws.node(&self.lay, lp, j);
+                for st in 0..beam::STAGES {
+                    let slot = &mut slots[st];
+                    if tw[st] {
+                        let t = last_terms;
+                        strain += t[0];
+                        grav_work += t[1];
+                        kin += t[2];
+                        rate += t[3];
+                        em_loss += t[4];
+                        *slot = last_nh;
+                        continue;
+                    }
+                    let h = *slot;
+                    let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+                    let mut q = nd.sq[st];
+                    q[X] += r[0];
+                    q[Y] += r[1];
+                    let sl = nd.ss[st];
+                    let dens = energy_density_from_slope(&plan.section, &q, sl);
+                    last_terms[0] = w[st] * 0.5 * dens;
+                    strain += last_terms[0];
+                    let (nh, t) = slot_record(&sc, &h, &q, sl, r, k, &bs[st], &lc, w[st]);
+                    last_terms[1..].copy_from_slice(&t);
+                    grav_work += t[0];
+                    kin += t[1];
+                    rate += t[2];
+                    em_loss += t[3];
+                    last_nh = nh;
+                    *slot = nh;
+                }
+            }
+            let general = hist.iter_mut().zip(&f.b).enumerate().filter(|_| !fast);
+            for (p, (slot, b)) in general {
                 if twins[p] {
                     // the same state and history as slot p − 1
                     // (`twin_slots`): the same record and terms, summed
@@ -436,51 +485,12 @@ impl<'m> Engine<'m> {
                         _ => self.slot(lp, p, r),
                     }
                 };
-                let mut nh = h;
-                for kk in 0..2 {
-                    // absolute position; displacement from the reference
-                    let z = q[X + kk];
-                    let xi = z - r[kk];
-                    let (v, a) = sc.update(&h[kk], z);
-                    nh[kk] = PointHistory {
-                        z,
-                        v,
-                        a,
-                        x: k[0] * xi - b[kk],
-                    };
-                }
-                let (v, a) = sc.update(&h[2], q[PSI]);
-                nh[2] = PointHistory {
-                    z: q[PSI],
-                    v,
-                    a,
-                    x: k[1] * q[PSI] - b[2],
-                };
-                for kk in 0..2 {
-                    let (v, a) = sc.update(&h[3 + kk], sl[kk]);
-                    nh[3 + kk] = PointHistory {
-                        z: sl[kk],
-                        v,
-                        a,
-                        x: 0.0,
-                    };
-                }
-                last_terms[1] =
-                    wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
-                grav_work += last_terms[1];
-                let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
-                let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
-                let ke = rho_a * vv + rho_i * rv;
-                last_terms[2] = wp * 0.5 * ke;
-                kin += last_terms[2];
-                last_terms[3] = wp * damping * ke;
-                rate += last_terms[3];
-                // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
-                let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
-                let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
-                last_terms[4] =
-                    wp * damping * (rho_a * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + rho_i * rdv);
-                em_loss += last_terms[4];
+                let (nh, t) = slot_record(&sc, &h, &q, sl, r, k, b, &lc, wp);
+                last_terms[1..].copy_from_slice(&t);
+                grav_work += t[0];
+                kin += t[1];
+                rate += t[2];
+                em_loss += t[3];
                 last_nh = nh;
                 *slot = nh;
             }
@@ -545,6 +555,82 @@ impl<'m> Engine<'m> {
         self.energy.kinetic = kin;
         self.energy.strain = strain;
     }
+}
+
+/// A link's constants in [`slot_record`]: gravity \[m/s²\], inertias
+/// `ρA` \[kg/m\], `ρI` \[kg·m\], mass-proportional damping `σ` \[1/s\],
+/// whether rotary inertia is modelled.
+struct LinkConsts {
+    g: [f64; 2],
+    rho_a: f64,
+    rho_i: f64,
+    damping: f64,
+    rot: bool,
+}
+
+/// One stage slot's new record from its old one `h` and the accepted state
+/// `q` (absolute `x, y`), slope `sl`, reference `r`, inertia `k` and
+/// sources `b`, with its terms of gravity's work, the kinetic energy, the
+/// damping rate and the damping loss \[J, W\] at quadrature weight `wp`
+/// \[m\] (the strain term is the caller's).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn slot_record(
+    sc: &StepCoefficients,
+    h: &StageHist,
+    q: &State,
+    sl: [f64; 2],
+    r: [f64; 2],
+    k: [f64; 2],
+    b: &[f64; 5],
+    lc: &LinkConsts,
+    wp: f64,
+) -> (StageHist, [f64; 4]) {
+    let LinkConsts {
+        g,
+        rho_a,
+        rho_i,
+        damping,
+        rot,
+    } = *lc;
+    let mut nh = *h;
+    for kk in 0..2 {
+        // absolute position; displacement from the reference
+        let z = q[X + kk];
+        let xi = z - r[kk];
+        let (v, a) = sc.update(&h[kk], z);
+        nh[kk] = PointHistory {
+            z,
+            v,
+            a,
+            x: k[0] * xi - b[kk],
+        };
+    }
+    let (v, a) = sc.update(&h[2], q[PSI]);
+    nh[2] = PointHistory {
+        z: q[PSI],
+        v,
+        a,
+        x: k[1] * q[PSI] - b[2],
+    };
+    for kk in 0..2 {
+        let (v, a) = sc.update(&h[3 + kk], sl[kk]);
+        nh[3 + kk] = PointHistory {
+            z: sl[kk],
+            v,
+            a,
+            x: 0.0,
+        };
+    }
+    let grav = wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+    let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
+    let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
+    let ke = rho_a * vv + rho_i * rv;
+    // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
+    let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
+    let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
+    let loss = wp * damping * (rho_a * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + rho_i * rdv);
+    (nh, [grav, wp * 0.5 * ke, wp * damping * ke, loss])
 }
 
 /// The value at `t_n + dt` of a point with Newmark history `h` (`z_n, ż_n,
