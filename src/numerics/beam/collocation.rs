@@ -411,8 +411,24 @@ pub(super) fn step_matrix(du: f64, j0: &Blocks, jm: &Blocks) -> [[f64; NQ]; NQ] 
 /// blocks (`sign = ±1`: the negation is exact, so both matrices are the
 /// products written out).
 fn block_matrix(du: f64, sign: f64, j: &Blocks, jm: &Blocks) -> [[f64; NQ]; NQ] {
-    let (h6, c2) = (sign * du / 6.0, du * du / 12.0);
     let mut a = [[0.0; NQ]; NQ];
+    block_matrix_into(du, sign, j, jm, &mut a);
+    a
+}
+
+/// [`block_matrix`] written into `a` (every entry), so that a caller's
+/// destination is filled in place rather than copied from a returned
+/// matrix.
+#[inline(always)]
+pub(super) fn block_matrix_into(
+    du: f64,
+    sign: f64,
+    j: &Blocks,
+    jm: &Blocks,
+    a: &mut [[f64; NQ]; NQ],
+) {
+    let (h6, c2) = (sign * du / 6.0, du * du / 12.0);
+    *a = [[0.0; NQ]; NQ];
     for i in 0..3 {
         let (ai, bi) = (IA[i], IB[i]);
         for c in 0..3 {
@@ -424,7 +440,6 @@ fn block_matrix(du: f64, sign: f64, j: &Blocks, jm: &Blocks) -> [[f64; NQ]; NQ] 
         a[ai][ai] += 1.0;
         a[bi][bi] += 1.0;
     }
-    a
 }
 
 /// One interval of [`collocate`]: its start, sources and tolerances.

@@ -11,7 +11,7 @@
 // Index loops over small fixed-size state arrays read like the equations.
 #![allow(clippy::needless_range_loop)]
 
-use super::collocation::{collocation_matrix, step_matrix, Blocks};
+use super::collocation::{block_matrix_into, Blocks};
 use super::*;
 
 /// The end of the last defect interval, the next one's start (its state
@@ -167,12 +167,15 @@ fn defect_in<const SENS: bool>(
         }
         // `∂E/∂q0` and `I − ∂R/∂q1`, row-major as built (the end node of a
         // defect interval is read by rows: `Node::phi`)
-        let (s, a) = (step_matrix(du, &b0, &bm), collocation_matrix(du, &b1, &bm));
+        // (built in place: `step_matrix`, then `collocation_matrix` negated
+        // off the diagonal and taken from 1 on it)
         let end = &mut nodes[1];
-        end.phi = s;
+        block_matrix_into(du, 1.0, &b0, &bm, &mut end.phi);
+        block_matrix_into(du, -1.0, &b1, &bm, &mut end.dphi);
         for i in 0..NQ {
             for c in 0..NQ {
-                end.dphi[i][c] = if i == c { 1.0 - a[i][c] } else { -a[i][c] };
+                let a = end.dphi[i][c];
+                end.dphi[i][c] = if i == c { 1.0 - a } else { -a };
             }
         }
     }
