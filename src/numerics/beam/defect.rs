@@ -94,6 +94,15 @@ pub fn defect(
     }
 }
 
+/// `m = I`, by stores in place (the constant's copy is a `memcpy` call).
+#[inline(always)]
+fn set_identity(m: &mut Sens) {
+    *m = [[0.0; NQ]; NQ];
+    for (i, row) in m.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+}
+
 /// `a == b` bit for bit.
 #[inline(always)]
 fn same_bits(a: &State, b: &State) -> bool {
@@ -161,7 +170,7 @@ fn defect_in<const SENS: bool>(
     end.f[Y] += b[3][4];
     if let (true, Some(b0), Some(b1), Some(bm)) = (sens, b0, b1, bm) {
         let start = &mut nodes[0];
-        start.phi = IDENTITY;
+        set_identity(&mut start.phi);
         for c in 0..NQ {
             start.dphi[c] = b0.mul(&IDENTITY[c]);
         }
@@ -223,7 +232,7 @@ pub fn defect_end(
     node.ss = [[node.f[X], node.f[Y]]; STAGES];
     node.warm = false;
     if let (true, Some(bl)) = (sens, bl) {
-        node.phi = IDENTITY;
+        set_identity(&mut node.phi);
         for c in 0..NQ {
             node.dphi[c] = bl.mul(&IDENTITY[c]);
         }
