@@ -135,21 +135,23 @@ impl<'m> Engine<'m> {
             (Some(zp), Some(zq)) if same => {
                 // quadratic extrapolation from three equal steps; the
                 // kinematic unknowns then by the scheme's own update
-                for i in 0..z.len() {
-                    z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
+                for ((zi, (a, b)), c) in z.iter_mut().zip(self.z.iter().zip(zp)).zip(zq) {
+                    *zi = 3.0 * (a - b) + c;
                 }
-                // both predictions kept: the one closer on this step
-                // predicts the next
+                // both predictions of the kinematic unknowns kept (three
+                // per segment): the one closer on this step predicts the
+                // next
                 if !self.em() {
-                    let mut zk = self.spare_copy(&z);
-                    if self.predict_kinematics(&mut zk, dt) {
-                        let quad = self.spare_copy(&z);
+                    let mut quad = self.spare.pop().unwrap_or_default();
+                    kinematic_values(&z, self.lay.segments(), &mut quad);
+                    let mut kin = self.spare_copy(&quad);
+                    if self.predict_kinematics(&mut kin, dt) {
                         if self.kin_better {
-                            z.copy_from_slice(&zk);
+                            set_kinematic_values(&mut z, &kin);
                         }
-                        pair = Some((quad, zk));
+                        pair = Some((quad, kin));
                     } else {
-                        self.spare.push(zk);
+                        self.spare.extend([quad, kin]);
                     }
                 }
             }
@@ -277,8 +279,10 @@ impl<'m> Engine<'m> {
     /// linearised, median over 0.2–0.4 s): 0.60 for the quadratic
     /// extrapolation of the unknowns, 0.28 with `a_{n+1} = a_n`, 0.16 with
     /// this; the residual is in the shear-force rows, from the transverse
-    /// positions' error times `ρA c`.
-    fn predict_kinematics(&self, z: &mut [f64], dt: f64) -> bool {
+    /// positions' error times `ρA c`. Written into `kin` (three values
+    /// per segment, [`kinematic_values`]; a segment without history keeps
+    /// its value).
+    fn predict_kinematics(&self, kin: &mut [f64], dt: f64) -> bool {
         if self.acc_prev.len() != self.lay.segments() {
             return false;
         }
@@ -292,7 +296,7 @@ impl<'m> Engine<'m> {
                 let ap = self.acc_prev[g];
                 for (kk, comp) in [(0, X), (1, Y), (2, PSI)] {
                     let zn = newmark_prediction(&h[kk], ap[kk], dt, beta);
-                    z[beam::NQ * g + comp] = zn / plan.scale[comp];
+                    kin[3 * g + kk] = zn / plan.scale[comp];
                 }
             }
         }
@@ -300,15 +304,15 @@ impl<'m> Engine<'m> {
     }
 
     /// The largest distance over the kinematic unknowns (`x, y, ψ` of every
-    /// segment start, scaled) of two predictions `a`, `b` from the
-    /// converged `z`.
+    /// segment start, scaled) of two predictions `a`, `b` (three values per
+    /// segment, [`kinematic_values`]) from the converged `z`.
     fn kinematic_errors(&self, a: &[f64], b: &[f64], z: &[f64]) -> (f64, f64) {
         let (mut ea, mut eb) = (0.0f64, 0.0f64);
         for g in 0..self.lay.segments() {
-            for comp in [X, Y, PSI] {
-                let i = beam::NQ * g + comp;
-                ea = ea.max((a[i] - z[i]).abs());
-                eb = eb.max((b[i] - z[i]).abs());
+            for (kk, comp) in [X, Y, PSI].into_iter().enumerate() {
+                let (i, zi) = (3 * g + kk, z[beam::NQ * g + comp]);
+                ea = ea.max((a[i] - zi).abs());
+                eb = eb.max((b[i] - zi).abs());
             }
         }
         (ea, eb)
@@ -631,6 +635,25 @@ fn slot_record(
     let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
     let loss = wp * damping * (rho_a * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + rho_i * rdv);
     (nh, [grav, wp * 0.5 * ke, wp * damping * ke, loss])
+}
+
+/// The kinematic unknowns `x, y, ψ` (scaled) of the first `segments`
+/// segment starts of `z`, three per segment, into `out`.
+fn kinematic_values(z: &[f64], segments: usize, out: &mut Vec<f64>) {
+    out.clear();
+    for q in z.chunks_exact(beam::NQ).take(segments) {
+        out.extend([q[X], q[Y], q[PSI]]);
+    }
+}
+
+/// [`kinematic_values`]' inverse: `vals` written into `z`'s kinematic
+/// unknowns.
+fn set_kinematic_values(z: &mut [f64], vals: &[f64]) {
+    for (q, v) in z.chunks_exact_mut(beam::NQ).zip(vals.chunks_exact(3)) {
+        q[X] = v[0];
+        q[Y] = v[1];
+        q[PSI] = v[2];
+    }
 }
 
 /// The value at `t_n + dt` of a point with Newmark history `h` (`z_n, ż_n,
