@@ -127,7 +127,8 @@ impl<'m> Engine<'m> {
         let dt = t1 - self.t;
         self.dt = dt;
         self.set_dynamic_forcing();
-        let mut z = self.copy_of_z();
+        let mut z = self.spare.pop().unwrap_or_default();
+        z.clear();
         let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
         // the extrapolated unknowns and the kinematic prediction
         let mut pair = None;
@@ -135,9 +136,8 @@ impl<'m> Engine<'m> {
             (Some(zp), Some(zq)) if same => {
                 // quadratic extrapolation from three equal steps; the
                 // kinematic unknowns then by the scheme's own update
-                for ((zi, (a, b)), c) in z.iter_mut().zip(self.z.iter().zip(zp)).zip(zq) {
-                    *zi = 3.0 * (a - b) + c;
-                }
+                let quadratic = self.z.iter().zip(zp).zip(zq);
+                z.extend(quadratic.map(|((a, b), c)| 3.0 * (a - b) + c));
                 // both predictions of the kinematic unknowns kept (three
                 // per segment): the one closer on this step predicts the
                 // next
@@ -158,17 +158,19 @@ impl<'m> Engine<'m> {
             (Some(zp), Some(zq)) if self.variable_predictor => {
                 // quadratic through (−h₁ − h₂, zq), (−h₁, zp), (0, z) at dt
                 let [c2, c1, c0] = quadratic_weights(dt, self.last_dt, self.prev_dt);
+                z.extend_from_slice(&self.z);
                 for i in 0..z.len() {
                     z[i] = c2 * self.z[i] + c1 * zp[i] + c0 * zq[i];
                 }
             }
             (Some(zp), _) => {
                 let w = dt / self.last_dt;
+                z.extend_from_slice(&self.z);
                 for i in 0..z.len() {
                     z[i] = self.z[i] + w * (self.z[i] - zp[i]);
                 }
             }
-            _ => {}
+            _ => z.extend_from_slice(&self.z),
         }
         let settings = self.settings();
         let mean = self.em().then(|| LoadMean {
@@ -232,14 +234,6 @@ impl<'m> Engine<'m> {
         self.update_history(t1);
         self.t = t1;
         Ok(rep)
-    }
-
-    /// A copy of `self.z` in a spare buffer (a new one if none is left).
-    fn copy_of_z(&mut self) -> Vec<f64> {
-        let mut v = self.spare.pop().unwrap_or_default();
-        v.clear();
-        v.extend_from_slice(&self.z);
-        v
     }
 
     /// A copy of `src` in a spare buffer (a new one if none is left).
