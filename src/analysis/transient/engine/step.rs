@@ -31,23 +31,24 @@ impl<'m> Engine<'m> {
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
             // reference r = d/c; the stages integrate ξ = x − r with the
             // reference slope r' from the slope history (linear in u).
-            let twins = &self.twins[lp];
-            for (p, h) in self.hist[lp].iter().enumerate() {
-                if twins[p] {
-                    // the same history as slot p − 1 (`twin_slots`)
-                    f.b[p] = f.b[p - 1];
-                    continue;
+            // by iterators, the last slot's sources carried
+            let slots = f.b.iter_mut().zip(&self.hist[lp]).zip(&self.twins[lp]);
+            let mut last = [0.0; 5];
+            for ((b, h), &twin) in slots {
+                if !twin {
+                    last = [
+                        sc.x_term(&h[0]),
+                        sc.x_term(&h[1]),
+                        ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
+                        sc.history(&h[3], 0.0) / c,
+                        sc.history(&h[4], 0.0) / c,
+                    ];
                 }
-                f.b[p] = [
-                    sc.x_term(&h[0]),
-                    sc.x_term(&h[1]),
-                    ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
-                    sc.history(&h[3], 0.0) / c,
-                    sc.history(&h[4], 0.0) / c,
-                ];
+                // a twin: the same history as slot p − 1 (`twin_slots`)
+                *b = last;
             }
-            for (i, h) in self.nhist[lp].iter().enumerate() {
-                f.r[i] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+            for (r, h) in f.r.iter_mut().zip(&self.nhist[lp]) {
+                *r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
             }
         }
     }
