@@ -497,12 +497,11 @@ impl<'m> Engine<'m> {
             if !new_prev.is_empty() {
                 self.ws.forcing[lp].prev = new_prev;
             }
-            for i in 0..self.nhist[lp].len() {
+            for (i, nh) in self.nhist[lp].iter_mut().enumerate() {
                 let q = self.ws.node(&self.lay, lp, i).q;
-                let h = self.nhist[lp][i];
                 for kk in 0..2 {
-                    let (v, a) = sc.update(&h[kk], q[X + kk]);
-                    self.nhist[lp][i][kk] = PointHistory {
+                    let (v, a) = sc.update(&nh[kk], q[X + kk]);
+                    nh[kk] = PointHistory {
                         z: q[X + kk],
                         v,
                         a,
