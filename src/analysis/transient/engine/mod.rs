@@ -297,6 +297,10 @@ pub struct Engine<'m> {
     /// Spent unknown vectors, reused by the next step's iterate and
     /// predictions (`step.rs`) so that a step allocates none; no state.
     pub(in crate::analysis) spare: Vec<Vec<f64>>,
+    /// Update the history of links with the standard relations and stage
+    /// records interval by interval (`Engine::history_by_interval`; a test
+    /// clears it to compare with the per-slot update, bit for bit).
+    pub(in crate::analysis) by_interval: bool,
     /// The last two accepted steps had the same size.
     pub(in crate::analysis) same_steps: bool,
     /// Per global segment, the scheme's accelerations `a` of `x, y, ψ` at
@@ -418,6 +422,7 @@ impl<'m> Engine<'m> {
             z_prev: None,
             z_prev2: None,
             spare: Vec::new(),
+            by_interval: true,
             same_steps: false,
             acc_prev: Vec::new(),
             kin_better: true,

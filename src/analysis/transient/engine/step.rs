@@ -313,6 +313,15 @@ impl<'m> Engine<'m> {
         (ea, eb)
     }
 
+    /// Whether link plan `lp`'s history is updated interval by interval:
+    /// the standard relations (no energy–momentum fields) with stage
+    /// records, unless [`Engine::by_interval`] is cleared.
+    pub(in crate::analysis) fn history_by_interval(&self, lp: usize) -> bool {
+        self.by_interval
+            && self.recovery[lp] == Recovery::Stages
+            && self.ws.forcing[lp].prev.is_empty()
+    }
+
     pub(in crate::analysis) fn update_history(&mut self, t1: f64) {
         let old_load_pos = std::mem::take(&mut self.load_pos);
         let old_clamp = std::mem::take(&mut self.clamp_state);
@@ -369,7 +378,7 @@ impl<'m> Engine<'m> {
             // the standard relations with stage records (the defect and
             // collocation default): by interval, its node fetched once and
             // its four slots by position; the same operations as below
-            let fast = stages && f.prev.is_empty();
+            let fast = self.history_by_interval(lp);
             let chunks = hist
                 .chunks_exact_mut(beam::STAGES)
                 .zip(f.b.chunks_exact(beam::STAGES))
@@ -758,6 +767,57 @@ mod twin_tests {
             eng.z, eng.energy, eng.hist, eng.ws.forcing
         );
         (bits, twins)
+    }
+
+    /// The history updated interval by interval
+    /// (`Engine::history_by_interval`) leaves every bit of the unknowns,
+    /// the energies, the history and the forcing as the per-slot update
+    /// does, after 6 steps: the rod in the defect and the condensed form
+    /// and the slider-crank, each with at least one link on the
+    /// by-interval path (the energy–momentum rod, on the per-slot path
+    /// either way, is the control: no link takes it).
+    #[test]
+    fn history_by_interval_changes_no_bit() {
+        let rod = |defect, scheme| {
+            let mut m = steel_rod(1e-3, 0.1, scheme, 24);
+            m.sim.integrator = Integrator::Collocation;
+            m.sim.defect = defect;
+            m
+        };
+        let cases = [
+            ("rod, defect", rod(true, GEN_ALPHA), true),
+            ("rod, condensed", rod(false, GEN_ALPHA), true),
+            ("slider-crank", slider_crank(5e-3, 0.1, GEN_ALPHA, 20), true),
+            (
+                "rod, energy–momentum",
+                rod(true, Scheme::EnergyMomentum),
+                false,
+            ),
+        ];
+        for (name, m, expected) in cases {
+            let run = |by_interval: bool| {
+                let mut eng = Engine::new(&m).expect("setup");
+                eng.by_interval = by_interval;
+                eng.initialize().expect("initial state");
+                for _ in 0..6 {
+                    eng.step().expect("step");
+                }
+                let taken = (0..eng.lay.links.len()).any(|lp| eng.history_by_interval(lp));
+                let bits = format!(
+                    "{:?} {:?} {:?} {:?} {:?}",
+                    eng.z, eng.energy, eng.hist, eng.nhist, eng.ws.forcing
+                );
+                (bits, taken)
+            };
+            let (fast, taken) = run(true);
+            let (slow, none) = run(false);
+            assert_eq!(taken, expected, "{name}: by-interval path taken {taken}");
+            assert!(!none, "{name}: by-interval path taken while cleared");
+            assert!(
+                fast == slow,
+                "{name}: the by-interval update changed the state"
+            );
+        }
     }
 
     /// Copying the twin slots (`twin_slots`) instead of updating them leaves
