@@ -11,7 +11,7 @@
 // Index loops over small fixed-size state arrays read like the equations.
 #![allow(clippy::needless_range_loop)]
 
-use super::collocation::{collocation_matrix, step_matrix, Blocks};
+use super::collocation::{block_matrix_into, Blocks};
 use super::*;
 
 /// The end of the last defect interval, the next one's start (its state
@@ -64,7 +64,9 @@ impl Section {
 ///   with `sens` `phi = I`, `dphi = J(q0)`;
 /// - `nodes[1]`: `q = E` (absolute), `f = f(q1)`, with `sens`
 ///   `phi = ∂E/∂q0 = I + Δu/6 (J0 + 4 Jm (½ I + Δu/8 J0))` and
-///   `dphi = ∂E/∂q1 = Δu/6 (4 Jm (½ I − Δu/8 J1) + J1)` (column-major).
+///   `dphi = ∂E/∂q1 = Δu/6 (4 Jm (½ I − Δu/8 J1) + J1)`, both **row-major**
+///   (`phi[i][c] = ∂E_i/∂q0_c`; every other node's sensitivities are
+///   column-major).
 ///
 /// `carry` holds the last interval's end; it is used when it is this
 /// interval's start (bitwise) and carries the Jacobian blocks `sens`
@@ -89,6 +91,15 @@ pub fn defect(
         defect_in::<true>(sec, q0, q1, du, k, b, r, prev, carry, nodes)
     } else {
         defect_in::<false>(sec, q0, q1, du, k, b, r, prev, carry, nodes)
+    }
+}
+
+/// `m = I`, by stores in place (the constant's copy is a `memcpy` call).
+#[inline(always)]
+fn set_identity(m: &mut Sens) {
+    *m = [[0.0; NQ]; NQ];
+    for (i, row) in m.iter_mut().enumerate() {
+        row[i] = 1.0;
     }
 }
 
@@ -159,17 +170,21 @@ fn defect_in<const SENS: bool>(
     end.f[Y] += b[3][4];
     if let (true, Some(b0), Some(b1), Some(bm)) = (sens, b0, b1, bm) {
         let start = &mut nodes[0];
-        start.phi = IDENTITY;
+        set_identity(&mut start.phi);
         for c in 0..NQ {
             start.dphi[c] = b0.mul(&IDENTITY[c]);
         }
-        // row-major `∂E/∂q0` and `I − ∂R/∂q1` into column-major
-        let (s, a) = (step_matrix(du, &b0, &bm), collocation_matrix(du, &b1, &bm));
+        // `∂E/∂q0` and `I − ∂R/∂q1`, row-major as built (the end node of a
+        // defect interval is read by rows: `Node::phi`)
+        // (built in place: `step_matrix`, then `collocation_matrix` negated
+        // off the diagonal and taken from 1 on it)
         let end = &mut nodes[1];
-        for c in 0..NQ {
-            for i in 0..NQ {
-                end.phi[c][i] = s[i][c];
-                end.dphi[c][i] = if i == c { 1.0 - a[i][c] } else { -a[i][c] };
+        block_matrix_into(du, 1.0, &b0, &bm, &mut end.phi);
+        block_matrix_into(du, -1.0, &b1, &bm, &mut end.dphi);
+        for i in 0..NQ {
+            for c in 0..NQ {
+                let a = end.dphi[i][c];
+                end.dphi[i][c] = if i == c { 1.0 - a } else { -a };
             }
         }
     }
@@ -217,7 +232,7 @@ pub fn defect_end(
     node.ss = [[node.f[X], node.f[Y]]; STAGES];
     node.warm = false;
     if let (true, Some(bl)) = (sens, bl) {
-        node.phi = IDENTITY;
+        set_identity(&mut node.phi);
         for c in 0..NQ {
             node.dphi[c] = bl.mul(&IDENTITY[c]);
         }
@@ -286,7 +301,7 @@ mod tests {
                             (e1p[i] - e1m[i]) / (2.0 * h),
                             (f0p[i] - f0m[i]) / (2.0 * h),
                         ];
-                        let an = [nodes[1].phi[c][i], nodes[1].dphi[c][i], nodes[0].dphi[c][i]];
+                        let an = [nodes[1].phi[i][c], nodes[1].dphi[i][c], nodes[0].dphi[c][i]];
                         for w in 0..3 {
                             assert!(
                                 (fd[w] - an[w]).abs() <= 1e-7 * (1.0 + an[w].abs()),

@@ -294,6 +294,13 @@ pub struct Engine<'m> {
     pub(in crate::analysis) z: Vec<f64>,
     pub(in crate::analysis) z_prev: Option<Vec<f64>>,
     pub(in crate::analysis) z_prev2: Option<Vec<f64>>,
+    /// Spent unknown vectors, reused by the next step's iterate and
+    /// predictions (`step.rs`) so that a step allocates none; no state.
+    pub(in crate::analysis) spare: Vec<Vec<f64>>,
+    /// Update the history of links with the standard relations and stage
+    /// records interval by interval (`Engine::history_by_interval`; a test
+    /// clears it to compare with the per-slot update, bit for bit).
+    pub(in crate::analysis) by_interval: bool,
     /// The last two accepted steps had the same size.
     pub(in crate::analysis) same_steps: bool,
     /// Per global segment, the scheme's accelerations `a` of `x, y, ψ` at
@@ -414,6 +421,8 @@ impl<'m> Engine<'m> {
             z,
             z_prev: None,
             z_prev2: None,
+            spare: Vec::new(),
+            by_interval: true,
             same_steps: false,
             acc_prev: Vec::new(),
             kin_better: true,

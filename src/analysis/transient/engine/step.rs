@@ -31,23 +31,24 @@ impl<'m> Engine<'m> {
             // X = ρA(c z − d) − x_term = k (z − r) − x_term with the
             // reference r = d/c; the stages integrate ξ = x − r with the
             // reference slope r' from the slope history (linear in u).
-            let twins = &self.twins[lp];
-            for (p, h) in self.hist[lp].iter().enumerate() {
-                if twins[p] {
-                    // the same history as slot p − 1 (`twin_slots`)
-                    f.b[p] = f.b[p - 1];
-                    continue;
+            // by iterators, the last slot's sources carried
+            let slots = f.b.iter_mut().zip(&self.hist[lp]).zip(&self.twins[lp]);
+            let mut last = [0.0; 5];
+            for ((b, h), &twin) in slots {
+                if !twin {
+                    last = [
+                        sc.x_term(&h[0]),
+                        sc.x_term(&h[1]),
+                        ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
+                        sc.history(&h[3], 0.0) / c,
+                        sc.history(&h[4], 0.0) / c,
+                    ];
                 }
-                f.b[p] = [
-                    sc.x_term(&h[0]),
-                    sc.x_term(&h[1]),
-                    ri * sc.history(&h[2], 0.0) + sc.x_term(&h[2]),
-                    sc.history(&h[3], 0.0) / c,
-                    sc.history(&h[4], 0.0) / c,
-                ];
+                // a twin: the same history as slot p − 1 (`twin_slots`)
+                *b = last;
             }
-            for (i, h) in self.nhist[lp].iter().enumerate() {
-                f.r[i] = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+            for (r, h) in f.r.iter_mut().zip(&self.nhist[lp]) {
+                *r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
             }
         }
     }
@@ -127,7 +128,8 @@ impl<'m> Engine<'m> {
         let dt = t1 - self.t;
         self.dt = dt;
         self.set_dynamic_forcing();
-        let mut z = self.z.clone();
+        let mut z = self.spare.pop().unwrap_or_default();
+        z.clear();
         let same = (dt / self.last_dt - 1.0).abs() < 1e-12 && self.same_steps;
         // the extrapolated unknowns and the kinematic prediction
         let mut pair = None;
@@ -135,40 +137,41 @@ impl<'m> Engine<'m> {
             (Some(zp), Some(zq)) if same => {
                 // quadratic extrapolation from three equal steps; the
                 // kinematic unknowns then by the scheme's own update
-                for i in 0..z.len() {
-                    z[i] = 3.0 * (self.z[i] - zp[i]) + zq[i];
-                }
-                // both predictions kept: the one closer on this step
-                // predicts the next
+                let quadratic = self.z.iter().zip(zp).zip(zq);
+                z.extend(quadratic.map(|((a, b), c)| 3.0 * (a - b) + c));
+                // both predictions of the kinematic unknowns kept (three
+                // per segment): the one closer on this step predicts the
+                // next
                 if !self.em() {
-                    let mut zk = z.clone();
-                    if self.predict_kinematics(&mut zk, dt) {
+                    let mut quad = self.spare.pop().unwrap_or_default();
+                    kinematic_values(&z, self.lay.segments(), &mut quad);
+                    let mut kin = self.spare_copy(&quad);
+                    if self.predict_kinematics(&mut kin, dt) {
                         if self.kin_better {
-                            std::mem::swap(&mut z, &mut zk);
+                            set_kinematic_values(&mut z, &kin);
                         }
-                        let (quad, kin) = if self.kin_better {
-                            (zk, z.clone())
-                        } else {
-                            (z.clone(), zk)
-                        };
                         pair = Some((quad, kin));
+                    } else {
+                        self.spare.extend([quad, kin]);
                     }
                 }
             }
             (Some(zp), Some(zq)) if self.variable_predictor => {
                 // quadratic through (−h₁ − h₂, zq), (−h₁, zp), (0, z) at dt
                 let [c2, c1, c0] = quadratic_weights(dt, self.last_dt, self.prev_dt);
+                z.extend_from_slice(&self.z);
                 for i in 0..z.len() {
                     z[i] = c2 * self.z[i] + c1 * zp[i] + c0 * zq[i];
                 }
             }
             (Some(zp), _) => {
                 let w = dt / self.last_dt;
+                z.extend_from_slice(&self.z);
                 for i in 0..z.len() {
                     z[i] = self.z[i] + w * (self.z[i] - zp[i]);
                 }
             }
-            _ => {}
+            _ => z.extend_from_slice(&self.z),
         }
         let settings = self.settings();
         let mean = self.em().then(|| LoadMean {
@@ -214,19 +217,32 @@ impl<'m> Engine<'m> {
         }
         // fields are in ws (the accepted point was the last evaluation)
         self.same_steps = (dt / self.last_dt - 1.0).abs() < 1e-12;
-        self.z_prev2 = self.z_prev.take();
+        if let Some(old) = std::mem::replace(&mut self.z_prev2, self.z_prev.take()) {
+            self.spare.push(old);
+        }
         self.z_prev = Some(std::mem::replace(&mut self.z, z));
         self.prev_dt = self.last_dt;
         self.last_dt = dt;
         if let Some((quad, kin)) = pair {
             let (eq, ek) = self.kinematic_errors(&quad, &kin, &self.z);
             self.kin_better = ek <= eq;
+            self.spare.extend([quad, kin]);
         }
+        // at most the three buffers a step takes
+        self.spare.truncate(3);
         let acc = std::mem::take(&mut self.acc_prev);
         self.acc_prev = self.start_accelerations(acc);
         self.update_history(t1);
         self.t = t1;
         Ok(rep)
+    }
+
+    /// A copy of `src` in a spare buffer (a new one if none is left).
+    fn spare_copy(&mut self, src: &[f64]) -> Vec<f64> {
+        let mut v = self.spare.pop().unwrap_or_default();
+        v.clear();
+        v.extend_from_slice(src);
+        v
     }
 
     /// The scheme's accelerations `a` of `x, y, ψ` at every global
@@ -258,8 +274,10 @@ impl<'m> Engine<'m> {
     /// linearised, median over 0.2–0.4 s): 0.60 for the quadratic
     /// extrapolation of the unknowns, 0.28 with `a_{n+1} = a_n`, 0.16 with
     /// this; the residual is in the shear-force rows, from the transverse
-    /// positions' error times `ρA c`.
-    fn predict_kinematics(&self, z: &mut [f64], dt: f64) -> bool {
+    /// positions' error times `ρA c`. Written into `kin` (three values
+    /// per segment, [`kinematic_values`]; a segment without history keeps
+    /// its value).
+    fn predict_kinematics(&self, kin: &mut [f64], dt: f64) -> bool {
         if self.acc_prev.len() != self.lay.segments() {
             return false;
         }
@@ -273,7 +291,7 @@ impl<'m> Engine<'m> {
                 let ap = self.acc_prev[g];
                 for (kk, comp) in [(0, X), (1, Y), (2, PSI)] {
                     let zn = newmark_prediction(&h[kk], ap[kk], dt, beta);
-                    z[beam::NQ * g + comp] = zn / plan.scale[comp];
+                    kin[3 * g + kk] = zn / plan.scale[comp];
                 }
             }
         }
@@ -281,18 +299,27 @@ impl<'m> Engine<'m> {
     }
 
     /// The largest distance over the kinematic unknowns (`x, y, ψ` of every
-    /// segment start, scaled) of two predictions `a`, `b` from the
-    /// converged `z`.
+    /// segment start, scaled) of two predictions `a`, `b` (three values per
+    /// segment, [`kinematic_values`]) from the converged `z`.
     fn kinematic_errors(&self, a: &[f64], b: &[f64], z: &[f64]) -> (f64, f64) {
         let (mut ea, mut eb) = (0.0f64, 0.0f64);
         for g in 0..self.lay.segments() {
-            for comp in [X, Y, PSI] {
-                let i = beam::NQ * g + comp;
-                ea = ea.max((a[i] - z[i]).abs());
-                eb = eb.max((b[i] - z[i]).abs());
+            for (kk, comp) in [X, Y, PSI].into_iter().enumerate() {
+                let (i, zi) = (3 * g + kk, z[beam::NQ * g + comp]);
+                ea = ea.max((a[i] - zi).abs());
+                eb = eb.max((b[i] - zi).abs());
             }
         }
         (ea, eb)
+    }
+
+    /// Whether link plan `lp`'s history is updated interval by interval:
+    /// the standard relations (no energy–momentum fields) with stage
+    /// records, unless [`Engine::by_interval`] is cleared.
+    pub(in crate::analysis) fn history_by_interval(&self, lp: usize) -> bool {
+        self.by_interval
+            && self.recovery[lp] == Recovery::Stages
+            && self.ws.forcing[lp].prev.is_empty()
     }
 
     pub(in crate::analysis) fn update_history(&mut self, t1: f64) {
@@ -341,7 +368,56 @@ impl<'m> Engine<'m> {
             let mut last_terms = [0.0; 5];
             let mut last_nh = [PointHistory::default(); 5];
             let mut last_prev = None;
-            for (p, (slot, b)) in hist.iter_mut().zip(&f.b).enumerate() {
+            let lc = LinkConsts {
+                g,
+                rho_a,
+                rho_i,
+                damping,
+                rot,
+            };
+            // the standard relations with stage records (the defect and
+            // collocation default): by interval, its node fetched once and
+            // its four slots by position; the same operations as below
+            let fast = self.history_by_interval(lp);
+            let chunks = hist
+                .chunks_exact_mut(beam::STAGES)
+                .zip(f.b.chunks_exact(beam::STAGES))
+                .zip(twins.chunks_exact(beam::STAGES));
+            for (j, ((slots, bs), tw)) in chunks.enumerate().filter(|_| fast) {
+                let nd = self.ws.node(&self.lay, lp, j);
+                for st in 0..beam::STAGES {
+                    let slot = &mut slots[st];
+                    if tw[st] {
+                        let t = last_terms;
+                        strain += t[0];
+                        grav_work += t[1];
+                        kin += t[2];
+                        rate += t[3];
+                        em_loss += t[4];
+                        *slot = last_nh;
+                        continue;
+                    }
+                    let h = *slot;
+                    let r = [sc.history(&h[0], g[0]) / c, sc.history(&h[1], g[1]) / c];
+                    let mut q = nd.sq[st];
+                    q[X] += r[0];
+                    q[Y] += r[1];
+                    let sl = nd.ss[st];
+                    let dens = energy_density_from_slope(&plan.section, &q, sl);
+                    last_terms[0] = w[st] * 0.5 * dens;
+                    strain += last_terms[0];
+                    let (nh, t) = slot_record(&sc, &h, &q, sl, r, k, &bs[st], &lc, w[st]);
+                    last_terms[1..].copy_from_slice(&t);
+                    grav_work += t[0];
+                    kin += t[1];
+                    rate += t[2];
+                    em_loss += t[3];
+                    last_nh = nh;
+                    *slot = nh;
+                }
+            }
+            let general = hist.iter_mut().zip(&f.b).enumerate().filter(|_| !fast);
+            for (p, (slot, b)) in general {
                 if twins[p] {
                     // the same state and history as slot p − 1
                     // (`twin_slots`): the same record and terms, summed
@@ -417,51 +493,12 @@ impl<'m> Engine<'m> {
                         _ => self.slot(lp, p, r),
                     }
                 };
-                let mut nh = h;
-                for kk in 0..2 {
-                    // absolute position; displacement from the reference
-                    let z = q[X + kk];
-                    let xi = z - r[kk];
-                    let (v, a) = sc.update(&h[kk], z);
-                    nh[kk] = PointHistory {
-                        z,
-                        v,
-                        a,
-                        x: k[0] * xi - b[kk],
-                    };
-                }
-                let (v, a) = sc.update(&h[2], q[PSI]);
-                nh[2] = PointHistory {
-                    z: q[PSI],
-                    v,
-                    a,
-                    x: k[1] * q[PSI] - b[2],
-                };
-                for kk in 0..2 {
-                    let (v, a) = sc.update(&h[3 + kk], sl[kk]);
-                    nh[3 + kk] = PointHistory {
-                        z: sl[kk],
-                        v,
-                        a,
-                        x: 0.0,
-                    };
-                }
-                last_terms[1] =
-                    wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
-                grav_work += last_terms[1];
-                let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
-                let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
-                let ke = rho_a * vv + rho_i * rv;
-                last_terms[2] = wp * 0.5 * ke;
-                kin += last_terms[2];
-                last_terms[3] = wp * damping * ke;
-                rate += last_terms[3];
-                // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
-                let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
-                let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
-                last_terms[4] =
-                    wp * damping * (rho_a * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + rho_i * rdv);
-                em_loss += last_terms[4];
+                let (nh, t) = slot_record(&sc, &h, &q, sl, r, k, b, &lc, wp);
+                last_terms[1..].copy_from_slice(&t);
+                grav_work += t[0];
+                kin += t[1];
+                rate += t[2];
+                em_loss += t[3];
                 last_nh = nh;
                 *slot = nh;
             }
@@ -469,12 +506,11 @@ impl<'m> Engine<'m> {
             if !new_prev.is_empty() {
                 self.ws.forcing[lp].prev = new_prev;
             }
-            for i in 0..self.nhist[lp].len() {
+            for (i, nh) in self.nhist[lp].iter_mut().enumerate() {
                 let q = self.ws.node(&self.lay, lp, i).q;
-                let h = self.nhist[lp][i];
                 for kk in 0..2 {
-                    let (v, a) = sc.update(&h[kk], q[X + kk]);
-                    self.nhist[lp][i][kk] = PointHistory {
+                    let (v, a) = sc.update(&nh[kk], q[X + kk]);
+                    nh[kk] = PointHistory {
                         z: q[X + kk],
                         v,
                         a,
@@ -525,6 +561,101 @@ impl<'m> Engine<'m> {
         self.dissipation_rate = rate;
         self.energy.kinetic = kin;
         self.energy.strain = strain;
+    }
+}
+
+/// A link's constants in [`slot_record`]: gravity \[m/s²\], inertias
+/// `ρA` \[kg/m\], `ρI` \[kg·m\], mass-proportional damping `σ` \[1/s\],
+/// whether rotary inertia is modelled.
+struct LinkConsts {
+    g: [f64; 2],
+    rho_a: f64,
+    rho_i: f64,
+    damping: f64,
+    rot: bool,
+}
+
+/// One stage slot's new record from its old one `h` and the accepted state
+/// `q` (absolute `x, y`), slope `sl`, reference `r`, inertia `k` and
+/// sources `b`, with its terms of gravity's work, the kinetic energy, the
+/// damping rate and the damping loss \[J, W\] at quadrature weight `wp`
+/// \[m\] (the strain term is the caller's).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn slot_record(
+    sc: &StepCoefficients,
+    h: &StageHist,
+    q: &State,
+    sl: [f64; 2],
+    r: [f64; 2],
+    k: [f64; 2],
+    b: &[f64; 5],
+    lc: &LinkConsts,
+    wp: f64,
+) -> (StageHist, [f64; 4]) {
+    let LinkConsts {
+        g,
+        rho_a,
+        rho_i,
+        damping,
+        rot,
+    } = *lc;
+    let mut nh = *h;
+    for kk in 0..2 {
+        // absolute position; displacement from the reference
+        let z = q[X + kk];
+        let xi = z - r[kk];
+        let (v, a) = sc.update(&h[kk], z);
+        nh[kk] = PointHistory {
+            z,
+            v,
+            a,
+            x: k[0] * xi - b[kk],
+        };
+    }
+    let (v, a) = sc.update(&h[2], q[PSI]);
+    nh[2] = PointHistory {
+        z: q[PSI],
+        v,
+        a,
+        x: k[1] * q[PSI] - b[2],
+    };
+    for kk in 0..2 {
+        let (v, a) = sc.update(&h[3 + kk], sl[kk]);
+        nh[3 + kk] = PointHistory {
+            z: sl[kk],
+            v,
+            a,
+            x: 0.0,
+        };
+    }
+    let grav = wp * rho_a * (g[0] * (nh[0].z - h[0].z) + g[1] * (nh[1].z - h[1].z));
+    let vv = nh[0].v * nh[0].v + nh[1].v * nh[1].v;
+    let rv = if rot { nh[2].v * nh[2].v } else { 0.0 };
+    let ke = rho_a * vv + rho_i * rv;
+    // the damping force ρσ v_{n+1} times Δr = Δt (v_n + v_{n+1})/2
+    let dv = |a: &PointHistory, b: &PointHistory| b.v * 0.5 * (a.v + b.v);
+    let rdv = if rot { dv(&h[2], &nh[2]) } else { 0.0 };
+    let loss = wp * damping * (rho_a * (dv(&h[0], &nh[0]) + dv(&h[1], &nh[1])) + rho_i * rdv);
+    (nh, [grav, wp * 0.5 * ke, wp * damping * ke, loss])
+}
+
+/// The kinematic unknowns `x, y, ψ` (scaled) of the first `segments`
+/// segment starts of `z`, three per segment, into `out`.
+fn kinematic_values(z: &[f64], segments: usize, out: &mut Vec<f64>) {
+    out.clear();
+    for q in z.chunks_exact(beam::NQ).take(segments) {
+        out.extend([q[X], q[Y], q[PSI]]);
+    }
+}
+
+/// [`kinematic_values`]' inverse: `vals` written into `z`'s kinematic
+/// unknowns.
+fn set_kinematic_values(z: &mut [f64], vals: &[f64]) {
+    for (q, v) in z.chunks_exact_mut(beam::NQ).zip(vals.chunks_exact(3)) {
+        q[X] = v[0];
+        q[Y] = v[1];
+        q[PSI] = v[2];
     }
 }
 
@@ -636,6 +767,57 @@ mod twin_tests {
             eng.z, eng.energy, eng.hist, eng.ws.forcing
         );
         (bits, twins)
+    }
+
+    /// The history updated interval by interval
+    /// (`Engine::history_by_interval`) leaves every bit of the unknowns,
+    /// the energies, the history and the forcing as the per-slot update
+    /// does, after 6 steps: the rod in the defect and the condensed form
+    /// and the slider-crank, each with at least one link on the
+    /// by-interval path (the energy–momentum rod, on the per-slot path
+    /// either way, is the control: no link takes it).
+    #[test]
+    fn history_by_interval_changes_no_bit() {
+        let rod = |defect, scheme| {
+            let mut m = steel_rod(1e-3, 0.1, scheme, 24);
+            m.sim.integrator = Integrator::Collocation;
+            m.sim.defect = defect;
+            m
+        };
+        let cases = [
+            ("rod, defect", rod(true, GEN_ALPHA), true),
+            ("rod, condensed", rod(false, GEN_ALPHA), true),
+            ("slider-crank", slider_crank(5e-3, 0.1, GEN_ALPHA, 20), true),
+            (
+                "rod, energy–momentum",
+                rod(true, Scheme::EnergyMomentum),
+                false,
+            ),
+        ];
+        for (name, m, expected) in cases {
+            let run = |by_interval: bool| {
+                let mut eng = Engine::new(&m).expect("setup");
+                eng.by_interval = by_interval;
+                eng.initialize().expect("initial state");
+                for _ in 0..6 {
+                    eng.step().expect("step");
+                }
+                let taken = (0..eng.lay.links.len()).any(|lp| eng.history_by_interval(lp));
+                let bits = format!(
+                    "{:?} {:?} {:?} {:?} {:?}",
+                    eng.z, eng.energy, eng.hist, eng.nhist, eng.ws.forcing
+                );
+                (bits, taken)
+            };
+            let (fast, taken) = run(true);
+            let (slow, none) = run(false);
+            assert_eq!(taken, expected, "{name}: by-interval path taken {taken}");
+            assert!(!none, "{name}: by-interval path taken while cleared");
+            assert!(
+                fast == slow,
+                "{name}: the by-interval update changed the state"
+            );
+        }
     }
 
     /// Copying the twin slots (`twin_slots`) instead of updating them leaves
