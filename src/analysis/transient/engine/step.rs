@@ -326,11 +326,8 @@ impl<'m> Engine<'m> {
         let old_load_pos = std::mem::take(&mut self.load_pos);
         let old_clamp = std::mem::take(&mut self.clamp_state);
         let g = self.m.gravity;
-        let mut grav_work = 0.0;
-        let mut rate = 0.0;
-        let mut kin = 0.0;
-        let mut strain = 0.0;
-        let mut em_loss = 0.0;
+        // (strain, gravity's work, kinetic, damping rate, damping loss)
+        let mut sums = [0.0f64; 5];
         for lp in 0..self.lay.links.len() {
             let sc = self.coeffs(lp);
             let plan = &self.lay.links[lp];
@@ -388,12 +385,7 @@ impl<'m> Engine<'m> {
                 for st in 0..beam::STAGES {
                     let slot = &mut slots[st];
                     if tw[st] {
-                        let t = last_terms;
-                        strain += t[0];
-                        grav_work += t[1];
-                        kin += t[2];
-                        rate += t[3];
-                        em_loss += t[4];
+                        add_terms(&mut sums, &last_terms);
                         *slot = last_nh;
                         continue;
                     }
@@ -405,13 +397,9 @@ impl<'m> Engine<'m> {
                     let sl = nd.ss[st];
                     let dens = energy_density_from_slope(&plan.section, &q, sl);
                     last_terms[0] = w[st] * 0.5 * dens;
-                    strain += last_terms[0];
                     let (nh, t) = slot_record(&sc, &h, &q, sl, r, k, &bs[st], &lc, w[st]);
                     last_terms[1..].copy_from_slice(&t);
-                    grav_work += t[0];
-                    kin += t[1];
-                    rate += t[2];
-                    em_loss += t[3];
+                    add_terms(&mut sums, &last_terms);
                     last_nh = nh;
                     *slot = nh;
                 }
@@ -422,12 +410,7 @@ impl<'m> Engine<'m> {
                     // the same state and history as slot p − 1
                     // (`twin_slots`): the same record and terms, summed
                     // in the same order as when computed
-                    let t = last_terms;
-                    strain += t[0];
-                    grav_work += t[1];
-                    kin += t[2];
-                    rate += t[3];
-                    em_loss += t[4];
+                    add_terms(&mut sums, &last_terms);
                     if let Some(np) = last_prev {
                         new_prev.push(np);
                     }
@@ -470,7 +453,6 @@ impl<'m> Engine<'m> {
                         None => energy_density_from_slope(&plan.section, &q, sl),
                     };
                     last_terms[0] = wp * 0.5 * dens;
-                    strain += last_terms[0];
                     (q, sl)
                 } else {
                     let dens = match p % beam::STAGES {
@@ -487,7 +469,6 @@ impl<'m> Engine<'m> {
                         }
                     };
                     last_terms[0] = wp * 0.5 * dens;
-                    strain += last_terms[0];
                     match p % beam::STAGES {
                         1 | 2 => (mid.0, mid.1),
                         _ => self.slot(lp, p, r),
@@ -495,10 +476,7 @@ impl<'m> Engine<'m> {
                 };
                 let (nh, t) = slot_record(&sc, &h, &q, sl, r, k, b, &lc, wp);
                 last_terms[1..].copy_from_slice(&t);
-                grav_work += t[0];
-                kin += t[1];
-                rate += t[2];
-                em_loss += t[3];
+                add_terms(&mut sums, &last_terms);
                 last_nh = nh;
                 *slot = nh;
             }
@@ -552,6 +530,7 @@ impl<'m> Engine<'m> {
         }
         self.load_pos = new_pos;
         self.clamp_state = new_clamp;
+        let [strain, grav_work, kin, rate, em_loss] = sums;
         self.energy.work += work + grav_work;
         self.energy.dissipated += if em {
             self.dt * em_loss
@@ -573,6 +552,15 @@ struct LinkConsts {
     rho_i: f64,
     damping: f64,
     rot: bool,
+}
+
+/// One slot's terms (strain, gravity's work, kinetic, damping rate,
+/// damping loss) added to the step's sums, each sum in slot order.
+#[inline(always)]
+fn add_terms(sums: &mut [f64; 5], t: &[f64; 5]) {
+    for (s, t) in sums.iter_mut().zip(t) {
+        *s += t;
+    }
 }
 
 /// One stage slot's new record from its old one `h` and the accepted state
