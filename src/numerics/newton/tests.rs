@@ -206,12 +206,34 @@ impl Rng {
 /// with `ring` the base and tip rows couple segment 0 and m−1 instead,
 /// a closed loop. Rows are renamed by `r ↦ 7r mod n` if `shuffle`.
 fn chain(m: usize, gain: f64, ring: bool, shuffle: bool, seed: u64) -> Sys {
+    let Sys {
+        n,
+        mut pattern,
+        mut values,
+    } = staircase(m, 6, gain, ring, seed);
+    // a duplicate entry (summed)
+    pattern.push((0, 0));
+    values.push(0.25);
+    if shuffle && !n.is_multiple_of(7) {
+        for e in &mut pattern {
+            e.0 = (7 * e.0) % n;
+        }
+    }
+    Sys { n, pattern, values }
+}
+
+/// The rows of [`chain`] and [`defect_chain`]: each continuity row's first
+/// `width` columns from its segment's start (6: its own block, 12: its
+/// block and the next's) scaled by `gain`, its `−1` on the next segment's
+/// diagonal, then the base and tip rows (with `ring`, the tip rows also on
+/// segment 0).
+fn staircase(m: usize, width: usize, gain: f64, ring: bool, seed: u64) -> Sys {
     let n = 6 * m;
     let mut rng = Rng(seed);
     let (mut pattern, mut values) = (Vec::new(), Vec::new());
     for j in 0..m - 1 {
         for i in 0..6 {
-            for k in 0..6 {
+            for k in 0..width {
                 pattern.push((6 * j + i, 6 * j + k));
                 values.push(gain * rng.sym());
             }
@@ -232,14 +254,6 @@ fn chain(m: usize, gain: f64, ring: bool, shuffle: bool, seed: u64) -> Sys {
                 pattern.push((base + 3 + i, k));
                 values.push(rng.sym());
             }
-        }
-    }
-    // a duplicate entry (summed)
-    pattern.push((0, 0));
-    values.push(0.25);
-    if shuffle && !n.is_multiple_of(7) {
-        for e in &mut pattern {
-            e.0 = (7 * e.0) % n;
         }
     }
     Sys { n, pattern, values }
@@ -518,31 +532,7 @@ fn block_lu_refuses_a_non_finite_value_anywhere_and_leaves_no_trace() {
 /// with the `−I` of the next start a second entry on the diagonal of
 /// `H_j`, 3 base rows on segment 0 and 3 tip rows on segment m−1.
 fn defect_chain(m: usize, seed: u64) -> Sys {
-    let n = 6 * m;
-    let mut rng = Rng(seed);
-    let (mut pattern, mut values) = (Vec::new(), Vec::new());
-    for j in 0..m - 1 {
-        for i in 0..6 {
-            for k in 0..12 {
-                pattern.push((6 * j + i, 6 * j + k));
-                values.push(rng.sym());
-            }
-            pattern.push((6 * j + i, 6 * (j + 1) + i));
-            values.push(-1.0);
-        }
-    }
-    let base = 6 * (m - 1);
-    for i in 0..3 {
-        for k in [0, 2, 4] {
-            pattern.push((base + i, k + (i % 2)));
-            values.push(rng.sym());
-        }
-        for k in 0..6 {
-            pattern.push((base + 3 + i, n - 6 + k));
-            values.push(rng.sym());
-        }
-    }
-    Sys { n, pattern, values }
+    staircase(m, 12, 1.0, false, seed)
 }
 
 #[test]
